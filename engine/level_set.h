@@ -1,10 +1,16 @@
 // The level set phi of the occluders: phi < 0 inside an occluder, > 0 outside, |grad phi| = 1
 // (a signed distance function). Primitives have exact signed distances; a union of occluders is
 // the min of their distances (exact outside the union, a lower bound of depth inside).
+// Heightfields (terrain, 3D only) are the region below a surface z = H(x, y); their phi is a
+// signed distance to first order (see HeightfieldOccluder and sampleLevelSet).
 #pragma once
 
 #include "engine/grid.h"
+#include "engine/terrain.h"
 
+#include <array>
+#include <memory>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -47,18 +53,78 @@ double signedDistance(const Primitive<D>& prim, const typename Grid<D>::Vec& p) 
     return std::visit([&](const auto& s) { return signedDistance<D>(s, p); }, prim);
 }
 
-// A set of occluders: phi = min over primitives (union). An empty set has phi = +infinity.
+// A terrain occluder (3D): everything below the surface z = H(x, y) of a heightfield.
+//
+// Surface model: the one of engine/terrain.h (heights at cell centres, linear along the grid
+// lines joining centres), extended inside each cell of centres by bilinear interpolation. Cell
+// (col, row) has its centre at
+//
+//     x = origin.x + col * cellX,   y = origin.y + (ny - 1 - row) * cellY,   z = origin.z + z(col, row)
+//
+// (row 0 is the north edge of the raster, so y grows northward and the scene is not mirrored;
+// `origin` is the centre of the south-west cell). Outside the rectangle of cell centres the
+// surface continues with the height of the nearest edge point (clamped), so it has no cliff at
+// the raster border. Nodata (NaN) cells never block: a cell of centres with a nodata corner has
+// no terrain (H = -infinity) except on its edges joining two valid centres (where the R3 model
+// has terrain too).
+struct HeightfieldOccluder {
+    std::shared_ptr<const Heightfield> field;  // at least 2 x 2 cells; cellX/cellY in scene units
+    glm::dvec3 origin{0.0};
+
+    // Where it came from, for sceneToJson (engine/io/scene.h); `file` empty: built in code.
+    struct Source {
+        std::string file;                   // absolute path of the raster
+        double verticalScale = 1.0;         // heights multiplied by this
+        double cellSize = 0.0;              // > 0: cell size override; 0: the raster's own
+        std::array<int, 4> crop{0, 0, 0, 0};  // col0, row0, ncols, nrows in file cells; ncols 0: none
+        int stride = 1;                     // every stride-th cell of the crop
+    } source;
+
+    int nx() const { return field->nx; }
+    int ny() const { return field->ny; }
+    // Scene position of the centre of cell (col, row) (z = that cell's height, NaN on nodata).
+    glm::dvec3 cellCentre(int col, int row) const;
+    // The rectangle of cell centres (xy) and the range of valid heights (z), in scene units.
+    glm::dvec3 boundsMin() const;
+    glm::dvec3 boundsMax() const;
+
+    // H(x, y): bilinear between cell centres, clamped outside; -infinity where there is no terrain.
+    double height(double x, double y) const;
+    // phi(p) = (z - H) / sqrt(1 + |grad H|^2): the vertical gap normalised by the local slope,
+    // the signed distance to first order near the surface (exact for a plane), exact in sign.
+    // +infinity where there is no terrain.
+    double phi(const glm::dvec3& p) const;
+    // Exact minimum over the segment [a, b] of the vertical gap z - H(x, y) of the bilinear surface
+    // (between consecutive crossings of the lines of cell centres the gap is a quadratic in the
+    // segment parameter: its minimum is taken at the crossings, the end points or its vertex).
+    // Its sign is exact (< 0 iff the segment dips below the surface); its magnitude is the
+    // smallest vertical clearance, not a distance (|vertical gap| >= distance to the surface).
+    double minGapOnSegment(const glm::dvec3& a, const glm::dvec3& b) const;
+};
+
+// A set of occluders: phi = min over primitives and heightfields (union). An empty set has phi =
+// +infinity. Heightfields exist in 3D only (sampleLevelSet<2> rejects them).
 template <int D>
 struct Occluders {
     std::vector<Primitive<D>> primitives;
+    std::vector<HeightfieldOccluder> heightfields = {};  // 3D only
 
+    std::size_t count() const { return primitives.size() + heightfields.size(); }
+
+    // Primitives: exact signed distance; heightfields: HeightfieldOccluder::phi.
     double phi(const typename Grid<D>::Vec& p) const;
-    // Exact min of phi over the segment [a, b]: each primitive's distance is convex along a line,
-    // so the min of each is found to ~1e-12 by golden-section search (closed form for balls).
+    // Min over the segment [a, b]. Primitives: exact min of phi (each primitive's distance is
+    // convex along a line, so the min of each is found to ~1e-12 by golden-section search; closed
+    // form for balls). Heightfields: HeightfieldOccluder::minGapOnSegment, the min vertical gap,
+    // whose sign (not magnitude) agrees with the min of phi. The sign of the result is exact.
     double minOnSegment(const typename Grid<D>::Vec& a, const typename Grid<D>::Vec& b) const;
 };
 
-// phi sampled at the nodes of a grid.
+// phi sampled at the nodes of a grid. Primitives are sampled exactly. Each heightfield is
+// initialised with HeightfieldOccluder::phi (the slope-normalised vertical gap) and then
+// redistanced by fast sweeping (engine/redistance.h), so that the heightfield part is the signed
+// distance to the grid's (trilinear) picture of the surface to first order, |grad phi| = 1;
+// the union is the min of the parts. Throws std::invalid_argument for a heightfield in 2D.
 template <int D>
 Field<D> sampleLevelSet(const Grid<D>& grid, const Occluders<D>& occ);
 

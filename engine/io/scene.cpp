@@ -1,6 +1,7 @@
 #include "engine/io/scene.h"
 
 #include "engine/error.h"
+#include "engine/io/raster_io.h"
 
 #include <nlohmann/json.hpp>
 
@@ -169,6 +170,148 @@ void parseBox(const Context& ctx, const ObjectReader& obj, Occluders<D>& out) {
     out.primitives.push_back(b);
 }
 
+// {"type": "heightfield", "file": ..., "vertical_scale", "cell_size", "origin", "crop", "stride"}
+// (see scene.h). The file is resolved against the scene file's directory.
+void parseHeightfield(const Context& ctx, const ObjectReader& obj, Occluders<3>& out) {
+    namespace fs = std::filesystem;
+    HeightfieldOccluder hf;
+    const json& file = obj.required("file", "the raster file, a path relative to the scene file");
+    if (!file.is_string() || file.get<std::string>().empty())
+        ctx.fail(obj.path("file"), "expected the raster file name (a non-empty string), got " + describe(file));
+    fs::path rel(file.get<std::string>());
+    fs::path full = rel.is_absolute() ? rel : fs::path(ctx.source).parent_path() / rel;
+    std::error_code ec;
+    fs::path abs = fs::absolute(full, ec);
+    hf.source.file = (ec ? full : abs).lexically_normal().string();
+
+    auto positive = [&](const char* key, double def) {
+        const json* v = obj.optional(key);
+        if (!v) return def;
+        double x = ctx.number(*v, obj.path(key), "a positive number");
+        if (!(x > 0.0)) ctx.fail(obj.path(key), "expected a positive number, got " + describe(*v));
+        return x;
+    };
+    hf.source.verticalScale = positive("vertical_scale", 1.0);
+    hf.source.cellSize = positive("cell_size", 0.0);
+    if (const json* o = obj.optional("origin")) hf.origin = ctx.vector(*o, obj.path("origin"), "the origin");
+    if (const json* st = obj.optional("stride")) {
+        std::int64_t k = ctx.integer(*st, obj.path("stride"), "a whole number >= 1");
+        if (k < 1 || k > 1 << 20) ctx.fail(obj.path("stride"), "expected a whole number >= 1, got " + describe(*st));
+        hf.source.stride = int(k);
+    }
+    const json* crop = obj.optional("crop");
+    if (crop) {
+        const char* what = "[col0, row0, ncols, nrows] (4 whole numbers, in cells of the file)";
+        if (!crop->is_array() || crop->size() != 4)
+            ctx.fail(obj.path("crop"), std::string("expected ") + what + ", got " + describe(*crop));
+        for (std::size_t k = 0; k < 4; ++k) {
+            std::int64_t v = ctx.integer((*crop)[k], indexPath(obj.path("crop"), k), "a whole number");
+            if (v < (k < 2 ? 0 : 1) || v > (std::int64_t(1) << 31))
+                ctx.fail(indexPath(obj.path("crop"), k), std::string("expected ") +
+                                                             (k < 2 ? "a whole number >= 0" : "a whole number >= 1") +
+                                                             ", got " + describe((*crop)[k]));
+            hf.source.crop[k] = int(v);
+        }
+    }
+
+    Dem dem;
+    try {
+        dem = readDemOrHeightmap(hf.source.file, hf.source.cellSize > 0.0 ? hf.source.cellSize : 1.0, 1.0);
+    } catch (const InputError& e) {
+        ctx.fail(obj.path("file"), e.what());
+    }
+    const Heightfield& in = dem.field;
+    int c0 = 0, r0 = 0, nc = in.nx, nr = in.ny;
+    if (crop) {
+        const auto& c = hf.source.crop;
+        if (std::int64_t(c[0]) + c[2] > in.nx || std::int64_t(c[1]) + c[3] > in.ny)
+            ctx.fail(obj.path("crop"), "the crop [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " +
+                                           std::to_string(c[2]) + ", " + std::to_string(c[3]) +
+                                           "] does not fit in the raster of " + std::to_string(in.nx) + " x " +
+                                           std::to_string(in.ny) + " cells");
+        c0 = c[0], r0 = c[1], nc = c[2], nr = c[3];
+    }
+    const int k = hf.source.stride;
+    auto field = std::make_shared<Heightfield>();
+    field->nx = (nc + k - 1) / k;
+    field->ny = (nr + k - 1) / k;
+    if (field->nx < 2 || field->ny < 2)
+        ctx.fail(crop ? obj.path("crop") : obj.path("file"),
+                 "the heightfield needs at least 2 x 2 cells, got " + std::to_string(field->nx) + " x " +
+                     std::to_string(field->ny) + (k > 1 ? " (after the stride)" : ""));
+    const double cx = hf.source.cellSize > 0.0 ? hf.source.cellSize : in.cellX;
+    const double cy = hf.source.cellSize > 0.0 ? hf.source.cellSize : in.cellY;
+    field->cellX = cx * k;
+    field->cellY = cy * k;
+    field->z.resize(field->count());
+    bool anyValid = false;
+    for (int r = 0; r < field->ny; ++r)
+        for (int c = 0; c < field->nx; ++c) {
+            float z = in.z[in.index(c0 + c * k, r0 + r * k)];
+            anyValid = anyValid || z == z;
+            field->z[field->index(c, r)] = z == z ? float(z * hf.source.verticalScale) : z;
+        }
+    if (!anyValid) ctx.fail(obj.path("file"), "every cell of the heightfield is nodata");
+    hf.field = std::move(field);
+    out.heightfields.push_back(std::move(hf));
+}
+
+// Default domain and resolution of a scene with heightfields (see scene.h): the box of the
+// occluders (the rectangle of cell centres and the primitives), from the lowest point minus 1/16
+// of the height range up to the highest plus half of it; nodes on the cell centres in x and y,
+// dz = min(cell, range / 48) (cubic cells, but at least 49 nodes in z for flat terrain).
+void defaultHeightfieldGrid(const Context& ctx, Scene& scene, bool domainGiven, bool resolutionGiven) {
+    const Occluders<3>& occ = scene.occluders3;
+    double hx = std::numeric_limits<double>::infinity(), hy = hx;
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const auto& hf : occ.heightfields) {
+        hx = std::min(hx, hf.field->cellX);
+        hy = std::min(hy, hf.field->cellY);
+        lo = glm::min(lo, hf.boundsMin());
+        hi = glm::max(hi, hf.boundsMax());
+    }
+    for (const auto& prim : occ.primitives)
+        std::visit(
+            [&](const auto& p) {
+                if constexpr (requires { p.radius; }) {
+                    lo = glm::min(lo, p.center - p.radius);
+                    hi = glm::max(hi, p.center + p.radius);
+                } else {
+                    lo = glm::min(lo, p.min);
+                    hi = glm::max(hi, p.max);
+                }
+            },
+            prim);
+    const double h = std::min(hx, hy);
+    double range = hi.z - lo.z;
+    if (!(range > 0.0)) range = h;
+    glm::dvec3 dmin = scene.domainMin, dmax = scene.domainMax;
+    if (!domainGiven) {
+        dmin = {lo.x, lo.y, lo.z - range / 16.0};
+        dmax = {hi.x, hi.y, hi.z + range / 2.0};
+        for (int a = 0; a < 2; ++a)
+            if (!(dmax[a] > dmin[a])) dmax[a] = dmin[a] + (a == 0 ? hx : hy);
+    }
+    glm::ivec3 n = scene.resolution;
+    if (!resolutionGiven) {
+        const double dz = std::min(h, (dmax.z - dmin.z) / 48.0);
+        double cells[3] = {std::round((dmax.x - dmin.x) / hx), std::round((dmax.y - dmin.y) / hy),
+                           std::ceil((dmax.z - dmin.z) / dz - 1e-9)};
+        double total = 1.0;
+        for (int a = 0; a < 3; ++a) total *= std::max(cells[a], 1.0) + 1.0;
+        if (total > double(Grid<3>::kMaxNodes))
+            ctx.fail("resolution", "the default grid of the heightfield (" + std::to_string(cells[0] + 1) + " x " +
+                                       std::to_string(cells[1] + 1) + " x " + std::to_string(cells[2] + 1) +
+                                       " nodes) is more than the limit of " + std::to_string(Grid<3>::kMaxNodes) +
+                                       " nodes: give \"resolution\" (or a \"stride\")");
+        for (int a = 0; a < 3; ++a) n[a] = int(std::max(cells[a], 1.0)) + 1;
+        if (!domainGiven) dmax.z = dmin.z + (n.z - 1) * dz;  // exact dz
+    }
+    scene.domainMin = dmin;
+    scene.domainMax = dmax;
+    scene.resolution = n;
+}
+
 struct OccluderType {
     std::string_view name;
     std::initializer_list<std::string_view> keys;  // allowed keys, "type" included
@@ -181,6 +324,11 @@ const OccluderType kOccluderTypes[] = {
     {"sphere", {"type", "center", "radius"}, nullptr, &parseBall<3>, "circle"},
     {"circle", {"type", "center", "radius"}, &parseBall<2>, nullptr, "sphere"},
     {"box", {"type", "min", "max"}, &parseBox<2>, &parseBox<3>, ""},
+    {"heightfield",
+     {"type", "file", "vertical_scale", "cell_size", "origin", "crop", "stride"},
+     nullptr,
+     &parseHeightfield,
+     ""},
 };
 
 void parseOccluder(const Context& ctx, const json& j, const std::string& path, Scene& scene) {
@@ -440,6 +588,8 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
         for (std::size_t i = 0; i < occ->size(); ++i)
             parseOccluder(ctx, (*occ)[i], indexPath("occluders", i), scene);
     }
+    if (D == 3 && !scene.occluders3.heightfields.empty())
+        defaultHeightfieldGrid(ctx, scene, top.optional("domain") != nullptr, top.optional("resolution") != nullptr);
 
     const std::string observerWhat = std::string("the vantage point, an array of ") + std::to_string(D) + " numbers";
     scene.observer = ctx.vector(top.required("observer", observerWhat), "observer", "the vantage point");
@@ -505,10 +655,28 @@ std::string sceneToJson(const Scene& s) {
                 },
                 prims[i]);
         }
-        if (!prims.empty()) o << "\n  ";
+        if (!prims.empty() && !(D == 3 && !s.occluders3.heightfields.empty())) o << "\n  ";
     };
     if (D == 2) writePrims(s.occluders2.primitives);
     else writePrims(s.occluders3.primitives);
+    if (D == 3 && !s.occluders3.heightfields.empty()) {
+        for (std::size_t i = 0; i < s.occluders3.heightfields.size(); ++i) {
+            const HeightfieldOccluder& hf = s.occluders3.heightfields[i];
+            const auto& src = hf.source;
+            if (src.file.empty())
+                throw std::invalid_argument("sceneToJson: a heightfield built in code has no file to write");
+            o << (i || !s.occluders3.primitives.empty() ? ",\n    " : "\n    ") << "{\"type\": \"heightfield\", \"file\": " << json(src.file).dump()
+              << ", \"origin\": " << vec(hf.origin);
+            if (src.verticalScale != 1.0) o << ", \"vertical_scale\": " << numberText(src.verticalScale);
+            if (src.cellSize > 0.0) o << ", \"cell_size\": " << numberText(src.cellSize);
+            if (src.crop[2] > 0)
+                o << ", \"crop\": [" << src.crop[0] << ", " << src.crop[1] << ", " << src.crop[2] << ", "
+                  << src.crop[3] << "]";
+            if (src.stride != 1) o << ", \"stride\": " << src.stride;
+            o << "}";
+        }
+        o << "\n  ";
+    }
     o << "]\n}\n";
     return o.str();
 }

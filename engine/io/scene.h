@@ -8,11 +8,43 @@
 //     "occluders": [                                    optional, default none
 //       {"type": "sphere", "center": [0.5, 0.5, 0.5], "radius": 0.2},      3D only
 //       {"type": "circle", "center": [0.5, 0.5], "radius": 0.2},           2D only
-//       {"type": "box", "min": [0.1, 0.1, 0.0], "max": [0.3, 0.2, 0.4]}    2D and 3D
+//       {"type": "box", "min": [0.1, 0.1, 0.0], "max": [0.3, 0.2, 0.4]},   2D and 3D
+//       {"type": "heightfield", "file": "dem.tif"}                         3D only, see below
 //     ],
 //     "observer": [0.1, 0.5, 0.5],                      required
 //     "description": "free text"                        optional, ignored
 //   }
+//
+// Heightfield occluders (terrain): the region below the surface of an elevation raster
+// (HeightfieldOccluder in engine/level_set.h: heights at cell centres, bilinear between them).
+//
+//   {"type": "heightfield",
+//    "file": "dem.tif",          required: any raster readDemOrHeightmap reads (GeoTIFF, .hgt, .asc,
+//                                ..., or a PNG heightmap), relative to the scene file's directory
+//                                (for parseScene: to the directory part of sourceName)
+//    "vertical_scale": 1,        optional, > 0: heights are multiplied by it (PNG: pixel value * it)
+//    "cell_size": 30,            optional, > 0: the ground size of a cell in scene units; default
+//                                the raster's own (metres, from its georeferencing; PNG: 1)
+//    "origin": [0, 0, 0],        optional: scene position of the centre of the south-west cell
+//                                (column 0, last row of the crop); origin.z is added to the heights
+//    "crop": [c0, r0, nc, nr],   optional: only columns c0..c0+nc-1, rows r0..r0+nr-1 of the file
+//    "stride": 1}                optional, >= 1: every stride-th cell of the crop (subsampled, not
+//                                averaged); the cell size is multiplied by the stride
+//
+// Scene coordinates of cell (col, row) of the (cropped, strided) raster: x = origin.x + col *
+// cell_x (east), y = origin.y + (ny - 1 - row) * cell_y (north: row 0 is the north edge, so the
+// scene is not mirrored), z = origin.z + height. Nodata cells never block (no terrain there).
+// Default grid of a scene with heightfields:
+//   - no "domain": the bounding box of the occluders (the rectangle of the heightfields' cell
+//     centres, and the primitives), in z from the lowest point minus 1/16 of the height range R
+//     (so the surface lies inside the grid) to the highest point plus R/2 (the volume above the
+//     terrain that shadows fill); an observer higher than that needs an explicit domain;
+//   - no "resolution": nodes on the cell centres in x and y (extent / cell + 1 nodes per axis,
+//     the finest heightfield's cells), and dz = min(cell, z extent / 48): cubic cells, except
+//     that low-relief terrain (cells much wider than the relief) still gets >= 49 nodes in z.
+//     Without a domain the top is moved up to make dz exact. Over Grid::kMaxNodes nodes is an
+//     error asking for a "resolution" or a "stride".
+// sceneToJson writes the resolved absolute file path and the explicit domain and resolution.
 //
 // The parser is strict: unknown or duplicate keys, wrong types, vectors whose length is not the
 // dimension, non-finite numbers, radius <= 0, box or domain with max <= min on an axis, fewer
@@ -64,7 +96,7 @@ struct Scene {
         else return occluders3;
     }
     std::size_t occluderCount() const {
-        return dimension == 2 ? occluders2.primitives.size() : occluders3.primitives.size();
+        return dimension == 2 ? occluders2.count() : occluders3.count();
     }
     std::size_t nodeCount() const;  // product of the resolution over the used axes
 };
