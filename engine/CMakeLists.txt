@@ -6,6 +6,8 @@ target_include_directories(vantage_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vantage_engine PUBLIC glm::glm Threads::Threads nlohmann_json::nlohmann_json
                       OpenMeshCore
                       PRIVATE vantage_warnings)
+# No errno from sqrt & co (nothing reads it): lets the sweep kernels vectorise (engine/terrain.cpp).
+target_compile_options(vantage_engine PRIVATE -fno-math-errno)
 
 # ---- raster I/O (engine/io/raster_io.cpp) ----------------------------------------------------
 # GDAL reads DEMs / writes viewsheds (PUBLIC: tests and benchmarks call GDAL directly too);

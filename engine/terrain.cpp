@@ -30,6 +30,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -43,7 +44,6 @@ constexpr float kNoCrossing = -1e30f;          // S where no grid line lies befo
 
 using parallel::resolveThreads;
 using parallel::runThreads;
-using parallel::spinWaitAtLeast;
 
 // Per-thread results of the classification (one cache line each: no false sharing).
 struct alignas(64) Tally {
@@ -51,9 +51,21 @@ struct alignas(64) Tally {
     std::vector<std::size_t> uncertain;  // Exact: cells to re-check by R3
 };
 
-// Sweep state for one solve. The kernels classify each cell as soon as its S is known (one pass
-// over memory): state, lowest visible altitude, and for the exact method the uncertain cells.
-template <bool kBracket>
+// The swept slopes of one quadrant (sx, sy), kept for a ring of rows only. Row t (t = |j - or|)
+// reads row t - 1 alone, so `rows` = threads + 1 slots are enough: row t + rows reuses the slot
+// of row t, and it is started by a thread that has finished row t + rows - threads >= t + 1,
+// which (rows of a quadrant finish in order: each waits for the whole previous row) means the
+// only reader of row t is done. Position u (u = |i - oc|) 0..uMax; u = 0 is the cell on the
+// observer's column (the y half-line), row 0 is the x half-line. The ring stays in cache, where
+// a full-raster S array would cost 4 bytes a cell of fresh memory (page faults) per solve.
+struct QuadrantRing {
+    int sx = 1, sy = 1, uMax = 0, tMax = 0, rows = 0;
+    std::size_t stride = 0;
+    SweepVector<float> s, lo, hi;  // rows x stride; lo/hi: Exact only
+    std::size_t slot(int t) const { return std::size_t(t % rows) * stride; }
+};
+
+// Per-solve constants and outputs of the sweep kernels.
 struct SlopeSweep {
     const Heightfield& dem;
     int oc, orow;
@@ -62,37 +74,38 @@ struct SlopeSweep {
     double ccd;      // curvature coefficient / earth diameter
     double ht;       // target height
     double md2;      // squared max distance, < 0 when unlimited
-    float* S;
-    float* Slo;
-    float* Shi;
-    float* alt;      // lowest visible altitude (output)
+    float* alt;      // lowest visible altitude (output; null when not wanted)
     CellState* state;
-    const float* invU;         // 1/u, u = 0..max(nx, ny) (entry 0 unused)
-    const float* invOneMinus;  // 1/(1 - 1/u) = u/(u - 1) (entries 0, 1 unused)
+    const float* invU;      // 1/u, u = 0..max(nx, ny) (entry 0 unused)
+    const float* fracU;     // (u - 1)/u = 1 - 1/u (entry 0 unused)
+    const float* invFracU;  // u/(u - 1) (entries 0, 1 unused)
 
     double dist2(int i, int j) const {
         double dx = (i - oc) * cx, dy = (j - orow) * cy;
         return dx * dx + dy * dy;
     }
 
-    // Classify cell c with max crossing slope s (kNoCrossing when none):
+    // Classify cell c with max crossing slope s (kNoCrossing when none), in double precision
+    // (the few cells on the axes and next to the observer):
     //   visible iff (z + h_t - c(d) - z_o) / d >= S,
     //   lowest visible altitude = max(z, z_o + S d + c(d)).
-    inline void classify(std::size_t c, double d2, double D, float s, Tally& tally) {
+    template <bool kBracket>
+    void classify(std::size_t c, double d2, double D, float s, float slo, float shi, Tally& tally) const {
         const float zc = dem.z[c];
+        const float nan = std::numeric_limits<float>::quiet_NaN();
         if (zc != zc) {
             state[c] = CellState::NoData;
-            alt[c] = std::numeric_limits<float>::quiet_NaN();
+            if (alt) alt[c] = nan;
             return;
         }
         if (md2 >= 0 && d2 > md2) {
             state[c] = CellState::OutOfRange;
-            alt[c] = std::numeric_limits<float>::quiet_NaN();
+            if (alt) alt[c] = nan;
             return;
         }
         if (s <= kNoCrossing || D == 0.0) {
             state[c] = CellState::Visible;
-            alt[c] = zc;
+            if (alt) alt[c] = zc;
             ++tally.visible;
             return;
         }
@@ -101,116 +114,181 @@ struct SlopeSweep {
         const bool vis = targetSlope >= double(s);
         state[c] = vis ? CellState::Visible : CellState::Invisible;
         tally.visible += vis;
-        alt[c] = float(std::max(double(zc), zo + double(s) * D + curv));
+        if (alt) alt[c] = float(std::max(double(zc), zo + double(s) * D + curv));
         if constexpr (kBracket) {
             const double tol = 1e-5 * (1.0 + std::abs(targetSlope));
-            if (targetSlope >= double(Slo[c]) - tol && targetSlope <= double(Shi[c]) + tol)
-                tally.uncertain.push_back(c);
+            if (targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) tally.uncertain.push_back(c);
         }
     }
 
-    void setNoCrossing(std::size_t c) {
-        S[c] = kNoCrossing;
-        if constexpr (kBracket) Slo[c] = Shi[c] = kNoCrossing;
-    }
-
-    // Axis half-line along x (dir sx) or y (dir sy): x' is the previous node on the line.
-    void axisLine(int sx, int sy, Tally& tally) {
-        const int nx = dem.nx, ny = dem.ny;
-        int i = oc + 2 * sx, j = orow + 2 * sy;
-        for (; i >= 0 && i < nx && j >= 0 && j < ny; i += sx, j += sy) {
-            int pi = i - sx, pj = j - sy;
-            std::size_t p = dem.index(pi, pj), c = dem.index(i, j);
-            double dp = std::sqrt(dist2(pi, pj));
-            float slope = float((double(dem.z[p]) - ccd * dp * dp - zo) / dp);
-            S[c] = slope > S[p] ? slope : S[p];
-            if constexpr (kBracket) {
-                Slo[c] = slope > Slo[p] ? slope : Slo[p];
-                Shi[c] = slope > Shi[p] ? slope : Shi[p];
+    // Axis half-line from the observer in direction (sx, sy) (one of them 0), cells at distance
+    // k = 1..n - 1 (n = cells on the half-line, the observer included): x' is the previous node
+    // on the line, S(k) = max(S(k - 1), slope(k - 1)); S(0) = S(1) = no crossing. Writes S into
+    // line[0..n) and classifies the cells k >= 1.
+    template <bool kBracket>
+    void axisLine(int sx, int sy, int n, float* line, Tally& tally) const {
+        line[0] = kNoCrossing;
+        for (int k = 1; k < n; ++k) {
+            const int i = oc + sx * k, j = orow + sy * k;
+            if (k >= 2) {
+                const int pi = i - sx, pj = j - sy;
+                const double dp = std::sqrt(dist2(pi, pj));
+                const float slope = float((double(dem.z[dem.index(pi, pj)]) - ccd * dp * dp - zo) / dp);
+                line[k] = slope > line[k - 1] ? slope : line[k - 1];  // NaN (nodata) never blocks
+            } else {
+                line[k] = kNoCrossing;
             }
-            double d2 = dist2(i, j);
-            classify(c, d2, std::sqrt(d2), S[c], tally);
+            const double d2 = dist2(i, j);
+            classify<kBracket>(dem.index(i, j), d2, std::sqrt(d2), line[k], line[k], line[k], tally);
         }
     }
 
-    // Positions u in [u0, u1) (u >= 1) of row j (t >= 1) of quadrant (sx, sy). Single precision
-    // with per-solve tables (1/u, u/(u-1)); the exact method re-checks, in double, every cell
-    // whose slope is within the bracket, which is far wider than the rounding here.
-    void rowSegment(int sx, int sy, int j, int u0, int u1, Tally& tally) {
-        const int t = std::abs(j - orow);
-        const std::size_t row = dem.index(0, j), prev = dem.index(0, j - sy);
-        const float* __restrict Z = dem.z.data();
-        const float dy2 = float((t * cy) * (t * cy));
+    // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q. Upwind point x' of (u, t):
+    //   u < t  (y dominant): on row t - 1 between (u, t-1) [weight 1 - w] and (u-1, t-1) [w],
+    //                        w = u/t;
+    //   u = t  (diagonal):   the node (u-1, t-1) itself (w = 1);
+    //   u > t  (x dominant): on column u - 1 between (u-1, t) [1 - w] and (u-1, t-1) [w], w = t/u;
+    // at distance d' = D (1 - 1/max(u, t)). The y-dominant part reads the previous row only: no
+    // dependence along the row, so it vectorises; the x-dominant part carries S(u-1, t) in a
+    // register. Single precision with per-solve tables; the exact method re-checks, in double,
+    // every cell whose slope is within the bracket, which is far wider than the rounding here.
+    template <int kSx, bool kBracket, bool kAlt>
+    void rowSegment(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
+        const int nx = dem.nx;
+        const int j = orow + q.sy * t;
+        const std::ptrdiff_t rowOff = std::ptrdiff_t(j) * nx + oc;
+        const std::ptrdiff_t prevOff = std::ptrdiff_t(j - q.sy) * nx + oc;
+        const float* __restrict Zc = dem.z.data() + rowOff;
+        const float* __restrict Zp = dem.z.data() + prevOff;
+        CellState* __restrict st = state + rowOff;
+        float* __restrict al = kAlt ? alt + rowOff : nullptr;
+        float* __restrict Sc = q.s.data() + q.slot(t);
+        const float* __restrict Sp = q.s.data() + q.slot(t - 1);
+        float* __restrict Lc = kBracket ? q.lo.data() + q.slot(t) : nullptr;
+        float* __restrict Hc = kBracket ? q.hi.data() + q.slot(t) : nullptr;
+        const float* __restrict Lp = kBracket ? q.lo.data() + q.slot(t - 1) : nullptr;
+        const float* __restrict Hp = kBracket ? q.hi.data() + q.slot(t - 1) : nullptr;
         const float fcx = float(cx), fccd = float(ccd), fzo = float(zo), fht = float(ht);
         const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
-        const float invT = invU[t], rowInvF = t > 1 ? invOneMinus[t] : 0.0f;
-        if (u0 == 1 && t == 1) {  // diagonal neighbour of the observer: no crossing before it
-            std::size_t c = row + std::size_t(oc + sx);
-            setNoCrossing(c);
-            double d2 = dist2(oc + sx, j);
-            classify(c, d2, std::sqrt(d2), kNoCrossing, tally);
-            u0 = 2;
-        }
+        const float dyf = float(t * cy), dy2 = dyf * dyf;
+        const float nan = std::numeric_limits<float>::quiet_NaN();
         std::size_t vis = 0;
-        for (int u = u0; u < u1; ++u) {
-            const int i = oc + sx * u;
-            const std::size_t c = row + std::size_t(i);
-            const float dx = float(u) * fcx;
-            const float d2 = dx * dx + dy2;
-            const float D = std::sqrt(d2);
-            const float invD = 1.0f / D;
-            std::size_t n1, n2;  // n1: weight (1-w), n2: weight w
-            float w, invF;       // dp = D (1 - 1/m), invF = 1 / (1 - 1/m)
-            if (t > u) {  // y dominant: on row j - sy
-                n1 = prev + std::size_t(i);
-                n2 = prev + std::size_t(i - sx);
-                w = float(u) * invT;
-                invF = rowInvF;
-            } else {  // x dominant: on column i - sx
-                n1 = row + std::size_t(i - sx);
-                n2 = prev + std::size_t(i - sx);
-                w = std::min(1.0f, float(t) * invU[u]);
-                invF = invOneMinus[u];
-            }
-            const float dp = D / invF;
-            const float invDp = invD * invF;
-            // z(x'): linear along the crossed grid line (R3); weight-0 nodes are not read.
-            const float zx = w == 0.0f ? Z[n1] : (1.0f - w) * Z[n1] + w * Z[n2];
-            const float curvP = fccd * dp * dp;
-            const float slope = (zx - curvP - fzo) * invDp;
-            const float si = (1.0f - w) * S[n1] + w * S[n2];
-            const float sc = slope > si ? slope : si;  // NaN slope (nodata crossing) never blocks
-            S[c] = sc;
-            if constexpr (kBracket) {
-                // The bracket takes the extreme node heights on the crossed edge as well.
-                float lo = w == 0.0f ? Slo[n1] : std::min(Slo[n1], Slo[n2]);
-                float hi = w == 0.0f ? Shi[n1] : std::max(Shi[n1], Shi[n2]);
-                float zlo = w == 0.0f ? Z[n1] : std::min(Z[n1], Z[n2]);
-                float zhi = w == 0.0f ? Z[n1] : std::max(Z[n1], Z[n2]);
-                float slopeLo = (zlo - curvP - fzo) * invDp;
-                float slopeHi = (zhi - curvP - fzo) * invDp;
-                Slo[c] = slopeLo > lo ? slopeLo : lo;
-                Shi[c] = slopeHi > hi ? slopeHi : hi;
-            }
-            // Classification (see classify()), branch-free for the common cases.
-            const float zc = Z[c];
+
+        // Classification of (u, t) with swept slope sc: see classify(); branch-free.
+        auto finish = [&](int u, float d2, float D, float invD, float sc, std::size_t& visCount) {
+            const float zc = Zc[kSx * u];
             const float curv = fccd * d2;
             const float targetSlope = (zc + fht - curv - fzo) * invD;
             const bool valid = zc == zc;
             const bool inRange = d2 <= fmd2;
             const bool v = targetSlope >= sc;
-            state[c] = !valid ? CellState::NoData
-                              : (!inRange ? CellState::OutOfRange
-                                          : (v ? CellState::Visible : CellState::Invisible));
-            const float a = std::max(zc, fzo + sc * D + curv);
-            alt[c] = valid && inRange ? a : std::numeric_limits<float>::quiet_NaN();
-            vis += valid && inRange && v;
+            const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
+                                             : (!inRange ? std::uint8_t(CellState::OutOfRange)
+                                                         : (v ? std::uint8_t(CellState::Visible)
+                                                              : std::uint8_t(CellState::Invisible)));
+            st[kSx * u] = CellState(code);
+            if constexpr (kAlt) {
+                const float a = std::max(zc, fzo + sc * D + curv);
+                al[kSx * u] = valid && inRange ? a : nan;
+            }
+            visCount += std::size_t(valid & inRange & v);
             if constexpr (kBracket) {
                 if (valid && inRange) {
                     const float tol = 1e-5f * (1.0f + std::abs(targetSlope));
-                    if (targetSlope >= Slo[c] - tol && targetSlope <= Shi[c] + tol)
-                        tally.uncertain.push_back(c);
+                    if (targetSlope >= Lc[u] - tol && targetSlope <= Hc[u] + tol)
+                        tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
                 }
+            }
+        };
+        auto bracket = [&](int u, float zlo, float zhi, float lo, float hi, float curvP, float invDp) {
+            if constexpr (kBracket) {
+                const float slopeLo = (zlo - curvP - fzo) * invDp;
+                const float slopeHi = (zhi - curvP - fzo) * invDp;
+                Lc[u] = slopeLo > lo ? slopeLo : lo;
+                Hc[u] = slopeHi > hi ? slopeHi : hi;
+            }
+        };
+
+        if (u0 == 1) {  // the cell on the observer's column (the y half-line), read by u = 1
+            Sc[0] = axisY[t];
+            if constexpr (kBracket) Lc[0] = Hc[0] = axisY[t];
+        }
+
+        // y dominant: u in [u0, min(u1, t)).
+        const int yEnd = std::min(u1, t);
+        if (u0 < yEnd) {
+            const float invT = invU[t], rf = fracU[t], rif = invFracU[t];
+            for (int u = u0; u < yEnd; ++u) {
+                const float w = float(u) * invT, w1 = 1.0f - w;
+                const float dx = float(u) * fcx;
+                const float d2 = dx * dx + dy2;
+                const float D = std::sqrt(d2);
+                const float invD = 1.0f / D;
+                const float dp = D * rf, invDp = invD * rif;
+                const float zA = Zp[kSx * u], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;  // linear along the crossed grid line (R3)
+                const float curvP = fccd * dp * dp;
+                const float slope = (zx - curvP - fzo) * invDp;
+                const float si = w1 * Sp[u] + w * Sp[u - 1];
+                const float sc = slope > si ? slope : si;  // NaN slope (nodata crossing) never blocks
+                Sc[u] = sc;
+                if constexpr (kBracket)
+                    bracket(u, std::min(zA, zB), std::max(zA, zB), std::min(Lp[u], Lp[u - 1]),
+                            std::max(Hp[u], Hp[u - 1]), curvP, invDp);
+                finish(u, d2, D, invD, sc, vis);
+            }
+        }
+
+        // Diagonal u = t: the crossing is the node (t-1, t-1); for t = 1 there is none.
+        if (t >= u0 && t < u1) {
+            const int u = t;
+            const float dx = float(u) * fcx;
+            const float d2 = dx * dx + dy2;
+            const float D = std::sqrt(d2);
+            const float invD = 1.0f / D;
+            if (t == 1) {
+                Sc[u] = kNoCrossing;
+                if constexpr (kBracket) Lc[u] = Hc[u] = kNoCrossing;
+                const std::size_t c = std::size_t(rowOff + kSx * u);
+                const double dd2 = dist2(oc + kSx * u, j);
+                classify<kBracket>(c, dd2, std::sqrt(dd2), kNoCrossing, kNoCrossing, kNoCrossing, tally);
+            } else {
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float z = Zp[kSx * (u - 1)];
+                const float curvP = fccd * dp * dp;
+                const float slope = (z - curvP - fzo) * invDp;
+                const float si = Sp[u - 1];
+                const float sc = slope > si ? slope : si;
+                Sc[u] = sc;
+                if constexpr (kBracket) bracket(u, z, z, Lp[u - 1], Hp[u - 1], curvP, invDp);
+                finish(u, d2, D, invD, sc, vis);
+            }
+        }
+
+        // x dominant: u in [max(u0, t + 1), u1).
+        const int xBegin = std::max(u0, t + 1);
+        if (xBegin < u1) {
+            const float ft = float(t);
+            float sPrev = Sc[xBegin - 1];  // S(u - 1, t), carried along the row
+            for (int u = xBegin; u < u1; ++u) {
+                const float w = std::min(1.0f, ft * invU[u]), w1 = 1.0f - w;
+                const float dx = float(u) * fcx;
+                const float d2 = dx * dx + dy2;
+                const float D = std::sqrt(d2);
+                const float invD = 1.0f / D;
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float zA = Zc[kSx * (u - 1)], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;
+                const float curvP = fccd * dp * dp;
+                const float slope = (zx - curvP - fzo) * invDp;
+                const float si = w1 * sPrev + w * Sp[u - 1];
+                const float sc = slope > si ? slope : si;
+                Sc[u] = sc;
+                sPrev = sc;
+                if constexpr (kBracket)
+                    bracket(u, std::min(zA, zB), std::max(zA, zB), std::min(Lc[u - 1], Lp[u - 1]),
+                            std::max(Hc[u - 1], Hp[u - 1]), curvP, invDp);
+                finish(u, d2, D, invD, sc, vis);
             }
         }
         tally.visible += vis;
@@ -319,94 +397,200 @@ bool lineOfSightR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t
     return !(maxCrossingSlopeR3(dem, o, zo, t, ccOverD) > targetSlope);
 }
 
-Viewshed computeViewshed(const Heightfield& dem, glm::ivec2 obs, const ViewshedOptions& opt) {
+struct ViewshedSolver::Impl {
+    struct Item {
+        int quadrant, t;
+    };
+    std::vector<Tally> tallies;
+    std::vector<float> invU, fracU, invFracU;
+    std::vector<float> axis[4];  // S on the half-lines +x, -x, +y, -y (index: distance)
+    QuadrantRing rings[4];
+    std::vector<Item> items;
+    std::unique_ptr<parallel::ProgressCounter[]> progress;
+    std::size_t progressCapacity = 0;
+    std::vector<std::size_t> uncertain;
+
+    void solve(const Heightfield& dem, glm::ivec2 obs, const ViewshedOptions& opt, Viewshed& out);
+};
+
+ViewshedSolver::ViewshedSolver() : impl_(std::make_unique<Impl>()) {}
+ViewshedSolver::~ViewshedSolver() = default;
+ViewshedSolver::ViewshedSolver(ViewshedSolver&&) noexcept = default;
+ViewshedSolver& ViewshedSolver::operator=(ViewshedSolver&&) noexcept = default;
+
+void ViewshedSolver::solve(const Heightfield& dem, glm::ivec2 observerCell, const ViewshedOptions& opt,
+                           Viewshed& out) {
+    impl_->solve(dem, observerCell, opt, out);
+}
+
+void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const ViewshedOptions& opt, Viewshed& out) {
     checkDem(dem);
     checkOptions(opt);
     checkObserverCell(dem, obs);
     const int nx = dem.nx, ny = dem.ny;
     const std::size_t N = dem.count();
     const bool exact = opt.method == ViewshedMethod::Exact;
+    const bool wantAlt = opt.lowestVisible;
     const double zo = double(dem.z[dem.index(obs.x, obs.y)]) + opt.observerHeight;
     const double ccOverD = opt.curvatureCoefficient / kEarthDiameter;
     const int T = resolveThreads(opt.threads);
 
-    Viewshed out;
     out.nx = nx;
     out.ny = ny;
     out.observerCell = obs;
     out.observerAltitude = zo;
-    out.lowestVisible.resize(N);
-    out.state.resize(N);
-    SweepVector<float> S(N), lo, hi;  // uninitialised: every cell is written before it is read
-    if (exact) {
-        lo.resize(N);
-        hi.resize(N);
-    }
-    std::vector<Tally> tallies(T);
+    out.state.resize(N);  // SweepVector: no zero fill, every cell is written below
+    if (wantAlt) out.lowestVisible.resize(N);
+    else out.lowestVisible = {};
+    tallies.assign(T, Tally{});
     const int L = std::max(nx, ny) + 1;
-    std::vector<float> invU(L, 0.0f), invOneMinus(L, 0.0f);
-    for (int u = 1; u < L; ++u) {
-        invU[u] = float(1.0 / u);
-        if (u > 1) invOneMinus[u] = float(double(u) / (u - 1));
+    if (int(invU.size()) != L) {
+        invU.assign(L, 0.0f);
+        fracU.assign(L, 0.0f);
+        invFracU.assign(L, 0.0f);
+        for (int u = 1; u < L; ++u) {
+            invU[u] = float(1.0 / u);
+            fracU[u] = float(double(u - 1) / u);
+            if (u > 1) invFracU[u] = float(double(u) / (u - 1));
+        }
     }
 
-    auto sweep = [&](auto bracketTag) {
+    SlopeSweep sw{dem, obs.x, obs.y, zo, dem.cellX, dem.cellY, ccOverD, opt.targetHeight,
+                  opt.maxDistance > 0 ? opt.maxDistance * opt.maxDistance : -1.0,
+                  wantAlt ? out.lowestVisible.data() : nullptr, out.state.data(),
+                  invU.data(), fracU.data(), invFracU.data()};
+
+    // Half-line lengths (cells, the observer included) in the directions +x, -x, +y, -y.
+    const int len[4] = {nx - obs.x, obs.x + 1, ny - obs.y, obs.y + 1};
+    const int dirX[4] = {1, -1, 0, 0}, dirY[4] = {0, 0, 1, -1};
+    auto sweep = [&](auto bracketTag, auto altTag) {
         constexpr bool kB = decltype(bracketTag)::value;
-        SlopeSweep<kB> sw{dem, obs.x, obs.y, zo, dem.cellX, dem.cellY, ccOverD, opt.targetHeight,
-                          opt.maxDistance > 0 ? opt.maxDistance * opt.maxDistance : -1.0,
-                          S.data(), kB ? lo.data() : nullptr, kB ? hi.data() : nullptr,
-                          out.lowestVisible.data(), out.state.data(), invU.data(),
-                          invOneMinus.data()};
-        // The observer and its 4 axis neighbours: no grid line strictly between (the diagonal
-        // neighbours are handled the same way by the row kernel).
-        for (int dj = -1; dj <= 1; ++dj)
-            for (int di = -1; di <= 1; ++di) {
-                int i = obs.x + di, j = obs.y + dj;
-                if (i < 0 || j < 0 || i >= nx || j >= ny || (di != 0 && dj != 0)) continue;
-                std::size_t c = dem.index(i, j);
-                sw.setNoCrossing(c);
-                double d2 = sw.dist2(i, j);
-                sw.classify(c, d2, std::sqrt(d2), kNoCrossing, tallies[0]);
-            }
-        sw.axisLine(1, 0, tallies[0]);
-        sw.axisLine(-1, 0, tallies[0]);
-        sw.axisLine(0, 1, tallies[0]);
-        sw.axisLine(0, -1, tallies[0]);
+        constexpr bool kA = decltype(altTag)::value;
+        // The observer, then the four axis half-lines (no grid line strictly between the
+        // observer and its 8 neighbours: S = no crossing there).
+        {
+            const std::size_t c = dem.index(obs.x, obs.y);
+            sw.classify<kB>(c, 0.0, 0.0, kNoCrossing, kNoCrossing, kNoCrossing, tallies[0]);
+        }
+        for (int a = 0; a < 4; ++a) {
+            axis[a].resize(std::size_t(len[a]));
+            sw.axisLine<kB>(dirX[a], dirY[a], len[a], axis[a].data(), tallies[0]);
+        }
         // Quadrants: rows outward (t >= 1); a row depends on the previous row of its quadrant.
         // Threads take rows round-robin and wait on the previous row's progress (pipelined).
-        struct Item { int sx, sy, j, prev; };
-        std::vector<Item> items;
-        for (int sy = -1; sy <= 1; sy += 2)
-            for (int sx = -1; sx <= 1; sx += 2) {
-                int uMax = sx > 0 ? nx - 1 - obs.x : obs.x;
-                if (uMax < 1) continue;
-                int prevItem = -1;
-                for (int j = obs.y + sy; j >= 0 && j < ny; j += sy) {
-                    items.push_back({sx, sy, j, prevItem});
-                    prevItem = int(items.size()) - 1;
-                }
+        items.clear();
+        for (int q = 0; q < 4; ++q) {
+            QuadrantRing& r = rings[q];
+            r.sx = (q & 1) ? -1 : 1;
+            r.sy = (q & 2) ? -1 : 1;
+            r.uMax = len[r.sx > 0 ? 0 : 1] - 1;
+            r.tMax = len[r.sy > 0 ? 2 : 3] - 1;
+            if (r.uMax < 1 || r.tMax < 1) continue;
+            r.rows = std::min(T + 2, r.tMax + 1);
+            r.stride = (std::size_t(r.uMax) + 1 + 15) & ~std::size_t(15);
+            r.s.resize(std::size_t(r.rows) * r.stride);
+            if constexpr (kB) {
+                r.lo.resize(r.s.size());
+                r.hi.resize(r.s.size());
             }
-        std::vector<parallel::ProgressCounter> progress(items.size());
+            // Row 0: the x half-line.
+            const std::vector<float>& xl = axis[r.sx > 0 ? 0 : 1];
+            std::copy(xl.begin(), xl.end(), r.s.begin() + std::ptrdiff_t(r.slot(0)));
+            if constexpr (kB) {
+                std::copy(xl.begin(), xl.end(), r.lo.begin() + std::ptrdiff_t(r.slot(0)));
+                std::copy(xl.begin(), xl.end(), r.hi.begin() + std::ptrdiff_t(r.slot(0)));
+            }
+            for (int t = 1; t <= r.tMax; ++t) items.push_back({q, t});
+        }
+        const std::size_t nRows = items.size();
+        if (progressCapacity < nRows + 4) {
+            progress = std::make_unique<parallel::ProgressCounter[]>(nRows + 4);
+            progressCapacity = nRows + 4;
+        } else {
+            for (std::size_t k = 0; k < nRows + 4; ++k) progress[k].value.store(0, std::memory_order_relaxed);
+        }
+        // progress[base[q] + t - 1]: positions done on row t of quadrant q (row complete at
+        // uMax + 1); progress[nRows + q]: the next row of quadrant q to be claimed, minus 1.
+        int base[4] = {0, 0, 0, 0};
+        for (std::size_t k = nRows; k-- > 0;) base[items[k].quadrant] = int(k) - (items[k].t - 1);
         constexpr int kChunk = 256;
+        // Scheduling: a thread owns at most one row per quadrant and works on whichever of its
+        // rows is ready (the previous row done far enough), claiming the next row of a quadrant
+        // when it owns none there. The four quadrants are independent chains, so a thread that
+        // would wait on a row held by a descheduled thread (cores shared with other processes)
+        // works elsewhere; it sleeps only when nothing it owns or can claim is ready. The first
+        // unfinished row of a quadrant is always ready, so this cannot deadlock. A row t may be
+        // claimed once row t - rows + 1 is done: then no reader of the ring slot it reuses
+        // (row t - rows) is left.
         runThreads(T, [&](int tid) {
-            for (std::size_t k = tid; k < items.size(); k += T) {
-                const Item& it = items[k];
-                int uMax = it.sx > 0 ? nx - 1 - obs.x : obs.x;
-                for (int u0 = 1; u0 <= uMax; u0 += kChunk) {
-                    int u1 = std::min(uMax + 1, u0 + kChunk);
-                    // Needs the previous row up to u1 - 1 (positions u and u - 1 are read).
-                    if (it.prev >= 0) spinWaitAtLeast(progress[it.prev].value, u1);
-                    sw.rowSegment(it.sx, it.sy, it.j, u0, u1, tallies[tid]);
-                    parallel::publish(progress[k], u1);
+            int ownRow[4] = {0, 0, 0, 0}, ownU0[4] = {1, 1, 1, 1};
+            while (true) {
+                bool worked = false, anyLeft = false;
+                const std::atomic<int>* waitOn = nullptr;
+                int waitValue = 0;
+                for (int k = 0; k < 4; ++k) {
+                    const int q = (k + tid) & 3;
+                    QuadrantRing& r = rings[q];
+                    if (r.uMax < 1 || r.tMax < 1) continue;
+                    const int full = r.uMax + 1;
+                    if (ownRow[q] == 0) {
+                        std::atomic<int>& next = progress[nRows + q].value;
+                        int claimed = next.load(std::memory_order_acquire);
+                        const int t = claimed + 1;
+                        if (t > r.tMax) continue;
+                        anyLeft = true;
+                        const int need = t - r.rows + 1;
+                        if (need >= 1) {
+                            const std::atomic<int>& pn = progress[base[q] + need - 1].value;
+                            const int pv = pn.load(std::memory_order_acquire);
+                            if (pv < full) {
+                                waitOn = &pn;
+                                waitValue = pv;
+                                continue;
+                            }
+                        }
+                        if (!next.compare_exchange_strong(claimed, t, std::memory_order_acq_rel)) continue;
+                        ownRow[q] = t;
+                        ownU0[q] = 1;
+                    }
+                    anyLeft = true;
+                    const float* axisY = axis[r.sy > 0 ? 2 : 3].data();
+                    while (ownRow[q] != 0) {
+                        const int t = ownRow[q], u0 = ownU0[q];
+                        const int u1 = std::min(full, u0 + kChunk);
+                        // Needs the previous row up to u1 - 1 (positions u and u - 1 are read).
+                        if (t > 1) {
+                            const std::atomic<int>& pp = progress[base[q] + t - 2].value;
+                            const int pv = pp.load(std::memory_order_acquire);
+                            if (pv < u1) {
+                                waitOn = &pp;
+                                waitValue = pv;
+                                break;
+                            }
+                        }
+                        if (r.sx > 0) sw.rowSegment<1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                        else sw.rowSegment<-1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                        parallel::publish(progress[base[q] + t - 1], u1);
+                        worked = true;
+                        ownU0[q] = u1;
+                        if (u1 == full) ownRow[q] = 0;
+                    }
                 }
+                if (!anyLeft) break;
+                if (!worked && waitOn) parallel::spinWaitChange(*waitOn, waitValue);
             }
         });
     };
-    if (exact) sweep(std::true_type{});
-    else sweep(std::false_type{});
+    if (exact) {
+        if (wantAlt) sweep(std::true_type{}, std::true_type{});
+        else sweep(std::true_type{}, std::false_type{});
+    } else {
+        if (wantAlt) sweep(std::false_type{}, std::true_type{});
+        else sweep(std::false_type{}, std::false_type{});
+    }
 
     std::size_t visible = 0;
-    std::vector<std::size_t> uncertain;
+    uncertain.clear();
     for (auto& t : tallies) {
         visible += t.visible;
         uncertain.insert(uncertain.end(), t.uncertain.begin(), t.uncertain.end());
@@ -426,26 +610,29 @@ Viewshed computeViewshed(const Heightfield& dem, glm::ivec2 obs, const ViewshedO
                 double curv = ccOverD * d2;
                 double zc = dem.z[c];
                 double targetSlope = (zc + opt.targetHeight - curv - zo) / d;
-                // Stops at the first crossing above the sight line (then hidden); a visible
-                // cell walks every crossing, so its max slope is exact.
-                double s = maxCrossingSlopeR3(dem, obs, zo, t, ccOverD, targetSlope);
+                // Visibility alone: stop at the first crossing above the sight line (then
+                // hidden). With the lowest visible altitude wanted every crossing is walked, so
+                // the max slope, and the altitude, are exact on every re-checked cell.
+                const double stop = wantAlt ? std::numeric_limits<double>::infinity() : targetSlope;
+                double s = maxCrossingSlopeR3(dem, obs, zo, t, ccOverD, stop);
                 bool vis = !(s > targetSlope);
                 bool was = out.state[c] == CellState::Visible;
                 if (vis != was) delta[tid] += vis ? 1 : -1;
                 out.state[c] = vis ? CellState::Visible : CellState::Invisible;
-                if (vis) {
-                    out.lowestVisible[c] =
-                        std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
-                } else {
-                    // Early exit: s is a lower bound of the max slope; keep the larger estimate.
-                    out.lowestVisible[c] = std::max(out.lowestVisible[c], float(zo + s * d + curv));
-                }
+                if (wantAlt)
+                    out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
             }
         });
         for (long long dlt : delta) visible = std::size_t((long long)visible + dlt);
     }
     out.visibleCount = visible;
-    out.exactChecks = uncertain.size();
+    out.exactChecks = exact ? uncertain.size() : 0;
+}
+
+Viewshed computeViewshed(const Heightfield& dem, glm::ivec2 obs, const ViewshedOptions& opt) {
+    ViewshedSolver solver;
+    Viewshed out;
+    solver.solve(dem, obs, opt, out);
     return out;
 }
 
@@ -454,10 +641,13 @@ std::vector<std::uint32_t> cumulativeViewshed(const Heightfield& dem,
                                               const ViewshedOptions& opt) {
     checkDem(dem);
     std::vector<std::uint32_t> counts(dem.count(), 0);
+    ViewshedSolver solver;
+    Viewshed v;
     for (const auto& ob : observers) {
         ViewshedOptions o = opt;
         o.observerHeight = ob.height;
-        Viewshed v = computeViewshed(dem, ob.cell, o);
+        o.lowestVisible = false;
+        solver.solve(dem, ob.cell, o, v);
         for (std::size_t c = 0; c < counts.size(); ++c) counts[c] += v.state[c] == CellState::Visible;
     }
     return counts;

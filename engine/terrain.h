@@ -25,6 +25,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -53,6 +54,8 @@ struct ViewshedOptions {
     double curvatureCoefficient = 0.85714;  // gdal -cc; 0 disables curvature
     ViewshedMethod method = ViewshedMethod::Sweep;
     int threads = 0;                        // 0: hardware concurrency; results identical for any count
+    bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
+                                            // touches 1 byte a cell of fresh memory instead of 5)
 };
 
 // Per cell.
@@ -63,6 +66,8 @@ struct Viewshed {
     SweepVector<CellState> state;  // (vectors that skip the zero fill: the sweep writes every cell)
     // Lowest visible altitude above each cell (the shadow surface: gdal's DEM mode), in the same
     // vertical frame as the input heights (curvature added back). NaN for nodata/out of range.
+    // Empty when ViewshedOptions::lowestVisible is false. Sweep: from the swept slope. Exact:
+    // exact (R3, every crossing walked) on the re-checked cells, the sweep's value elsewhere.
     SweepVector<float> lowestVisible;
     std::size_t visibleCount = 0;
     std::size_t exactChecks = 0;  // Exact method: cells re-checked against R3 by line of sight
@@ -72,7 +77,26 @@ struct Viewshed {
 
 // Throws InputError when the observer cell is outside the raster or on nodata, or options are
 // invalid (negative heights are allowed: a target below ground; non-finite values are not).
+// The one-off call; ViewshedSolver below is the same for repeated solves.
 Viewshed computeViewshed(const Heightfield& dem, glm::ivec2 observerCell, const ViewshedOptions& opt);
+
+// Repeated solves (the viewer while the observer is dragged, cumulative viewsheds): keeps its
+// scratch (per-quadrant row rings, tables, progress counters) and writes into a caller's
+// Viewshed, whose buffers are reused when the raster size is unchanged. Same results as
+// computeViewshed. Not thread-safe: one solve at a time per solver.
+class ViewshedSolver {
+public:
+    ViewshedSolver();
+    ~ViewshedSolver();
+    ViewshedSolver(ViewshedSolver&&) noexcept;
+    ViewshedSolver& operator=(ViewshedSolver&&) noexcept;
+    // Throws like computeViewshed; `out` is then unspecified but valid.
+    void solve(const Heightfield& dem, glm::ivec2 observerCell, const ViewshedOptions& opt, Viewshed& out);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 // Brute-force R3 line of sight for one target cell: true if visible. Cost O(distance in cells).
 bool lineOfSightR3(const Heightfield& dem, glm::ivec2 observerCell, double observerAltitude,

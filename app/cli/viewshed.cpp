@@ -286,6 +286,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     vo.curvatureCoefficient = numberOption("--curvature-coefficient", opts.curvatureCoefficient);
     if (opts.threads < 0) throw InputError("--threads: expected 0 or more");
     vo.threads = opts.threads;
+    vo.lowestVisible = mode != OutputMode::Visibility;  // the altitude only for height/ground/psi
     const std::uint8_t vv = byteOption("--visible-value", opts.visibleValue);
     const std::uint8_t iv = byteOption("--invisible-value", opts.invisibleValue);
     const std::uint8_t ov = byteOption("--out-of-range-value", opts.outOfRangeValue);

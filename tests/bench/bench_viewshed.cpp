@@ -190,6 +190,7 @@ int main(int argc, char** argv) {
         vo.observerHeight = cs.height;
         vo.curvatureCoefficient = cc;
         vo.threads = threads;
+        vo.lowestVisible = false;  // visibility alone, as `vantage viewshed` in its default mode (and gdal)
         Viewshed sweep, exact;
         double sweepMs = 1e300, exactMs = 1e300;
         for (int k = 0; k < repeat; ++k) {

@@ -182,6 +182,82 @@ TEST_CASE("results do not depend on the thread count") {
     }
 }
 
+TEST_CASE("ViewshedSolver: repeated solves equal the one-off call, buffers reused, altitude optional") {
+    auto h = randomTerrain(151, 137, 11, true);
+    auto small = randomTerrain(40, 70, 12, false);
+    ViewshedSolver solver;
+    Viewshed v;
+    // Centre, corners (one quadrant only), edges, then another raster size and back.
+    const std::vector<std::pair<const Heightfield*, glm::ivec2>> runs = {
+        {&h, {75, 68}}, {&h, {0, 0}}, {&h, {150, 136}}, {&h, {150, 0}}, {&h, {0, 100}},
+        {&small, {20, 35}}, {&small, {39, 0}}, {&h, {3, 135}}};
+    for (auto m : {ViewshedMethod::Sweep, ViewshedMethod::Exact})
+        for (int threads : {1, 2, 7})
+            for (const auto& [dem, obs] : runs) {
+                CAPTURE(obs.x);
+                CAPTURE(obs.y);
+                CAPTURE(threads);
+                ViewshedOptions o;
+                o.method = m;
+                o.threads = threads;
+                const Viewshed ref = computeViewshed(*dem, obs, ViewshedOptions{o.observerHeight, o.targetHeight, 0.0,
+                                                                                o.curvatureCoefficient, m, 1, true});
+                solver.solve(*dem, obs, o, v);
+                CHECK(v.state == ref.state);
+                CHECK(v.lowestVisible == ref.lowestVisible);
+                CHECK(v.visibleCount == ref.visibleCount);
+                o.lowestVisible = false;
+                solver.solve(*dem, obs, o, v);
+                CHECK(v.state == ref.state);
+                CHECK(v.visibleCount == ref.visibleCount);
+                CHECK(v.lowestVisible.empty());
+            }
+}
+
+TEST_CASE("exact: the lowest visible altitude is R3's on the re-checked cells, more often than the sweep's") {
+    // Bisection-free check with the brute-force R3: a cell's lowest visible altitude a is right
+    // iff a target just above a is visible and one just below is hidden. The exact method walks
+    // every crossing of the cells it re-checks (the uncertain ones, near shadow edges), so it is
+    // exact there and keeps the sweep's estimate elsewhere: it must be right on more hidden cells
+    // than the sweep, and on visible cells (target height 0) the altitude is the ground itself.
+    auto h = randomTerrain(97, 83, 5, true);
+    ViewshedOptions o;
+    o.curvatureCoefficient = 0.0;
+    const glm::ivec2 obs{30, 40};
+    auto rightOn = [&](const Viewshed& v, std::size_t& hidden) {
+        std::size_t right = 0;
+        hidden = 0;
+        for (int j = 0; j < h.ny; ++j)
+            for (int i = 0; i < h.nx; ++i) {
+                const std::size_t c = h.index(i, j);
+                const double ground = h.z[c], a = v.lowestVisible[c];
+                if (v.state[c] == CellState::Visible) {
+                    CHECK(a == doctest::Approx(ground));
+                    continue;
+                }
+                if (v.state[c] != CellState::Invisible) continue;
+                ++hidden;
+                const double eps = 1e-3 * (1.0 + std::abs(a));
+                const bool above = lineOfSightR3(h, obs, v.observerAltitude, {i, j}, a + eps - ground, 0.0);
+                const bool below = lineOfSightR3(h, obs, v.observerAltitude, {i, j}, a - eps - ground, 0.0);
+                right += above && !below;
+            }
+        return right;
+    };
+    o.method = ViewshedMethod::Sweep;
+    std::size_t hiddenSweep = 0, hiddenExact = 0;
+    const std::size_t rightSweep = rightOn(computeViewshed(h, obs, o), hiddenSweep);
+    o.method = ViewshedMethod::Exact;
+    const Viewshed ex = computeViewshed(h, obs, o);
+    const std::size_t rightExact = rightOn(ex, hiddenExact);
+    MESSAGE("lowest visible altitude right (R3) on hidden cells: sweep " << rightSweep << " of " << hiddenSweep
+                                                                          << ", exact " << rightExact << " of "
+                                                                          << hiddenExact << " (" << ex.exactChecks
+                                                                          << " re-checked)");
+    CHECK(hiddenExact > 500);
+    CHECK(rightExact > rightSweep);
+}
+
 TEST_CASE("cumulative viewshed counts observers") {
     auto h = flat(30, 30, 0.0f, 10.0);
     for (int j = 0; j < 30; ++j) h.z[h.index(15, j)] = 50.0f;  // a wall splitting the map
