@@ -481,8 +481,7 @@ TEST_CASE("real DEM (../shared n43_utm17.tif): 3D shadow heights agree with the 
     Viewshed v2 = viewshed2d(h, obs, eye);
     Field3 phi = sampleLevelSet(g, scene.occluders3);
     Field3 psi = computeVisibility(phi, o);
-    std::vector<double> err;
-    std::vector<double> slopes;
+    std::vector<double> err, hiddenErr;
     for (int r = 0; r < h.ny; ++r)
         for (int c = 0; c < h.nx; ++c) {
             if (!h.valid(c, r) || std::hypot(c - obs.x, r - obs.y) <= 2.5) continue;
@@ -499,14 +498,18 @@ TEST_CASE("real DEM (../shared n43_utm17.tif): 3D shadow heights agree with the 
                 slope = std::max(slope, std::abs(double(v2.lowestVisible[h.index(cc, rr)]) - ref) / h.cellX);
             }
             err.push_back((z3 - ref) / std::max(g.spacing.z, h.cellX * slope));
-            slopes.push_back(slope);
+            if (v2.state[h.index(c, r)] == CellState::Invisible) hiddenErr.push_back(err.back());
         }
-    ErrorStats s = summarize(err, 1.0);
+    ErrorStats s = summarize(err, 1.0), sh = summarize(hiddenErr, 1.0);
     std::size_t hidden = std::size_t(std::count(v2.state.begin(), v2.state.end(), CellState::Invisible));
     MESSAGE("n43 " << g.n[0] << "x" << g.n[1] << "x" << g.n[2] << " (cell " << h.cellX << " m, dz " << g.spacing.z
                    << " m), " << hidden << " hidden cells in 2D: |error| / max(dz, cell*slope) median " << s.median
-                   << " p95 " << s.p95 << " max " << s.max << " over " << s.count << " columns");
+                   << " p95 " << s.p95 << " max " << s.max << " over " << s.count << " columns; hidden columns only: median "
+                   << sh.median << " p95 " << sh.p95 << " max " << sh.max << " over " << sh.count);
     CHECK(s.count > 10000);
+    CHECK(sh.count > 3000);
+    CHECK(sh.median < 0.5);
+    CHECK(sh.p95 < 1.5);
     CHECK(s.median < 0.5);
     CHECK(s.p95 < 1.5);
 }
@@ -661,4 +664,24 @@ TEST_CASE("exact method on a heightfield: minOnSegment's sign agrees with the R3
     MESSAGE("exact: " << agree << " of " << total << " agree, " << hidden << " hidden");
     CHECK(hidden > 50);
     CHECK(agree == total);
+}
+
+TEST_CASE("the shipped heightfield scene loads and solves (at a coarse resolution)") {
+    const fs::path file = fs::path(VANTAGE_SOURCE_DIR) / "assets/scenes/heightfield_terrain.json";
+    Scene s = loadScene(file.string());
+    REQUIRE(s.occluders3.heightfields.size() == 1);
+    const HeightfieldOccluder& hf = s.occluders3.heightfields[0];
+    CHECK(s.resolution.x == hf.nx());
+    CHECK(s.resolution.y == hf.ny());
+    Grid3 full = s.grid<3>();
+    CHECK(full.spacing.z <= full.spacing.x);
+    // The observer is above the terrain and inside the default domain.
+    CHECK(s.observer.z > hf.height(s.observer.x, s.observer.y));
+    CHECK(full.contains(s.observerVec<3>()));
+    s.resolution = {33, 33, 25};
+    Grid3 g = s.grid<3>();
+    Field3 psi = computeVisibility(sampleLevelSet(g, s.occluders3), s.observerVec<3>());
+    double hidden = hiddenFraction(psi);
+    CHECK(hidden > 0.1);
+    CHECK(hidden < 0.9);
 }
