@@ -18,7 +18,7 @@ vantage_embed_shaders(vantage_gui)
 # targets are created later (tests/ is added after app/), so the link is made at the end of the
 # top-level directory.
 function(_vantage_gui_link_tests)
-  foreach(t IN ITEMS test_viewer_gl)
+  foreach(t IN ITEMS test_viewer_gl test_terrain_gl)
     if(TARGET ${t})
       target_link_libraries(${t} PRIVATE vantage_gui)
       target_compile_definitions(${t} PRIVATE VANTAGE_HAVE_GUI=1)

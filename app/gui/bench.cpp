@@ -5,6 +5,7 @@
 #include "app/gui/viewer.h"
 #include "engine/io/atomic_file.h"
 #include "engine/visibility.h"
+#include "engine/terrain_mesh.h"
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
@@ -71,10 +72,132 @@ glm::dvec3 dragPathPoint(const DragPath& path, int k, int n) {
     return p;
 }
 
+namespace {
+
+// Terrain mode: the observer marker is pressed and dragged across the terrain (mouse events
+// through the InputController, the ray hitting the heightfield), east-west through its start,
+// +-25 % of the raster's width, with the camera at the home view (north up).
+int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out) {
+    const TerrainModel& t = *viewer.terrain();
+    const Heightfield& f = t.dem.field;
+    viewer.homeView();
+    for (int i = 0; i < 2; ++i) {
+        glfwPollEvents();
+        viewer.frame({}, true);
+    }
+    const glm::ivec2 startCell = viewer.observerCell();
+    const double e = viewer.exaggeration();
+    const glm::dvec3 start = cellCentreWorld(f, startCell, e);
+    const double amplitude = 0.25 * f.nx * f.cellX;
+    const int n = options.frames;
+    auto groundAt = [&](double x) {
+        glm::dvec3 p(std::clamp(x, 0.5 * f.cellX, (f.nx - 0.5) * f.cellX), start.y, start.z);
+        if (auto c = cellAtWorld(f, glm::dvec2(p)); c && f.valid(c->x, c->y)) p.z = double(f.z[f.index(c->x, c->y)]) * e;
+        return p;
+    };
+    std::vector<double> frameMs, solveMs, uploadMs, renderMs, waitMs;
+    int rejected = 0, withResult = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    timespec cpu0{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
+    for (int k = 0; k < n; ++k) {
+        glfwPollEvents();
+        auto script = [&](InputController& in, InputContext& ctx) {
+            glm::ivec2 vp = ctx.viewport;
+            if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, 3), false, ctx);
+            const glm::ivec2 before = viewer.observerCell();
+            bool accepted = false;
+            auto inner = ctx.moveObserver;
+            ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
+            double x = start.x + amplitude * std::sin(2.0 * kPi * double(k + 1) / double(std::max(n, 2)));
+            in.mouseMove(toPixel(viewer, groundAt(x), vp, 3), ctx);
+            if (!accepted || viewer.observerCell() == before) {
+                ++rejected;
+                viewer.postTerrainFrame();  // solve anyway, so every frame measures a solve
+            }
+        };
+        FrameSample s = viewer.frame(script, true);
+        frameMs.push_back(s.frameMs);
+        waitMs.push_back(s.waitMs);
+        renderMs.push_back(s.renderMs);
+        if (s.newResult) {
+            ++withResult;
+            solveMs.push_back(s.engine.solveMs);
+            uploadMs.push_back(s.uploadMs);
+        }
+    }
+    const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    timespec cpu1{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
+    const double cpuMs = (double(cpu1.tv_sec - cpu0.tv_sec) * 1e3 + double(cpu1.tv_nsec - cpu0.tv_nsec) * 1e-6);
+    glfwPollEvents();
+    viewer.frame([](InputController& in, InputContext& ctx) { in.mouseUp(MouseButton::Left, ctx); }, true);
+    std::vector<double> orbitMs;
+    const int orbitFrames = std::min(n, 20);
+    for (int k = 0; k < orbitFrames; ++k) {
+        glfwPollEvents();
+        auto script = [&](InputController& in, InputContext& ctx) {
+            glm::dvec2 p(4.0, 4.0);
+            if (k == 0) in.mouseDown(MouseButton::Left, p, false, ctx);
+            in.mouseMove(p + glm::dvec2(6.0 * (k + 1), 0.0), ctx);
+            if (k + 1 == orbitFrames) in.mouseUp(MouseButton::Left, ctx);
+        };
+        orbitMs.push_back(viewer.frame(script, true).frameMs);
+    }
+    double sum = 0.0;
+    for (double x : frameMs) sum += x;
+    nlohmann::ordered_json j;
+    j["frames"] = n;
+    j["frame_ms_p50"] = percentile(frameMs, 50);
+    j["frame_ms_p95"] = percentile(frameMs, 95);
+    j["frame_ms_mean"] = frameMs.empty() ? 0.0 : sum / double(frameMs.size());
+    j["engine_ms_p50"] = percentile(solveMs, 50);
+    j["engine_ms_p95"] = percentile(solveMs, 95);
+    j["solve_ms_p50"] = percentile(solveMs, 50);
+    j["upload_ms_p50"] = percentile(uploadMs, 50);
+    j["render_ms_p50"] = percentile(renderMs, 50);
+    j["render_ms_p95"] = percentile(renderMs, 95);
+    j["wait_ms_p50"] = percentile(waitMs, 50);
+    j["orbit_frames"] = orbitMs.size();
+    j["orbit_frame_ms_p50"] = percentile(orbitMs, 50);
+    j["fps"] = totalMs > 0.0 ? 1000.0 * n / totalMs : 0.0;
+    j["cpu_ms_per_frame"] = n > 0 ? cpuMs / n : 0.0;
+    j["frames_with_result"] = withResult;
+    j["rejected_moves"] = rejected;
+    j["mode"] = "terrain";
+    j["terrain"] = t.source;
+    j["cells"] = {f.nx, f.ny};
+    j["cell_size"] = {f.cellX, f.cellY};
+    j["mesh_triangles"] = t.mesh.mesh.triangleCount();
+    j["mesh_stride"] = t.mesh.stride;
+    j["exaggeration"] = e;
+    j["method"] = std::string(viewshedMethodName(viewer.viewshedOptions().method));
+    j["hardware_threads"] = std::thread::hardware_concurrency();
+    glm::ivec2 win = window.windowSize(), fb = window.framebufferSize();
+    j["window"] = {win.x, win.y};
+    j["framebuffer"] = {fb.x, fb.y};
+    j["gl_renderer"] = window.glRenderer();
+    j["path"] = {{"axis", "x"}, {"amplitude_m", amplitude}, {"start_cell", {startCell.x, startCell.y}}};
+    const std::string text = j.dump(2) + "\n";
+    if (!options.out.empty()) writeFileAtomic(options.out, text);
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "bench (terrain): %d frames, frame %.1f ms p50 (%.1f p95), viewshed %.1f ms p50, render %.1f ms p50, "
+                  "%.1f fps, cpu %.1f ms/frame\n",
+                  n, double(j["frame_ms_p50"]), double(j["frame_ms_p95"]), double(j["solve_ms_p50"]),
+                  double(j["render_ms_p50"]), double(j["fps"]), double(j["cpu_ms_per_frame"]));
+    out << line;
+    if (!options.out.empty()) out << "bench: wrote " << options.out << "\n";
+    return 0;
+}
+
+}  // namespace
+
 int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out) {
     if (!options.out.empty()) checkOutputDirectory(options.out);
     viewer.waitUntilReady();
     window.setVsync(false);
+    if (viewer.terrainMode()) return runTerrainBench(viewer, window, options, out);
     const SceneModel& model = *viewer.model();
     const int dim = model.dimension;
     const glm::dvec3 start = viewer.observer();

@@ -7,10 +7,15 @@
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/visibility.h"
+#include "engine/io/raster_io.h"
+#include "engine/terrain.h"
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <charconv>
+#include <memory>
+#include <optional>
 #include <cmath>
 #include <ostream>
 #include <vector>
@@ -76,8 +81,43 @@ void applyCameraOption(Viewer& viewer, const std::string& text, glm::ivec2 viewp
     }
 }
 
-void addCommonViewerOptions(CLI::App& cmd, cli::SceneOptions& scene, std::string& size) {
+// --camera in terrain mode: eye EX,EY,EZ[,TX,TY,TZ] in the terrain's world frame (metres, x east,
+// y north from the raster's south-west corner, z exaggerated height); default target: the centre.
+void applyTerrainCamera(Viewer& viewer, const std::string& text) {
+    if (text.empty()) return;
+    auto v = parseNumbers("--camera", text, 3, 6, "EX,EY,EZ (eye) or EX,EY,EZ,TX,TY,TZ (eye and target)");
+    if (v.size() != 3 && v.size() != 6)
+        throw InputError("--camera: expected EX,EY,EZ (eye) or EX,EY,EZ,TX,TY,TZ (eye and target), got \"" + text + "\"");
+    OrbitCamera& cam = viewer.camera().orbit;
+    glm::dvec3 eye(v[0], v[1], v[2]);
+    glm::dvec3 target = v.size() == 6 ? glm::dvec3(v[3], v[4], v[5]) : cam.target;
+    glm::dvec3 d = eye - target;
+    double dist = glm::length(d);
+    if (!(dist > 1e-9)) throw InputError("--camera: the eye must differ from the target, got \"" + text + "\"");
+    const double reach = cam.farPlane * 0.5;
+    cam.target = target;
+    cam.distance = dist;
+    cam.yaw = std::atan2(d.y, d.x);
+    cam.pitch = std::clamp(std::asin(std::clamp(d.z / dist, -1.0, 1.0)), -kPi / 2 + 1e-3, kPi / 2 - 1e-3);
+    cam.nearPlane = std::max(1e-4 * dist, 1e-3 * reach);
+    cam.farPlane = 2.0 * (dist + reach);
+}
+
+void addCommonViewerOptions(CLI::App& cmd, cli::SceneOptions& scene, std::string& size, TerrainCliOptions& t) {
     cli::addSceneOptions(cmd, scene, false);
+    const std::string g = "Terrain (SCENE is a raster: .tif .hgt .asc .png ...)";
+    cmd.add_option("--observer-cell", t.observerCell, "Observer's cell; row 0 is the raster's first (north) row")
+        ->type_name("COL,ROW")
+        ->group(g);
+    cmd.add_option("--observer-height", t.observerHeight, "Eye height above the ground, metres")->capture_default_str()->group(g);
+    cmd.add_option("--target-height", t.targetHeight, "Target height above the ground, metres")->capture_default_str()->group(g);
+    cmd.add_option("--max-distance", t.maxDistance, "Metres; 0 = unlimited")->capture_default_str()->group(g);
+    cmd.add_option("--curvature-coefficient", t.curvatureCoefficient, "Earth curvature coefficient; 0 = off")
+        ->capture_default_str()
+        ->group(g);
+    cmd.add_option("--exaggeration", t.exaggeration, "Vertical exaggeration; 0 = automatic (1 unless the raster is flat)")
+        ->capture_default_str()
+        ->group(g);
     cmd.add_option("--size", size, "Window (gui) or image (render) size in pixels")->type_name("WxH")->capture_default_str();
 }
 
@@ -97,20 +137,87 @@ FrameRequest frameRequest(const cli::SceneOptions& scene) {
     return r;
 }
 
+bool isTerrain(const cli::SceneOptions& s) { return !s.scenePath.empty() && !isScenePath(s.scenePath); }
+
+void refuseTerrainOptions(const cli::SceneOptions& s, const TerrainCliOptions& t) {
+    if (isTerrain(s)) return;
+    if (!t.observerCell.empty()) throw InputError("--observer-cell: only for rasters (SCENE is a scene file or the default scene)");
+    if (t.exaggeration != 0.0) throw InputError("--exaggeration: only for rasters");
+}
+
+// Reads the raster now (a bad file fails before any window opens) and checks the options.
+TerrainSource terrainSource(const cli::SceneOptions& s, const TerrainCliOptions& t) {
+    if (!s.resolution.empty()) throw InputError("--resolution: not for rasters (the viewshed uses every cell)");
+    ViewshedOptions vo;
+    vo.observerHeight = t.observerHeight;
+    vo.targetHeight = t.targetHeight;
+    vo.maxDistance = t.maxDistance;
+    vo.curvatureCoefficient = t.curvatureCoefficient;
+    try {
+        vo.method = parseViewshedMethod(s.method);
+    } catch (const InputError& e) {
+        throw InputError(std::string("--method: ") + e.what() + " (rasters: sweep or exact)");
+    }
+    for (auto [name, v] : {std::pair{"--observer-height", t.observerHeight}, {"--target-height", t.targetHeight},
+                           {"--max-distance", t.maxDistance}, {"--curvature-coefficient", t.curvatureCoefficient}})
+        if (!std::isfinite(v)) throw InputError(std::string(name) + ": expected a finite number");
+    if (t.maxDistance < 0.0) throw InputError("--max-distance: expected a distance >= 0");
+    if (!(t.exaggeration >= 0.0) || !std::isfinite(t.exaggeration))
+        throw InputError("--exaggeration: expected a positive number (0 = automatic)");
+    auto dem = std::make_shared<Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0));
+    TerrainSource src;
+    src.source = s.scenePath;
+    src.options = vo;
+    src.exaggeration = t.exaggeration;
+    const Heightfield& f = dem->field;
+    std::optional<glm::ivec2> cell;
+    if (!t.observerCell.empty()) {
+        auto v = parseNumbers("--observer-cell", t.observerCell, 2, 2, "COL,ROW (whole numbers)");
+        if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
+            throw InputError("--observer-cell: expected COL,ROW (whole numbers), got \"" + t.observerCell + "\"");
+        cell = glm::ivec2(int(v[0]), int(v[1]));
+        if (cell->x < 0 || cell->y < 0 || cell->x >= f.nx || cell->y >= f.ny)
+            throw InputError("--observer-cell: " + t.observerCell + " is outside the raster (" + std::to_string(f.nx) +
+                             " x " + std::to_string(f.ny) + " cells)");
+    } else if (!s.observer.empty()) {
+        auto v = parseNumbers("--observer", s.observer, 2, 2, "X,Y (georeferenced coordinates of the raster)");
+        try {
+            cell = cellOf(dem->info, f.nx, f.ny, v[0], v[1]);
+        } catch (const InputError& e) {
+            throw InputError(std::string("--observer: ") + e.what());
+        }
+    }
+    if (cell && !f.valid(cell->x, cell->y))
+        throw InputError("observer: cell " + std::to_string(cell->x) + "," + std::to_string(cell->y) + " is nodata");
+    src.observerCell = cell;
+    src.load = [dem] { return *dem; };
+    return src;
+}
+
 int runGui(const GuiOptions& o, std::ostream& out) {
     glm::ivec2 size = parseSizeOption("--size", o.size);
     if (o.benchFrames < 0) throw InputError("--bench-frames: expected a positive number of frames");
     if (!o.benchOut.empty() && o.benchFrames <= 0) throw InputError("--bench-out needs --bench-frames N");
     if (!o.benchOut.empty()) checkOutputDirectory(o.benchOut);
-    FrameRequest request = frameRequest(o.scene);
-    cli::LoadedScene ls = loadViewerScene(o.scene);  // a bad file fails here, before any window
+    refuseTerrainOptions(o.scene, o.terrain);
+    std::optional<TerrainSource> terrain;
+    std::optional<cli::LoadedScene> ls;
+    FrameRequest request;
+    if (isTerrain(o.scene)) {
+        terrain = terrainSource(o.scene, o.terrain);  // a bad file fails here, before any window
+    } else {
+        request = frameRequest(o.scene);
+        ls = loadViewerScene(o.scene);
+    }
 
     WindowOptions wo;
     wo.size = size;
     wo.visible = true;
     wo.vsync = o.benchFrames <= 0;
     GlWindow window(wo);
-    Viewer viewer(window, std::move(ls.scene), request);
+    std::unique_ptr<Viewer> owned = terrain ? std::make_unique<Viewer>(window, std::move(*terrain), request)
+                                            : std::make_unique<Viewer>(window, std::move(ls->scene), request);
+    Viewer& viewer = *owned;
     if (o.benchFrames > 0) {
         BenchOptions bo;
         bo.frames = o.benchFrames;
@@ -124,9 +231,21 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     glm::ivec2 size = parseSizeOption("--size", o.size);
     if (o.screenshot.empty()) throw InputError("--screenshot: the output PNG is required");
     checkOutputDirectory(o.screenshot);
-    FrameRequest request = frameRequest(o.scene);
-    cli::LoadedScene ls = loadViewerScene(o.scene);
-    std::string origin = ls.observerOrigin;
+    refuseTerrainOptions(o.scene, o.terrain);
+    std::optional<TerrainSource> terrain;
+    std::optional<cli::LoadedScene> ls;
+    FrameRequest request;
+    std::string origin;
+    if (isTerrain(o.scene)) {
+        terrain = terrainSource(o.scene, o.terrain);
+        if (!o.camera.empty()) {
+            // (checked below, once the terrain is loaded)
+        }
+    } else {
+        request = frameRequest(o.scene);
+        ls = loadViewerScene(o.scene);
+        origin = ls->observerOrigin;
+    }
 
     WindowOptions wo;
     // The picture is drawn offscreen at --size; the hidden window only matters for the UI's
@@ -138,7 +257,9 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     ViewerOptions vo;
     vo.panelVisible = o.ui;
     vo.fullShadowDetail = true;  // a single picture: time does not matter
-    Viewer viewer(window, std::move(ls.scene), request, vo);
+    std::unique_ptr<Viewer> owned = terrain ? std::make_unique<Viewer>(window, std::move(*terrain), request, vo)
+                                            : std::make_unique<Viewer>(window, std::move(ls->scene), request, vo);
+    Viewer& viewer = *owned;
     try {
         viewer.waitUntilReady();
     } catch (const InputError& e) {
@@ -148,7 +269,11 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     }
     // The camera is set for the image's aspect (the hidden window may be clamped by the server).
     viewer.homeViewFor(viewer.sceneRectFor(size).size);
-    applyCameraOption(viewer, o.camera, size);
+    if (viewer.terrainMode()) {
+        viewer.settings().terrain.shadowSurface = o.terrain.shadowSurface;
+        applyTerrainCamera(viewer, o.camera);
+    }
+    else applyCameraOption(viewer, o.camera, size);
     // A few frames so the UI (--ui) is laid out; the picture itself is the offscreen render below.
     int frames = o.ui ? 3 : 1;
     for (int i = 0; i < frames; ++i) viewer.frame({}, true);
@@ -178,7 +303,7 @@ glm::ivec2 parseSizeOption(std::string_view option, std::string_view text) {
 
 void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     CLI::App* gui = app.add_subcommand("gui", "Open the interactive viewer (the default command)");
-    addCommonViewerOptions(*gui, cmds.gui.scene, cmds.gui.size);
+    addCommonViewerOptions(*gui, cmds.gui.scene, cmds.gui.size, cmds.gui.terrain);
     gui->add_option("--bench-frames", cmds.gui.benchFrames,
                     "Run N frames of a scripted observer drag, print timings and exit")
         ->type_name("N")
@@ -187,13 +312,16 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     cmds.guiCommand = gui;
 
     CLI::App* render = app.add_subcommand("render", "Render one frame offscreen and write a PNG");
-    addCommonViewerOptions(*render, cmds.render.scene, cmds.render.size);
+    addCommonViewerOptions(*render, cmds.render.scene, cmds.render.size, cmds.render.terrain);
     render->add_option("--camera", cmds.render.camera,
                        "3D: eye EX,EY,EZ[,TX,TY,TZ target] (default: the home view); 2D: centre CX,CY[,WIDTH]")
         ->type_name("EYE[,TARGET]");
     render->add_option("--screenshot", cmds.render.screenshot, "Output PNG")->type_name("OUT.png")->required();
     render->add_flag("--transparent", cmds.render.transparent, "Transparent background (alpha 0)");
     render->add_flag("--ui", cmds.render.ui, "Draw the panel into the picture too");
+    render->add_flag("--shadow-surface", cmds.render.terrain.shadowSurface,
+                     "Terrain: draw the shadow surface (lowest visible altitude over hidden cells)")
+        ->group("Terrain (SCENE is a raster: .tif .hgt .asc .png ...)");
     cmds.renderCommand = render;
 
     // `vantage` without a command opens the GUI; these let `vantage --bench-frames N` (and so

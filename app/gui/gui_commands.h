@@ -20,8 +20,20 @@ class App;
 
 namespace vantage::gui {
 
+// Terrain mode (SCENE is a raster: anything but .json).
+struct TerrainCliOptions {
+    std::string observerCell;    // "COL,ROW"
+    double observerHeight = 2.0;
+    double targetHeight = 0.0;
+    double maxDistance = 0.0;
+    double curvatureCoefficient = 0.85714;
+    double exaggeration = 0.0;   // 0: automatic
+    bool shadowSurface = false;  // render: draw the shadow surface
+};
+
 struct GuiOptions {
     cli::SceneOptions scene;
+    TerrainCliOptions terrain;
     std::string size = "1280x800";
     int benchFrames = 0;
     std::string benchOut;
@@ -29,6 +41,7 @@ struct GuiOptions {
 
 struct RenderOptions {
     cli::SceneOptions scene;
+    TerrainCliOptions terrain;
     std::string camera;      // 3D: EX,EY,EZ[,TX,TY,TZ]; 2D: CX,CY[,WIDTH]
     std::string screenshot;  // output PNG
     std::string size = "1280x800";

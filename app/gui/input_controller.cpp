@@ -75,6 +75,16 @@ void InputController::mouseDown(MouseButton b, glm::dvec2 px, bool shift, InputC
                 standoff_ = ctx.model && ctx.model->dimension == 3 ? ctx.model->phi3.sample(ctx.observer) : 0.0;
                 return;
             }
+            // Terrain: a press on the ground right under the marker grabs it too.
+            if (ctx.pickSurface) {
+                if (auto g = ctx.pickSurface(ray)) {
+                    glm::dvec2 d(g->x - ctx.observer.x, g->y - ctx.observer.y);
+                    if (glm::length(d) <= 1.35 * ctx.observerRadius) {
+                        mode_ = Mode::DragObserver;
+                        return;
+                    }
+                }
+            }
         } else {
             glm::dvec2 op = ctx.camera->planar.toPixel(glm::dvec2(ctx.observer), ctx.viewport);
             if (glm::length(op - px) <= 1.6 * ctx.discRadiusPixels + 2.0) {
@@ -109,6 +119,10 @@ void InputController::mouseMove(glm::dvec2 px, InputContext& ctx) {
         return;
     }
     Ray ray = pickRay(ctx.camera->orbit, px, ctx.viewport);
+    if (ctx.pickSurface) {
+        if (auto p = ctx.pickSurface(ray)) ctx.moveObserver(*p);
+        return;
+    }
     if (dragMode == DragMode::Surface && ctx.model && ctx.model->dimension == 3) {
         double level = std::max(standoff_, 1.5 * ctx.model->phi3.grid.minSpacing());
         if (auto p = traceLevel(ctx.model->phi3, ray, level)) ctx.moveObserver(*p);
@@ -136,6 +150,7 @@ void InputController::key(int k, bool shift, InputContext& ctx) {
     }
     double h = 0.01;
     if (ctx.model) h = ctx.model->dimension == 3 ? ctx.model->phi3.grid.minSpacing() : ctx.model->phi2.grid.minSpacing();
+    if (ctx.step > 0.0) h = ctx.step;
     const double step = h * (shift ? 10.0 : 1.0);
     glm::dvec3 right(1.0, 0.0, 0.0), forward(0.0, 1.0, 0.0);
     if (ctx.dimension == 3) horizontalAxes(ctx.camera->orbit, right, forward);

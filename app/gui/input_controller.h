@@ -38,6 +38,10 @@ struct InputContext {
     const SceneModel* model = nullptr;
     std::function<bool(const glm::dvec3&)> moveObserver;  // true if accepted
     std::function<void()> homeView, fitView;
+    // Terrain mode: the observer is dragged over this surface (the ray's first hit), and arrow
+    // keys move it by `step` world units (0: the scene grid's spacing).
+    std::function<std::optional<glm::dvec3>(const Ray&)> pickSurface;
+    double step = 0.0;
 };
 
 enum class MouseButton { Left = 0, Right = 1, Middle = 2 };

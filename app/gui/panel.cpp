@@ -24,6 +24,105 @@ void wrappedColored(const ImVec4& c, const std::string& text) {
     ImGui::PopStyleColor();
 }
 
+void fileField(PanelActions& act, std::string& path) {
+    ImGui::SetNextItemWidth(-60.0f);
+    bool enter = ImGui::InputTextWithHint("##file", "scene.json or DEM (.tif .hgt .asc .png)", &path,
+                                          ImGuiInputTextFlags_EnterReturnsTrue);
+    ImGui::SameLine();
+    if ((ImGui::Button("Open") || enter) && !path.empty()) act.openFile = path;
+    ImGui::TextColored(kDimColor, "or drop a scene or raster file on the window");
+    if (ImGui::Button("3D city")) act.loadDefault3D = true;
+    ImGui::SameLine();
+    if (ImGui::Button("2D")) act.loadDefault2D = true;
+    ImGui::SameLine();
+    if (ImGui::Button("Terrain")) act.loadDefaultTerrain = true;
+    ImGui::SameLine();
+    if (ImGui::Button("City DSM")) act.loadDefaultCity = true;
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("The default city surface model (300 x 300 cells of 1 m)");
+}
+
+void terrainSections(const PanelInfo& info, const PanelEdit& edit, PanelActions& act, std::string& path, int* cell,
+                     bool& editingCell) {
+    const TerrainModel& t = *info.terrain;
+    const Heightfield& f = t.dem.field;
+    if (ImGui::CollapsingHeader("Terrain", ImGuiTreeNodeFlags_DefaultOpen)) {
+        ImGui::TextWrapped("%s", t.source.c_str());
+        ImGui::Text("%d x %d cells of %.4g x %.4g m", f.nx, f.ny, f.cellX, f.cellY);
+        ImGui::Text("heights %.1f .. %.1f m, %zu valid cells", t.range.x, t.range.y, t.validCells);
+        ImGui::Text("mesh: %zu triangles (%zu walls), stride %d", t.mesh.mesh.triangleCount(), t.mesh.wallTriangles,
+                    t.mesh.stride);
+        if (t.mesh.stride > 1) wrappedColored(kDimColor, "display mesh decimated; the viewshed uses every cell");
+        fileField(act, path);
+        if (info.loading) ImGui::TextColored(kWarnColor, "loading %s ... %.1f s", info.loadingWhat.c_str(), info.loadingMs / 1000.0);
+        if (!info.sceneError.empty()) wrappedColored(kErrorColor, info.sceneError);
+        float e = float(edit.settings->terrain.exaggeration);
+        if (ImGui::SliderFloat("exaggeration", &e, 0.1f, 50.0f, "%.2f x", ImGuiSliderFlags_Logarithmic)) act.exaggeration = e;
+        ImGui::SameLine();
+        if (ImGui::SmallButton("auto")) act.exaggeration = t.suggestedExaggeration;
+    }
+    if (ImGui::CollapsingHeader("Viewshed", ImGuiTreeNodeFlags_DefaultOpen)) {
+        ViewshedOptions& o = *edit.viewshed;
+        if (!editingCell) {
+            cell[0] = info.observerCell.x;
+            cell[1] = info.observerCell.y;
+        }
+        ImGui::InputInt2("observer cell", cell);
+        editingCell = ImGui::IsItemActive();
+        if (ImGui::IsItemDeactivatedAfterEdit()) act.observerCell = glm::ivec2(cell[0], cell[1]);
+        const float ground = f.z[f.index(info.observerCell.x, info.observerCell.y)];
+        ImGui::Text("ground %.1f m, eye %.1f m", double(ground), double(ground) + o.observerHeight);
+        auto number = [&](const char* label, double& v, double lo, double hi, const char* fmt) {
+            float x = float(v);
+            if (ImGui::DragFloat(label, &x, float(std::max(0.1, 0.005 * (hi - lo))), float(lo), float(hi), fmt)) {
+                v = double(x);
+                act.viewshedChanged = true;
+            }
+        };
+        number("observer height", o.observerHeight, 0.0, 500.0, "%.1f m");
+        number("target height", o.targetHeight, 0.0, 500.0, "%.1f m");
+        number("max distance", o.maxDistance, 0.0, 200000.0, o.maxDistance > 0 ? "%.0f m" : "unlimited");
+        bool curvature = o.curvatureCoefficient != 0.0;
+        if (ImGui::Checkbox("earth curvature", &curvature)) {
+            o.curvatureCoefficient = curvature ? 0.85714 : 0.0;
+            act.viewshedChanged = true;
+        }
+        ImGui::SameLine();
+        int method = o.method == ViewshedMethod::Exact ? 1 : 0;
+        ImGui::SetNextItemWidth(100.0f);
+        if (ImGui::Combo("method", &method, "sweep\0exact\0\0")) {
+            o.method = method == 1 ? ViewshedMethod::Exact : ViewshedMethod::Sweep;
+            act.viewshedChanged = true;
+        }
+        if (info.terrainFrame) {
+            const Viewshed& v = info.terrainFrame->viewshed;
+            ImGui::Text("visible: %zu cells (%.1f %% of the valid ones)", v.visibleCount,
+                        100.0 * double(v.visibleCount) / double(std::max<std::size_t>(t.validCells, 1)));
+            ImGui::Text("solved in %.1f ms", info.terrainFrame->solveMs);
+        }
+        if (info.stale) {
+            char overlay[64];
+            std::snprintf(overlay, sizeof overlay, "solving... %.0f ms", info.solvingMs);
+            float frac = info.expectedMs > 0.0 ? float(std::min(0.95, info.solvingMs / info.expectedMs)) : 0.5f;
+            ImGui::ProgressBar(frac, ImVec2(-1.0f, 0.0f), overlay);
+        }
+        if (!info.observerStatus.empty()) wrappedColored(kWarnColor, info.observerStatus);
+        if (!info.engineError.empty()) wrappedColored(kErrorColor, info.engineError);
+        wrappedColored(kDimColor, "drag the green marker over the terrain; arrows/WASD move it one mesh cell "
+                                  "(shift x10), PgUp/PgDn the eye height 1 m (shift 10 m)");
+    }
+    if (ImGui::CollapsingHeader("Layers", ImGuiTreeNodeFlags_DefaultOpen)) {
+        render::TerrainStyle& s = edit.settings->terrain;
+        ImGui::Checkbox("tint visible / hidden", &s.tint);
+        ImGui::Checkbox("shadow surface", &s.shadowSurface);
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("The lowest visible altitude above each hidden cell (gdal_viewshed's DEM mode), translucent");
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(-1.0f);
+        ImGui::SliderFloat("##alpha", &s.shadowAlpha, 0.05f, 1.0f, "opacity %.2f");
+        ImGui::Checkbox("observer", &edit.settings->observer);
+    }
+}
+
 void sceneSection(const PanelInfo& info, PanelActions& act, std::string& path, glm::ivec3& resolution) {
     if (!ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) return;
     const SceneModel* m = info.model;
@@ -43,14 +142,7 @@ void sceneSection(const PanelInfo& info, PanelActions& act, std::string& path, g
     } else {
         ImGui::TextUnformatted("no scene yet");
     }
-    ImGui::SetNextItemWidth(-60.0f);
-    bool enter = ImGui::InputTextWithHint("##file", "scene.json", &path, ImGuiInputTextFlags_EnterReturnsTrue);
-    ImGui::SameLine();
-    if ((ImGui::Button("Open") || enter) && !path.empty()) act.openFile = path;
-    ImGui::TextColored(kDimColor, "or drop a scene file on the window");
-    if (ImGui::Button("Default 3D city")) act.loadDefault3D = true;
-    ImGui::SameLine();
-    if (ImGui::Button("Default 2D")) act.loadDefault2D = true;
+    fileField(act, path);
     if (info.loading) ImGui::TextColored(kWarnColor, "building %s ... %.1f s", info.loadingWhat.c_str(), info.loadingMs / 1000.0);
     if (!info.sceneError.empty()) wrappedColored(kErrorColor, info.sceneError);
 
@@ -245,13 +337,17 @@ PanelActions Panel::draw(const PanelInfo& info, const PanelEdit& edit) {
     ImGui::PopStyleVar();
     if (open) {
         wrappedColored(kDimColor, "psi(x) = min of phi on [x_o, x]  (Tsai, Cheng, Osher, Burchard & Sapiro 2004)");
-        sceneSection(info, act, path_, resolution_);
-        observerSection(info, edit, act, observerEdit_, editingObserver_);
-        visibilitySection(info, edit, act);
-        layersSection(info, edit);
+        if (info.terrain) {
+            terrainSections(info, edit, act, path_, cellEdit_, editingCell_);
+        } else {
+            sceneSection(info, act, path_, resolution_);
+            observerSection(info, edit, act, observerEdit_, editingObserver_);
+            visibilitySection(info, edit, act);
+            layersSection(info, edit);
+        }
         timingsSection(info);
         screenshotSection(info, edit, act);
-        colormapSection(info, edit);
+        if (!info.terrain) colormapSection(info, edit);
         if (ImGui::CollapsingHeader("View")) {
             if (ImGui::Button("Home (H)")) act.homeView = true;
             ImGui::SameLine();

@@ -6,6 +6,7 @@
 #include "app/gui/frame_stats.h"
 #include "app/gui/input_controller.h"
 #include "app/gui/screenshot.h"
+#include "app/gui/terrain_worker.h"
 #include "app/render/render_settings.h"
 #include "engine/pipeline.h"
 
@@ -32,6 +33,10 @@ struct PanelInfo {
     std::size_t occluderTriangles = 0, shadowTriangles = 0;
     glm::vec2 range{0.0f};
     std::string glRenderer;
+    // Terrain mode (null otherwise): the terrain, its last viewshed, the observer's cell.
+    const TerrainModel* terrain = nullptr;
+    const TerrainFrame* terrainFrame = nullptr;
+    glm::ivec2 observerCell{0};
 };
 
 // What the panel may change in place.
@@ -41,6 +46,7 @@ struct PanelEdit {
     ScreenshotSettings* screenshot = nullptr;
     DragMode* dragMode = nullptr;
     bool* fullShadowDetail = nullptr;
+    ViewshedOptions* viewshed = nullptr;  // terrain mode
 };
 
 struct PanelActions {
@@ -51,6 +57,11 @@ struct PanelActions {
     std::optional<glm::ivec3> resolution;
     bool screenshot = false;
     bool homeView = false, fitView = false;
+    // Terrain mode.
+    bool loadDefaultTerrain = false, loadDefaultCity = false;
+    bool viewshedChanged = false;           // options edited: solve again
+    std::optional<glm::ivec2> observerCell; // typed in
+    std::optional<double> exaggeration;
 };
 
 // The panel is docked at the left edge, full height; the 3D/2D view takes the rest.
@@ -67,6 +78,8 @@ private:
     const SceneModel* resolutionFor_ = nullptr;
     float observerEdit_[3] = {0.0f, 0.0f, 0.0f};
     bool editingObserver_ = false;
+    int cellEdit_[2] = {0, 0};
+    bool editingCell_ = false;
 };
 
 }  // namespace vantage::gui

@@ -3,6 +3,7 @@
 #include "app/cli/common.h"
 #include "app/render/offscreen_target.h"
 #include "engine/default_scene.h"
+#include "engine/default_terrain.h"
 #include "engine/error.h"
 #include "engine/visibility.h"
 
@@ -12,6 +13,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 
@@ -20,6 +22,7 @@ namespace vantage::gui {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr double kPi = 3.14159265358979323846;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -86,17 +89,173 @@ Scene viewerDefaultScene() {
     return s;
 }
 
+TerrainSource defaultTerrainSource() {
+    TerrainSource t;
+    t.load = [] { return defaultTerrain(); };
+    t.source = "the default terrain";
+    t.observerCell = defaultTerrainObserver();
+    return t;
+}
+
+TerrainSource defaultCitySource() {
+    TerrainSource t;
+    t.load = [] { return defaultCity(); };
+    t.source = "the default city";
+    t.observerCell = defaultCityObserver();
+    return t;
+}
+
+bool isScenePath(const std::string& path) {
+    std::string ext = path.size() >= 5 ? path.substr(path.size() - 5) : "";
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext == ".json";
+}
+
 Viewer::Viewer(GlWindow& window, Scene scene, const FrameRequest& request, const ViewerOptions& options)
     : window_(window), worker_([] { glfwPostEmptyEvent(); }), renderer_(std::make_unique<render::SceneRenderer>()),
-      request_(request), panelVisible_(options.panelVisible), fullShadowDetail_(options.fullShadowDetail) {
+      request_(request), panelVisible_(options.panelVisible), fullShadowDetail_(options.fullShadowDetail),
+      terrainWorker_([] { glfwPostEmptyEvent(); }) {
+    init();
+    std::string what = scene.source;
+    requestScene(std::move(scene), what, false);
+}
+
+Viewer::Viewer(GlWindow& window, TerrainSource terrain, const FrameRequest& request, const ViewerOptions& options)
+    : window_(window), worker_([] { glfwPostEmptyEvent(); }), renderer_(std::make_unique<render::SceneRenderer>()),
+      request_(request), panelVisible_(options.panelVisible), fullShadowDetail_(options.fullShadowDetail),
+      terrainWorker_([] { glfwPostEmptyEvent(); }) {
+    init();
+    openTerrain(std::move(terrain));
+}
+
+void Viewer::init() {
     worker_.setFullShadowDetail(fullShadowDetail_);
     // The slice is drawn from the psi volume texture, so the pipeline need not extract it.
     request_.slice = false;
     glfwSetWindowUserPointer(window_.handle(), this);
     glfwSetDropCallback(window_.handle(), &Viewer::dropCallback);
     glRenderer_ = window_.glRenderer() + ", OpenGL " + window_.glVersion();
-    std::string what = scene.source;
-    requestScene(std::move(scene), what, false);
+}
+
+// ---- terrain mode ------------------------------------------------------------------------------
+
+void Viewer::openTerrain(TerrainSource t) {
+    viewshedOptions_ = t.options;
+    pendingExaggeration_ = t.exaggeration;
+    pendingTerrainId_ = terrainWorker_.requestLoad(std::move(t.load), t.source, t.observerCell, t.options);
+    pendingSceneWhat_ = t.source;
+    pendingSince_ = Clock::now();
+}
+
+void Viewer::applyTerrain(TerrainLoadOutcome o) {
+    const bool current = o.id >= pendingTerrainId_;
+    if (current) pendingTerrainId_ = 0;
+    if (!o.error.empty() || !o.model || !o.first) {
+        if (current) {
+            std::string msg = o.error.empty() ? "unknown error" : o.error;
+            if (msg.find(pendingSceneWhat_) == std::string::npos) msg = pendingSceneWhat_ + ": " + msg;
+            sceneError_ = msg;
+        }
+        return;
+    }
+    try {
+        renderer_->setTerrain(o.model->mesh, o.model->dem.field, o.model->range);
+    } catch (const std::exception& e) {
+        sceneError_ = o.model->source + ": " + e.what();
+        if (!terrain_) terrainMode_ = false;
+        else renderer_->setTerrain(terrain_->mesh, terrain_->dem.field, terrain_->range);
+        return;
+    }
+    terrainMode_ = true;
+    model_.reset();
+    result_.reset();
+    terrain_ = o.model;
+    terrainFrame_ = o.first;
+    terrainId_ = o.id;
+    terrainPostedId_ = terrainResultId_ = o.id;
+    observerCell_ = terrainFrame_->cell;
+    viewshedOptions_ = terrainFrame_->options;
+    settings_.terrain.exaggeration = pendingExaggeration_ > 0.0 ? pendingExaggeration_ : terrain_->suggestedExaggeration;
+    renderer_->setTerrainFrame(terrainFrame_->viewshed);
+    const Heightfield& f = terrain_->dem.field;
+    renderer_->setObserverRadius(0.009 * std::hypot(f.nx * f.cellX, f.ny * f.cellY));
+    updateTerrainObserver();
+    homeView();
+    sceneError_.clear();
+    observerStatus_.clear();
+    engineError_.clear();
+    history_.push(Stage::Solve, terrainFrame_->solveMs);
+    history_.push(Stage::Engine, terrainFrame_->solveMs);
+    updateTitle();
+}
+
+bool Viewer::applyTerrainFrame(TerrainFrameOutcome o, FrameSample& sample) {
+    if (o.modelId != terrainId_ || o.id < terrainResultId_) return false;
+    terrainResultId_ = o.id;
+    if (!o.frame) {
+        engineError_ = o.error;
+        return false;
+    }
+    auto t0 = Clock::now();
+    renderer_->setTerrainFrame(o.frame->viewshed);
+    sample.uploadMs = msSince(t0);
+    terrainFrame_ = std::move(o.frame);
+    engineError_.clear();
+    sample.newResult = true;
+    sample.engine.solveMs = terrainFrame_->solveMs;
+    history_.push(Stage::Solve, terrainFrame_->solveMs);
+    history_.push(Stage::Engine, terrainFrame_->solveMs);
+    history_.push(Stage::Upload, sample.uploadMs);
+    return true;
+}
+
+void Viewer::updateTerrainObserver() {
+    if (!terrain_) return;
+    const double e = settings_.terrain.exaggeration;
+    const glm::dvec3 ground = cellCentreWorld(terrain_->dem.field, observerCell_, e);
+    observer_ = ground + glm::dvec3(0.0, 0.0, viewshedOptions_.observerHeight * e);
+    settings_.terrain.observerGround = ground;
+    settings_.terrain.observerXY = glm::vec2(float(ground.x), float(ground.y));
+}
+
+void Viewer::setExaggeration(double e) {
+    if (!(e > 0.0) || !std::isfinite(e)) return;
+    settings_.terrain.exaggeration = e;
+    updateTerrainObserver();
+}
+
+void Viewer::postTerrainFrame() {
+    if (!terrain_) return;
+    updateTerrainObserver();
+    terrainPostedId_ = terrainWorker_.requestFrame(terrainId_, observerCell_, viewshedOptions_);
+}
+
+bool Viewer::tryMoveObserverCell(glm::ivec2 cell) {
+    if (!terrain_) return false;
+    const Heightfield& f = terrain_->dem.field;
+    const std::string kept = "; the observer stays at cell " + std::to_string(observerCell_.x) + "," +
+                             std::to_string(observerCell_.y);
+    if (cell.x < 0 || cell.y < 0 || cell.x >= f.nx || cell.y >= f.ny) {
+        observerStatus_ = "cell " + std::to_string(cell.x) + "," + std::to_string(cell.y) + " is outside the raster (" +
+                          std::to_string(f.nx) + " x " + std::to_string(f.ny) + " cells)" + kept;
+        return false;
+    }
+    if (!f.valid(cell.x, cell.y)) {
+        observerStatus_ = "cell " + std::to_string(cell.x) + "," + std::to_string(cell.y) + " is nodata" + kept;
+        return false;
+    }
+    observerStatus_.clear();
+    if (cell == observerCell_) return true;
+    observerCell_ = cell;
+    postTerrainFrame();
+    return true;
+}
+
+void Viewer::terrainBox(glm::dvec3& lo, glm::dvec3& hi) const {
+    const Heightfield& f = terrain_->dem.field;
+    const double e = settings_.terrain.exaggeration;
+    lo = glm::dvec3(0.0, 0.0, terrain_->range.x * e);
+    hi = glm::dvec3(f.nx * f.cellX, f.ny * f.cellY, std::max(terrain_->range.y * e, observer_.z));
 }
 
 Viewer::~Viewer() {
@@ -128,6 +287,15 @@ void Viewer::requestScene(Scene scene, const std::string& what, bool keepCamera)
 
 void Viewer::openFile(const std::string& path) {
     panel_.setFilePath(path);
+    if (!isScenePath(path)) {
+        TerrainSource t;
+        t.load = [path] { return readDemOrHeightmap(path, 1.0, 1.0); };
+        t.source = path;
+        ViewshedOptions o = viewshedOptions_;
+        t.options = o;
+        openTerrain(std::move(t));
+        return;
+    }
     try {
         Scene s = loadScene(path);
         requestScene(std::move(s), path, false);
@@ -143,12 +311,26 @@ void Viewer::setFullShadowDetail(bool full) {
 }
 
 void Viewer::postFrame() {
+    if (terrainMode_) {
+        postTerrainFrame();
+        return;
+    }
     if (!model_) return;
     request_.shadowSurface = settings_.shadowSurface;  // no meshing for a hidden layer
     postedId_ = worker_.requestFrame(sceneId_, observer_, request_);
 }
 
 bool Viewer::tryMoveObserver(const glm::dvec3& requested) {
+    if (terrainMode_) {
+        if (!terrain_) return false;
+        auto cell = cellAtWorld(terrain_->dem.field, glm::dvec2(requested));
+        if (!cell) {
+            observerStatus_ = "that point is outside the raster; the observer stays at cell " +
+                              std::to_string(observerCell_.x) + "," + std::to_string(observerCell_.y);
+            return false;
+        }
+        return tryMoveObserverCell(*cell);
+    }
     if (!model_) return false;
     const int dim = model_->dimension;
     glm::dvec3 p = requested;
@@ -187,6 +369,9 @@ void Viewer::applyScene(SceneOutcome o) {
         }
         return;
     }
+    terrainMode_ = false;
+    terrain_.reset();
+    terrainFrame_.reset();
     model_ = o.model;
     sceneId_ = o.id;
     renderer_->setScene(*model_, o.coarseOccluders.get());
@@ -232,9 +417,20 @@ bool Viewer::applyFrame(FrameOutcome o, FrameSample& sample) {
 void Viewer::pollEngine(FrameSample& sample) {
     if (auto s = worker_.takeScene()) applyScene(std::move(*s));
     if (auto f = worker_.takeFrame()) applyFrame(std::move(*f), sample);
+    if (auto t = terrainWorker_.takeLoad()) applyTerrain(std::move(*t));
+    if (auto f = terrainWorker_.takeFrame()) applyTerrainFrame(std::move(*f), sample);
 }
 
 void Viewer::waitUntilReady(std::chrono::milliseconds timeout) {
+    if (pendingTerrainId_ != 0) {
+        auto o = terrainWorker_.waitLoad(pendingTerrainId_, timeout);
+        if (!o) throw std::runtime_error("timed out loading the terrain");
+        applyTerrain(std::move(*o));
+        if (!terrain_ || pendingTerrainId_ != 0 || !sceneError_.empty())
+            throw InputError(sceneError_.empty() ? "the terrain could not be loaded" : sceneError_);
+        return;
+    }
+    if (terrainMode_ && terrain_) return;
     if (pendingSceneId_ == 0) {
         if (model_) return;
         throw InputError(sceneError_.empty() ? "no scene" : sceneError_);
@@ -252,6 +448,16 @@ bool Viewer::waitIdle(std::chrono::milliseconds timeout) {
         return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     };
     while (Clock::now() < deadline) {
+        if (pendingTerrainId_ != 0) {
+            if (auto o = terrainWorker_.waitLoad(pendingTerrainId_, left())) applyTerrain(std::move(*o));
+            continue;
+        }
+        if (terrainMode_ && terrainPostedId_ > terrainResultId_) {
+            FrameSample sample;
+            if (auto f = terrainWorker_.waitFrame(terrainPostedId_, left())) applyTerrainFrame(std::move(*f), sample);
+            else if (terrainWorker_.latestFrameDone() >= terrainPostedId_) terrainResultId_ = terrainPostedId_;
+            continue;
+        }
         if (pendingSceneId_ != 0) {
             if (auto o = worker_.waitScene(pendingSceneId_, left())) applyScene(std::move(*o));
             continue;
@@ -286,8 +492,19 @@ Viewer::Rect Viewer::sceneRectFor(glm::ivec2 windowSize) const {
 void Viewer::homeView() { homeViewFor(sceneRect().size); }
 
 void Viewer::homeViewFor(glm::ivec2 viewport) {
-    if (!model_) return;
     viewport = glm::max(viewport, glm::ivec2(1));
+    if (terrainMode_ && terrain_) {
+        // From the south, looking north (north up on the screen), 50 degrees down.
+        OrbitCamera c;
+        c.yaw = -kPi / 2;
+        c.pitch = 0.87;
+        glm::dvec3 lo, hi;
+        terrainBox(lo, hi);
+        fitBoxTightly(c, lo, hi, double(viewport.x) / double(viewport.y));
+        camera_.orbit = c;
+        return;
+    }
+    if (!model_) return;
     const Scene& s = model_->scene;
     if (model_->dimension == 3) {
         OrbitCamera c;
@@ -303,6 +520,13 @@ void Viewer::homeViewFor(glm::ivec2 viewport) {
 }
 
 void Viewer::fitView() {
+    if (terrainMode_ && terrain_) {
+        glm::dvec3 lo, hi;
+        terrainBox(lo, hi);
+        glm::ivec2 vp = sceneRect().size;
+        fitBoxTightly(camera_.orbit, lo, hi, double(vp.x) / double(vp.y));
+        return;
+    }
     if (!model_) return;
     const Scene& s = model_->scene;
     if (model_->dimension == 3) {
@@ -338,6 +562,18 @@ InputContext Viewer::inputContext() {
     c.moveObserver = [this](const glm::dvec3& p) { return tryMoveObserver(p); };
     c.homeView = [this] { homeView(); };
     c.fitView = [this] { fitView(); };
+    if (terrainMode_ && terrain_) {
+        c.dimension = 3;
+        c.model = nullptr;
+        const Heightfield& f = terrain_->dem.field;
+        c.step = std::min(f.cellX, f.cellY) * std::max(1, terrain_->mesh.stride);
+        c.pickSurface = [this](const Ray& ray) -> std::optional<glm::dvec3> {
+            if (!terrain_) return std::nullopt;
+            auto hit = intersectHeightfield(terrain_->dem.field, ray, settings_.terrain.exaggeration);
+            if (!hit) return std::nullopt;
+            return hit->point;
+        };
+    }
     return c;
 }
 
@@ -361,7 +597,16 @@ void Viewer::handleInput() {
     if (!io.WantCaptureKeyboard) {
         for (int k : {GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_UP, GLFW_KEY_DOWN, GLFW_KEY_PAGE_UP, GLFW_KEY_PAGE_DOWN,
                       GLFW_KEY_W, GLFW_KEY_A, GLFW_KEY_S, GLFW_KEY_D, GLFW_KEY_Q, GLFW_KEY_E, GLFW_KEY_H, GLFW_KEY_F})
-            if (ImGui::IsKeyPressed(k, true)) input_.key(k, io.KeyShift, ctx);
+            if (ImGui::IsKeyPressed(k, true)) {
+                const bool vertical = k == GLFW_KEY_PAGE_UP || k == GLFW_KEY_PAGE_DOWN || k == GLFW_KEY_E || k == GLFW_KEY_Q;
+                if (terrainMode_ && vertical) {  // observer height, 1 m (shift: 10 m)
+                    double dh = (io.KeyShift ? 10.0 : 1.0) * (k == GLFW_KEY_PAGE_UP || k == GLFW_KEY_E ? 1.0 : -1.0);
+                    viewshedOptions_.observerHeight = std::max(0.0, viewshedOptions_.observerHeight + dh);
+                    postTerrainFrame();
+                    continue;
+                }
+                input_.key(k, io.KeyShift, ctx);
+            }
     }
 }
 
@@ -386,18 +631,36 @@ void Viewer::drawPanel() {
     info.shadowTriangles = renderer_->shadowTriangles();
     info.range = renderer_->range(settings_);
     info.glRenderer = glRenderer_;
+    if (terrainMode_ && terrain_) {
+        info.terrain = terrain_.get();
+        info.terrainFrame = terrainFrame_.get();
+        info.observerCell = observerCell_;
+        info.stale = !info.loading && terrainPostedId_ > terrainResultId_;
+        double ms = 0.0;
+        terrainWorker_.busy(&ms);
+        info.solvingMs = ms;
+    }
+    info.loading = info.loading || pendingTerrainId_ != 0;
     PanelEdit edit{&settings_, &request_, &screenshot_, &input_.dragMode};
+    edit.viewshed = &viewshedOptions_;
     bool fullShadow = fullShadowDetail_;
     edit.fullShadowDetail = &fullShadow;
 
     PanelActions act = panel_.draw(info, edit);
-    if (settings_.shadowSurface != request_.shadowSurface) act.requestChanged = true;
+    if (!terrainMode_ && settings_.shadowSurface != request_.shadowSurface) act.requestChanged = true;
     if (fullShadow != fullShadowDetail_) setFullShadowDetail(fullShadow);
     if (act.requestChanged) postFrame();
     if (act.observer) tryMoveObserver(*act.observer);
     if (act.openFile) openFile(*act.openFile);
     if (act.loadDefault3D) requestScene(viewerDefaultScene(), "the default 3D scene", false);
     if (act.loadDefault2D) requestScene(defaultScene2D(), "the default 2D scene", false);
+    if (act.loadDefaultTerrain) openTerrain(defaultTerrainSource());
+    if (act.loadDefaultCity) openTerrain(defaultCitySource());
+    if (terrainMode_) {
+        if (act.exaggeration) setExaggeration(*act.exaggeration);
+        if (act.observerCell) tryMoveObserverCell(*act.observerCell);
+        if (act.viewshedChanged) postTerrainFrame();
+    }
     if (act.resolution && model_) {
         Scene s = model_->scene;
         s.resolution = *act.resolution;
@@ -423,6 +686,12 @@ FrameSample Viewer::frame(const std::function<void(InputController&, InputContex
     if (script) {
         InputContext ctx = inputContext();
         script(input_, ctx);
+    }
+    if (waitForEngine && terrainMode_ && terrainPostedId_ > terrainResultId_) {
+        auto tw = Clock::now();
+        if (auto f = terrainWorker_.waitFrame(terrainPostedId_, std::chrono::seconds(120)))
+            applyTerrainFrame(std::move(*f), sample);
+        sample.waitMs = msSince(tw);
     }
     if (waitForEngine && postedId_ > resultId_) {
         auto tw = Clock::now();
@@ -462,7 +731,8 @@ int Viewer::runInteractive() {
     while (!window_.shouldClose()) {
         // Busy (dragging, solving, loading): poll; otherwise sleep until an event (the worker
         // posts an empty event when a result is ready) or 50 ms (ImGui's hover states).
-        bool busy = input_.active() || postedId_ > resultId_ || pendingSceneId_ != 0 || screenshotWriter_.pending();
+        bool busy = input_.active() || postedId_ > resultId_ || pendingSceneId_ != 0 || screenshotWriter_.pending() ||
+                    pendingTerrainId_ != 0 || terrainPostedId_ > terrainResultId_;
         if (busy) glfwPollEvents();
         else glfwWaitEventsTimeout(0.05);
         if (window_.minimized()) {
@@ -518,7 +788,8 @@ void Viewer::takeScreenshot() {
 
 void Viewer::updateTitle() {
     std::string title = "Vantage";
-    if (model_) title += " - " + model_->scene.source;
+    if (terrainMode_ && terrain_) title += " - " + terrain_->source;
+    else if (model_) title += " - " + model_->scene.source;
     glfwSetWindowTitle(window_.handle(), title.c_str());
 }
 

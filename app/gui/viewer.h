@@ -18,6 +18,7 @@
 #include "app/gui/input_controller.h"
 #include "app/gui/panel.h"
 #include "app/gui/screenshot.h"
+#include "app/gui/terrain_worker.h"
 #include "app/render/image.h"
 #include "app/render/render_settings.h"
 #include "app/render/scene_renderer.h"
@@ -57,9 +58,26 @@ struct ViewerOptions {
     bool fullShadowDetail = false;  // mesh the shadow surface on the full grid (pictures)
 };
 
+// A heightfield to open in terrain mode: `load` runs on the terrain worker (a file read or a
+// generator), the observer defaults to the valid cell nearest the centre, the exaggeration to the
+// raster's suggestedExaggeration (0).
+struct TerrainSource {
+    std::function<Dem()> load;
+    std::string source;
+    std::optional<glm::ivec2> observerCell;
+    ViewshedOptions options;
+    double exaggeration = 0.0;
+};
+TerrainSource defaultTerrainSource();  // engine/default_terrain.h, generated in memory
+TerrainSource defaultCitySource();
+// True for paths the viewer opens as scenes (.json); everything else is read as a raster.
+bool isScenePath(const std::string& path);
+
 class Viewer {
 public:
     Viewer(GlWindow& window, Scene scene, const FrameRequest& request, const ViewerOptions& options = {});
+    // Terrain mode from the start (`vantage gui DEM`, `vantage render DEM`).
+    Viewer(GlWindow& window, TerrainSource terrain, const FrameRequest& request, const ViewerOptions& options = {});
     ~Viewer();
     Viewer(const Viewer&) = delete;
     Viewer& operator=(const Viewer&) = delete;
@@ -110,6 +128,20 @@ public:
     bool tryMoveObserver(const glm::dvec3& p);
     const render::SceneRenderer& renderer() const { return *renderer_; }
 
+    // ---- terrain mode (a heightfield and its viewshed; see docs/app.md) ----
+    bool terrainMode() const { return terrainMode_; }
+    const TerrainModel* terrain() const { return terrain_.get(); }
+    const TerrainFrame* terrainFrame() const { return terrainFrame_.get(); }
+    glm::ivec2 observerCell() const { return observerCell_; }
+    // Moves the observer to a cell if it is inside the raster and not nodata (else keeps it and
+    // says why in the panel) and posts a viewshed. True if accepted.
+    bool tryMoveObserverCell(glm::ivec2 cell);
+    void openTerrain(TerrainSource source);
+    double exaggeration() const { return settings_.terrain.exaggeration; }
+    void setExaggeration(double e);
+    ViewshedOptions& viewshedOptions() { return viewshedOptions_; }
+    void postTerrainFrame();  // after changing viewshedOptions()
+
     // Loads a scene file (drag-and-drop and the panel's file field end here). A file that cannot
     // be read or parsed, or whose scene cannot be built, leaves the current scene untouched and
     // shows the error in the panel.
@@ -136,6 +168,11 @@ private:
     void drawPanel();
     void takeScreenshot();
     void updateTitle();
+    void init();
+    void applyTerrain(TerrainLoadOutcome outcome);
+    bool applyTerrainFrame(TerrainFrameOutcome outcome, FrameSample& sample);
+    void updateTerrainObserver();
+    void terrainBox(glm::dvec3& lo, glm::dvec3& hi) const;
 
     GlWindow& window_;
     EngineWorker worker_;
@@ -166,6 +203,15 @@ private:
 
     bool panelVisible_ = true;
     bool fullShadowDetail_ = false;
+
+    TerrainWorker terrainWorker_;
+    std::shared_ptr<const TerrainModel> terrain_;
+    std::shared_ptr<const TerrainFrame> terrainFrame_;
+    std::uint64_t terrainId_ = 0, pendingTerrainId_ = 0, terrainPostedId_ = 0, terrainResultId_ = 0;
+    double pendingExaggeration_ = 0.0;
+    glm::ivec2 observerCell_{0};
+    ViewshedOptions viewshedOptions_;
+    bool terrainMode_ = false;
     TimingHistory history_;
     std::string glRenderer_;
 };

@@ -9,6 +9,19 @@
 
 namespace vantage::render {
 
+// Terrain mode (app/render/terrain_layer.h).
+struct TerrainStyle {
+    double exaggeration = 1.0;
+    bool tint = true;           // visible cells green, hidden darker
+    bool shadowSurface = false;  // lowest visible altitude over hidden cells, translucent (off by
+                                 // default: far from the observer it rises high and veils the view)
+    float shadowAlpha = 0.22f;
+    glm::vec3 shadowColor{0.45f, 0.35f, 0.85f};
+    glm::vec3 observerColor{1.0f, 0.35f, 0.08f};  // orange: stands out from the green viewshed
+    glm::vec2 observerXY{0.0f};       // world (set by the viewer)
+    glm::dvec3 observerGround{0.0};   // world, exaggerated (the marker's foot; set by the viewer)
+};
+
 struct RenderSettings {
     // 3D layers
     bool occluders = true;
@@ -38,6 +51,7 @@ struct RenderSettings {
     glm::vec3 observerColor{0.1f, 0.8f, 0.2f};
     // background: a light vertical gradient, or alpha 0 (transparent screenshots)
     bool transparentBackground = false;
+    TerrainStyle terrain;
 };
 
 // Both cameras; the scene's dimension picks one.

@@ -51,7 +51,9 @@ SceneRenderer::SceneRenderer()
       field2d_(std::make_unique<Field2DLayer>()),
       colorBar_(std::make_unique<ColorBarLayer>()),
       background_(std::make_unique<OverlayBatch>()),
-      gbuffer_(std::make_unique<OccluderGBuffer>()) {
+      gbuffer_(std::make_unique<OccluderGBuffer>()),
+      terrain_(std::make_unique<TerrainLayer>()),
+      stick_(std::make_unique<LinesLayer>()) {
     sphere_->upload(unitSphere());
     disc_->upload(unitDisc());
     colormap_.set(Colormap::Coolwarm);
@@ -62,7 +64,74 @@ SceneRenderer::~SceneRenderer() = default;
 std::size_t SceneRenderer::occluderTriangles() const { return occluders_->triangleCount(); }
 std::size_t SceneRenderer::shadowTriangles() const { return shadow_->triangleCount(); }
 
+void SceneRenderer::setTerrain(const TerrainMesh& mesh, const Heightfield& field, glm::dvec2 range) {
+    terrain_->setTerrain(mesh, field, range);
+    terrainMode_ = true;
+    hasScene_ = true;
+    dimension_ = 3;
+    clearFrame();
+    occluders_->upload(MeshBuffers{});
+    coarseOccluders_->upload(MeshBuffers{});
+    gbuffer_->invalidate();
+    ++sceneVersion_;
+}
+
+void SceneRenderer::setTerrainFrame(const Viewshed& v) {
+    terrain_->setViewshed(v);
+    hasFrame_ = true;
+}
+
+void SceneRenderer::renderTerrain(const RenderSettings& s, const CameraState& camera, const glm::dvec3& observer,
+                                  ViewContext& ctx) {
+    const OrbitCamera& cam = camera.orbit;
+    double aspect = double(ctx.viewport.x) / double(ctx.viewport.y);
+    ctx.view = cam.view();
+    ctx.projection = cam.projection(aspect);
+    ctx.viewProj = ctx.projection * ctx.view;
+    ctx.eye = glm::vec3(cam.eye());
+    glm::dvec3 f = cam.forward(), u = cam.up(), r = cam.right();
+    ctx.lightDir = glm::vec3(glm::normalize(-0.75 * f + 0.55 * u - 0.35 * r));
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    terrain_->draw(ctx, s.terrain, 0);
+    glEnable(GL_BLEND);
+    if (s.observer) {
+        // The stick from the ground to the eye, then the sphere at the eye; both also drawn faintly
+        // where the terrain hides them.
+        // The mast goes a little above the eye, so a 2 m eye on a 10 km terrain is still found.
+        const glm::vec3 ground(s.terrain.observerGround), eye(observer);
+        stick_->upload({ground, eye + glm::vec3(0.0f, 0.0f, 4.0f * float(observerRadius_))});
+        MeshStyle st;
+        st.color = s.terrain.observerColor;
+        st.specular = 0.35f;
+        glm::mat4 model = glm::translate(glm::mat4(1.0f), eye) * glm::scale(glm::mat4(1.0f), glm::vec3(float(observerRadius_)));
+        sphere_->setModel(model);
+        for (int hidden = 0; hidden < 2; ++hidden) {
+            if (hidden) {
+                glDepthFunc(GL_GREATER);
+                glDepthMask(GL_FALSE);
+            }
+            stick_->setStyle(glm::vec4(0.15f, 0.05f, 0.02f, hidden ? 0.4f : 1.0f), 3.0f * ctx.pixelScale);
+            stick_->draw(ctx);
+            st.alpha = hidden ? 0.35f : 1.0f;
+            sphere_->setStyle(st);
+            sphere_->draw(ctx);
+        }
+        glDepthFunc(GL_LESS);
+        glDepthMask(GL_TRUE);
+    }
+    if (s.terrain.shadowSurface && hasFrame_) {
+        glDepthMask(GL_FALSE);
+        terrain_->draw(ctx, s.terrain, 1);
+        glDepthMask(GL_TRUE);
+    }
+}
+
 void SceneRenderer::setScene(const SceneModel& model, const MeshBuffers* coarseOccluders) {
+    terrainMode_ = false;
+    terrain_->clearViewshed();
     dimension_ = model.dimension;
     domainMin_ = model.scene.domainMin;
     domainMax_ = model.scene.domainMax;
@@ -174,9 +243,16 @@ void SceneRenderer::render(const RenderSettings& s, const CameraState& camera, c
     ctx.colormap = &colormap_;
     ctx.range = range(s);
 
-    const bool deferred = cachedOccluders && hasScene_ && dimension_ == 3 && s.occluders && !occluders_->empty();
+    const bool deferred = cachedOccluders && hasScene_ && dimension_ == 3 && s.occluders && !occluders_->empty() &&
+                          !terrainMode_;
     if (!deferred) drawBackground(s, ctx);
     if (!hasScene_) return;
+    if (terrainMode_) {
+        renderTerrain(s, camera, observer, ctx);
+        glBindVertexArray(0);
+        glUseProgram(0);
+        return;
+    }
     if (dimension_ == 3) render3D(s, camera, observer, ctx, deferred, GLuint(targetFbo));
     else render2D(s, camera, observer, ctx);
     glBindVertexArray(0);

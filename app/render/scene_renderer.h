@@ -24,6 +24,7 @@
 #include "app/render/overlay.h"
 #include "app/render/render_settings.h"
 #include "app/render/slice_layer.h"
+#include "app/render/terrain_layer.h"
 #include "engine/pipeline.h"
 
 #include <glm/glm.hpp>
@@ -45,6 +46,13 @@ public:
     // Uploads one frame's result (psi texture, shadow surface or contours, auto range).
     void setFrame(const FrameResult& result);
     void clearFrame();
+    // Terrain mode (until the next setScene): the heightfield mesh and, per frame, its viewshed.
+    // render() then draws the terrain, the observer (a sphere at `observer`, the eye, on a stick
+    // from settings.terrain.observerGround) and the shadow surface.
+    void setTerrain(const TerrainMesh& mesh, const Heightfield& field, glm::dvec2 heightRange);
+    void setTerrainFrame(const Viewshed& v);
+    bool terrainMode() const { return terrainMode_; }
+    void setObserverRadius(double r) { observerRadius_ = r; }
     bool hasFrame() const { return hasFrame_; }
 
     // Draws the picture into the viewport (origin = lower-left corner, size) of the bound
@@ -69,6 +77,7 @@ private:
                   bool cachedOccluders, GLuint targetFbo);
     MeshStyle occluderStyle(const RenderSettings& s) const;
     void render2D(const RenderSettings& s, const CameraState& camera, const glm::dvec3& observer, ViewContext& ctx);
+    void renderTerrain(const RenderSettings& s, const CameraState& camera, const glm::dvec3& observer, ViewContext& ctx);
     void drawBackground(const RenderSettings& s, const ViewContext& ctx);
 
     Programs programs_;
@@ -81,6 +90,9 @@ private:
     std::unique_ptr<ColorBarLayer> colorBar_;
     std::unique_ptr<OverlayBatch> background_;
     std::unique_ptr<OccluderGBuffer> gbuffer_;
+    std::unique_ptr<TerrainLayer> terrain_;
+    std::unique_ptr<LinesLayer> stick_;
+    bool terrainMode_ = false;
     std::uint64_t sceneVersion_ = 0;
 
     int dimension_ = 3;
