@@ -76,7 +76,8 @@ void TerrainLayer::setViewshed(const Viewshed& v) {
     glBindTexture(GL_TEXTURE_2D, state_.id());
     glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED_INTEGER, GL_UNSIGNED_BYTE, v.state.data());
     glBindTexture(GL_TEXTURE_2D, lowest_.id());
-    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED, GL_FLOAT, v.lowestVisible.data());
+    if (v.lowestVisible.size() == v.state.size())  // (optional in the engine; the viewer always asks for it)
+        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED, GL_FLOAT, v.lowestVisible.data());
     glBindTexture(GL_TEXTURE_2D, 0);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     haveFrame_ = true;
