@@ -18,6 +18,8 @@
 
 cmake_path(SET _vantage_shared_dir NORMALIZE "${PROJECT_SOURCE_DIR}/../shared")
 
+find_package(GDAL REQUIRED)  # tests build inputs and references with GDAL
+
 function(_vantage_test_defaults tgt)
   target_compile_definitions(${tgt} PRIVATE
     VANTAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -26,7 +28,9 @@ function(_vantage_test_defaults tgt)
     target_compile_definitions(${tgt} PRIVATE VANTAGE_BINARY="$<TARGET_FILE:vantage>")
     add_dependencies(${tgt} vantage)
   endif()
-  target_link_libraries(${tgt} PRIVATE vantage_engine vantage_warnings)
+  # GDAL too: tests and benchmarks build inputs and references with it (the engine loads its own
+  # GDAL module on demand and does not link GDAL).
+  target_link_libraries(${tgt} PRIVATE vantage_engine vantage_warnings GDAL::GDAL)
 endfunction()
 
 if(VANTAGE_BUILD_TESTS)

@@ -6,7 +6,6 @@
 #include "engine/terrain.h"
 
 #include <CLI/CLI.hpp>
-#include <cpl_error.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -310,9 +309,8 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
 
     // ---- read ----
     auto t0 = Clock::now();
-    // GDAL decodes the DEM on all threads; errors its worker threads meet go to the process-wide
-    // handler, made quiet here (the calling thread's messages are captured into InputErrors).
-    CPLSetErrorHandler(CPLQuietErrorHandler);
+    // Decoded on all threads (the GeoTIFF path's or GDAL's; raster_io keeps GDAL's worker
+    // threads quiet), every message captured into InputErrors.
     Dem dem = readDemOrHeightmap(opts.dem, pngCell, pngScale, opts.threads);
     const double readMs = millisecondsSince(t0);
     const Heightfield& f = dem.field;

@@ -29,28 +29,48 @@
 // one does not have, e.g. an old OUT.png.aux.xml, are removed so they cannot override it).
 // A failure leaves nothing behind.
 //
+// Two paths. GeoTIFFs (the common case) are read and written through libtiff alone
+// (engine/io/geotiff.h: it handles what it can reproduce exactly as GDAL reads it and declines
+// the rest); everything else goes to GDAL, in a separate module (libvantage_gdal.so,
+// engine/io/gdal_backend.h) loaded on first need, so that a GeoTIFF viewshed never pays the
+// load of Debian's libgdal and its dependencies (~37 ms here, bound at load time).
+//
 // All errors are InputError naming the file. GDAL's messages are captured (a handler pushed for
 // the duration of each call, on the calling thread) and included; nothing is printed by GDAL.
-// No GDAL configuration option is set here: GDAL's driver registry is initialised once
-// (GDALAllRegister, thread-safe) on first use.
+// GDAL's driver registry is initialised once (GDALAllRegister, thread-safe) on first use; the
+// first multi-threaded GDAL read sets GDAL's process-wide handler quiet (its decoding worker
+// threads report there, not to the caller's capture).
 #pragma once
 
 #include "engine/terrain.h"
 
 #include <glm/glm.hpp>
 
+#include <cmath>
 #include <cstdint>
+#include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace vantage {
 
+// GeoTIFF GeoKeys as read from a file (engine/io/geotiff.h), copied into GeoTIFF outputs.
+struct GeoTiffKeys {
+    std::vector<std::uint16_t> directory;  // GeoKeyDirectoryTag (34735)
+    std::vector<double> doubleParams;      // GeoDoubleParamsTag (34736)
+    std::string asciiParams;               // GeoAsciiParamsTag (34737)
+};
+
 struct RasterInfo {
     // GDAL convention: X = gt[0] + col * gt[1] + row * gt[2], Y = gt[3] + col * gt[4] + row * gt[5]
     // for the corner (col, row) of a cell (the centre of cell (c, r) is at col = c + 0.5, row = r + 0.5).
     double geoTransform[6] = {0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
-    std::string crsWkt;       // empty: no CRS (local coordinates)
+    // The CRS: as WKT (read through GDAL), or as GeoKeys (read by the GeoTIFF fast path, which
+    // does not load GDAL; resolveCrsWkt gives the WKT then). Neither: no CRS (local coordinates).
+    std::string crsWkt;
+    std::shared_ptr<const GeoTiffKeys> geoTiffKeys;
     bool geographic = false;  // CRS is geographic (lat/lon)
     bool hasNoData = false;
     double noData = 0.0;      // the input band's nodata value (cells holding it are NaN in a Dem)
@@ -66,11 +86,8 @@ struct Dem {
 // Reads band 1 of any raster GDAL opens. Throws InputError naming `path` when the file does not
 // exist or cannot be read, is not a raster, has no cells, more than kMaxRasterCells cells, a
 // degenerate (non-invertible) geotransform, or when reading the pixels fails (truncated file).
-// decodeThreads: threads GDAL may use to decode compressed blocks (GTiff's NUM_THREADS open
-// option; 0 = all cores, 1 = the calling thread only). GDAL reports errors met on its worker
-// threads through the process-wide error handler (only the calling thread's is captured here):
-// a caller that asks for more than 1 and wants silence installs a quiet global handler itself
-// (the command line does, once, at startup).
+// decodeThreads: threads that decode compressed blocks (0 = all cores, 1 = the calling thread
+// only): the GeoTIFF path's own threads, or GDAL's (GTiff's NUM_THREADS open option).
 Dem readDem(const std::string& path, int decodeThreads = 1);
 inline constexpr std::size_t kMaxRasterCells = std::size_t(1) << 31;
 
@@ -80,6 +97,10 @@ inline constexpr std::size_t kMaxRasterCells = std::size_t(1) << 31;
 // at the top-left corner), no CRS. Throws InputError naming `path` (not a PNG, unreadable,
 // truncated, non-positive or non-finite cellSize, non-finite verticalScale).
 Dem readPngHeightmap(const std::string& path, double cellSize, double verticalScale);
+
+// The CRS of `info` as WKT: crsWkt, or, for GeoKeys, the WKT GDAL reads from info.path; empty
+// without a CRS. Throws InputError naming info.path when GDAL cannot read it.
+std::string resolveCrsWkt(const RasterInfo& info);
 
 // Reads `path` with readPngHeightmap when its extension is .png, with readDem otherwise.
 Dem readDemOrHeightmap(const std::string& path, double pngCellSize, double pngVerticalScale, int decodeThreads = 1);
@@ -122,7 +143,20 @@ glm::ivec2 cellOf(const RasterInfo& info, int nx, int ny, double x, double y);
 
 // Metres per degree of latitude / longitude at latitude `latDeg` on an ellipsoid (semi-major axis
 // `a` in metres, inverse flattening `invF`; defaults WGS84). See the formula above.
-double metresPerDegreeLatitude(double latDeg, double a = 6378137.0, double invF = 298.257223563);
-double metresPerDegreeLongitude(double latDeg, double a = 6378137.0, double invF = 298.257223563);
+// (Inline: the GDAL module, a separate binary, uses them too.)
+inline double metresPerDegreeLatitude(double latDeg, double a = 6378137.0, double invF = 298.257223563) {
+    const double f = invF > 0.0 ? 1.0 / invF : 0.0;
+    const double e2 = f * (2.0 - f);
+    const double s = std::sin(latDeg * std::numbers::pi / 180.0);
+    const double w = 1.0 - e2 * s * s;
+    return std::numbers::pi / 180.0 * a * (1.0 - e2) / (w * std::sqrt(w));
+}
+inline double metresPerDegreeLongitude(double latDeg, double a = 6378137.0, double invF = 298.257223563) {
+    const double f = invF > 0.0 ? 1.0 / invF : 0.0;
+    const double e2 = f * (2.0 - f);
+    const double phi = latDeg * std::numbers::pi / 180.0;
+    const double s = std::sin(phi);
+    return std::numbers::pi / 180.0 * a * std::cos(phi) / std::sqrt(1.0 - e2 * s * s);
+}
 
 }  // namespace vantage

@@ -137,7 +137,7 @@ TEST_CASE("readDem: a GeoTIFF written by GDAL keeps values, nodata, geotransform
     CHECK(d.info.hasNoData);
     CHECK(d.info.noData == -32768.0);
     CHECK(!d.info.geographic);
-    CHECK(sameCrs(d.info.crsWkt, wkt));
+    CHECK(sameCrs(resolveCrsWkt(d.info), wkt));
     for (int k = 0; k < 6; ++k) CHECK(d.info.geoTransform[k] == kUtmGt[k]);
     CHECK(d.field.cellX == 30.0);
     CHECK(d.field.cellY == 30.0);
@@ -265,7 +265,7 @@ TEST_CASE("readDem: the real DEMs of ../shared (skipped when absent)") {
     CHECK(t.info.geoTransform[0] == doctest::Approx(579834.6109516198));
     CHECK(t.info.geoTransform[3] == doctest::Approx(4874288.238629549));
     CHECK(!t.info.geographic);
-    CHECK(t.info.crsWkt.find("UTM zone 17N") != std::string::npos);
+    CHECK(resolveCrsWkt(t.info).find("UTM zone 17N") != std::string::npos);
 
     // The .asc copy holds the same cells (and nodata in the same places).
     Dem a = readDem(dir + "/n43_utm17.asc");
@@ -340,7 +340,7 @@ TEST_CASE("writeRaster + readDem round trip in GeoTIFF, ASCII grid and PNG") {
             CHECK(d.info.hasNoData);
             CHECK(d.info.noData == -9999.0);
             for (int k = 0; k < 6; ++k) CHECK(d.info.geoTransform[k] == doctest::Approx(gt[k]).epsilon(1e-12));
-            CHECK(sameCrs(d.info.crsWkt, info.crsWkt));
+            CHECK(sameCrs(resolveCrsWkt(d.info), info.crsWkt));
             for (std::size_t i = 0; i < v.size(); ++i) {
                 if (std::isnan(v[i])) CHECK(std::isnan(d.field.z[i]));
                 else CHECK(d.field.z[i] == v[i]);  // exact: float32 kept bit for bit
@@ -360,7 +360,7 @@ TEST_CASE("writeRaster + readDem round trip in GeoTIFF, ASCII grid and PNG") {
             else CHECK(std::abs(p.field.z[i] - v[i]) <= (hi - lo) / 131068.0 * 1.01 + 1e-4);
         }
         for (int k = 0; k < 6; ++k) CHECK(p.info.geoTransform[k] == doctest::Approx(gt[k]).epsilon(1e-12));
-        CHECK(sameCrs(p.info.crsWkt, info.crsWkt));
+        CHECK(sameCrs(resolveCrsWkt(p.info), info.crsWkt));
     }
 
     SUBCASE("integral floats in PNG are stored exactly (8-bit, then 16-bit)") {

@@ -1,0 +1,525 @@
+// GeoTIFF through libtiff: see geotiff.h for what is read here and what is left to GDAL.
+//
+// GeoTIFF 1.1 (OGC 19-008r4) in brief: the GeoKeyDirectoryTag (34735) is a list of SHORTs,
+// a header (version, revision, minor, key count) and then one (key id, tag location, count,
+// value or index) quadruple per key; location 0 holds the value itself, 34736 indexes the
+// GeoDoubleParamsTag, 34737 the GeoAsciiParamsTag. The raster-to-model transform is either
+// ModelPixelScale (33550: Sx, Sy, Sz) with one ModelTiepoint (33922: I, J, K, X, Y, Z), i.e.
+//     X = X_tie + (col - I) Sx,   Y = Y_tie - (row - J) Sy,
+// or ModelTransformation (34264), a 4 x 4 row-major matrix. GDAL's geotransform is then
+// (X_tie - I Sx, Sx, 0, Y_tie + J Sy, 0, -Sy), resp. (m[3], m[0], m[1], m[7], m[4], m[5]);
+// for PixelIsPoint rasters (GTRasterTypeGeoKey 1025 = 2) GDAL moves the origin by half a cell,
+// (gt0 - (gt1 + gt2)/2, gt3 - (gt4 + gt5)/2), since its geotransform is of cell corners.
+#include "engine/io/geotiff.h"
+
+#include "engine/error.h"
+#include "engine/io/atomic_file.h"
+#include "engine/io/raster_util.h"
+#include "engine/parallel.h"
+
+#include <tiffio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+namespace vantage::geotiff {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr ttag_t kTagModelPixelScale = 33550;
+constexpr ttag_t kTagModelTiepoint = 33922;
+constexpr ttag_t kTagModelTransformation = 34264;
+constexpr ttag_t kTagGeoKeyDirectory = 34735;
+constexpr ttag_t kTagGeoDoubleParams = 34736;
+constexpr ttag_t kTagGeoAsciiParams = 34737;
+constexpr ttag_t kTagGdalMetadata = 42112;
+constexpr ttag_t kTagGdalNoData = 42113;
+
+// Per-handle message sinks (libtiff >= 4.5): nothing is printed; the first error is kept.
+struct Messages {
+    std::string firstError;
+};
+int onError(TIFF*, void* user, const char*, const char* fmt, va_list ap) {
+    auto* m = static_cast<Messages*>(user);
+    if (m && m->firstError.empty()) {
+        char buf[512];
+        std::vsnprintf(buf, sizeof buf, fmt, ap);
+        m->firstError = buf;
+    }
+    return 1;  // handled: not passed to the global handler
+}
+int onWarning(TIFF*, void*, const char*, const char*, va_list) { return 1; }
+
+struct TiffCloser {
+    void operator()(TIFF* t) const {
+        if (t) TIFFClose(t);
+    }
+};
+using TiffPtr = std::unique_ptr<TIFF, TiffCloser>;
+
+TiffPtr openTiff(const std::string& path, const char* mode, Messages& msgs) {
+    TIFFOpenOptions* opts = TIFFOpenOptionsAlloc();
+    if (!opts) return nullptr;
+    TIFFOpenOptionsSetErrorHandlerExtR(opts, &onError, &msgs);
+    TIFFOpenOptionsSetWarningHandlerExtR(opts, &onWarning, &msgs);
+    TIFF* t = TIFFOpenExt(path.c_str(), mode, opts);
+    TIFFOpenOptionsFree(opts);
+    return TiffPtr(t);
+}
+
+// A custom tag's values, when present with the expected type (unknown tags are read by libtiff
+// as anonymous fields that pass a count).
+template <class T>
+bool getArray(TIFF* t, ttag_t tag, TIFFDataType type, std::vector<T>& out) {
+    const TIFFField* f = TIFFFindField(t, tag, TIFF_ANY);
+    if (!f || !TIFFFieldPassCount(f) || TIFFFieldDataType(f) != type) return false;
+    void* data = nullptr;
+    std::uint32_t n = 0;
+    if (TIFFFieldReadCount(f) == TIFF_VARIABLE2) {
+        if (!TIFFGetField(t, tag, &n, &data)) return false;
+    } else {
+        std::uint16_t n16 = 0;
+        if (!TIFFGetField(t, tag, &n16, &data)) return false;
+        n = n16;
+    }
+    if (!data) return false;
+    const T* p = static_cast<const T*>(data);
+    out.assign(p, p + n);
+    return true;
+}
+
+bool getAscii(TIFF* t, ttag_t tag, std::string& out) {
+    // Registered without a count (GDAL's and libgeotiff's tag extenders, when they are loaded in
+    // this process, do so for ASCII tags): a plain string.
+    if (const TIFFField* f = TIFFFindField(t, tag, TIFF_ANY);
+        f && TIFFFieldDataType(f) == TIFF_ASCII && !TIFFFieldPassCount(f)) {
+        const char* text = nullptr;
+        if (!TIFFGetField(t, tag, &text) || !text) return false;
+        out = text;
+        return true;
+    }
+    std::vector<char> chars;
+    if (!getArray(t, tag, TIFF_ASCII, chars)) return false;
+    out.assign(chars.begin(), std::find(chars.begin(), chars.end(), '\0'));
+    return true;
+}
+
+// One GeoKey: its value (location 0) or the parameters it points to.
+struct GeoKey {
+    std::uint16_t location = 0, count = 0, value = 0;
+};
+struct KeyDirectory {
+    std::vector<std::uint16_t> raw;
+    const GeoKey* find(std::uint16_t id, GeoKey& tmp) const {
+        if (raw.size() < 4) return nullptr;
+        const std::size_t n = raw[3];
+        for (std::size_t k = 0; k < n && 4 + 4 * k + 3 < raw.size(); ++k) {
+            const std::uint16_t* e = &raw[4 + 4 * k];
+            if (e[0] == id) {
+                tmp = {e[1], e[2], e[3]};
+                return &tmp;
+            }
+        }
+        return nullptr;
+    }
+    std::optional<std::uint16_t> shortValue(std::uint16_t id) const {
+        GeoKey k;
+        const GeoKey* p = find(id, k);
+        if (!p || p->location != 0) return std::nullopt;
+        return p->value;
+    }
+    std::optional<double> doubleValue(std::uint16_t id, const std::vector<double>& params) const {
+        GeoKey k;
+        const GeoKey* p = find(id, k);
+        if (!p || p->location != kTagGeoDoubleParams || p->count < 1 || p->value >= params.size()) return std::nullopt;
+        return params[p->value];
+    }
+};
+
+// Ellipsoid (a, 1/f) of the geographic CRS codes GDAL users meet most; nullopt otherwise.
+std::optional<std::pair<double, double>> ellipsoidOf(std::uint16_t gcs) {
+    switch (gcs) {
+    case 4326: return std::pair{6378137.0, 298.257223563};    // WGS 84
+    case 4269:                                                // NAD83
+    case 4258:                                                // ETRS89
+    case 4283: return std::pair{6378137.0, 298.257222101};    // GDA94 (all GRS 1980)
+    case 4267: return std::pair{6378206.4, 294.9786982138982};  // NAD27 (Clarke 1866)
+    default: return std::nullopt;
+    }
+}
+
+// "<Item name=... sample="0" role="ROLE">VALUE</Item>" of GDAL_METADATA for band 1.
+std::optional<std::string> metadataRole(const std::string& xml, const std::string& role) {
+    const std::string needle = "role=\"" + role + "\"";
+    for (std::size_t at = xml.find(needle); at != std::string::npos; at = xml.find(needle, at + 1)) {
+        const std::size_t open = xml.rfind("<Item", at);
+        const std::size_t gt = xml.find('>', at);
+        const std::size_t close = xml.find("</Item>", gt);
+        if (open == std::string::npos || gt == std::string::npos || close == std::string::npos) return std::nullopt;
+        const std::string head = xml.substr(open, gt - open);
+        if (head.find("sample=\"0\"") == std::string::npos) continue;
+        return xml.substr(gt + 1, close - gt - 1);
+    }
+    return std::nullopt;
+}
+
+bool parseDouble(const std::string& s, double& v) {
+    const char* b = s.c_str();
+    char* e = nullptr;
+    v = std::strtod(b, &e);
+    if (e == b) return false;
+    while (*e == ' ' || *e == '\t' || *e == '\r' || *e == '\n') ++e;
+    return *e == '\0';
+}
+
+// Side files GDAL would read instead of (or on top of) the TIFF's own tags: world files, and a
+// PAM .aux.xml that says anything beyond statistics (nodata, scale, offset, unit, CRS, ...).
+bool sideFileOverrides(const std::string& path) {
+    const fs::path p(path);
+    const std::string stem = (p.parent_path() / p.stem()).string();
+    std::error_code ec;
+    for (const std::string& s : {stem + ".tfw", stem + ".tifw", stem + ".TFW", stem + ".wld"})
+        if (fs::exists(s, ec)) return true;
+    for (const std::string& s : {path + ".aux.xml", stem + ".aux.xml"}) {
+        if (!fs::exists(s, ec)) continue;
+        std::FILE* f = std::fopen(s.c_str(), "rb");
+        if (!f) return true;
+        std::string xml;
+        char buf[4096];
+        for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0 && xml.size() < (1u << 20);) xml.append(buf, n);
+        std::fclose(f);
+        for (const char* tag : {"<NoDataValue", "<Scale", "<Offset", "<UnitType", "<SRS", "<GeoTransform", "<GCPList",
+                                "<PAMRasterBand band=\"2\"", "<Metadata domain"})
+            if (xml.find(tag) != std::string::npos) return true;
+    }
+    return false;
+}
+
+template <class T>
+void convertBlock(const void* src, std::size_t srcStride, float* dst, std::size_t dstStride, int w, int h) {
+    for (int r = 0; r < h; ++r) {
+        const T* s = static_cast<const T*>(src) + std::size_t(r) * srcStride;
+        float* d = dst + std::size_t(r) * dstStride;
+        for (int c = 0; c < w; ++c) d[c] = float(s[c]);
+    }
+}
+
+}  // namespace
+
+std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
+    {  // Magic bytes first: not a TIFF, not ours (no libtiff messages to silence).
+        std::FILE* f = std::fopen(path.c_str(), "rb");
+        if (!f) return std::nullopt;
+        unsigned char m[4] = {0, 0, 0, 0};
+        const std::size_t got = std::fread(m, 1, 4, f);
+        std::fclose(f);
+        const bool le = m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0;
+        const bool be = m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43);
+        if (got != 4 || !(le || be)) return std::nullopt;
+    }
+    if (sideFileOverrides(path)) return std::nullopt;
+
+    Messages msgs;
+    TiffPtr tif = openTiff(path, "r", msgs);
+    if (!tif) return std::nullopt;
+    TIFF* t = tif.get();
+
+    std::uint32_t nx = 0, ny = 0;
+    std::uint16_t spp = 1, bps = 0, format = SAMPLEFORMAT_UINT, photometric = PHOTOMETRIC_MINISBLACK,
+                  planar = PLANARCONFIG_CONTIG;
+    if (!TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &nx) || !TIFFGetField(t, TIFFTAG_IMAGELENGTH, &ny)) return std::nullopt;
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
+    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bps);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+    TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &planar);
+    if (!TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &photometric)) photometric = PHOTOMETRIC_MINISBLACK;
+    if (nx == 0 || ny == 0 || std::size_t(nx) * ny > kMaxRasterCells) return std::nullopt;  // GDAL words it
+    if (photometric != PHOTOMETRIC_MINISBLACK) return std::nullopt;
+    if (spp != 1 && planar != PLANARCONFIG_SEPARATE) return std::nullopt;
+    enum class Kind { U8, U16, I16, U32, I32, F32, F64 } kind;
+    if (format == SAMPLEFORMAT_UINT && bps == 8) kind = Kind::U8;
+    else if (format == SAMPLEFORMAT_UINT && bps == 16) kind = Kind::U16;
+    else if (format == SAMPLEFORMAT_INT && bps == 16) kind = Kind::I16;
+    else if (format == SAMPLEFORMAT_UINT && bps == 32) kind = Kind::U32;
+    else if (format == SAMPLEFORMAT_INT && bps == 32) kind = Kind::I32;
+    else if (format == SAMPLEFORMAT_IEEEFP && bps == 32) kind = Kind::F32;
+    else if (format == SAMPLEFORMAT_IEEEFP && bps == 64) kind = Kind::F64;
+    else return std::nullopt;  // 1-bit, signed bytes (GDAL 3.6 reads them unsigned), complex, ...
+
+    // Band metadata GDAL keeps in GDAL_METADATA: scale, offset, unit.
+    double scale = 1.0, offset = 0.0, vertical = 1.0;
+    std::string meta;
+    if (getAscii(t, kTagGdalMetadata, meta)) {
+        if (auto s = metadataRole(meta, "scale"); s && !(parseDouble(*s, scale) && std::isfinite(scale)))
+            return std::nullopt;
+        if (auto o = metadataRole(meta, "offset"); o && !(parseDouble(*o, offset) && std::isfinite(offset)))
+            return std::nullopt;
+        if (auto u = metadataRole(meta, "unittype")) vertical = raster_util::verticalUnitToMetres(*u);
+    }
+
+    Dem dem;
+    RasterInfo& info = dem.info;
+    info.path = path;
+    info.driver = "GTiff";
+
+    // Georeferencing.
+    std::vector<double> pixelScale, tiepoints, transformation;
+    getArray(t, kTagModelPixelScale, TIFF_DOUBLE, pixelScale);
+    getArray(t, kTagModelTiepoint, TIFF_DOUBLE, tiepoints);
+    getArray(t, kTagModelTransformation, TIFF_DOUBLE, transformation);
+    KeyDirectory keys;
+    std::vector<double> doubleParams;
+    std::string asciiParams;
+    const bool hasKeys = getArray(t, kTagGeoKeyDirectory, TIFF_SHORT, keys.raw);
+    getArray(t, kTagGeoDoubleParams, TIFF_DOUBLE, doubleParams);
+    getAscii(t, kTagGeoAsciiParams, asciiParams);
+    if (hasKeys && (keys.raw.size() < 4 || keys.raw[0] != 1 || keys.raw.size() < 4 + 4 * std::size_t(keys.raw[3])))
+        return std::nullopt;
+
+    double* gt = info.geoTransform;
+    if (transformation.size() == 16 && tiepoints.size() <= 6) {
+        const double* m = transformation.data();
+        const double g[6] = {m[3], m[0], m[1], m[7], m[4], m[5]};
+        std::copy(g, g + 6, gt);
+    } else if (tiepoints.size() == 6 && pixelScale.size() >= 2 && transformation.empty()) {
+        const double sx = pixelScale[0], sy = pixelScale[1];
+        const double g[6] = {tiepoints[3] - tiepoints[0] * sx, sx, 0.0, tiepoints[4] + tiepoints[1] * sy, 0.0, -sy};
+        std::copy(g, g + 6, gt);
+    } else if (!tiepoints.empty() || !transformation.empty() || !pixelScale.empty()) {
+        return std::nullopt;  // GCPs or a partial set: GDAL's business
+    }
+    const bool georeferenced = !tiepoints.empty() || !transformation.empty();
+    if (georeferenced && keys.shortValue(1025).value_or(1) == 2) {  // PixelIsPoint
+        gt[0] -= 0.5 * (gt[1] + gt[2]);
+        gt[3] -= 0.5 * (gt[4] + gt[5]);
+    }
+    for (int k = 0; k < 6; ++k)
+        if (!std::isfinite(gt[k])) return std::nullopt;
+    if (gt[1] * gt[5] - gt[2] * gt[4] == 0.0) return std::nullopt;  // GDAL words the error
+
+    // Units of the geotransform, in metres.
+    double unitX = 1.0, unitY = 1.0;
+    if (hasKeys) {
+        const std::uint16_t model = keys.shortValue(1024).value_or(0);
+        if (model == 2) {  // geographic
+            if (keys.shortValue(2054).value_or(9102) != 9102) return std::nullopt;  // not degrees
+            std::optional<std::pair<double, double>> ell;
+            auto a = keys.doubleValue(2057, doubleParams), invF = keys.doubleValue(2059, doubleParams);
+            if (a && invF) ell = std::pair{*a, *invF};
+            else if (auto gcs = keys.shortValue(2048)) ell = ellipsoidOf(*gcs);
+            if (!ell || !(ell->first > 0.0) || !(ell->second >= 0.0)) return std::nullopt;
+            const double latCentre = gt[3] + 0.5 * nx * gt[4] + 0.5 * ny * gt[5];
+            if (!(latCentre >= -90.0 && latCentre <= 90.0)) return std::nullopt;  // GDAL path words it
+            info.geographic = true;
+            unitX = metresPerDegreeLongitude(latCentre, ell->first, ell->second);
+            unitY = metresPerDegreeLatitude(latCentre, ell->first, ell->second);
+        } else if (model == 1) {  // projected
+            const auto lin = keys.shortValue(3076);
+            if (!lin) return std::nullopt;  // units implied by the EPSG code: GDAL knows them
+            if (*lin == 9001) unitX = unitY = 1.0;
+            else if (*lin == 9002) unitX = unitY = 0.3048;
+            else if (*lin == 9003) unitX = unitY = 1200.0 / 3937.0;
+            else return std::nullopt;
+        } else {
+            return std::nullopt;  // geocentric or undefined model type
+        }
+        if (auto vu = keys.shortValue(4099); vu && *vu != 9001) return std::nullopt;
+        auto k = std::make_shared<GeoTiffKeys>();
+        k->directory = keys.raw;
+        k->doubleParams = doubleParams;
+        k->asciiParams = asciiParams;
+        info.geoTiffKeys = std::move(k);
+    }
+    Heightfield& f = dem.field;
+    f.cellX = std::hypot(gt[1] * unitX, gt[4] * unitY);
+    f.cellY = std::hypot(gt[2] * unitX, gt[5] * unitY);
+    if (!(f.cellX > 0.0 && f.cellY > 0.0 && std::isfinite(f.cellX) && std::isfinite(f.cellY))) return std::nullopt;
+
+    std::string nodataText;
+    if (getAscii(t, kTagGdalNoData, nodataText)) {
+        double nd = 0.0;
+        if (!parseDouble(nodataText, nd)) return std::nullopt;
+        info.hasNoData = true;
+        info.noData = nd;
+    }
+
+    // Pixels: blocks (tiles or strips) of band 1 decoded on several threads.
+    f.nx = int(nx);
+    f.ny = int(ny);
+    try {
+        f.z.resize(f.count());
+    } catch (const std::bad_alloc&) {
+        return std::nullopt;
+    }
+    const bool tiled = TIFFIsTiled(t) != 0;
+    std::uint32_t bw = nx, bh = 0;
+    if (tiled) {
+        TIFFGetField(t, TIFFTAG_TILEWIDTH, &bw);
+        TIFFGetField(t, TIFFTAG_TILELENGTH, &bh);
+    } else {
+        TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &bh);
+        bh = std::min(bh, ny);
+    }
+    if (bw == 0 || bh == 0) return std::nullopt;
+    const std::uint32_t across = (nx + bw - 1) / bw, down = (ny + bh - 1) / bh;
+    const std::size_t blocks = std::size_t(across) * down;  // of band 1 (plane 0 comes first)
+    const std::size_t blockBytes = std::size_t(bw) * bh * (bps / 8);
+    const std::size_t want = decodeThreads == 0 ? std::size_t(parallel::resolveThreads(0)) : std::size_t(std::max(1, decodeThreads));
+    const int T = int(std::max<std::size_t>(1, std::min({want, blocks, std::size_t(16)})));
+
+    std::vector<char> ok(T, 1);
+    parallel::runThreads(T, [&](int tid) {
+        Messages local;
+        TiffPtr own;
+        TIFF* h = t;
+        if (tid > 0) {
+            own = openTiff(path, "r", local);
+            if (!own) {
+                ok[tid] = 0;
+                return;
+            }
+            h = own.get();
+        }
+        std::vector<unsigned char> buf(blockBytes);
+        for (std::size_t b = std::size_t(tid); b < blocks; b += std::size_t(T)) {
+            const std::uint32_t bx = std::uint32_t(b % across) * bw, by = std::uint32_t(b / across) * bh;
+            const tmsize_t got = tiled ? TIFFReadEncodedTile(h, std::uint32_t(b), buf.data(), tmsize_t(blockBytes))
+                                       : TIFFReadEncodedStrip(h, std::uint32_t(b), buf.data(), tmsize_t(blockBytes));
+            const int w = int(std::min(bw, nx - bx)), rows = int(std::min(bh, ny - by));
+            // A strip may be short (the last one); a tile always decodes whole.
+            const std::size_t need = tiled ? blockBytes : std::size_t(rows) * bw * (bps / 8);
+            if (got < 0 || std::size_t(got) < need) {
+                ok[tid] = 0;
+                return;
+            }
+            float* dst = f.z.data() + std::size_t(by) * nx + bx;
+            switch (kind) {
+            case Kind::U8: convertBlock<std::uint8_t>(buf.data(), bw, dst, nx, w, rows); break;
+            case Kind::U16: convertBlock<std::uint16_t>(buf.data(), bw, dst, nx, w, rows); break;
+            case Kind::I16: convertBlock<std::int16_t>(buf.data(), bw, dst, nx, w, rows); break;
+            case Kind::U32: convertBlock<std::uint32_t>(buf.data(), bw, dst, nx, w, rows); break;
+            case Kind::I32: convertBlock<std::int32_t>(buf.data(), bw, dst, nx, w, rows); break;
+            case Kind::F32: convertBlock<float>(buf.data(), bw, dst, nx, w, rows); break;
+            case Kind::F64: convertBlock<double>(buf.data(), bw, dst, nx, w, rows); break;
+            }
+        }
+    });
+    if (std::find(ok.begin(), ok.end(), 0) != ok.end() || !msgs.firstError.empty()) return std::nullopt;
+
+    // Nodata -> NaN, then scale, offset and unit (as raster_io's GDAL path).
+    const float nd = info.hasNoData ? float(info.noData) : 0.0f;
+    const bool ndIsNan = info.hasNoData && std::isnan(info.noData);
+    const bool transform = scale != 1.0 || offset != 0.0 || vertical != 1.0;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (float& v : f.z) {
+        if ((info.hasNoData && !ndIsNan && v == nd) || !std::isfinite(v)) v = nan;
+        else if (transform) v = float((offset + scale * double(v)) * vertical);
+    }
+    return dem;
+}
+
+bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int ny, SampleType type,
+                  const void* data, std::optional<double> noData) {
+    if (!info.crsWkt.empty() && !info.geoTiffKeys) return false;  // a CRS only GDAL can encode
+    const double* gt = info.geoTransform;
+    const bool defaultGt = gt[0] == 0.0 && gt[1] == 1.0 && gt[2] == 0.0 && gt[3] == 0.0 && gt[4] == 0.0 && gt[5] == 1.0;
+
+    AtomicFile out(path);  // the temporary file libtiff writes; renamed over `path` on commit
+    {
+        Messages msgs;
+        TiffPtr tif = openTiff(out.tempPath(), std::size_t(nx) * ny * 4 > (std::size_t(1) << 31) ? "w8" : "w", msgs);
+        if (!tif) throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+        TIFF* t = tif.get();
+        static const TIFFFieldInfo kFields[] = {
+            {kTagModelPixelScale, -1, -1, TIFF_DOUBLE, FIELD_CUSTOM, 1, 1, const_cast<char*>("ModelPixelScale")},
+            {kTagModelTiepoint, -1, -1, TIFF_DOUBLE, FIELD_CUSTOM, 1, 1, const_cast<char*>("ModelTiepoint")},
+            {kTagModelTransformation, -1, -1, TIFF_DOUBLE, FIELD_CUSTOM, 1, 1, const_cast<char*>("ModelTransformation")},
+            {kTagGeoKeyDirectory, -1, -1, TIFF_SHORT, FIELD_CUSTOM, 1, 1, const_cast<char*>("GeoKeyDirectory")},
+            {kTagGeoDoubleParams, -1, -1, TIFF_DOUBLE, FIELD_CUSTOM, 1, 1, const_cast<char*>("GeoDoubleParams")},
+            {kTagGeoAsciiParams, -1, -1, TIFF_ASCII, FIELD_CUSTOM, 1, 0, const_cast<char*>("GeoAsciiParams")},
+            {kTagGdalNoData, -1, -1, TIFF_ASCII, FIELD_CUSTOM, 1, 0, const_cast<char*>("GDALNoDataValue")},
+        };
+        if (TIFFMergeFieldInfo(t, kFields, sizeof kFields / sizeof kFields[0]) != 0)
+            throw InputError(path + ": cannot write the GeoTIFF (tag registration failed)");
+
+        const std::uint16_t bps = type == SampleType::UInt8 ? 8 : type == SampleType::UInt16 ? 16 : 32;
+        const std::uint16_t fmt = type == SampleType::Float32 ? SAMPLEFORMAT_IEEEFP : SAMPLEFORMAT_UINT;
+        const std::size_t rowBytes = std::size_t(nx) * (bps / 8);
+        // Strips of about 64 KiB or more.
+        const std::uint32_t rowsPerStrip = std::uint32_t(std::clamp<std::size_t>((65536 + rowBytes - 1) / rowBytes, 1, std::size_t(ny)));
+        TIFFSetField(t, TIFFTAG_IMAGEWIDTH, std::uint32_t(nx));
+        TIFFSetField(t, TIFFTAG_IMAGELENGTH, std::uint32_t(ny));
+        TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+        TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, bps);
+        TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, fmt);
+        TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+        TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+        TIFFSetField(t, TIFFTAG_COMPRESSION, COMPRESSION_NONE);
+        TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, rowsPerStrip);
+
+        // The grid of `info` (cell corners, PixelIsArea), the CRS's GeoKeys as read.
+        if (!defaultGt) {
+            if (gt[2] == 0.0 && gt[4] == 0.0 && gt[5] < 0.0) {
+                const double scale[3] = {gt[1], -gt[5], 0.0};
+                const double tie[6] = {0.0, 0.0, 0.0, gt[0], gt[3], 0.0};
+                TIFFSetField(t, kTagModelPixelScale, 3, scale);
+                TIFFSetField(t, kTagModelTiepoint, 6, tie);
+            } else {
+                const double m[16] = {gt[1], gt[2], 0, gt[0], gt[4], gt[5], 0, gt[3], 0, 0, 0, 0, 0, 0, 0, 1};
+                TIFFSetField(t, kTagModelTransformation, 16, m);
+            }
+        }
+        std::vector<std::uint16_t> dir;
+        if (info.geoTiffKeys) {
+            dir = info.geoTiffKeys->directory;
+            for (std::size_t k = 0; k < dir[3] && 4 + 4 * k + 3 < dir.size(); ++k)
+                if (dir[4 + 4 * k] == 1025) {  // GTRasterTypeGeoKey: the geotransform is of corners
+                    dir[4 + 4 * k + 1] = 0;
+                    dir[4 + 4 * k + 3] = 1;
+                }
+        }  // no CRS: no GeoKeys at all (GDAL would read a key directory as an unknown local CRS)
+        if (!dir.empty()) {
+            TIFFSetField(t, kTagGeoKeyDirectory, int(dir.size()), dir.data());
+            if (info.geoTiffKeys && !info.geoTiffKeys->doubleParams.empty())
+                TIFFSetField(t, kTagGeoDoubleParams, int(info.geoTiffKeys->doubleParams.size()),
+                             info.geoTiffKeys->doubleParams.data());
+            if (info.geoTiffKeys && !info.geoTiffKeys->asciiParams.empty())
+                TIFFSetField(t, kTagGeoAsciiParams, info.geoTiffKeys->asciiParams.c_str());
+        }
+        if (noData) {
+            char buf[64];
+            if (std::isnan(*noData)) std::snprintf(buf, sizeof buf, "nan");
+            else std::snprintf(buf, sizeof buf, "%.17g", *noData);
+            TIFFSetField(t, kTagGdalNoData, buf);
+        }
+
+        const unsigned char* bytes = static_cast<const unsigned char*>(data);
+        const std::uint32_t strips = (std::uint32_t(ny) + rowsPerStrip - 1) / rowsPerStrip;
+        for (std::uint32_t s = 0; s < strips; ++s) {
+            const std::uint32_t r0 = s * rowsPerStrip, rows = std::min<std::uint32_t>(rowsPerStrip, std::uint32_t(ny) - r0);
+            if (TIFFWriteRawStrip(t, s, const_cast<unsigned char*>(bytes + std::size_t(r0) * rowBytes),
+                                  tmsize_t(std::size_t(rows) * rowBytes)) < 0)
+                throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+        }
+        if (!TIFFWriteDirectory(t) || !msgs.firstError.empty())
+            throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+        TIFF* raw = tif.release();
+        TIFFClose(raw);
+        if (!msgs.firstError.empty()) throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+    }
+    out.commit();
+    return true;
+}
+
+}  // namespace vantage::geotiff
