@@ -54,17 +54,6 @@ inline void spinWaitAtLeast(const std::atomic<int>& counter, int value) {
     }
 }
 
-// Waits until counter != value (acquire): a short spin, then a sleep on the counter (futex).
-inline void spinWaitChange(const std::atomic<int>& counter, int value) {
-    for (int spins = 0; spins < 2000; ++spins) {
-        if (counter.load(std::memory_order_acquire) != value) return;
-#if defined(__x86_64__) || defined(__i386__)
-        _mm_pause();
-#endif
-    }
-    counter.wait(value, std::memory_order_acquire);
-}
-
 // Publishes progress (release) and wakes any sleeping waiter.
 inline void publish(ProgressCounter& c, int value) {
     c.value.store(value, std::memory_order_release);

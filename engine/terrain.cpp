@@ -514,20 +514,47 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
         int base[4] = {0, 0, 0, 0};
         for (std::size_t k = nRows; k-- > 0;) base[items[k].quadrant] = int(k) - (items[k].t - 1);
         constexpr int kChunk = 256;
+        // Sleeping: a thread with nothing ready waits on one epoch counter that every progress
+        // bumps while anyone sleeps (a thread may wait for any of several rows, so waiting on
+        // one row's counter could miss the one that frees it). The sleeper announces itself and
+        // scans once more before sleeping; the publisher stores its progress, then checks for
+        // sleepers: with a seq_cst fence on both sides one of them sees the other (no lost
+        // wake-up), and a solve without sleepers pays one fence per chunk.
+        struct Wake {
+            alignas(64) std::atomic<int> epoch{0};
+            alignas(64) std::atomic<int> sleepers{0};
+            void progressed() {
+                std::atomic_thread_fence(std::memory_order_seq_cst);
+                if (sleepers.load(std::memory_order_relaxed) > 0) {
+                    epoch.fetch_add(1, std::memory_order_release);
+                    epoch.notify_all();
+                }
+            }
+            void sleep(int seen) {
+                for (int spins = 0; spins < 2000; ++spins) {
+                    if (epoch.load(std::memory_order_acquire) != seen) return;
+#if defined(__x86_64__) || defined(__i386__)
+                    _mm_pause();
+#endif
+                }
+                epoch.wait(seen, std::memory_order_acquire);
+            }
+        } wake;
         // Scheduling: a thread owns at most one row per quadrant and works on whichever of its
         // rows is ready (the previous row done far enough), claiming the next row of a quadrant
         // when it owns none there. The four quadrants are independent chains, so a thread that
         // would wait on a row held by a descheduled thread (cores shared with other processes)
-        // works elsewhere; it sleeps only when nothing it owns or can claim is ready. The first
+        // works elsewhere; it sleeps only when nothing it owns or can claim is ready (until anything
+        // progresses: see Wake above). The first
         // unfinished row of a quadrant is always ready, so this cannot deadlock. A row t may be
         // claimed once row t - rows + 1 is done: then no reader of the ring slot it reuses
         // (row t - rows) is left.
         runThreads(T, [&](int tid) {
             int ownRow[4] = {0, 0, 0, 0}, ownU0[4] = {1, 1, 1, 1};
+            bool announced = false;
             while (true) {
+                const int epochSeen = wake.epoch.load(std::memory_order_acquire);
                 bool worked = false, anyLeft = false;
-                const std::atomic<int>* waitOn = nullptr;
-                int waitValue = 0;
                 for (int k = 0; k < 4; ++k) {
                     const int q = (k + tid) & 3;
                     QuadrantRing& r = rings[q];
@@ -543,11 +570,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                         if (need >= 1) {
                             const std::atomic<int>& pn = progress[base[q] + need - 1].value;
                             const int pv = pn.load(std::memory_order_acquire);
-                            if (pv < full) {
-                                waitOn = &pn;
-                                waitValue = pv;
-                                continue;
-                            }
+                            if (pv < full) continue;
                         }
                         if (!next.compare_exchange_strong(claimed, t, std::memory_order_acq_rel)) continue;
                         ownRow[q] = t;
@@ -562,22 +585,39 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                         if (t > 1) {
                             const std::atomic<int>& pp = progress[base[q] + t - 2].value;
                             const int pv = pp.load(std::memory_order_acquire);
-                            if (pv < u1) {
-                                waitOn = &pp;
-                                waitValue = pv;
-                                break;
-                            }
+                            if (pv < u1) break;
                         }
                         if (r.sx > 0) sw.rowSegment<1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
                         else sw.rowSegment<-1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
-                        parallel::publish(progress[base[q] + t - 1], u1);
+                        progress[base[q] + t - 1].value.store(u1, std::memory_order_release);
+                        wake.progressed();
                         worked = true;
                         ownU0[q] = u1;
                         if (u1 == full) ownRow[q] = 0;
                     }
                 }
-                if (!anyLeft) break;
-                if (!worked && waitOn) parallel::spinWaitChange(*waitOn, waitValue);
+                if (!anyLeft) {
+                    if (announced) wake.sleepers.fetch_sub(1, std::memory_order_relaxed);
+                    break;
+                }
+                if (worked) {
+                    if (announced) {
+                        wake.sleepers.fetch_sub(1, std::memory_order_relaxed);
+                        announced = false;
+                    }
+                    continue;
+                }
+                // Nothing ready: announce the sleep and scan once more (a row finished in
+                // between is then seen), and only then sleep until anything progresses.
+                if (!announced) {
+                    wake.sleepers.fetch_add(1, std::memory_order_seq_cst);
+                    std::atomic_thread_fence(std::memory_order_seq_cst);
+                    announced = true;
+                    continue;
+                }
+                wake.sleep(epochSeen);
+                wake.sleepers.fetch_sub(1, std::memory_order_relaxed);
+                announced = false;
             }
         });
     };

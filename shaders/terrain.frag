@@ -4,11 +4,12 @@
 // decimated mesh still shows every cell): visible green, hidden darkened, out of range untinted.
 // Walls (city models: normal z = 0) take the cell in front of them (the lower side): a wall point
 // is seen when it faces the observer and lies above that cell's lowest visible altitude.
-// Pass 1, the shadow surface: only over hidden cells, translucent.
+// Pass 1, the shadow surface: only over hidden cells, translucent, up to a depth above ground.
 in vec3 vWorld;
 in vec3 vNormal;
 in vec3 vGeomNormal;
 in float vHeight;
+in float vShadowDepth;
 
 uniform int uPass;
 uniform usampler2D uState;   // R8UI: 0 hidden, 1 visible, 2 out of range, 3 nodata
@@ -22,6 +23,7 @@ uniform vec3 uEye;
 uniform vec2 uObserverXY;    // world
 uniform vec3 uShadowColor;
 uniform float uAlpha;
+uniform float uShadowMaxDepth;  // metres above the ground: the shadow surface fades out up to it
 
 out vec4 fragColor;
 
@@ -51,7 +53,11 @@ void main() {
     if (uPass == 1) {
         if (state != 0u || wall) discard;
         float d = abs(dot(n, normalize(vec3(-0.5, 0.5, 0.707))));
-        fragColor = vec4(uShadowColor * (0.6 + 0.45 * d), uAlpha);
+        // Far from the observer the shadow surface climbs far above the ground and would veil
+        // the view: it fades out between 60 % and 100 % of the chosen depth.
+        if (vShadowDepth > uShadowMaxDepth) discard;
+        float fade = 1.0 - smoothstep(0.6 * uShadowMaxDepth, uShadowMaxDepth, vShadowDepth);
+        fragColor = vec4(uShadowColor * (0.6 + 0.45 * d), uAlpha * fade);
         return;
     }
     if (dot(n, uEye - vWorld) < 0.0) n = -n;

@@ -18,9 +18,11 @@ out vec3 vWorld;    // exaggerated world position
 out vec3 vNormal;   // exaggerated-geometry normal
 out vec3 vGeomNormal;  // the mesh's normal (metres): walls have z = 0
 out float vHeight;  // metres
+out float vShadowDepth;  // pass 1: shadow altitude - ground, metres
 
 void main() {
     float z = aPosition.z;
+    vShadowDepth = 0.0;
     if (uPass == 1) {
         int i = int(round(aPosition.x / uCellSize.x));
         int j = uCells.y - int(round(aPosition.y / uCellSize.y));
@@ -35,6 +37,7 @@ void main() {
                 }
             }
         z = sum / max(n, 1.0) + uLift;
+        vShadowDepth = z - aPosition.z;
     }
     vHeight = z;
     vWorld = vec3(aPosition.xy, z * uExaggeration);

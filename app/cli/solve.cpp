@@ -108,7 +108,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         s["domain_min"] = vecJson<D>(grid.origin);
         s["domain_max"] = vecJson<D>(grid.maxCorner());
         s["observer"] = vecJson<D>(observer);
-        s["occluders"] = occ.primitives.size();
+        s["occluders"] = occ.count();
         s["solve_ms"] = bestMs;
         s["solve_ms_all"] = r.solveMs;
         s["phi_ms"] = r.phiMs;
@@ -129,7 +129,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     glm::dvec3 obs(0.0);
     for (int a = 0; a < D; ++a) obs[a] = observer[a];
     std::string text;
-    text += format("scene     %s (%dD, %zu occluders)\n", scene.source.c_str(), D, occ.primitives.size());
+    text += format("scene     %s (%dD, %zu occluders)\n", scene.source.c_str(), D, occ.count());
     text += format("grid      %s = %zu nodes, h = %.6g\n", dims.c_str(), grid.count(), grid.minSpacing());
     text += format("observer  %s\n", formatPoint(obs, D).c_str());
     text += format("method    %s, %d thread%s\n", std::string(methodName(method)).c_str(), r.threads,

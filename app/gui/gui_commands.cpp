@@ -271,6 +271,7 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     viewer.homeViewFor(viewer.sceneRectFor(size).size);
     if (viewer.terrainMode()) {
         viewer.settings().terrain.shadowSurface = o.terrain.shadowSurface;
+        viewer.settings().terrain.shadowMaxDepth = o.terrain.shadowMaxDepth;
         applyTerrainCamera(viewer, o.camera);
     }
     else applyCameraOption(viewer, o.camera, size);
@@ -321,6 +322,10 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     render->add_flag("--ui", cmds.render.ui, "Draw the panel into the picture too");
     render->add_flag("--shadow-surface", cmds.render.terrain.shadowSurface,
                      "Terrain: draw the shadow surface (lowest visible altitude over hidden cells)")
+        ->group("Terrain (SCENE is a raster: .tif .hgt .asc .png ...)");
+    render->add_option("--shadow-max-depth", cmds.render.terrain.shadowMaxDepth,
+                       "Terrain: draw the shadow surface where it is at most this high above the ground (metres)")
+        ->check(CLI::PositiveNumber)
         ->group("Terrain (SCENE is a raster: .tif .hgt .asc .png ...)");
     cmds.renderCommand = render;
 

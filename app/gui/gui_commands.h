@@ -29,6 +29,7 @@ struct TerrainCliOptions {
     double curvatureCoefficient = 0.85714;
     double exaggeration = 0.0;   // 0: automatic
     bool shadowSurface = false;  // render: draw the shadow surface
+    float shadowMaxDepth = 30.0f;  // ... up to this height above the ground (metres)
 };
 
 struct GuiOptions {

@@ -119,6 +119,11 @@ void terrainSections(const PanelInfo& info, const PanelEdit& edit, PanelActions&
         ImGui::SameLine();
         ImGui::SetNextItemWidth(-1.0f);
         ImGui::SliderFloat("##alpha", &s.shadowAlpha, 0.05f, 1.0f, "opacity %.2f");
+        ImGui::SetNextItemWidth(-1.0f);
+        ImGui::SliderFloat("##depth", &s.shadowMaxDepth, 1.0f, 2000.0f, "up to %.0f m above ground",
+                           ImGuiSliderFlags_Logarithmic);
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("The shadow surface is drawn where it is at most this high above the ground, fading out");
         ImGui::Checkbox("observer", &edit.settings->observer);
     }
 }

@@ -25,17 +25,28 @@ std::string describe(const std::exception_ptr& e) {
     }
 }
 
-std::shared_ptr<TerrainFrame> solve(const TerrainModel& m, glm::ivec2 cell, const ViewshedOptions& o) {
-    auto f = std::make_shared<TerrainFrame>();
+}  // namespace
+
+// One solve with the worker's ViewshedSolver (its scratch is reused), into a recycled frame when
+// the UI has let go of one (its per-cell buffers are then reused too: no fresh memory, no page
+// faults, while the observer is dragged over a big raster).
+std::shared_ptr<TerrainFrame> TerrainWorker::solve(const TerrainModel& m, glm::ivec2 cell, const ViewshedOptions& o) {
+    std::shared_ptr<TerrainFrame> f;
+    for (auto& r : recent_)
+        if (r && r.use_count() == 1) {
+            f = r;
+            break;
+        }
+    if (!f) f = std::make_shared<TerrainFrame>();
     auto t0 = Clock::now();
-    f->viewshed = computeViewshed(m.dem.field, cell, o);
+    solver_.solve(m.dem.field, cell, o, f->viewshed);
     f->solveMs = msSince(t0);
     f->cell = cell;
     f->options = o;
+    recent_[recentNext_] = f;
+    recentNext_ = (recentNext_ + 1) % recent_.size();
     return f;
 }
-
-}  // namespace
 
 glm::ivec2 centralValidCell(const Heightfield& f) {
     const double cx = 0.5 * (f.nx - 1), cy = 0.5 * (f.ny - 1);

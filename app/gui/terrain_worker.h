@@ -13,6 +13,7 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -25,8 +26,10 @@
 
 namespace vantage::gui {
 
-// Display mesh budget: about 1 M triangles (plus walls); the viewshed itself is never decimated.
-inline constexpr std::size_t kTerrainMeshCells = 500000;
+// Display mesh budget: about 320 k triangles (plus walls): a 512 x 512 mesh (524 k triangles)
+// took 170 ms a frame under llvmpipe; the tint is per full-resolution cell (textures) anyway,
+// and the viewshed itself is never decimated.
+inline constexpr std::size_t kTerrainMeshCells = 160000;
 
 struct TerrainModel {
     Dem dem;
@@ -95,6 +98,7 @@ private:
         ViewshedOptions options;
     };
     void loop();
+    std::shared_ptr<TerrainFrame> solve(const TerrainModel& m, glm::ivec2 cell, const ViewshedOptions& o);
 
     mutable std::mutex mutex_;
     std::condition_variable work_, done_;
@@ -108,6 +112,9 @@ private:
     std::function<void()> onDone_;
     std::shared_ptr<const TerrainModel> model_;  // worker thread only
     std::uint64_t modelId_ = 0;
+    ViewshedSolver solver_;                                // worker thread only
+    std::array<std::shared_ptr<TerrainFrame>, 3> recent_;  // worker thread only: frames to recycle
+    std::size_t recentNext_ = 0;
     std::thread thread_;
 };
 

@@ -13,9 +13,10 @@ namespace vantage::render {
 struct TerrainStyle {
     double exaggeration = 1.0;
     bool tint = true;           // visible cells green, hidden darker
-    bool shadowSurface = false;  // lowest visible altitude over hidden cells, translucent (off by
-                                 // default: far from the observer it rises high and veils the view)
-    float shadowAlpha = 0.22f;
+    bool shadowSurface = true;  // lowest visible altitude over hidden cells, translucent,
+    float shadowMaxDepth = 30.0f;  // drawn up to this height above the ground (metres), fading out
+                                   // (far from the observer it climbs high and would veil the view)
+    float shadowAlpha = 0.3f;
     glm::vec3 shadowColor{0.45f, 0.35f, 0.85f};
     glm::vec3 observerColor{1.0f, 0.35f, 0.08f};  // orange: stands out from the green viewshed
     glm::vec2 observerXY{0.0f};       // world (set by the viewer)

@@ -100,6 +100,7 @@ void TerrainLayer::draw(const ViewContext& ctx, const TerrainStyle& s, int pass)
     program_.set("uObserverXY", s.observerXY);
     program_.set("uShadowColor", s.shadowColor);
     program_.set("uAlpha", s.shadowAlpha);
+    program_.set("uShadowMaxDepth", s.shadowMaxDepth);
     glActiveTexture(GL_TEXTURE0 + kUnitState);
     glBindTexture(GL_TEXTURE_2D, state_.id());
     glActiveTexture(GL_TEXTURE0 + kUnitLowest);
