@@ -74,6 +74,99 @@ glm::dvec3 dragPathPoint(const DragPath& path, int k, int n) {
 
 namespace {
 
+// The measured part of a benchmark: n frames of a scripted drag (frame k's input by
+// script(k, in, ctx), which returns false when the move was refused), then a short camera orbit.
+struct DragRun {
+    int frames = 0, rejected = 0, withResult = 0;
+    std::vector<double> frameMs, waitMs, renderMs, engineMs, solveMs, meshMs, contourMs, uploadMs, shadowTris;
+    std::vector<double> orbitMs;
+    double totalMs = 0.0, cpuMs = 0.0;
+};
+
+double cpuNowMs() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
+
+template <class Script>
+DragRun runDrag(Viewer& viewer, int n, Script&& script) {
+    DragRun r;
+    r.frames = n;
+    const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = cpuNowMs();
+    for (int k = 0; k < n; ++k) {
+        glfwPollEvents();
+        FrameSample s = viewer.frame([&](InputController& in, InputContext& ctx) { r.rejected += !script(k, in, ctx); },
+                                     true);
+        r.frameMs.push_back(s.frameMs);
+        r.waitMs.push_back(s.waitMs);
+        r.renderMs.push_back(s.renderMs);
+        if (s.newResult) {
+            ++r.withResult;
+            r.engineMs.push_back(s.engine.engineMs());
+            r.solveMs.push_back(s.engine.solveMs);
+            r.meshMs.push_back(s.engine.meshingMs);
+            r.contourMs.push_back(s.engine.contoursMs);
+            r.uploadMs.push_back(s.uploadMs);
+            r.shadowTris.push_back(double(s.shadowTriangles));
+        }
+    }
+    r.totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    r.cpuMs = cpuNowMs() - cpu0;
+    glfwPollEvents();
+    viewer.frame([](InputController& in, InputContext& ctx) { in.mouseUp(MouseButton::Left, ctx); }, true);
+    return r;
+}
+
+// A short orbit of the camera (left drag on the background, the same input path): the cost of
+// frames whose view changes.
+std::vector<double> runOrbit(Viewer& viewer, int frames) {
+    std::vector<double> ms;
+    for (int k = 0; k < frames; ++k) {
+        glfwPollEvents();
+        auto script = [&](InputController& in, InputContext& ctx) {
+            glm::dvec2 p(4.0, 4.0);  // a corner of the view: background, not the observer
+            if (k == 0) in.mouseDown(MouseButton::Left, p, false, ctx);
+            in.mouseMove(p + glm::dvec2(6.0 * (k + 1), 0.0), ctx);
+            if (k + 1 == frames) in.mouseUp(MouseButton::Left, ctx);
+        };
+        ms.push_back(viewer.frame(script, true).frameMs);
+    }
+    return ms;
+}
+
+// The keys both modes write.
+void timingJson(nlohmann::ordered_json& j, const DragRun& r, GlWindow& window) {
+    double sum = 0.0;
+    for (double x : r.frameMs) sum += x;
+    const int n = r.frames;
+    j["frames"] = n;
+    j["frame_ms_p50"] = percentile(r.frameMs, 50);
+    j["frame_ms_p95"] = percentile(r.frameMs, 95);
+    j["frame_ms_mean"] = r.frameMs.empty() ? 0.0 : sum / double(r.frameMs.size());
+    j["engine_ms_p50"] = percentile(r.engineMs, 50);
+    j["engine_ms_p95"] = percentile(r.engineMs, 95);
+    j["solve_ms_p50"] = percentile(r.solveMs, 50);
+    j["upload_ms_p50"] = percentile(r.uploadMs, 50);
+    j["render_ms_p50"] = percentile(r.renderMs, 50);
+    j["render_ms_p95"] = percentile(r.renderMs, 95);
+    j["wait_ms_p50"] = percentile(r.waitMs, 50);
+    if (!r.orbitMs.empty()) {
+        j["orbit_frames"] = r.orbitMs.size();
+        j["orbit_frame_ms_p50"] = percentile(r.orbitMs, 50);
+    }
+    j["fps"] = r.totalMs > 0.0 ? 1000.0 * n / r.totalMs : 0.0;
+    j["cpu_ms_per_frame"] = n > 0 ? r.cpuMs / n : 0.0;  // process CPU time (all threads) per frame
+    j["frames_with_result"] = r.withResult;
+    j["rejected_moves"] = r.rejected;
+    j["hardware_threads"] = std::thread::hardware_concurrency();
+    glm::ivec2 win = window.windowSize(), fb = window.framebufferSize();
+    j["window"] = {win.x, win.y};
+    j["framebuffer"] = {fb.x, fb.y};
+    j["gl_renderer"] = window.glRenderer();
+}
+
 // Terrain mode: the observer marker is pressed and dragged across the terrain (mouse events
 // through the InputController, the ray hitting the heightfield), east-west through its start,
 // +-25 % of the raster's width, with the camera at the home view (north up).
@@ -95,75 +188,24 @@ int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& option
         if (auto c = cellAtWorld(f, glm::dvec2(p)); c && f.valid(c->x, c->y)) p.z = double(f.z[f.index(c->x, c->y)]) * e;
         return p;
     };
-    std::vector<double> frameMs, solveMs, uploadMs, renderMs, waitMs;
-    int rejected = 0, withResult = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    timespec cpu0{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
-    for (int k = 0; k < n; ++k) {
-        glfwPollEvents();
-        auto script = [&](InputController& in, InputContext& ctx) {
-            glm::ivec2 vp = ctx.viewport;
-            if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, 3), false, ctx);
-            const glm::ivec2 before = viewer.observerCell();
-            bool accepted = false;
-            auto inner = ctx.moveObserver;
-            ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
-            double x = start.x + amplitude * std::sin(2.0 * kPi * double(k + 1) / double(std::max(n, 2)));
-            in.mouseMove(toPixel(viewer, groundAt(x), vp, 3), ctx);
-            if (!accepted || viewer.observerCell() == before) {
-                ++rejected;
-                viewer.postTerrainFrame();  // solve anyway, so every frame measures a solve
-            }
-        };
-        FrameSample s = viewer.frame(script, true);
-        frameMs.push_back(s.frameMs);
-        waitMs.push_back(s.waitMs);
-        renderMs.push_back(s.renderMs);
-        if (s.newResult) {
-            ++withResult;
-            solveMs.push_back(s.engine.solveMs);
-            uploadMs.push_back(s.uploadMs);
+    DragRun r = runDrag(viewer, n, [&](int k, InputController& in, InputContext& ctx) {
+        glm::ivec2 vp = ctx.viewport;
+        if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, 3), false, ctx);
+        const glm::ivec2 before = viewer.observerCell();
+        bool accepted = false;
+        auto inner = ctx.moveObserver;
+        ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
+        double x = start.x + amplitude * std::sin(2.0 * kPi * double(k + 1) / double(std::max(n, 2)));
+        in.mouseMove(toPixel(viewer, groundAt(x), vp, 3), ctx);
+        if (!accepted || viewer.observerCell() == before) {
+            viewer.postTerrainFrame();  // solve anyway, so every frame measures a solve
+            return false;
         }
-    }
-    const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    timespec cpu1{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
-    const double cpuMs = (double(cpu1.tv_sec - cpu0.tv_sec) * 1e3 + double(cpu1.tv_nsec - cpu0.tv_nsec) * 1e-6);
-    glfwPollEvents();
-    viewer.frame([](InputController& in, InputContext& ctx) { in.mouseUp(MouseButton::Left, ctx); }, true);
-    std::vector<double> orbitMs;
-    const int orbitFrames = std::min(n, 20);
-    for (int k = 0; k < orbitFrames; ++k) {
-        glfwPollEvents();
-        auto script = [&](InputController& in, InputContext& ctx) {
-            glm::dvec2 p(4.0, 4.0);
-            if (k == 0) in.mouseDown(MouseButton::Left, p, false, ctx);
-            in.mouseMove(p + glm::dvec2(6.0 * (k + 1), 0.0), ctx);
-            if (k + 1 == orbitFrames) in.mouseUp(MouseButton::Left, ctx);
-        };
-        orbitMs.push_back(viewer.frame(script, true).frameMs);
-    }
-    double sum = 0.0;
-    for (double x : frameMs) sum += x;
+        return true;
+    });
+    r.orbitMs = runOrbit(viewer, std::min(n, 20));
     nlohmann::ordered_json j;
-    j["frames"] = n;
-    j["frame_ms_p50"] = percentile(frameMs, 50);
-    j["frame_ms_p95"] = percentile(frameMs, 95);
-    j["frame_ms_mean"] = frameMs.empty() ? 0.0 : sum / double(frameMs.size());
-    j["engine_ms_p50"] = percentile(solveMs, 50);
-    j["engine_ms_p95"] = percentile(solveMs, 95);
-    j["solve_ms_p50"] = percentile(solveMs, 50);
-    j["upload_ms_p50"] = percentile(uploadMs, 50);
-    j["render_ms_p50"] = percentile(renderMs, 50);
-    j["render_ms_p95"] = percentile(renderMs, 95);
-    j["wait_ms_p50"] = percentile(waitMs, 50);
-    j["orbit_frames"] = orbitMs.size();
-    j["orbit_frame_ms_p50"] = percentile(orbitMs, 50);
-    j["fps"] = totalMs > 0.0 ? 1000.0 * n / totalMs : 0.0;
-    j["cpu_ms_per_frame"] = n > 0 ? cpuMs / n : 0.0;
-    j["frames_with_result"] = withResult;
-    j["rejected_moves"] = rejected;
+    timingJson(j, r, window);
     j["mode"] = "terrain";
     j["terrain"] = t.source;
     j["cells"] = {f.nx, f.ny};
@@ -172,11 +214,6 @@ int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& option
     j["mesh_stride"] = t.mesh.stride;
     j["exaggeration"] = e;
     j["method"] = std::string(viewshedMethodName(viewer.viewshedOptions().method));
-    j["hardware_threads"] = std::thread::hardware_concurrency();
-    glm::ivec2 win = window.windowSize(), fb = window.framebufferSize();
-    j["window"] = {win.x, win.y};
-    j["framebuffer"] = {fb.x, fb.y};
-    j["gl_renderer"] = window.glRenderer();
     j["path"] = {{"axis", "x"}, {"amplitude_m", amplitude}, {"start_cell", {startCell.x, startCell.y}}};
     const std::string text = j.dump(2) + "\n";
     if (!options.out.empty()) writeFileAtomic(options.out, text);
@@ -216,93 +253,25 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     }
 
     const int n = options.frames;
-    std::vector<double> frameMs, engineMs, solveMs, meshMs, contourMs, uploadMs, renderMs, waitMs, shadowTris;
-    int rejected = 0, withResult = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    timespec cpu0{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
-    for (int k = 0; k < n; ++k) {
-        glfwPollEvents();
-        auto script = [&](InputController& in, InputContext& ctx) {
-            glm::ivec2 vp = ctx.viewport;
-            if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, dim), false, ctx);
-            bool accepted = false;
-            auto inner = ctx.moveObserver;
-            ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
-            in.mouseMove(toPixel(viewer, dragPathPoint(path, k + 1, n), vp, dim), ctx);
-            if (!accepted) {
-                // The scripted drag was refused (a point of the path not free): solve where the
-                // observer is, so every frame still measures a solve.
-                ++rejected;
-                inner(viewer.observer());
-            }
-        };
-        FrameSample s = viewer.frame(script, true);
-        frameMs.push_back(s.frameMs);
-        waitMs.push_back(s.waitMs);
-        renderMs.push_back(s.renderMs);
-        if (s.newResult) {
-            ++withResult;
-            engineMs.push_back(s.engine.engineMs());
-            solveMs.push_back(s.engine.solveMs);
-            meshMs.push_back(s.engine.meshingMs);
-            contourMs.push_back(s.engine.contoursMs);
-            uploadMs.push_back(s.uploadMs);
-            shadowTris.push_back(double(s.shadowTriangles));
-        }
-    }
-    const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    timespec cpu1{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
-    const double cpuMs = (double(cpu1.tv_sec - cpu0.tv_sec) * 1e3 + double(cpu1.tv_nsec - cpu0.tv_nsec) * 1e-6);
-    glfwPollEvents();
-    viewer.frame([](InputController& in, InputContext& ctx) { in.mouseUp(MouseButton::Left, ctx); }, true);
-
-    // Then a short orbit of the camera (left drag on the background, the same input path): the
-    // cost of frames whose view changes (the occluder G-buffer is re-rendered every frame).
-    std::vector<double> orbitMs;
-    if (dim == 3) {
-        const int orbitFrames = std::min(n, 20);
-        for (int k = 0; k < orbitFrames; ++k) {
-            glfwPollEvents();
-            auto script = [&](InputController& in, InputContext& ctx) {
-                glm::dvec2 p(4.0, 4.0);  // a corner of the view: background, not the observer
-                if (k == 0) in.mouseDown(MouseButton::Left, p, false, ctx);
-                in.mouseMove(p + glm::dvec2(6.0 * (k + 1), 0.0), ctx);
-                if (k + 1 == orbitFrames) in.mouseUp(MouseButton::Left, ctx);
-            };
-            orbitMs.push_back(viewer.frame(script, true).frameMs);
-        }
-    }
-
-    auto mean = [](const std::vector<double>& v) {
-        double s = 0.0;
-        for (double x : v) s += x;
-        return v.empty() ? 0.0 : s / double(v.size());
-    };
+    DragRun r = runDrag(viewer, n, [&](int k, InputController& in, InputContext& ctx) {
+        glm::ivec2 vp = ctx.viewport;
+        if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, dim), false, ctx);
+        bool accepted = false;
+        auto inner = ctx.moveObserver;
+        ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
+        in.mouseMove(toPixel(viewer, dragPathPoint(path, k + 1, n), vp, dim), ctx);
+        // A refused point of the path (not free): solve where the observer is, so every frame
+        // still measures a solve.
+        if (!accepted) inner(viewer.observer());
+        return accepted;
+    });
+    // (3D: the occluder G-buffer is re-rendered every frame the view changes.)
+    if (dim == 3) r.orbitMs = runOrbit(viewer, std::min(n, 20));
     nlohmann::ordered_json j;
-    j["frames"] = n;
-    j["frame_ms_p50"] = percentile(frameMs, 50);
-    j["frame_ms_p95"] = percentile(frameMs, 95);
-    j["frame_ms_mean"] = mean(frameMs);
-    j["engine_ms_p50"] = percentile(engineMs, 50);
-    j["engine_ms_p95"] = percentile(engineMs, 95);
-    j["solve_ms_p50"] = percentile(solveMs, 50);
-    j["meshing_ms_p50"] = percentile(meshMs, 50);
-    j["contours_ms_p50"] = percentile(contourMs, 50);
-    j["upload_ms_p50"] = percentile(uploadMs, 50);
-    j["render_ms_p50"] = percentile(renderMs, 50);
-    j["render_ms_p95"] = percentile(renderMs, 95);
-    j["wait_ms_p50"] = percentile(waitMs, 50);
-    if (!orbitMs.empty()) {
-        j["orbit_frames"] = orbitMs.size();
-        j["orbit_frame_ms_p50"] = percentile(orbitMs, 50);
-    }
-    j["fps"] = totalMs > 0.0 ? 1000.0 * n / totalMs : 0.0;
-    j["cpu_ms_per_frame"] = n > 0 ? cpuMs / n : 0.0;  // process CPU time (all threads) per frame
-    j["frames_with_result"] = withResult;
-    j["rejected_moves"] = rejected;
-    j["shadow_triangles_p50"] = percentile(shadowTris, 50);
+    timingJson(j, r, window);
+    j["meshing_ms_p50"] = percentile(r.meshMs, 50);
+    j["contours_ms_p50"] = percentile(r.contourMs, 50);
+    j["shadow_triangles_p50"] = percentile(r.shadowTris, 50);
     j["occluder_triangles"] = viewer.renderer().occluderTriangles();
     j["scene"] = model.scene.source;
     j["dimension"] = dim;
@@ -310,11 +279,6 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     else j["resolution"] = {model.phi2.grid.n.x, model.phi2.grid.n.y};
     j["nodes"] = dim == 3 ? model.phi3.values.size() : model.phi2.values.size();
     j["method"] = std::string(methodName(viewer.request().method));
-    j["hardware_threads"] = std::thread::hardware_concurrency();
-    glm::ivec2 win = window.windowSize(), fb = window.framebufferSize();
-    j["window"] = {win.x, win.y};
-    j["framebuffer"] = {fb.x, fb.y};
-    j["gl_renderer"] = window.glRenderer();
     j["path"] = {{"axis", path.axis == 0 ? "x" : "y"},
                  {"amplitude", path.amplitude},
                  {"start", {start.x, start.y, start.z}}};
