@@ -44,6 +44,9 @@ Ray pickRay(const OrbitCamera& cam, const glm::dvec2& pixel, const glm::ivec2& v
 std::optional<double> intersectSphere(const Ray&, const glm::dvec3& c, double r);
 // t >= 0 where the ray meets the plane through p with normal n; nullopt when parallel or behind.
 std::optional<double> intersectPlane(const Ray&, const glm::dvec3& p, const glm::dvec3& n);
+// The parametric interval [t0, t1] (t0 >= 0) of the ray inside the axis-aligned box [lo, hi]
+// (slab test; infinite bounds are allowed); nullopt on a miss.
+std::optional<glm::dvec2> clipRayToBox(const Ray&, const glm::dvec3& lo, const glm::dvec3& hi);
 
 // 2D top-down view: world rectangle <-> pixels, zoom/pan. Pixel (0,0) is the top-left corner,
 // pixel y grows downward, world y upward; `center` is the world point at the viewport centre.

@@ -1,5 +1,6 @@
 #include "engine/terrain_mesh.h"
 
+#include "engine/camera.h"
 #include "engine/error.h"
 
 #include <algorithm>
@@ -245,20 +246,11 @@ std::optional<glm::ivec2> cellAtWorld(const Heightfield& field, glm::dvec2 xy) {
 std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, const Ray& ray, double exaggeration) {
     if (field.nx < 1 || field.ny < 1) return std::nullopt;
     const double W = field.nx * field.cellX, H = field.ny * field.cellY;
-    // Clip to the raster's footprint (2D slabs).
-    double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
-    const double lo[2] = {0.0, 0.0}, hi[2] = {W, H};
-    for (int a = 0; a < 2; ++a) {
-        if (std::abs(ray.dir[a]) < 1e-300) {
-            if (ray.origin[a] < lo[a] || ray.origin[a] > hi[a]) return std::nullopt;
-            continue;
-        }
-        double ta = (lo[a] - ray.origin[a]) / ray.dir[a], tb = (hi[a] - ray.origin[a]) / ray.dir[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    if (!(t0 <= t1)) return std::nullopt;
+    // Clip to the raster's footprint (slabs in x and y; z unbounded).
+    const double inf = std::numeric_limits<double>::infinity();
+    const auto span = clipRayToBox(ray, glm::dvec3(0.0, 0.0, -inf), glm::dvec3(W, H, inf));
+    if (!span) return std::nullopt;
+    double t0 = span->x, t1 = span->y;
     const glm::dvec2 range = heightRange(field);
     if (!std::isfinite(range.y)) return std::nullopt;
     const double top = range.y * exaggeration;
@@ -269,7 +261,6 @@ std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, con
     const double gy = std::clamp(p0.y / field.cellY, 0.0, double(field.ny) - 1e-9);
     int ix = std::min(int(gx), field.nx - 1), iy = std::min(int(gy), field.ny - 1);  // iy from the south
     const int stepX = ray.dir.x > 0 ? 1 : -1, stepY = ray.dir.y > 0 ? 1 : -1;
-    const double inf = std::numeric_limits<double>::infinity();
     auto nextT = [&](int i, int step, double cell, double o, double d) {
         if (std::abs(d) < 1e-300) return inf;
         double boundary = (step > 0 ? (i + 1) : i) * cell;

@@ -13,22 +13,6 @@ namespace {
 
 constexpr double kOrbitRadiansPerPixel = 0.008;
 
-// Parametric interval of the ray inside the box (slab test); nullopt on a miss.
-std::optional<glm::dvec2> clipToBox(const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi) {
-    double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-        if (std::abs(ray.dir[a]) < 1e-15) {
-            if (ray.origin[a] < lo[a] || ray.origin[a] > hi[a]) return std::nullopt;
-            continue;
-        }
-        double ta = (lo[a] - ray.origin[a]) / ray.dir[a], tb = (hi[a] - ray.origin[a]) / ray.dir[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-        if (t0 > t1) return std::nullopt;
-    }
-    return glm::dvec2(t0, t1);
-}
 
 // Horizontal unit vectors of the view (for arrow keys): right and forward projected on z = 0.
 void horizontalAxes(const OrbitCamera& cam, glm::dvec3& right, glm::dvec3& forward) {
@@ -43,7 +27,7 @@ void horizontalAxes(const OrbitCamera& cam, glm::dvec3& right, glm::dvec3& forwa
 
 std::optional<glm::dvec3> traceLevel(const Field3& phi, const Ray& ray, double level) {
     const Grid3& g = phi.grid;
-    auto span = clipToBox(ray, g.origin, g.maxCorner());
+    auto span = clipRayToBox(ray, g.origin, g.maxCorner());
     if (!span) return std::nullopt;
     const double h = g.minSpacing();
     double t = span->x;
