@@ -164,7 +164,7 @@ TerrainSource terrainSource(const cli::SceneOptions& s, const TerrainCliOptions&
     if (t.maxDistance < 0.0) throw InputError("--max-distance: expected a distance >= 0");
     if (!(t.exaggeration >= 0.0) || !std::isfinite(t.exaggeration))
         throw InputError("--exaggeration: expected a positive number (0 = automatic)");
-    auto dem = std::make_shared<Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0));
+    auto dem = std::make_shared<Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0, 0));
     TerrainSource src;
     src.source = s.scenePath;
     src.options = vo;

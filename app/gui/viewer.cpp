@@ -289,7 +289,7 @@ void Viewer::openFile(const std::string& path) {
     panel_.setFilePath(path);
     if (!isScenePath(path)) {
         TerrainSource t;
-        t.load = [path] { return readDemOrHeightmap(path, 1.0, 1.0); };
+        t.load = [path] { return readDemOrHeightmap(path, 1.0, 1.0, 0); };  // decoded on all cores
         t.source = path;
         ViewshedOptions o = viewshedOptions_;
         t.options = o;
