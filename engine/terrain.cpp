@@ -143,6 +143,83 @@ struct SlopeSweep {
         }
     }
 
+    // The sweep with K >= 2 grid lines walked exactly (ViewshedOptions::sweepLines): the ray from
+    // (u, t) back to the observer is intersected exactly (R3) with every grid line, of both
+    // families, up to the K-th line of the dominant family, k = min(K, max(u, t) - 1), and S is
+    // interpolated only there:
+    //     S(x) = max( max over those crossings c of slope(c), S interpolated at the k-th line ),
+    // i.e. eq. (2.3) taken k lines at a time. The interpolation of S, the scheme's one source of
+    // error, is then met once every k lines instead of at every line. K = 1 is rowSegment. A
+    // crossing at parameter s (0 at the cell, 1 at the observer) lies at distance D (1 - s):
+    // column u - a at s = a/u, row t - b at s = b/t, kept when s <= k/m (m = max(u, t)).
+    template <int kSx>
+    void rowSegmentLines(QuadrantRing& q, int t, int u0, int u1, int K, const float* axisY, Tally& tally) const {
+        const int nx = dem.nx;
+        const int sy = q.sy;
+        const float* Z = dem.z.data();
+        auto zAt = [&](int uu, int tt) { return Z[std::size_t(orow + sy * tt) * std::size_t(nx) + std::size_t(oc + kSx * uu)]; };
+        auto sAt = [&](int uu, int tt) { return q.s[q.slot(tt) + std::size_t(uu)]; };
+        float* Sc = q.s.data() + q.slot(t);
+        const float fzo = float(zo), fccd = float(ccd);
+        if (u0 == 1) Sc[0] = axisY[t];
+        const int j = orow + sy * t;
+        for (int u = u0; u < u1; ++u) {
+            const std::size_t c = dem.index(oc + kSx * u, j);
+            const double d2 = dist2(oc + kSx * u, j);
+            const double Dd = std::sqrt(d2);
+            const float D = float(Dd);
+            const int m = std::max(u, t);
+            if (m == 1) {  // the diagonal neighbour: no grid line strictly between
+                Sc[u] = kNoCrossing;
+                classify<false>(c, d2, Dd, kNoCrossing, kNoCrossing, kNoCrossing, tally);
+                continue;
+            }
+            const int k = std::min(K, m - 1);
+            float best = kNoCrossing;
+            auto cross = [&](float z, float sParam) {
+                const float d = D * (1.0f - sParam);
+                const float slope = (z - fccd * d * d - fzo) / d;
+                if (slope > best) best = slope;  // NaN (nodata) never blocks
+            };
+            // Columns u - a, s = a/u <= k/m  <=>  a m <= k u.
+            for (int a = 1; a < u && a * m <= k * u; ++a) {
+                const float sParam = float(a) / float(u);
+                const float y = float(t) - sParam * float(t);
+                const int y0 = std::min(int(std::floor(y)), t);
+                const float w = y - float(y0);
+                const float z0 = zAt(u - a, y0);
+                cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(u - a, y0 + 1), sParam);
+            }
+            // Rows t - b, s = b/t <= k/m.
+            for (int b = 1; b < t && b * m <= k * t; ++b) {
+                const float sParam = float(b) / float(t);
+                const float x = float(u) - sParam * float(u);
+                const int x0 = std::min(int(std::floor(x)), u);
+                const float w = x - float(x0);
+                const float z0 = zAt(x0, t - b);
+                cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(x0 + 1, t - b), sParam);
+            }
+            // S at the k-th line of the dominant family.
+            float si;
+            if (t > u) {
+                const float x = float(u) - float(k) * float(u) / float(t);
+                const int x0 = std::min(int(std::floor(x)), u);
+                const float w = x - float(x0);
+                const float a0 = sAt(x0, t - k);
+                si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(x0 + 1, t - k);
+            } else {
+                const float y = float(t) - float(k) * float(t) / float(u);
+                const int y0 = std::min(int(std::floor(y)), t);
+                const float w = y - float(y0);
+                const float a0 = sAt(u - k, y0);  // rows t - k .. t (row t: computed earlier in this row)
+                si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(u - k, y0 + 1);
+            }
+            const float sc = best > si ? best : si;
+            Sc[u] = sc;
+            classify<false>(c, d2, Dd, sc, sc, sc, tally);
+        }
+    }
+
     // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q. Upwind point x' of (u, t):
     //   u < t  (y dominant): on row t - 1 between (u, t-1) [weight 1 - w] and (u-1, t-1) [w],
     //                        w = u/t;
@@ -304,6 +381,8 @@ void checkOptions(const ViewshedOptions& o) {
     finite(o.maxDistance, "max-distance");
     finite(o.curvatureCoefficient, "curvature-coefficient");
     if (o.maxDistance < 0) throw InputError("max-distance: expected >= 0 (0 = unlimited)");
+    if (o.sweepLines < 1 || o.sweepLines > 64)
+        throw InputError("sweep-lines: expected 1 .. 64, got " + std::to_string(o.sweepLines));
 }
 
 void checkDem(const Heightfield& dem) {
@@ -431,6 +510,8 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
     const std::size_t N = dem.count();
     const bool exact = opt.method == ViewshedMethod::Exact;
     const bool wantAlt = opt.lowestVisible;
+    // Grid lines walked exactly per step (sweep only; the exact method's bracket is for 1).
+    const int lines = exact ? 1 : opt.sweepLines;
     const double zo = double(dem.z[dem.index(obs.x, obs.y)]) + opt.observerHeight;
     const double ccOverD = opt.curvatureCoefficient / kEarthDiameter;
     const int T = resolveThreads(opt.threads);
@@ -486,7 +567,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             r.uMax = len[r.sx > 0 ? 0 : 1] - 1;
             r.tMax = len[r.sy > 0 ? 2 : 3] - 1;
             if (r.uMax < 1 || r.tMax < 1) continue;
-            r.rows = std::min(T + 2, r.tMax + 1);
+            r.rows = std::min(T + lines + 1, r.tMax + 1);
             r.stride = (std::size_t(r.uMax) + 1 + 15) & ~std::size_t(15);
             r.s.resize(std::size_t(r.rows) * r.stride);
             if constexpr (kB) {
@@ -566,7 +647,8 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                         const int t = claimed + 1;
                         if (t > r.tMax) continue;
                         anyLeft = true;
-                        const int need = t - r.rows + 1;
+                        // The slot reused is row t - rows's, read by rows up to t - rows + lines.
+                        const int need = t - r.rows + lines;
                         if (need >= 1) {
                             const std::atomic<int>& pn = progress[base[q] + need - 1].value;
                             const int pv = pn.load(std::memory_order_acquire);
@@ -587,8 +669,16 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                             const int pv = pp.load(std::memory_order_acquire);
                             if (pv < u1) break;
                         }
-                        if (r.sx > 0) sw.rowSegment<1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
-                        else sw.rowSegment<-1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                        // (Rows t - 1 .. t - lines are read; row t - 1 done up to u1 implies the
+                        // earlier ones are: each row waits for the one before it.)
+                        if (lines > 1) {
+                            if (r.sx > 0) sw.rowSegmentLines<1>(r, t, u0, u1, lines, axisY, tallies[tid]);
+                            else sw.rowSegmentLines<-1>(r, t, u0, u1, lines, axisY, tallies[tid]);
+                        } else if (r.sx > 0) {
+                            sw.rowSegment<1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                        } else {
+                            sw.rowSegment<-1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                        }
                         progress[base[q] + t - 1].value.store(u1, std::memory_order_release);
                         wake.progressed();
                         worked = true;

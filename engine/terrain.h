@@ -54,6 +54,11 @@ struct ViewshedOptions {
     double curvatureCoefficient = 0.85714;  // gdal -cc; 0 disables curvature
     ViewshedMethod method = ViewshedMethod::Sweep;
     int threads = 0;                        // 0: hardware concurrency; results identical for any count
+    // Sweep: grid lines crossed exactly (R3) before the swept slope is interpolated (eq. 2.3 taken
+    // that many lines at a time; 1 = the classic one-line sweep). More lines, fewer wrong cells
+    // (about 28 % fewer with 2, 46 % with 3 on N42E001 seen from 100 m) at a cost that grows
+    // with it. 1 .. 64; ignored by the exact method.
+    int sweepLines = 1;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
                                             // touches 1 byte a cell of fresh memory instead of 5)
 };

@@ -227,6 +227,12 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
                     "the brute-force R3 model)")
         ->type_name("METHOD")
         ->capture_default_str();
+    cmd->add_option("--sweep-lines", opts.sweepLines,
+                    "sweep: grid lines crossed exactly before the swept slope is interpolated (1 = the one-line "
+                    "sweep, fastest; 2 or 3: far fewer wrong cells, 2-3 x the time)")
+        ->type_name("N")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
     cmd->add_option("--visible-value", opts.visibleValue, "Visibility mode: value of visible cells (gdal -vv)")
         ->type_name("V")
         ->capture_default_str();
@@ -286,6 +292,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     if (opts.threads < 0) throw InputError("--threads: expected 0 or more");
     vo.threads = opts.threads;
     vo.lowestVisible = mode != OutputMode::Visibility;  // the altitude only for height/ground/psi
+    vo.sweepLines = opts.sweepLines;
     const std::uint8_t vv = byteOption("--visible-value", opts.visibleValue);
     const std::uint8_t iv = byteOption("--invisible-value", opts.invisibleValue);
     const std::uint8_t ov = byteOption("--out-of-range-value", opts.outOfRangeValue);
@@ -458,6 +465,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         s["cell_size_m"] = {f.cellX, f.cellY};
         s["geographic"] = dem.info.geographic;
         for (auto& [k, val] : stats.items()) s[k] = val;
+        s["sweep_lines"] = vo.method == ViewshedMethod::Sweep ? vo.sweepLines : 1;
         s["options"] = {{"observer_height", vo.observerHeight},
                         {"target_height", vo.targetHeight},
                         {"max_distance", vo.maxDistance},

@@ -164,7 +164,8 @@ int main(int argc, char** argv) {
                 hc, threads, repeat, cc, GDALVersionInfo("RELEASE_NAME"));
     std::printf("%-22s %9s | %8s %8s %8s %8s | %7s %7s %7s | %9s %8s %8s %9s | %7s\n", "case", "valid", "vis:gdal",
                 "sweep", "exact", "R3", "wrong:g", "sweep", "exact", "ms:gdal", "sweep", "exact", "R3", "checks");
-    long long totalWrong[3] = {0, 0, 0};
+    long long totalWrong[5] = {0, 0, 0, 0, 0};
+    int casesSweepBeatsGdal[3] = {0, 0, 0}, casesWithR3 = 0;
     for (const Case& cs : cases) {
         if (!filters.empty() &&
             std::none_of(filters.begin(), filters.end(), [&](const std::string& f) { return cs.name.find(f) != std::string::npos; }))
@@ -203,6 +204,19 @@ int main(int argc, char** argv) {
             exact = computeViewshed(f, o, vo);
             exactMs = std::min(exactMs, msSince(t0));
         }
+        // The sweep with 2 and 3 grid lines crossed exactly per step (ViewshedOptions::sweepLines).
+        Viewshed sweepL[2];
+        double sweepLMs[2] = {1e300, 1e300};
+        for (int l = 0; l < 2; ++l) {
+            ViewshedOptions vl = vo;
+            vl.method = ViewshedMethod::Sweep;
+            vl.sweepLines = 2 + l;
+            for (int k = 0; k < repeat; ++k) {
+                auto t0 = Clock::now();
+                sweepL[l] = computeViewshed(f, o, vl);
+                sweepLMs[l] = std::min(sweepLMs[l], msSince(t0));
+            }
+        }
 
         const bool doR3 = r3Big || f.count() <= 2000000;
         std::vector<std::uint8_t> r3;
@@ -213,7 +227,7 @@ int main(int argc, char** argv) {
             r3Ms = msSince(t0);
         }
         std::size_t visG = 0, visR3 = 0;
-        long long wrongG = 0, wrongS = 0, wrongE = 0;
+        long long wrongG = 0, wrongS = 0, wrongE = 0, wrongL[2] = {0, 0};
         // Where the wrong cells are: [method][0] false visible, [1] false hidden, [2] on the
         // observer's row or column, [3] next to a nodata cell (8-neighbourhood).
         long long where[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
@@ -236,6 +250,7 @@ int main(int argc, char** argv) {
             wrongG += gv != rv;
             wrongS += sv != rv;
             wrongE += (exact.state[i] == CellState::Visible) != rv;
+            for (int l = 0; l < 2; ++l) wrongL[l] += (sweepL[l].state[i] == CellState::Visible) != rv;
             const int c = int(i % std::size_t(f.nx)), r = int(i / std::size_t(f.nx));
             const bool m[2] = {gv, sv};
             for (int k = 0; k < 2; ++k) {
@@ -249,6 +264,12 @@ int main(int argc, char** argv) {
             totalWrong[0] += wrongG;
             totalWrong[1] += wrongS;
             totalWrong[2] += wrongE;
+            totalWrong[3] += wrongL[0];
+            totalWrong[4] += wrongL[1];
+            casesSweepBeatsGdal[0] += wrongS < wrongG;
+            casesSweepBeatsGdal[1] += wrongL[0] < wrongG;
+            casesSweepBeatsGdal[2] += wrongL[1] < wrongG;
+            ++casesWithR3;
         }
         char r3Vis[32], wg[32], ws[32], we[32], r3t[32];
         if (doR3) {
@@ -269,13 +290,18 @@ int main(int argc, char** argv) {
                         "%lld next to nodata); sweep %lld / %lld (%lld, %lld)\n",
                         where[0][0], where[0][1], where[0][2], where[0][3], where[1][0], where[1][1], where[1][2],
                         where[1][3]);
+        if (doR3)
+            std::printf("  sweep with 2 / 3 grid lines exact per step: wrong %lld / %lld, %.2f / %.2f ms\n", wrongL[0],
+                        wrongL[1], sweepLMs[0], sweepLMs[1]);
         if (cs.name.rfind("n43 gdal-test", 0) == 0)
             std::printf("  n43 (GDAL's autotest: -ox 621528 -oy 4817617 -oz 100): gdal here %zu visible of %zu valid "
                         "cells (%zu of %zu counting nodata as terrain; GDAL's expectation: 6579 of 14420); observer cell (%d, %d)\n",
                         visG, valid,
                         std::size_t(std::count(g.vis.begin(), g.vis.end(), std::uint8_t(255))), f.count(), o.x, o.y);
     }
-    std::printf("total wrong cells vs R3: gdal %lld, sweep %lld, exact %lld\n", totalWrong[0], totalWrong[1],
-                totalWrong[2]);
+    std::printf("total wrong cells vs R3: gdal %lld, sweep %lld, exact %lld; sweep with 2 lines %lld, 3 lines %lld\n",
+                totalWrong[0], totalWrong[1], totalWrong[2], totalWrong[3], totalWrong[4]);
+    std::printf("cases where the sweep has fewer wrong cells than gdal: %d of %d (1 line), %d (2 lines), %d (3 lines)\n",
+                casesSweepBeatsGdal[0], casesWithR3, casesSweepBeatsGdal[1], casesSweepBeatsGdal[2]);
     return 0;
 }

@@ -200,8 +200,9 @@ TEST_CASE("ViewshedSolver: repeated solves equal the one-off call, buffers reuse
                 ViewshedOptions o;
                 o.method = m;
                 o.threads = threads;
-                const Viewshed ref = computeViewshed(*dem, obs, ViewshedOptions{o.observerHeight, o.targetHeight, 0.0,
-                                                                                o.curvatureCoefficient, m, 1, true});
+                ViewshedOptions one = o;
+                one.threads = 1;
+                const Viewshed ref = computeViewshed(*dem, obs, one);
                 solver.solve(*dem, obs, o, v);
                 CHECK(v.state == ref.state);
                 CHECK(v.lowestVisible == ref.lowestVisible);
@@ -256,6 +257,42 @@ TEST_CASE("exact: the lowest visible altitude is R3's on the re-checked cells, m
                                                                           << " re-checked)");
     CHECK(hiddenExact > 500);
     CHECK(rightExact > rightSweep);
+}
+
+TEST_CASE("sweep with more grid lines crossed exactly: fewer wrong cells, thread-independent, 1 = the classic sweep") {
+    // eq. (2.3) taken k lines at a time interpolates S once every k lines: the error (which comes
+    // from that interpolation alone) must drop as k grows, on hills and on cities.
+    std::size_t total[4] = {0, 0, 0, 0};
+    for (unsigned seed : {1u, 2u, 3u}) {
+        for (bool walls : {false, true}) {
+            auto h = randomTerrain(97, 83, seed, walls);
+            ViewshedOptions o;
+            o.observerHeight = 1.5 + seed;
+            o.curvatureCoefficient = seed == 3 ? 0.0 : 0.85714;
+            const glm::ivec2 obs{int(seed * 29) % 97, int(seed * 31) % 83};
+            for (int lines = 1; lines <= 4; ++lines) {
+                o.sweepLines = lines;
+                o.threads = 1;
+                const Viewshed ref = computeViewshed(h, obs, o);
+                total[lines - 1] += wrongVsR3(h, ref, o);
+                for (int threads : {2, 5}) {
+                    o.threads = threads;
+                    const Viewshed v = computeViewshed(h, obs, o);
+                    CHECK(v.state == ref.state);
+                    CHECK(v.lowestVisible == ref.lowestVisible);
+                }
+            }
+        }
+    }
+    MESSAGE("wrong cells against R3, 6 terrains, sweep with 1 / 2 / 3 / 4 lines: " << total[0] << " / " << total[1]
+                                                                                   << " / " << total[2] << " / "
+                                                                                   << total[3]);
+    CHECK(total[1] < total[0]);
+    CHECK(total[2] < total[1]);
+    CHECK(total[3] < total[0] / 2);
+    ViewshedOptions bad;
+    bad.sweepLines = 0;
+    CHECK_THROWS_WITH_AS(computeViewshed(flat(5, 5), {2, 2}, bad), doctest::Contains("sweep-lines"), InputError);
 }
 
 TEST_CASE("cumulative viewshed counts observers") {
