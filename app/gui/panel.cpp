@@ -93,6 +93,16 @@ void terrainSections(const PanelInfo& info, const PanelEdit& edit, PanelActions&
             o.method = method == 1 ? ViewshedMethod::Exact : ViewshedMethod::Sweep;
             act.viewshedChanged = true;
         }
+        if (o.method == ViewshedMethod::Sweep) {
+            ImGui::SetNextItemWidth(-1.0f);
+            if (ImGui::SliderInt("##lines", &o.sweepLines, 1, 4, "%d grid line(s) exact per step")) {
+                o.sweepLines = std::clamp(o.sweepLines, 1, 64);
+                act.viewshedChanged = true;
+            }
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("Grid lines crossed exactly before the swept slope is interpolated: more lines, "
+                                  "fewer wrong cells, a slower sweep (1 is vectorised)");
+        }
         if (info.terrainFrame) {
             const Viewshed& v = info.terrainFrame->viewshed;
             ImGui::Text("visible: %zu cells (%.1f %% of the valid ones)", v.visibleCount,
@@ -107,7 +117,7 @@ void terrainSections(const PanelInfo& info, const PanelEdit& edit, PanelActions&
         }
         if (!info.observerStatus.empty()) wrappedColored(kWarnColor, info.observerStatus);
         if (!info.engineError.empty()) wrappedColored(kErrorColor, info.engineError);
-        wrappedColored(kDimColor, "drag the green marker over the terrain; arrows/WASD move it one mesh cell "
+        wrappedColored(kDimColor, "drag the orange marker over the terrain; arrows/WASD move it one mesh cell "
                                   "(shift x10), PgUp/PgDn the eye height 1 m (shift 10 m)");
     }
     if (ImGui::CollapsingHeader("Layers", ImGuiTreeNodeFlags_DefaultOpen)) {
