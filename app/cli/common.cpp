@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <istream>
 #include <ostream>
 #include <sstream>
 #include <vector>
@@ -182,6 +183,20 @@ double peakRssMb() {
     struct rusage ru {};
     if (getrusage(RUSAGE_SELF, &ru) != 0) return 0.0;
     return double(ru.ru_maxrss) / 1024.0;  // Linux: KiB
+}
+
+void forEachDataLine(std::istream& in, const std::string& name, const std::function<void(const DataLine&)>& fn) {
+    std::string line;
+    std::size_t lineNo = 0;
+    while (std::getline(in, line)) {
+        ++lineNo;
+        std::string_view body(line);
+        if (auto hash = body.find('#'); hash != std::string_view::npos) body = body.substr(0, hash);
+        std::vector<std::string_view> tokens = splitFields(body);
+        if (tokens.empty()) continue;
+        fn(DataLine{std::move(tokens), line, lineNo, name + ":" + std::to_string(lineNo) + ": "});
+    }
+    if (in.bad()) throw InputError(name + ": read error");
 }
 
 std::vector<std::string_view> splitFields(std::string_view line) {

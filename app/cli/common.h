@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 
 #include <chrono>
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <string_view>
@@ -62,6 +63,17 @@ bool parseNumber(std::string_view text, double& out);
 // The fields of one line of a points/observers file: separated by spaces, tabs, '\r' and/or
 // commas (empty fields are skipped).
 std::vector<std::string_view> splitFields(std::string_view line);
+
+// One data line of a points/observers file, as forEachDataLine hands it over.
+struct DataLine {
+    std::vector<std::string_view> fields;  // splitFields of the line without its comment
+    const std::string& text;               // the whole line, for messages
+    std::size_t number;                    // 1-based
+    std::string where;                     // "NAME:LINE: ", the prefix of an error message
+};
+// Reads `in` to the end, line by line; '#' starts a comment, lines without fields are skipped,
+// fn gets every other line. Throws InputError "NAME: read error" when the stream fails.
+void forEachDataLine(std::istream& in, const std::string& name, const std::function<void(const DataLine&)>& fn);
 
 // "(0.5, 0.25[, 1])" with up to 9 significant digits.
 std::string formatPoint(const glm::dvec3& p, int dim);

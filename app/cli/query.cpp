@@ -26,27 +26,18 @@ struct Point {
 // Parses every point first, so that a bad line fails before any work or output.
 std::vector<Point> readPoints(std::istream& in, const std::string& name, int dim) {
     std::vector<Point> points;
-    std::string line;
-    std::size_t lineNo = 0;
-    while (std::getline(in, line)) {
-        ++lineNo;
-        std::string_view body(line);
-        if (auto hash = body.find('#'); hash != std::string_view::npos) body = body.substr(0, hash);
-        const std::vector<std::string_view> tokens = splitFields(body);
-        if (tokens.empty()) continue;
-        const std::string where = name + ":" + std::to_string(lineNo) + ": ";
-        if (int(tokens.size()) != dim)
-            throw InputError(where + "expected " + std::to_string(dim) + " numbers (the scene is " +
-                             std::to_string(dim) + "D), got " + std::to_string(tokens.size()) + " values: \"" +
-                             line + "\"");
+    forEachDataLine(in, name, [&](const DataLine& l) {
+        if (int(l.fields.size()) != dim)
+            throw InputError(l.where + "expected " + std::to_string(dim) + " numbers (the scene is " +
+                             std::to_string(dim) + "D), got " + std::to_string(l.fields.size()) + " values: \"" +
+                             l.text + "\"");
         Point pt;
-        pt.line = lineNo;
+        pt.line = l.number;
         for (int a = 0; a < dim; ++a)
-            if (!parseNumber(tokens[std::size_t(a)], pt.p[a]))
-                throw InputError(where + "\"" + std::string(tokens[std::size_t(a)]) + "\" is not a finite number");
+            if (!parseNumber(l.fields[std::size_t(a)], pt.p[a]))
+                throw InputError(l.where + "\"" + std::string(l.fields[std::size_t(a)]) + "\" is not a finite number");
         points.push_back(pt);
-    }
-    if (in.bad()) throw InputError(name + ": read error");
+    });
     return points;
 }
 

@@ -135,30 +135,21 @@ std::vector<ObserverLine> readObserversFile(const std::string& path) {
         throw InputError(path + ": cannot open observers file: " + std::strerror(e));
     }
     std::vector<ObserverLine> obs;
-    std::string line;
-    std::size_t lineNo = 0;
-    while (std::getline(in, line)) {
-        ++lineNo;
-        std::string_view body(line);
-        if (auto hash = body.find('#'); hash != std::string_view::npos) body = body.substr(0, hash);
-        const std::vector<std::string_view> tokens = splitFields(body);
-        if (tokens.empty()) continue;
-        const std::string where = path + ":" + std::to_string(lineNo) + ": ";
-        if (tokens.size() != 2 && tokens.size() != 3)
-            throw InputError(where + "expected \"X Y [height]\" (2 or 3 numbers), got " +
-                             std::to_string(tokens.size()) + " values: \"" + line + "\"");
+    forEachDataLine(in, path, [&](const DataLine& l) {
+        if (l.fields.size() != 2 && l.fields.size() != 3)
+            throw InputError(l.where + "expected \"X Y [height]\" (2 or 3 numbers), got " +
+                             std::to_string(l.fields.size()) + " values: \"" + l.text + "\"");
         double v[3] = {0, 0, 0};
-        for (std::size_t k = 0; k < tokens.size(); ++k)
-            if (!parseNumber(tokens[k], v[k]))
-                throw InputError(where + "\"" + std::string(tokens[k]) + "\" is not a finite number");
+        for (std::size_t k = 0; k < l.fields.size(); ++k)
+            if (!parseNumber(l.fields[k], v[k]))
+                throw InputError(l.where + "\"" + std::string(l.fields[k]) + "\" is not a finite number");
         ObserverLine o;
         o.x = v[0];
         o.y = v[1];
-        if (tokens.size() == 3) o.height = v[2];
-        o.line = lineNo;
+        if (l.fields.size() == 3) o.height = v[2];
+        o.line = l.number;
         obs.push_back(o);
-    }
-    if (in.bad()) throw InputError(path + ": read error");
+    });
     if (obs.empty()) throw InputError(path + ": no observers (expected lines \"X Y [height]\")");
     return obs;
 }

@@ -205,23 +205,18 @@ Dem readPngHeightmap(const std::string& path, double cellSize, double verticalSc
     f.cellX = f.cellY = cellSize;
     f.z.resize(f.count());
     int rw = 0, rh = 0, rc = 0;
-    if (sixteen) {
-        std::unique_ptr<stbi_us, void (*)(void*)> px(stbi_load_16_from_memory(bytes.data(), len, &rw, &rh, &rc, 1),
-                                                    stbi_image_free);
+    // One grey channel, 8 or 16 bits (stb_image allocates; the unique_ptr frees).
+    auto convert = [&](auto* raw) {
+        using T = std::remove_pointer_t<decltype(raw)>;
+        std::unique_ptr<T, void (*)(void*)> px(raw, stbi_image_free);
         if (!px || rw != w || rh != h)
             throw InputError(path + ": cannot decode the PNG (" +
                              std::string(stbi_failure_reason() ? stbi_failure_reason() : "unknown") +
                              "; truncated or corrupt file?)");
         for (std::size_t i = 0; i < f.count(); ++i) f.z[i] = float(double(px.get()[i]) * verticalScale);
-    } else {
-        std::unique_ptr<stbi_uc, void (*)(void*)> px(stbi_load_from_memory(bytes.data(), len, &rw, &rh, &rc, 1),
-                                                    stbi_image_free);
-        if (!px || rw != w || rh != h)
-            throw InputError(path + ": cannot decode the PNG (" +
-                             std::string(stbi_failure_reason() ? stbi_failure_reason() : "unknown") +
-                             "; truncated or corrupt file?)");
-        for (std::size_t i = 0; i < f.count(); ++i) f.z[i] = float(double(px.get()[i]) * verticalScale);
-    }
+    };
+    if (sixteen) convert(stbi_load_16_from_memory(bytes.data(), len, &rw, &rh, &rc, 1));
+    else convert(stbi_load_from_memory(bytes.data(), len, &rw, &rh, &rc, 1));
     return dem;
 }
 
