@@ -33,6 +33,18 @@ TextureName makeTexture() {
     return TextureName(id);
 }
 
+void bindMeshAttributes(GLuint vao, GLuint positions, GLuint normals, GLuint indices) {
+    glBindVertexArray(vao);
+    glBindBuffer(GL_ARRAY_BUFFER, positions);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+    glBindBuffer(GL_ARRAY_BUFFER, normals);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, indices);
+    glBindVertexArray(0);
+}
+
 std::size_t uploadBuffer(GLenum target, GLuint buffer, const void* data, std::size_t bytes,
                          std::size_t currentBytes, GLenum usage) {
     glBindBuffer(target, buffer);

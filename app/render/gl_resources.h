@@ -65,6 +65,10 @@ TextureName makeTexture();
 std::size_t uploadBuffer(GLenum target, GLuint buffer, const void* data, std::size_t bytes,
                          std::size_t currentBytes, GLenum usage = GL_DYNAMIC_DRAW);
 
+// The vertex layout of the lit mesh layers: attribute 0 = positions, 1 = normals (vec3 float
+// each, tightly packed), element array = indices; recorded in `vao`.
+void bindMeshAttributes(GLuint vao, GLuint positions, GLuint normals, GLuint indices);
+
 // A linked GLSL program. Uniform locations are cached by name.
 class ShaderProgram {
 public:

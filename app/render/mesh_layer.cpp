@@ -8,15 +8,7 @@ namespace vantage::render {
 
 MeshLayer::MeshLayer()
     : vao_(makeVertexArray()), positions_(makeBuffer()), normals_(makeBuffer()), indices_(makeBuffer()) {
-    glBindVertexArray(vao_.id());
-    glBindBuffer(GL_ARRAY_BUFFER, positions_.id());
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
-    glBindBuffer(GL_ARRAY_BUFFER, normals_.id());
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, indices_.id());
-    glBindVertexArray(0);
+    bindMeshAttributes(vao_.id(), positions_.id(), normals_.id(), indices_.id());
 }
 
 void MeshLayer::upload(const MeshBuffers& mesh) {

@@ -10,6 +10,18 @@ namespace vantage::render {
 
 namespace {
 
+// The 3D view of the orbit camera for ctx.viewport, and a head light above the camera's
+// left shoulder (the 3D scenes and terrain mode light the same way).
+void setPerspective(ViewContext& ctx, const OrbitCamera& cam) {
+    const double aspect = double(ctx.viewport.x) / double(ctx.viewport.y);
+    ctx.view = cam.view();
+    ctx.projection = cam.projection(aspect);
+    ctx.viewProj = ctx.projection * ctx.view;
+    ctx.eye = glm::vec3(cam.eye());
+    const glm::dvec3 f = cam.forward(), u = cam.up(), r = cam.right();
+    ctx.lightDir = glm::vec3(glm::normalize(-0.75 * f + 0.55 * u - 0.35 * r));
+}
+
 const glm::vec4 kSkyTop(0.74f, 0.82f, 0.92f, 1.0f);
 const glm::vec4 kSkyBottom(0.97f, 0.975f, 0.98f, 1.0f);
 
@@ -83,14 +95,7 @@ void SceneRenderer::setTerrainFrame(const Viewshed& v) {
 
 void SceneRenderer::renderTerrain(const RenderSettings& s, const CameraState& camera, const glm::dvec3& observer,
                                   ViewContext& ctx) {
-    const OrbitCamera& cam = camera.orbit;
-    double aspect = double(ctx.viewport.x) / double(ctx.viewport.y);
-    ctx.view = cam.view();
-    ctx.projection = cam.projection(aspect);
-    ctx.viewProj = ctx.projection * ctx.view;
-    ctx.eye = glm::vec3(cam.eye());
-    glm::dvec3 f = cam.forward(), u = cam.up(), r = cam.right();
-    ctx.lightDir = glm::vec3(glm::normalize(-0.75 * f + 0.55 * u - 0.35 * r));
+    setPerspective(ctx, camera.orbit);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDepthMask(GL_TRUE);
@@ -271,14 +276,7 @@ MeshStyle SceneRenderer::occluderStyle(const RenderSettings& s) const {
 
 void SceneRenderer::render3D(const RenderSettings& s, const CameraState& camera, const glm::dvec3& observer,
                              ViewContext& ctx, bool cachedOccluders, GLuint targetFbo) {
-    const OrbitCamera& cam = camera.orbit;
-    double aspect = double(ctx.viewport.x) / double(ctx.viewport.y);
-    ctx.view = cam.view();
-    ctx.projection = cam.projection(aspect);
-    ctx.viewProj = ctx.projection * ctx.view;
-    ctx.eye = glm::vec3(cam.eye());
-    glm::dvec3 f = cam.forward(), u = cam.up(), r = cam.right();
-    ctx.lightDir = glm::vec3(glm::normalize(-0.75 * f + 0.55 * u - 0.35 * r));
+    setPerspective(ctx, camera.orbit);
 
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);

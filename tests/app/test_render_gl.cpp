@@ -9,10 +9,10 @@
 #ifdef VANTAGE_BINARY
 
 #include "tests/app/binary_sandbox.h"
+#include "tests/app/png_image.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
-#include <stb/stb_image.h>  // libstb (Debian) contains the implementation
 
 #include <algorithm>
 #include <cmath>
@@ -32,22 +32,6 @@ namespace {
 
 using namespace vantage::testing;
 
-
-struct Image {
-    int width = 0, height = 0;
-    std::vector<std::uint8_t> rgba;
-    const std::uint8_t* at(int x, int y) const { return &rgba[(std::size_t(y) * std::size_t(width) + std::size_t(x)) * 4]; }
-};
-
-Image readPng(const fs::path& p) {
-    Image img;
-    int channels = 0;
-    unsigned char* data = stbi_load(p.string().c_str(), &img.width, &img.height, &channels, 4);
-    REQUIRE_MESSAGE(data != nullptr, "cannot read " << p.string());
-    img.rgba.assign(data, data + std::size_t(img.width) * std::size_t(img.height) * 4);
-    stbi_image_free(data);
-    return img;
-}
 
 std::size_t distinctColours(const Image& img) {
     std::set<std::uint32_t> seen;

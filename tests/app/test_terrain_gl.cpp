@@ -6,10 +6,10 @@
 #ifdef VANTAGE_BINARY
 
 #include "tests/app/binary_sandbox.h"
+#include "tests/app/png_image.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
-#include <stb/stb_image.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -24,23 +24,8 @@ namespace {
 const std::string kTerrain = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_terrain.tif";
 const std::string kCity = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_city.tif";
 
-struct Picture {
-    int width = 0, height = 0;
-    std::vector<std::uint8_t> rgba;
-};
-
-Picture load(const fs::path& p) {
-    Picture img;
-    int channels = 0;
-    unsigned char* data = stbi_load(p.string().c_str(), &img.width, &img.height, &channels, 4);
-    REQUIRE_MESSAGE(data != nullptr, "cannot read " << p.string());
-    img.rgba.assign(data, data + std::size_t(img.width) * std::size_t(img.height) * 4);
-    stbi_image_free(data);
-    return img;
-}
-
 // The viewshed tint: clearly green pixels (g well above r and b).
-std::size_t greenPixels(const Picture& img) {
+std::size_t greenPixels(const Image& img) {
     std::size_t n = 0;
     for (std::size_t i = 0; i + 3 < img.rgba.size(); i += 4) {
         int r = img.rgba[i], g = img.rgba[i + 1], b = img.rgba[i + 2];
@@ -49,7 +34,7 @@ std::size_t greenPixels(const Picture& img) {
     return n;
 }
 
-std::size_t differingPixels(const Picture& a, const Picture& b) {
+std::size_t differingPixels(const Image& a, const Image& b) {
     std::size_t n = 0;
     for (std::size_t i = 0; i + 3 < a.rgba.size() && i + 3 < b.rgba.size(); i += 4)
         if (std::abs(int(a.rgba[i]) - int(b.rgba[i])) + std::abs(int(a.rgba[i + 1]) - int(b.rgba[i + 1])) +
@@ -64,7 +49,7 @@ TEST_CASE("render terrain: the default terrain gives a picture of the requested 
     Sandbox box;
     Result r = box.run("render '" + kTerrain + "' --screenshot a.png --size 640x400 --observer-cell 250,300");
     REQUIRE_MESSAGE(r.code == 0, r.err);
-    Picture a = load(box / "a.png");
+    Image a = readPng(box / "a.png");
     CHECK(a.width == 640);
     CHECK(a.height == 400);
     const std::size_t green = greenPixels(a);
@@ -73,19 +58,19 @@ TEST_CASE("render terrain: the default terrain gives a picture of the requested 
     // Another observer: another viewshed, another picture.
     r = box.run("render '" + kTerrain + "' --screenshot b.png --size 640x400 --observer-cell 120,120 --observer-height 30");
     REQUIRE_MESSAGE(r.code == 0, r.err);
-    Picture b = load(box / "b.png");
+    Image b = readPng(box / "b.png");
     CHECK(differingPixels(a, b) > 640u * 400u / 100u);
     // Without the tint layer there is no green (the colour comes from the viewshed).
     r = box.run("render '" + kTerrain + "' --screenshot c.png --size 640x400 --observer-cell 250,300 --exaggeration 3");
     REQUIRE_MESSAGE(r.code == 0, r.err);
-    CHECK(differingPixels(a, load(box / "c.png")) > 640u * 400u / 100u);  // exaggeration changes the relief
+    CHECK(differingPixels(a, readPng(box / "c.png")) > 640u * 400u / 100u);  // exaggeration changes the relief
 }
 
 TEST_CASE("render terrain: the city surface model, with the shadow surface") {
     Sandbox box;
     Result r = box.run("render '" + kCity + "' --screenshot city.png --size 480x320 --shadow-surface");
     REQUIRE_MESSAGE(r.code == 0, r.err);
-    Picture img = load(box / "city.png");
+    Image img = readPng(box / "city.png");
     CHECK(img.width == 480);
     CHECK(greenPixels(img) > 480u * 320u / 200u);
 }
