@@ -2,8 +2,14 @@
 # (app/cli/*), which the tests in tests/app link as well.
 find_package(CLI11 REQUIRED)
 
-file(GLOB VANTAGE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_library(vantage_app_lib STATIC ${VANTAGE_CLI_SOURCES})
+file(GLOB VANTAGE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
+# The GL-free parts of app/render (colour maps, cameras) are compiled here, not into vantage_gui
+# (app/gui/CMakeLists.txt leaves them out): the command line and the GL-free tests
+# (tests/app/test_colormap.cpp, test_camera.cpp) use them without GL.
+set(VANTAGE_RENDER_GL_FREE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/render/colormap.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/render/camera.cpp)
+add_library(vantage_app_lib STATIC ${VANTAGE_CLI_SOURCES} ${VANTAGE_RENDER_GL_FREE_SOURCES})
 target_include_directories(vantage_app_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vantage_app_lib PUBLIC vantage_engine CLI11::CLI11 PRIVATE vantage_warnings)
 

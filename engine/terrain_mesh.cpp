@@ -1,7 +1,7 @@
 #include "engine/terrain_mesh.h"
 
-#include "engine/camera.h"
 #include "engine/error.h"
+#include "engine/ray.h"
 
 #include <algorithm>
 #include <cmath>

@@ -24,8 +24,8 @@
 // raster: the viewer samples it per full-resolution cell in the shader.
 #pragma once
 
-#include "engine/camera.h"
 #include "engine/meshing.h"
+#include "engine/ray.h"
 #include "engine/terrain.h"
 
 #include <glm/glm.hpp>

@@ -6,6 +6,7 @@
 file(GLOB VANTAGE_GUI_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
      ${PROJECT_SOURCE_DIR}/app/render/*.cpp)
+list(REMOVE_ITEM VANTAGE_GUI_SOURCES ${VANTAGE_RENDER_GL_FREE_SOURCES})  # in vantage_app_lib
 add_library(vantage_gui STATIC ${VANTAGE_GUI_SOURCES})
 target_include_directories(vantage_gui PUBLIC ${PROJECT_SOURCE_DIR})
 # vantage_gui_deps is PUBLIC: the headers (app/render/*.h) include <glad/gl.h>.

@@ -1,6 +1,6 @@
 #include "app/gui/panel.h"
 
-#include "engine/colormap.h"
+#include "app/render/colormap.h"
 #include "engine/visibility.h"
 
 #include <imgui.h>

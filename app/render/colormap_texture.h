@@ -2,7 +2,7 @@
 #pragma once
 
 #include "app/render/gl_resources.h"
-#include "engine/colormap.h"
+#include "app/render/colormap.h"
 
 namespace vantage::render {
 

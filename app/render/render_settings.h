@@ -2,8 +2,8 @@
 // Plain data, edited by the panel (app/gui/panel.cpp) and read by SceneRenderer.
 #pragma once
 
-#include "engine/camera.h"
-#include "engine/colormap.h"
+#include "app/render/camera.h"
+#include "app/render/colormap.h"
 
 #include <glm/glm.hpp>
 

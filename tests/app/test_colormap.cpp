@@ -1,6 +1,6 @@
-// Tests of engine/colormap.h: names, endpoints, monotone luminance of the sequential maps,
+// Tests of app/render/colormap.h: names, endpoints, monotone luminance of the sequential maps,
 // symmetry of the diverging map, clamping, texture data.
-#include "engine/colormap.h"
+#include "app/render/colormap.h"
 
 #include <doctest/doctest.h>
 

@@ -1,6 +1,6 @@
-// Tests of engine/camera.h: orbit camera matrices and controls, picking rays, ray/sphere and
-// ray/plane intersections, the planar (2D) view.
-#include "engine/camera.h"
+// Tests of app/render/camera.h: orbit camera matrices and controls, picking rays, the planar (2D)
+// view. (The ray intersections are tested in tests/engine/test_ray.cpp.)
+#include "app/render/camera.h"
 
 #include <doctest/doctest.h>
 
@@ -148,38 +148,6 @@ TEST_CASE("pickRay through the projected pixel of a point passes through the poi
     // The viewport centre looks at the target.
     const Ray c = pickRay(cam, glm::dvec2(640, 360), vp);
     CHECK(distanceToRay(c, cam.target) < 1e-9);
-}
-
-TEST_CASE("intersectSphere: miss, tangent, through, from inside, behind") {
-    const glm::dvec3 c(0.0);
-    const double r = 1.0;
-    CHECK_FALSE(intersectSphere({{0, 1.5, -5}, {0, 0, 1}}, c, r).has_value());  // miss
-    auto tangent = intersectSphere({{0, 1, -5}, {0, 0, 1}}, c, r);
-    REQUIRE(tangent.has_value());
-    CHECK(*tangent == doctest::Approx(5.0));
-    auto through = intersectSphere({{0, 0.6, -5}, {0, 0, 1}}, c, r);
-    REQUIRE(through.has_value());
-    CHECK(*through == doctest::Approx(5.0 - 0.8));  // sqrt(1 - 0.36) = 0.8
-    auto inside = intersectSphere({{0, 0, 0.25}, {0, 0, 1}}, c, r);
-    REQUIRE(inside.has_value());
-    CHECK(*inside == doctest::Approx(0.75));  // the exit point
-    CHECK_FALSE(intersectSphere({{0, 0, 5}, {0, 0, 1}}, c, r).has_value());  // sphere behind
-    const glm::dvec3 d = glm::normalize(glm::dvec3(1, 2, 2));
-    auto diag = intersectSphere({glm::dvec3(3, 3, 3) - 10.0 * d, d}, glm::dvec3(3, 3, 3), 2.0);
-    REQUIRE(diag.has_value());
-    CHECK(*diag == doctest::Approx(8.0));
-}
-
-TEST_CASE("intersectPlane: hit, parallel, behind") {
-    auto hit = intersectPlane({{0, 0, 5}, {0, 0, -1}}, {7, -3, 1}, {0, 0, 1});
-    REQUIRE(hit.has_value());
-    CHECK(*hit == doctest::Approx(4.0));
-    const glm::dvec3 d = glm::normalize(glm::dvec3(1, 1, -1));
-    auto oblique = intersectPlane({{0, 0, 2}, d}, {0, 0, 0}, {0, 0, 3});
-    REQUIRE(oblique.has_value());
-    CHECK(*oblique == doctest::Approx(2.0 * std::sqrt(3.0)));
-    CHECK_FALSE(intersectPlane({{0, 0, 5}, {1, 0, 0}}, {0, 0, 1}, {0, 0, 1}).has_value());  // parallel
-    CHECK_FALSE(intersectPlane({{0, 0, 5}, {0, 0, 1}}, {0, 0, 1}, {0, 0, 1}).has_value());  // behind
 }
 
 TEST_CASE("PlanarView: pixel <-> world round trip, projection, fit, zoom and pan") {

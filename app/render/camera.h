@@ -2,9 +2,9 @@
 // view (2D). Matrices follow the OpenGL conventions (right-handed, clip z in [-1, 1]); world z is up.
 #pragma once
 
-#include <glm/glm.hpp>
+#include "engine/ray.h"
 
-#include <optional>
+#include <glm/glm.hpp>
 
 namespace vantage {
 
@@ -33,20 +33,9 @@ struct OrbitCamera {
     void fit(const glm::dvec3& boxMin, const glm::dvec3& boxMax, double aspect = 1.0);
 };
 
-struct Ray {
-    glm::dvec3 origin, dir;  // dir unit
-};
 // The ray from the eye through a pixel (pixel (0,0) is the top-left corner of the top-left pixel;
 // pixel centres are at half-integers). Uses the aspect viewport.x / viewport.y.
 Ray pickRay(const OrbitCamera& cam, const glm::dvec2& pixel, const glm::ivec2& viewport);
-// Smallest t >= 0 with origin + t dir on the sphere (an origin inside gives the exit point);
-// nullopt on a miss.
-std::optional<double> intersectSphere(const Ray&, const glm::dvec3& c, double r);
-// t >= 0 where the ray meets the plane through p with normal n; nullopt when parallel or behind.
-std::optional<double> intersectPlane(const Ray&, const glm::dvec3& p, const glm::dvec3& n);
-// The parametric interval [t0, t1] (t0 >= 0) of the ray inside the axis-aligned box [lo, hi]
-// (slab test; infinite bounds are allowed); nullopt on a miss.
-std::optional<glm::dvec2> clipRayToBox(const Ray&, const glm::dvec3& lo, const glm::dvec3& hi);
 
 // 2D top-down view: world rectangle <-> pixels, zoom/pan. Pixel (0,0) is the top-left corner,
 // pixel y grows downward, world y upward; `center` is the world point at the viewport centre.

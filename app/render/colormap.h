@@ -1,6 +1,7 @@
-// Colour maps for scalar fields (psi, phi, slices). GL-free: the app uploads colormapRGBA8 as a
-// 1D texture. Viridis and magma are matplotlib's (CC0), sampled at 17 knots and interpolated
-// linearly in sRGB; coolwarm is Moreland's diverging map computed in Msh space (Moreland 2009).
+// Colour maps for scalar fields (psi, phi, slices). GL-free: the viewer uploads colormapRGBA8 as
+// a 1D texture (app/render/colormap_texture.h). Viridis and magma are matplotlib's 256-row tables
+// (CC0, the data in app/render/colormap_tables.h), interpolated linearly in sRGB between rows;
+// coolwarm is Moreland's diverging map computed in Msh space (Moreland 2009).
 #pragma once
 
 #include <glm/glm.hpp>
