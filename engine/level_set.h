@@ -6,7 +6,7 @@
 #pragma once
 
 #include "engine/grid.h"
-#include "engine/terrain.h"
+#include "engine/heightfield.h"
 
 #include <array>
 #include <memory>

@@ -23,6 +23,7 @@
 #include "engine/terrain.h"
 
 #include "engine/error.h"
+#include "engine/format.h"
 #include "engine/parallel.h"
 #include "engine/scratch_buffer.h"
 
@@ -31,7 +32,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <thread>
 
@@ -372,41 +372,42 @@ struct SlopeSweep {
     }
 };
 
-void checkOptions(const ViewshedOptions& o) {
-    auto finite = [](double v, const char* name) {
-        if (!std::isfinite(v)) throw InputError(std::string(name) + ": expected a finite number");
-    };
-    finite(o.observerHeight, "observer-height");
-    finite(o.targetHeight, "target-height");
-    finite(o.maxDistance, "max-distance");
-    finite(o.curvatureCoefficient, "curvature-coefficient");
-    if (o.maxDistance < 0) throw InputError("max-distance: expected >= 0 (0 = unlimited)");
-    if (o.sweepLines < 1 || o.sweepLines > 64)
-        throw InputError("sweep-lines: expected 1 .. 64, got " + std::to_string(o.sweepLines));
-}
-
 void checkDem(const Heightfield& dem) {
     if (dem.nx <= 0 || dem.ny <= 0 || dem.z.size() != dem.count())
-        throw InputError("DEM: empty raster or size mismatch");
+        throw InputError("DEM: empty raster or size mismatch", "dem");
     if (!(dem.cellX > 0 && dem.cellY > 0 && std::isfinite(dem.cellX) && std::isfinite(dem.cellY)))
-        throw InputError("DEM: cell size must be positive");
-}
-
-void checkObserverCell(const Heightfield& dem, glm::ivec2 oc) {
-    if (oc.x < 0 || oc.y < 0 || oc.x >= dem.nx || oc.y >= dem.ny) {
-        std::ostringstream os;
-        os << "observer cell (" << oc.x << ", " << oc.y << ") is outside the raster (" << dem.nx
-           << " x " << dem.ny << " cells)";
-        throw InputError(os.str());
-    }
-    if (!dem.valid(oc.x, oc.y)) {
-        std::ostringstream os;
-        os << "observer cell (" << oc.x << ", " << oc.y << ") is nodata";
-        throw InputError(os.str());
-    }
+        throw InputError("DEM: cell size must be positive", "dem");
 }
 
 }  // namespace
+
+void checkOptions(const ViewshedOptions& o) {
+    auto finite = [](double v, const char* field, const char* name) {
+        if (!std::isfinite(v)) throw InputError(field, name, "expected a finite number, got " + formatNumber(v));
+    };
+    finite(o.observerHeight, "observerHeight", "observer height");
+    finite(o.targetHeight, "targetHeight", "target height");
+    finite(o.maxDistance, "maxDistance", "maximum distance");
+    finite(o.curvatureCoefficient, "curvatureCoefficient", "curvature coefficient");
+    if (o.maxDistance < 0)
+        throw InputError("maxDistance", "maximum distance",
+                         "expected 0 (unlimited) or a positive distance in metres, got " + formatNumber(o.maxDistance));
+    if (o.sweepLines < 1 || o.sweepLines > 64)
+        throw InputError("sweepLines", "sweep lines", "expected 1 .. 64, got " + std::to_string(o.sweepLines));
+    if (o.threads < 0)
+        throw InputError("threads", "threads", "expected 0 (all hardware threads) or more, got " + std::to_string(o.threads));
+}
+
+void checkObserverCell(const Heightfield& dem, glm::ivec2 oc) {
+    const std::string cell = "observer cell (" + std::to_string(oc.x) + ", " + std::to_string(oc.y) + ")";
+    if (oc.x < 0 || oc.y < 0 || oc.x >= dem.nx || oc.y >= dem.ny)
+        throw InputError(cell + " is outside the raster (" + std::to_string(dem.nx) + " x " + std::to_string(dem.ny) +
+                             " cells: columns 0 .. " + std::to_string(dem.nx - 1) + ", rows 0 .. " +
+                             std::to_string(dem.ny - 1) + ")",
+                         "observer");
+    if (!dem.valid(oc.x, oc.y))
+        throw InputError(cell + " is nodata; the observer must stand on a valid cell", "observer");
+}
 
 std::string_view viewshedMethodName(ViewshedMethod m) {
     return m == ViewshedMethod::Exact ? "exact" : "sweep";
@@ -415,7 +416,7 @@ std::string_view viewshedMethodName(ViewshedMethod m) {
 ViewshedMethod parseViewshedMethod(std::string_view s) {
     if (s == "sweep") return ViewshedMethod::Sweep;
     if (s == "exact") return ViewshedMethod::Exact;
-    throw InputError("method: expected sweep or exact, got '" + std::string(s) + "'");
+    throw InputError("method", "method", "expected sweep or exact, got '" + std::string(s) + "'");
 }
 
 // Max slope (z(c) - c(d) - z_o)/d over crossings c of grid lines strictly between observer and

@@ -19,6 +19,7 @@
 // 12741994 m, as gdal_viewshed).
 #pragma once
 
+#include "engine/heightfield.h"
 #include "engine/scratch_buffer.h"
 
 #include <glm/glm.hpp>
@@ -30,18 +31,6 @@
 #include <vector>
 
 namespace vantage {
-
-// Heights at cell centres. Row 0 is the first row of the file (north-up rasters: the north edge);
-// cell (col, row) has linear index col + nx * row. Nodata cells hold NaN.
-struct Heightfield {
-    int nx = 0, ny = 0;
-    double cellX = 1.0, cellY = 1.0;  // ground size of a cell in metres (x along columns, y along rows)
-    std::vector<float> z;             // nx * ny, NaN = nodata
-
-    std::size_t index(int col, int row) const { return std::size_t(col) + std::size_t(nx) * std::size_t(row); }
-    bool valid(int col, int row) const { return z[index(col, row)] == z[index(col, row)]; }
-    std::size_t count() const { return std::size_t(nx) * std::size_t(ny); }
-};
 
 enum class ViewshedMethod { Sweep, Exact };
 std::string_view viewshedMethodName(ViewshedMethod m);
@@ -80,8 +69,21 @@ struct Viewshed {
     double observerAltitude = 0.0;  // ground + observer height
 };
 
-// Throws InputError when the observer cell is outside the raster or on nodata, or options are
-// invalid (negative heights are allowed: a target below ground; non-finite values are not).
+// The checks every solve makes first, public so that a caller (the command line, the viewer) can
+// refuse input before any work, and name it in its own terms from InputError::field:
+//   checkOptions: heights, distance and curvature finite (negative heights are allowed: a target
+//     below ground), maxDistance >= 0, sweepLines 1 .. 64, threads >= 0. InputError::field is the
+//     member's name ("observerHeight", "targetHeight", "maxDistance", "curvatureCoefficient",
+//     "sweepLines", "threads"); reason e.g. "expected a finite number, got nan"; what() is
+//     "<member in words>: <reason>" ("observer height: expected a finite number, got nan").
+//   checkObserverCell: InputError with field "observer" when the cell is outside the raster
+//     ("observer cell (10, 2) is outside the raster (10 x 5 cells: columns 0 .. 9, rows 0 .. 4)")
+//     or on nodata ("observer cell (3, 3) is nodata; the observer must stand on a valid cell").
+void checkOptions(const ViewshedOptions& opt);
+void checkObserverCell(const Heightfield& dem, glm::ivec2 observerCell);
+
+// Throws InputError when the observer cell or the options fail the checks above, or the DEM is
+// empty or has no positive cell size (field "dem").
 // The one-off call; ViewshedSolver below is the same for repeated solves.
 Viewshed computeViewshed(const Heightfield& dem, glm::ivec2 observerCell, const ViewshedOptions& opt);
 

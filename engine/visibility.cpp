@@ -34,6 +34,7 @@
 #include "engine/visibility.h"
 
 #include "engine/error.h"
+#include "engine/format.h"
 #include "engine/parallel.h"
 
 #include <algorithm>
@@ -42,7 +43,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -62,7 +62,7 @@ VisibilityMethod parseMethod(std::string_view s) {
     if (s == "sweep") return VisibilityMethod::Sweep;
     if (s == "pde") return VisibilityMethod::Pde;
     if (s == "exact") return VisibilityMethod::Exact;
-    throw InputError("method: expected sweep, pde or exact, got '" + std::string(s) + "'");
+    throw InputError("method", "method", "expected sweep, pde or exact, got '" + std::string(s) + "'");
 }
 
 namespace {
@@ -72,13 +72,30 @@ using parallel::runThreads;
 using parallel::spinWaitAtLeast;
 
 template <int D>
-std::string formatPoint(const typename Grid<D>::Vec& p) {
-    std::ostringstream os;
-    os.precision(9);
-    os << "(";
-    for (int a = 0; a < D; ++a) os << (a ? ", " : "") << p[a];
-    os << ")";
-    return os.str();
+glm::dvec3 toDvec3(const typename Grid<D>::Vec& p) {
+    glm::dvec3 v(0.0);
+    for (int a = 0; a < D; ++a) v[a] = p[a];
+    return v;
+}
+
+// The observer's checks (finite, inside the grid, phi >= 0), phi evaluated only when needed.
+// Coordinates and phi in the messages at the grid's precision (engine/format.h).
+template <int D, class Phi>
+void checkObserverWith(const Grid<D>& g, const typename Grid<D>::Vec& observer, Phi&& phiAt) {
+    for (int a = 0; a < D; ++a)
+        if (!std::isfinite(observer[a]))
+            throw InputError("observer: coordinate " + std::to_string(a) + " is not a finite number", "observer");
+    const int decimals = decimalsForSpacing(g.minSpacing());
+    const std::string where = "observer " + formatPoint(toDvec3<D>(observer), D, decimals);
+    if (!g.contains(observer))
+        throw InputError(where + " is outside the domain " + formatPoint(toDvec3<D>(g.origin), D, decimals) + " .. " +
+                             formatPoint(toDvec3<D>(g.maxCorner()), D, decimals),
+                         "observer");
+    const double p = phiAt(observer);
+    if (!(p >= 0.0)) {
+        throw InputError(where + " is inside an occluder (phi = " + formatNumber(p, decimals) + " < 0); move it into free space",
+                         "observer");
+    }
 }
 
 // One axis of the star-shaped ordering: the near pair (c, c+1) and the outward far ranges.
@@ -386,28 +403,27 @@ int VisibilitySolver<D>::threadCount() const {
 
 template <int D>
 void checkObserver(const Field<D>& phi, const typename Grid<D>::Vec& observer) {
-    const Grid<D>& g = phi.grid;
-    for (int a = 0; a < D; ++a)
-        if (!std::isfinite(observer[a]))
-            throw InputError("observer: coordinate " + std::to_string(a) + " is not a finite number");
-    if (!g.contains(observer))
-        throw InputError("observer " + formatPoint<D>(observer) + " is outside the domain " +
-                         formatPoint<D>(g.origin) + " .. " + formatPoint<D>(g.maxCorner()));
-    double p = phi.sample(observer);
-    if (!(p >= 0.0)) {
-        std::ostringstream os;
-        os << "observer " << formatPoint<D>(observer) << " is inside an occluder (phi = " << p
-           << " < 0); move it into free space";
-        throw InputError(os.str());
-    }
+    checkObserverWith<D>(phi.grid, observer, [&phi](const typename Grid<D>::Vec& x) { return phi.sample(x); });
+}
+
+template <int D>
+void checkObserver(const Grid<D>& grid, const Occluders<D>& occluders, const typename Grid<D>::Vec& observer) {
+    checkObserverWith<D>(grid, observer, [&occluders](const typename Grid<D>::Vec& x) { return occluders.phi(x); });
+}
+
+void checkOptions(const SweepOptions& options) {
+    if (options.threads < 0)
+        throw InputError("threads", "threads",
+                         "expected 0 (all hardware threads) or more, got " + std::to_string(options.threads));
 }
 
 template <int D>
 const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& observer) {
     if (options_.method == VisibilityMethod::Exact)
-        throw InputError("method exact needs the continuous level set: use exactVisibility");
+        throw InputError("method exact needs the continuous level set: use exactVisibility", "method");
     if (phi.values.size() != phi.grid.count())
-        throw InputError("phi: field size does not match its grid");
+        throw InputError("phi: field size does not match its grid", "phi");
+    checkOptions(options_);
     checkObserver(phi, observer);
 
     const Grid<D>& g = phi.grid;
@@ -514,9 +530,8 @@ Field<D> computeVisibility(const Field<D>& phi, const typename Grid<D>::Vec& obs
 template <int D>
 Field<D> exactVisibility(const Grid<D>& grid, const SegmentMin<D>& minOnSegment,
                          const typename Grid<D>::Vec& observer, int threads) {
-    if (!grid.contains(observer))
-        throw InputError("observer " + formatPoint<D>(observer) + " is outside the domain " +
-                         formatPoint<D>(grid.origin) + " .. " + formatPoint<D>(grid.maxCorner()));
+    // Finite and inside the grid (no phi here: minOnSegment is all there is).
+    checkObserverWith<D>(grid, observer, [](const typename Grid<D>::Vec&) { return 0.0; });
     Field<D> psi(grid);
     const int T = resolveThreads(threads);
     const std::size_t N = grid.count();
@@ -531,13 +546,7 @@ Field<D> exactVisibility(const Grid<D>& grid, const SegmentMin<D>& minOnSegment,
 template <int D>
 Field<D> exactVisibility(const Grid<D>& grid, const Occluders<D>& occ,
                          const typename Grid<D>::Vec& observer, int threads) {
-    double p = occ.phi(observer);
-    if (grid.contains(observer) && p < 0.0) {
-        std::ostringstream os;
-        os << "observer " << formatPoint<D>(observer) << " is inside an occluder (phi = " << p
-           << " < 0); move it into free space";
-        throw InputError(os.str());
-    }
+    checkObserver<D>(grid, occ, observer);
     SegmentMin<D> f = [&occ](const typename Grid<D>::Vec& a, const typename Grid<D>::Vec& b) {
         double m = occ.minOnSegment(a, b);
         return std::isfinite(m) ? m : 1e30;
@@ -557,6 +566,8 @@ template class VisibilitySolver<2>;
 template class VisibilitySolver<3>;
 template void checkObserver<2>(const Field<2>&, const Grid<2>::Vec&);
 template void checkObserver<3>(const Field<3>&, const Grid<3>::Vec&);
+template void checkObserver<2>(const Grid<2>&, const Occluders<2>&, const Grid<2>::Vec&);
+template void checkObserver<3>(const Grid<3>&, const Occluders<3>&, const Grid<3>::Vec&);
 template Field<2> computeVisibility<2>(const Field<2>&, const Grid<2>::Vec&, SweepOptions);
 template Field<3> computeVisibility<3>(const Field<3>&, const Grid<3>::Vec&, SweepOptions);
 template Field<2> exactVisibility<2>(const Grid<2>&, const SegmentMin<2>&, const Grid<2>::Vec&, int);

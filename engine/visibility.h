@@ -37,10 +37,23 @@ struct SweepOptions {
     int threads = 0;  // 0: std::thread::hardware_concurrency(); results are identical for any count
 };
 
-// Throws InputError when the observer is outside the grid or inside an occluder (phi(x_o) < 0,
-// phi interpolated multilinearly at x_o).
+// The observer's checks every solve makes first, public so that a caller can refuse an observer
+// before any work and say where it came from (the option, the file). InputError with field
+// "observer" when a coordinate is not finite, the observer is outside the grid, or inside an
+// occluder (phi(x_o) < 0: phi interpolated multilinearly at x_o from the sampled field, or the
+// occluders' continuous phi for the exact method). Coordinates and phi are written at the grid's
+// precision (engine/format.h: a hundredth of the smallest spacing), e.g.
+//   "observer (1.5, 0.5) is outside the domain (0, 0) .. (1, 1)"
+//   "observer (0.6087, 0.3629, 0.0137) is inside an occluder (phi = -0.0082 < 0); move it into free space"
+// (A raster observer cell: checkObserverCell in engine/terrain.h.)
 template <int D>
 void checkObserver(const Field<D>& phi, const typename Grid<D>::Vec& observer);
+template <int D>
+void checkObserver(const Grid<D>& grid, const Occluders<D>& occluders, const typename Grid<D>::Vec& observer);
+
+// InputError with field "threads" when options.threads < 0 (what(): "threads: expected 0 (all
+// hardware threads) or more, got -1").
+void checkOptions(const SweepOptions& options);
 
 // Repeated solves on the same grid reuse all buffers (the app calls solve() every frame).
 template <int D>

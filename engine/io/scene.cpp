@@ -1,7 +1,7 @@
 #include "engine/io/scene.h"
 
 #include "engine/error.h"
-#include "engine/io/raster_io.h"
+#include "engine/io/heightfield_source.h"
 
 #include <nlohmann/json.hpp>
 
@@ -58,7 +58,7 @@ struct Context {
 
     [[noreturn]] void fail(const std::string& path, const std::string& what) const {
         if (path.empty()) throw InputError(source + ": " + what);
-        throw InputError(source + ": " + path + ": " + what);
+        throw InputError(path, source + ": " + path, what);
     }
 
     double number(const json& j, const std::string& path, const char* expected = "a number") const {
@@ -214,45 +214,13 @@ void parseHeightfield(const Context& ctx, const ObjectReader& obj, Occluders<3>&
         }
     }
 
-    Dem dem;
+    // The spec is recorded above; the raster is read and resampled by its own step. Its errors
+    // name the key they are about (InputError::field: "file" or "crop").
     try {
-        dem = readDemOrHeightmap(hf.source.file, hf.source.cellSize > 0.0 ? hf.source.cellSize : 1.0, 1.0);
+        hf.field = loadHeightfield(hf.source);
     } catch (const InputError& e) {
-        ctx.fail(obj.path("file"), e.what());
+        ctx.fail(obj.path(e.field), e.reason);
     }
-    const Heightfield& in = dem.field;
-    int c0 = 0, r0 = 0, nc = in.nx, nr = in.ny;
-    if (crop) {
-        const auto& c = hf.source.crop;
-        if (std::int64_t(c[0]) + c[2] > in.nx || std::int64_t(c[1]) + c[3] > in.ny)
-            ctx.fail(obj.path("crop"), "the crop [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " +
-                                           std::to_string(c[2]) + ", " + std::to_string(c[3]) +
-                                           "] does not fit in the raster of " + std::to_string(in.nx) + " x " +
-                                           std::to_string(in.ny) + " cells");
-        c0 = c[0], r0 = c[1], nc = c[2], nr = c[3];
-    }
-    const int k = hf.source.stride;
-    auto field = std::make_shared<Heightfield>();
-    field->nx = (nc + k - 1) / k;
-    field->ny = (nr + k - 1) / k;
-    if (field->nx < 2 || field->ny < 2)
-        ctx.fail(crop ? obj.path("crop") : obj.path("file"),
-                 "the heightfield needs at least 2 x 2 cells, got " + std::to_string(field->nx) + " x " +
-                     std::to_string(field->ny) + (k > 1 ? " (after the stride)" : ""));
-    const double cx = hf.source.cellSize > 0.0 ? hf.source.cellSize : in.cellX;
-    const double cy = hf.source.cellSize > 0.0 ? hf.source.cellSize : in.cellY;
-    field->cellX = cx * k;
-    field->cellY = cy * k;
-    field->z.resize(field->count());
-    bool anyValid = false;
-    for (int r = 0; r < field->ny; ++r)
-        for (int c = 0; c < field->nx; ++c) {
-            float z = in.z[in.index(c0 + c * k, r0 + r * k)];
-            anyValid = anyValid || z == z;
-            field->z[field->index(c, r)] = z == z ? float(z * hf.source.verticalScale) : z;
-        }
-    if (!anyValid) ctx.fail(obj.path("file"), "every cell of the heightfield is nodata");
-    hf.field = std::move(field);
     out.heightfields.push_back(std::move(hf));
 }
 
@@ -407,8 +375,10 @@ public:
             case E::key: {
                 Frame& top = frames_.back();
                 std::string key = parsed.get<std::string>();
-                if (!top.keys.insert(key).second)
-                    throw InputError(source_ + ": " + joinPath(top.path, key) + ": duplicate key");
+                if (!top.keys.insert(key).second) {
+                    const std::string path = joinPath(top.path, key);
+                    throw InputError(path, source_ + ": " + path, "duplicate key");
+                }
                 top.pendingKey = std::move(key);
                 break;
             }
@@ -439,43 +409,6 @@ private:
 };
 
 }  // namespace
-
-// ---- Scene ------------------------------------------------------------------------------------
-
-template <int D>
-Grid<D> Scene::grid() const {
-    if (dimension != D)
-        throw std::logic_error("Scene::grid<" + std::to_string(D) + ">() on a " +
-                               std::to_string(dimension) + "D scene");
-    typename Grid<D>::Vec lo, hi;
-    typename Grid<D>::IVec n;
-    for (int a = 0; a < D; ++a) {
-        lo[a] = domainMin[a];
-        hi[a] = domainMax[a];
-        n[a] = resolution[a];
-    }
-    try {
-        return Grid<D>::fromDomain(lo, hi, n);
-    } catch (const std::invalid_argument& e) {
-        throw InputError(source + ": " + e.what());
-    }
-}
-
-template <int D>
-typename Grid<D>::Vec Scene::observerVec() const {
-    return toVec<D>(observer);
-}
-
-std::size_t Scene::nodeCount() const {
-    std::size_t n = 1;
-    for (int a = 0; a < dimension; ++a) n *= std::size_t(std::max(resolution[a], 0));
-    return n;
-}
-
-template Grid<2> Scene::grid<2>() const;
-template Grid<3> Scene::grid<3>() const;
-template Grid<2>::Vec Scene::observerVec<2>() const;
-template Grid<3>::Vec Scene::observerVec<3>() const;
 
 // ---- parsing ----------------------------------------------------------------------------------
 

@@ -292,7 +292,12 @@ TEST_CASE("sweep with more grid lines crossed exactly: fewer wrong cells, thread
     CHECK(total[3] < total[0] / 2);
     ViewshedOptions bad;
     bad.sweepLines = 0;
-    CHECK_THROWS_WITH_AS(computeViewshed(flat(5, 5), {2, 2}, bad), doctest::Contains("sweep-lines"), InputError);
+    try {
+        computeViewshed(flat(5, 5), {2, 2}, bad);
+        FAIL("sweepLines = 0 was accepted");
+    } catch (const InputError& e) {
+        CHECK(e.field == "sweepLines");
+    }
 }
 
 TEST_CASE("cumulative viewshed counts observers") {
@@ -316,8 +321,12 @@ TEST_CASE("bad observers and options are clear errors") {
                          InputError);
     CHECK_THROWS_WITH_AS(computeViewshed(h, {3, 3}, o), doctest::Contains("nodata"), InputError);
     o.observerHeight = NAN;
-    CHECK_THROWS_WITH_AS(computeViewshed(h, {1, 1}, o), doctest::Contains("observer-height"),
-                         InputError);
+    try {
+        computeViewshed(h, {1, 1}, o);
+        FAIL("a NaN observer height was accepted");
+    } catch (const InputError& e) {
+        CHECK(e.field == "observerHeight");
+    }
     o.observerHeight = 2;
     o.maxDistance = -5;
     CHECK_THROWS_AS(computeViewshed(h, {1, 1}, o), InputError);
