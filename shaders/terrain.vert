@@ -2,16 +2,16 @@
 // Terrain mode (app/render/terrain_layer.h): the heightfield mesh, in metres, scaled vertically by
 // uExaggeration here (so changing the exaggeration costs no re-upload). Pass 1 draws the same mesh
 // as the shadow surface: each corner lifted to the mean of the lowest visible altitudes of the
-// four full-resolution cells around it (a NaN cell - out of range - leaves a hole).
+// four full-resolution cells around it (a NaN cell - out of range - leaves a hole), which
+// TerrainLayer computes per viewshed on the CPU (it needs it for culling too) and streams as
+// attribute 2.
 layout(location = 0) in vec3 aPosition;
 layout(location = 1) in vec3 aNormal;
+layout(location = 2) in float aLowest;  // pass 1: the mean lowest visible altitude at this corner
 
 uniform mat4 uViewProj;
 uniform float uExaggeration;
 uniform int uPass;              // 0 terrain, 1 shadow surface
-uniform sampler2D uLowest;      // R32F, nx x ny, row 0 = north
-uniform ivec2 uCells;           // nx, ny
-uniform vec2 uCellSize;         // metres
 uniform float uLift;            // metres above the shadow altitude (keeps it off the ground)
 
 out vec3 vWorld;    // exaggerated world position
@@ -24,19 +24,7 @@ void main() {
     float z = aPosition.z;
     vShadowDepth = 0.0;
     if (uPass == 1) {
-        int i = int(round(aPosition.x / uCellSize.x));
-        int j = uCells.y - int(round(aPosition.y / uCellSize.y));
-        float sum = 0.0;
-        float n = 0.0;
-        for (int dj = -1; dj <= 0; ++dj)
-            for (int di = -1; di <= 0; ++di) {
-                ivec2 c = ivec2(i + di, j + dj);
-                if (c.x >= 0 && c.y >= 0 && c.x < uCells.x && c.y < uCells.y) {
-                    sum += texelFetch(uLowest, c, 0).r;
-                    n += 1.0;
-                }
-            }
-        z = sum / max(n, 1.0) + uLift;
+        z = aLowest + uLift;
         vShadowDepth = z - aPosition.z;
     }
     vHeight = z;
