@@ -37,6 +37,8 @@ if(VANTAGE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)   # bin/, lib/, include/ for `cmake --install` and the .deb (see the end)
+
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -59,3 +61,36 @@ if(VANTAGE_BUILD_TESTS OR VANTAGE_BUILD_BENCH)
   endif()
   add_subdirectory(tests)   # tests/engine, tests/app (doctest); tests/bench (Google Benchmark)
 endif()
+
+# ---- install, package, consume ------------------------------------------------------------------
+# `cmake --install build --prefix P` installs the `vantage` binary (app/CMakeLists.txt), the GDAL
+# module, the engine library and its headers (engine/CMakeLists.txt), and this CMake package:
+#   find_package(vantage) -> the imported target vantage::engine, with its dependencies found by
+#   P/lib/cmake/vantage/vantage-config.cmake (cmake/vantage-config.cmake.in).
+# `cpack -G DEB` (in the build directory) packs the same files into a Debian package whose
+# Depends are computed by dpkg-shlibdeps from the libraries the binaries actually link.
+include(CMakePackageConfigHelpers)
+set(VANTAGE_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/vantage)
+set(VANTAGE_GDAL_MODULE_INSTALL_PATH ${CMAKE_INSTALL_LIBDIR}/vantage/libvantage_gdal.so)
+install(EXPORT vantage-targets NAMESPACE vantage:: FILE vantage-targets.cmake
+        DESTINATION ${VANTAGE_CMAKE_INSTALL_DIR} COMPONENT development)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vantage-config.cmake.in
+                              ${PROJECT_BINARY_DIR}/vantage-config.cmake
+                              INSTALL_DESTINATION ${VANTAGE_CMAKE_INSTALL_DIR}
+                              PATH_VARS VANTAGE_GDAL_MODULE_INSTALL_PATH CMAKE_INSTALL_INCLUDEDIR)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/vantage-config-version.cmake
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/vantage-config.cmake ${PROJECT_BINARY_DIR}/vantage-config-version.cmake
+        DESTINATION ${VANTAGE_CMAKE_INSTALL_DIR} COMPONENT development)
+
+set(CPACK_PACKAGE_NAME vantage)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Visibility in a level set framework: viewer, command line and engine library")
+set(CPACK_PACKAGE_CONTACT "Vantage developers <vantage@localhost>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)           # vantage_0.1.0_amd64.deb
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)            # Depends from dpkg-shlibdeps (package dpkg-dev)
+# The engine's headers include these; they matter only to programs built against the library.
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "libglm-dev, nlohmann-json3-dev, libopenmesh-dev, libtiff-dev, libstb-dev")
+include(CPack)

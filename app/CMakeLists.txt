@@ -13,10 +13,11 @@ add_library(vantage_app_lib STATIC ${VANTAGE_CLI_SOURCES} ${VANTAGE_RENDER_GL_FR
 target_include_directories(vantage_app_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vantage_app_lib PUBLIC vantage_engine CLI11::CLI11 PRIVATE vantage_warnings)
 
-# ---- GUI (engineer E): app/gui + app/render -> vantage_gui (the `gui` and `render` commands) ----
+# ---- GUI: app/gui + app/render -> vantage_gui (the `gui` and `render` commands) ----
 add_subdirectory(gui)
 # ---- end GUI ----
 
 add_executable(vantage main.cpp)
 target_link_libraries(vantage PRIVATE vantage_app_lib vantage_engine CLI11::CLI11 vantage_warnings)
-target_link_libraries(vantage PRIVATE vantage_gui)   # GUI (engineer E)
+target_link_libraries(vantage PRIVATE vantage_gui)
+install(TARGETS vantage RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)  # see ../CMakeLists.txt

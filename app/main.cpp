@@ -14,7 +14,7 @@
 #include "app/cli/query.h"
 #include "app/cli/solve.h"
 #include "app/cli/viewshed.h"
-#include "app/gui/gui_commands.h"  // gui, render (engineer E)
+#include "app/gui/gui_commands.h"  // gui, render
 
 #include "engine/error.h"
 
@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
     CLI::App* solve = addSolveCommand(app, solveOpts);
     ViewshedCommandOptions viewshedOpts;
     CLI::App* viewshed = addViewshedCommand(app, viewshedOpts);
-    vantage::gui::GuiCommands guiCmds;  // `gui`, `render`; no command: the GUI (engineer E)
+    vantage::gui::GuiCommands guiCmds;  // `gui`, `render`; no command: the GUI
     vantage::gui::addGuiCommands(app, guiCmds);
 
     try {
@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
         if (query->parsed()) return runQuery(queryOpts, std::cin, std::cout, std::cerr);
         if (solve->parsed()) return runSolve(solveOpts, std::cout, std::cerr);
         if (viewshed->parsed()) return runViewshed(viewshedOpts, std::cout, std::cerr);
-        if (auto rc = vantage::gui::runGuiCommands(app, guiCmds, std::cout, std::cerr)) return *rc;  // (engineer E)
+        if (auto rc = vantage::gui::runGuiCommands(app, guiCmds, std::cout, std::cerr)) return *rc;
         std::cout << app.help();
         return kExitOk;
     } catch (const vantage::InputError& e) {

@@ -9,6 +9,8 @@
 #                               under xvfb-run; they also link vantage_gui and vantage_gui_deps
 #                               when those exist).
 #   tests/bench/bench_*.cpp  -> Google Benchmark executables (VANTAGE_BUILD_BENCH), not tests.
+#   tests/consumer/          -> ctest install/consumer (label "install"): `cmake --install` of this
+#                               build, then a program built against it with find_package(vantage).
 #
 # Each doctest TEST_CASE becomes its own ctest test (doctest_discover_tests, run at build time).
 # Compile definitions available to every test and benchmark:
@@ -88,6 +90,12 @@ if(VANTAGE_BUILD_TESTS)
     if(TARGET vantage_app_lib)
       target_link_libraries(${name} PRIVATE vantage_app_lib)
     endif()
+    # The tests that drive the real window with xdotool (tests/app/test_mouse_gl.cpp) read the
+    # screen and close the window through Xlib.
+    if(name STREQUAL "test_mouse_gl")
+      find_package(X11 REQUIRED)
+      target_link_libraries(${name} PRIVATE X11::X11)
+    endif()
     # GL tests also get the GUI/renderer library and the GL headers (glad, GLFW, ImGui, stb).
     if(label STREQUAL "gl")
       foreach(lib vantage_gui vantage_gui_deps)
@@ -97,6 +105,17 @@ if(VANTAGE_BUILD_TESTS)
       endforeach()
     endif()
   endforeach()
+
+  # The engine as a library: install this build into a temporary prefix, build the ten-line
+  # program of tests/consumer against it with find_package(vantage), run it (tests/consumer/check.cmake).
+  if(TARGET vantage)
+    add_test(NAME install/consumer
+             COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work "-DGENERATOR=${CMAKE_GENERATOR}"
+                     -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check.cmake)
+    set_tests_properties(install/consumer PROPERTIES LABELS install)
+  endif()
 
   file(WRITE ${_vantage_labels_file} "${_vantage_labels}")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_vantage_labels_file})

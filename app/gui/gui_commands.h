@@ -1,18 +1,24 @@
-// The `gui` and `render` commands (and `vantage` without a command, which opens the GUI):
-//
-//   vantage gui [SCENE.json] [--observer X,Y[,Z]] [--resolution N] [--method sweep|pde]
-//               [--size WxH] [--bench-frames N [--bench-out FILE.json]]
-//   vantage render [SCENE.json] [--observer X,Y[,Z]] [--camera ...] --screenshot OUT.png
-//                  [--size WxH] [--transparent] [--ui] [--resolution N] [--method M]
+// Runs the `gui` and `render` commands (and `vantage` without a command, which opens the GUI).
+// Their command lines (options, checks) are app/cli/gui_options.h; this part opens the window,
+// builds the Viewer from the checked options and runs it.
 //
 // main.cpp calls addGuiCommands() with the other commands and runGuiCommands() in its dispatch.
+//
+// `vantage gui --state-out FILE.json` writes, when the window closes (or the benchmark ends), what
+// the viewer shows, for scripts and the tests that drive the real window (tests/app/test_mouse_gl.cpp):
+//   {"mode": "scene"|"terrain", "source": ..., "observer": [x, y, z], "observer_cell": [col, row]
+//    (terrain), "result_observer": [x, y, z] (scene: the observer of the result drawn) or
+//    "result_cell": [col, row] (terrain), "hidden_fraction" | "visible_cells", "frames": frames
+//    drawn, "scene_rect": [x, y, w, h] (the scene's part of the window; x = 0: the panel is hidden),
+//    "observer_pixel": [x, y] (where the marker is drawn, window pixels from the top-left),
+//    "camera": {"yaw", "pitch", "distance", "target", "planar_center", "pixels_per_unit"},
+//    "observer_status", "engine_error", "scene_error", "screenshot_status"}
 #pragma once
 
-#include "app/cli/common.h"
+#include "app/cli/gui_options.h"
 
 #include <iosfwd>
 #include <optional>
-#include <string>
 
 namespace CLI {
 class App;
@@ -20,50 +26,16 @@ class App;
 
 namespace vantage::gui {
 
-// Terrain mode (SCENE is a raster: anything but .json).
-struct TerrainCliOptions {
-    std::string observerCell;    // "COL,ROW"
-    double observerHeight = 2.0;
-    double targetHeight = 0.0;
-    double maxDistance = 0.0;
-    double curvatureCoefficient = 0.85714;
-    double exaggeration = 0.0;   // 0: automatic
-    bool shadowSurface = false;  // render: draw the shadow surface
-    float shadowMaxDepth = 30.0f;  // ... up to this height above the ground (metres)
-};
+using cli::GuiCommands;
+using cli::GuiOptions;
+using cli::parseSizeOption;
+using cli::RenderOptions;
+using cli::TerrainCliOptions;
 
-struct GuiOptions {
-    cli::SceneOptions scene;
-    TerrainCliOptions terrain;
-    std::string size = "1280x800";
-    int benchFrames = 0;
-    std::string benchOut;
-};
-
-struct RenderOptions {
-    cli::SceneOptions scene;
-    TerrainCliOptions terrain;
-    std::string camera;      // 3D: EX,EY,EZ[,TX,TY,TZ]; 2D: CX,CY[,WIDTH]
-    std::string screenshot;  // output PNG
-    std::string size = "1280x800";
-    bool transparent = false;
-    bool ui = false;
-};
-
-struct GuiCommands {
-    GuiOptions gui;
-    RenderOptions render;
-    CLI::App* guiCommand = nullptr;
-    CLI::App* renderCommand = nullptr;
-};
-
-void addGuiCommands(CLI::App& app, GuiCommands& cmds);
+using cli::addGuiCommands;
 
 // Runs `gui` or `render` if one was given, or the GUI when no command was given at all; nullopt
 // when another command was selected. Throws InputError for bad input (nothing written then).
 std::optional<int> runGuiCommands(const CLI::App& app, const GuiCommands& cmds, std::ostream& out, std::ostream& err);
-
-// "WxH" -> size; throws InputError naming the option.
-glm::ivec2 parseSizeOption(std::string_view option, std::string_view text);
 
 }  // namespace vantage::gui

@@ -27,6 +27,9 @@
 #ifndef VANTAGE_GDAL_MODULE_BUILD_PATH
 #define VANTAGE_GDAL_MODULE_BUILD_PATH ""
 #endif
+#ifndef VANTAGE_GDAL_MODULE_INSTALL_RELATIVE_PATH
+#define VANTAGE_GDAL_MODULE_INSTALL_RELATIVE_PATH ""
+#endif
 
 namespace vantage {
 
@@ -48,7 +51,8 @@ void checkReadable(const std::string& path) {
 
 // ---- the GDAL module ----------------------------------------------------------------------------
 // Looked for, in order: $VANTAGE_GDAL_MODULE; libvantage_gdal.so beside the running executable,
-// then in ../lib from it (the build tree: bin/ and lib/); the build tree's path compiled in.
+// then in ../lib from it (the build tree: bin/ and lib/); the installed layout relative to the
+// executable (`cmake --install`, the .deb: bin/ -> lib/vantage/); the build tree's path compiled in.
 // Loaded once (RTLD_LOCAL: GDAL's symbols stay inside it) and kept for the process lifetime; a
 // failure is reported each time a raster needs it, naming what was tried.
 const gdal_backend::Api& gdalModule(const std::string& why) {
@@ -65,6 +69,8 @@ const gdal_backend::Api& gdalModule(const std::string& why) {
         if (!ec) {
             candidates.push_back((exe.parent_path() / "libvantage_gdal.so").string());
             candidates.push_back((exe.parent_path().parent_path() / "lib" / "libvantage_gdal.so").string());
+            if (*VANTAGE_GDAL_MODULE_INSTALL_RELATIVE_PATH)
+                candidates.push_back((exe.parent_path() / VANTAGE_GDAL_MODULE_INSTALL_RELATIVE_PATH).lexically_normal().string());
         }
         if (*VANTAGE_GDAL_MODULE_BUILD_PATH) candidates.emplace_back(VANTAGE_GDAL_MODULE_BUILD_PATH);
         std::string tried;

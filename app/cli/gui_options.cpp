@@ -1,0 +1,260 @@
+#include "app/cli/gui_options.h"
+
+#include "engine/error.h"
+#include "engine/io/atomic_file.h"
+#include "engine/io/raster_io.h"
+#include "engine/visibility.h"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <utility>
+
+namespace vantage::cli {
+
+namespace {
+
+const std::string kTerrainGroup = "Terrain (SCENE is a raster: .tif .hgt .asc .png ...)";
+const std::string kOrbitExpected = "EX,EY,EZ (eye) or EX,EY,EZ,TX,TY,TZ (eye and target)";
+
+void addCommonViewerOptions(CLI::App& cmd, SceneOptions& scene, std::string& size, TerrainCliOptions& t) {
+    addSceneOptions(cmd, scene, false);
+    cmd.add_option("--observer-cell", t.observerCell, "Observer's cell; row 0 is the raster's first (north) row")
+        ->type_name("COL,ROW")
+        ->group(kTerrainGroup);
+    cmd.add_option("--observer-height", t.observerHeight, "Eye height above the ground, metres")
+        ->capture_default_str()
+        ->group(kTerrainGroup);
+    cmd.add_option("--target-height", t.targetHeight, "Target height above the ground, metres")
+        ->capture_default_str()
+        ->group(kTerrainGroup);
+    cmd.add_option("--max-distance", t.maxDistance, "Metres; 0 = unlimited")->capture_default_str()->group(kTerrainGroup);
+    cmd.add_option("--curvature-coefficient", t.curvatureCoefficient, "Earth curvature coefficient; 0 = off")
+        ->capture_default_str()
+        ->group(kTerrainGroup);
+    cmd.add_option("--exaggeration", t.exaggeration, "Vertical exaggeration; 0 = automatic (1 unless the raster is flat)")
+        ->capture_default_str()
+        ->group(kTerrainGroup);
+    cmd.add_option("--size", size, "Window (gui) or image (render) size in pixels")->type_name("WxH")->capture_default_str();
+}
+
+bool isTerrain(const SceneOptions& s) { return !s.scenePath.empty() && !isScenePath(s.scenePath); }
+
+void refuseTerrainOptions(const SceneOptions& s, const TerrainCliOptions& t) {
+    if (isTerrain(s)) return;
+    if (!t.observerCell.empty()) throw InputError("--observer-cell: only for rasters (SCENE is a scene file or the default scene)");
+    if (t.exaggeration != 0.0) throw InputError("--exaggeration: only for rasters");
+}
+
+FrameRequest frameRequest(const SceneOptions& scene) {
+    FrameRequest r;
+    r.method = parseMethod(scene.method);
+    if (r.method == VisibilityMethod::Exact)
+        throw InputError("--method: exact is too slow for the viewer; use sweep (Algorithm 2.1) or pde (Algorithm 2.4)");
+    return r;
+}
+
+// Reads the raster now (a bad file fails before any window opens) and checks the options.
+TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
+    if (!s.resolution.empty()) throw InputError("--resolution: not for rasters (the viewshed uses every cell)");
+    ViewshedOptions vo;
+    vo.observerHeight = t.observerHeight;
+    vo.targetHeight = t.targetHeight;
+    vo.maxDistance = t.maxDistance;
+    vo.curvatureCoefficient = t.curvatureCoefficient;
+    try {
+        vo.method = parseViewshedMethod(s.method);
+    } catch (const InputError& e) {
+        throw InputError(std::string("--method: ") + e.what() + " (rasters: sweep or exact)");
+    }
+    for (auto [name, v] : {std::pair{"--observer-height", t.observerHeight}, {"--target-height", t.targetHeight},
+                           {"--max-distance", t.maxDistance}, {"--curvature-coefficient", t.curvatureCoefficient}})
+        if (!std::isfinite(v)) throw InputError(std::string(name) + ": expected a finite number");
+    if (t.maxDistance < 0.0) throw InputError("--max-distance: expected a distance >= 0");
+    if (!(t.exaggeration >= 0.0) || !std::isfinite(t.exaggeration))
+        throw InputError("--exaggeration: expected a positive number (0 = automatic)");
+    auto dem = std::make_shared<const Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0, 0));
+    TerrainLaunch launch;
+    launch.source = s.scenePath;
+    launch.options = vo;
+    launch.exaggeration = t.exaggeration;
+    const Heightfield& f = dem->field;
+    std::optional<glm::ivec2> cell;
+    if (!t.observerCell.empty()) {
+        auto v = parseNumberList("--observer-cell", t.observerCell, 2, 2, "COL,ROW (whole numbers)");
+        if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
+            throw InputError("--observer-cell: expected COL,ROW (whole numbers), got \"" + t.observerCell + "\"");
+        cell = glm::ivec2(int(v[0]), int(v[1]));
+        if (cell->x < 0 || cell->y < 0 || cell->x >= f.nx || cell->y >= f.ny)
+            throw InputError("--observer-cell: " + t.observerCell + " is outside the raster (" + std::to_string(f.nx) +
+                             " x " + std::to_string(f.ny) + " cells)");
+    } else if (!s.observer.empty()) {
+        auto v = parseNumberList("--observer", s.observer, 2, 2, "X,Y (georeferenced coordinates of the raster)");
+        try {
+            cell = cellOf(dem->info, f.nx, f.ny, v[0], v[1]);
+        } catch (const InputError& e) {
+            throw InputError(std::string("--observer: ") + e.what());
+        }
+    }
+    if (cell && !f.valid(cell->x, cell->y))
+        throw InputError("observer: cell " + std::to_string(cell->x) + "," + std::to_string(cell->y) + " is nodata");
+    launch.observerCell = cell;
+    launch.dem = std::move(dem);
+    return launch;
+}
+
+}  // namespace
+
+bool isScenePath(const std::string& path) {
+    std::string ext = path.size() >= 5 ? path.substr(path.size() - 5) : "";
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext == ".json";
+}
+
+glm::ivec2 parseSizeOption(std::string_view option, std::string_view text) {
+    const std::string expected = "expected WxH with whole numbers of pixels from 1 to 16384, e.g. 1280x800, got \"" +
+                                 std::string(text) + "\"";
+    std::size_t x = text.find_first_of("xX");
+    if (x == std::string_view::npos) throw InputError(std::string(option) + ": " + expected);
+    glm::ivec2 v(0);
+    std::string_view parts[2] = {text.substr(0, x), text.substr(x + 1)};
+    for (int a = 0; a < 2; ++a) {
+        std::string_view p = parts[a];
+        auto [ptr, ec] = std::from_chars(p.data(), p.data() + p.size(), v[a]);
+        if (p.empty() || ec != std::errc() || ptr != p.data() + p.size() || v[a] < 1 || v[a] > 16384)
+            throw InputError(std::string(option) + ": " + expected);
+    }
+    return v;
+}
+
+std::vector<double> parseNumberList(std::string_view option, std::string_view text, std::size_t minCount,
+                                    std::size_t maxCount, const std::string& expected) {
+    std::vector<double> v;
+    std::size_t start = 0;
+    for (;;) {
+        std::size_t comma = text.find(',', start);
+        std::string_view part = text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+        while (!part.empty() && part.front() == ' ') part.remove_prefix(1);
+        while (!part.empty() && part.back() == ' ') part.remove_suffix(1);
+        double x = 0.0;
+        if (!parseNumber(part, x))
+            throw InputError(std::string(option) + ": \"" + std::string(part) + "\" is not a finite number; expected " +
+                             expected + ", got \"" + std::string(text) + "\"");
+        v.push_back(x);
+        if (comma == std::string_view::npos) break;
+        start = comma + 1;
+    }
+    if (v.size() < minCount || v.size() > maxCount)
+        throw InputError(std::string(option) + ": expected " + expected + ", got \"" + std::string(text) + "\"");
+    return v;
+}
+
+OrbitCameraOption parseOrbitCameraOption(const std::string& text) {
+    auto v = parseNumberList("--camera", text, 3, 6, kOrbitExpected);
+    if (v.size() != 3 && v.size() != 6) throw InputError("--camera: expected " + kOrbitExpected + ", got \"" + text + "\"");
+    OrbitCameraOption c;
+    c.eye = glm::dvec3(v[0], v[1], v[2]);
+    if (v.size() == 6) c.target = glm::dvec3(v[3], v[4], v[5]);
+    return c;
+}
+
+PlanarCameraOption parsePlanarCameraOption(const std::string& text) {
+    auto v = parseNumberList("--camera", text, 2, 3, "CX,CY (view centre) or CX,CY,WIDTH (and visible width)");
+    PlanarCameraOption c;
+    c.center = glm::dvec2(v[0], v[1]);
+    if (v.size() == 3) {
+        if (!(v[2] > 0.0)) throw InputError("--camera: WIDTH must be positive, got \"" + text + "\"");
+        c.width = v[2];
+    }
+    return c;
+}
+
+GuiLaunch checkGuiOptions(const GuiOptions& o) {
+    GuiLaunch g;
+    g.size = parseSizeOption("--size", o.size);
+    if (o.benchFrames < 0) throw InputError("--bench-frames: expected a positive number of frames");
+    if (!o.benchOut.empty() && o.benchFrames <= 0) throw InputError("--bench-out needs --bench-frames N");
+    if (!o.benchOut.empty()) checkOutputDirectory(o.benchOut);
+    if (!o.stateOut.empty()) checkOutputDirectory(o.stateOut);
+    refuseTerrainOptions(o.scene, o.terrain);
+    g.benchFrames = o.benchFrames;
+    g.benchOut = o.benchOut;
+    g.stateOut = o.stateOut;
+    g.scene = o.scene;
+    if (isTerrain(o.scene)) g.terrain = checkTerrain(o.scene, o.terrain);
+    else g.request = frameRequest(o.scene);
+    return g;
+}
+
+RenderLaunch checkRenderOptions(const RenderOptions& o) {
+    RenderLaunch r;
+    r.size = parseSizeOption("--size", o.size);
+    if (o.screenshot.empty()) throw InputError("--screenshot: the output PNG is required");
+    checkOutputDirectory(o.screenshot);
+    refuseTerrainOptions(o.scene, o.terrain);
+    r.screenshot = o.screenshot;
+    r.camera = o.camera;
+    r.transparent = o.transparent;
+    r.ui = o.ui;
+    r.shadowSurface = o.terrain.shadowSurface;
+    r.shadowMaxDepth = o.terrain.shadowMaxDepth;
+    r.scene = o.scene;
+    if (isTerrain(o.scene)) r.terrain = checkTerrain(o.scene, o.terrain);
+    else r.request = frameRequest(o.scene);
+    return r;
+}
+
+void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
+    CLI::App* gui = app.add_subcommand("gui", "Open the interactive viewer (the default command)");
+    addCommonViewerOptions(*gui, cmds.gui.scene, cmds.gui.size, cmds.gui.terrain);
+    gui->add_option("--bench-frames", cmds.gui.benchFrames,
+                    "Run N frames of a scripted observer drag, print timings and exit")
+        ->type_name("N")
+        ->check(CLI::Range(1, 1000000));
+    gui->add_option("--bench-out", cmds.gui.benchOut, "Write the benchmark timings as JSON")->type_name("FILE.json");
+    gui->add_option("--state-out", cmds.gui.stateOut,
+                    "When the window closes, write the viewer's state as JSON (observer, its cell, the result "
+                    "drawn, frames, camera; for scripts and tests)")
+        ->type_name("FILE.json");
+    cmds.guiCommand = gui;
+
+    CLI::App* render = app.add_subcommand("render", "Render one frame offscreen and write a PNG");
+    addCommonViewerOptions(*render, cmds.render.scene, cmds.render.size, cmds.render.terrain);
+    render->add_option("--camera", cmds.render.camera,
+                       "3D: eye EX,EY,EZ[,TX,TY,TZ target] (default: the home view); 2D: centre CX,CY[,WIDTH]")
+        ->type_name("EYE[,TARGET]");
+    render->add_option("--screenshot", cmds.render.screenshot, "Output PNG")->type_name("OUT.png")->required();
+    render->add_flag("--transparent", cmds.render.transparent, "Transparent background (alpha 0)");
+    render->add_flag("--ui", cmds.render.ui, "Draw the panel into the picture too");
+    render->add_flag("--shadow-surface", cmds.render.terrain.shadowSurface,
+                     "Terrain: draw the shadow surface (lowest visible altitude over hidden cells)")
+        ->group(kTerrainGroup);
+    render->add_option("--shadow-max-depth", cmds.render.terrain.shadowMaxDepth,
+                       "Terrain: draw the shadow surface where it is at most this high above the ground (metres)")
+        ->check(CLI::PositiveNumber)
+        ->group(kTerrainGroup);
+    cmds.renderCommand = render;
+
+    // `vantage` without a command opens the GUI; these let `vantage --bench-frames N` (and so
+    // `./scripts/run --bench-frames N ...`) benchmark it without naming `gui`.
+    app.add_option("--bench-frames", cmds.gui.benchFrames, "No command: benchmark the GUI (see `gui --help`)")
+        ->type_name("N")
+        ->check(CLI::Range(1, 1000000))
+        ->group("GUI (no command)");
+    app.add_option("--bench-out", cmds.gui.benchOut, "No command: benchmark JSON (see `gui --help`)")
+        ->type_name("FILE.json")
+        ->group("GUI (no command)");
+    app.add_option("--size", cmds.gui.size, "No command: window size")->type_name("WxH")->group("GUI (no command)");
+}
+
+ViewerCommand selectedViewerCommand(const CLI::App& app, const GuiCommands& cmds) {
+    if (cmds.renderCommand && cmds.renderCommand->parsed()) return ViewerCommand::Render;
+    if (cmds.guiCommand && cmds.guiCommand->parsed()) return ViewerCommand::Gui;
+    if (app.get_subcommands().empty()) return ViewerCommand::Gui;
+    return ViewerCommand::None;
+}
+
+}  // namespace vantage::cli

@@ -1,0 +1,139 @@
+// The command lines of `gui` and `render` (and of `vantage` without a command, which opens the GUI):
+//
+//   vantage gui [SCENE] [--observer X,Y[,Z]] [--resolution N] [--method sweep|pde]
+//               [--size WxH] [--bench-frames N [--bench-out FILE.json]] [--state-out FILE.json]
+//   vantage render [SCENE] [--observer X,Y[,Z]] [--camera ...] --screenshot OUT.png
+//                  [--size WxH] [--transparent] [--ui] [--resolution N] [--method M]
+//   SCENE: a scene file (.json) or a raster (.tif .hgt .asc .png ...: terrain mode, with the
+//   --observer-cell/--observer-height/... options).
+//
+// GL-free (part of vantage_app_lib): the CLI11 option definitions and their checks, which give
+// plain structs (GuiLaunch, RenderLaunch) that app/gui/gui_commands.cpp runs with a window. The
+// checks throw InputError naming the option, before any window opens.
+#pragma once
+
+#include "app/cli/common.h"
+#include "engine/pipeline.h"
+#include "engine/io/raster_io.h"
+#include "engine/terrain.h"
+
+#include <glm/glm.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace vantage::cli {
+
+// ---- as given on the command line -------------------------------------------------------------
+
+// Terrain mode (SCENE is a raster: anything but .json).
+struct TerrainCliOptions {
+    std::string observerCell;    // "COL,ROW"
+    double observerHeight = 2.0;
+    double targetHeight = 0.0;
+    double maxDistance = 0.0;
+    double curvatureCoefficient = 0.85714;
+    double exaggeration = 0.0;   // 0: automatic
+    bool shadowSurface = false;  // render: draw the shadow surface
+    float shadowMaxDepth = 30.0f;  // ... up to this height above the ground (metres)
+};
+
+struct GuiOptions {
+    SceneOptions scene;
+    TerrainCliOptions terrain;
+    std::string size = "1280x800";
+    int benchFrames = 0;
+    std::string benchOut;
+    std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
+};
+
+struct RenderOptions {
+    SceneOptions scene;
+    TerrainCliOptions terrain;
+    std::string camera;      // 3D: EX,EY,EZ[,TX,TY,TZ]; 2D: CX,CY[,WIDTH]
+    std::string screenshot;  // output PNG
+    std::string size = "1280x800";
+    bool transparent = false;
+    bool ui = false;
+};
+
+struct GuiCommands {
+    GuiOptions gui;
+    RenderOptions render;
+    CLI::App* guiCommand = nullptr;
+    CLI::App* renderCommand = nullptr;
+};
+
+// Declares `gui`, `render` and the no-command GUI options (--bench-frames, --bench-out, --size,
+// --state-out on `vantage` itself).
+void addGuiCommands(CLI::App& app, GuiCommands& cmds);
+
+enum class ViewerCommand { None, Gui, Render };
+// Render or gui if one was given; Gui when no command was given at all; None for another command.
+ViewerCommand selectedViewerCommand(const CLI::App& app, const GuiCommands& cmds);
+
+// ---- checked ----------------------------------------------------------------------------------
+
+// A raster opened in terrain mode, read and checked (a bad file or observer fails here).
+struct TerrainLaunch {
+    std::string source;                      // the path
+    std::shared_ptr<const Dem> dem;
+    std::optional<glm::ivec2> observerCell;  // from --observer-cell or --observer X,Y; else the viewer's default
+    ViewshedOptions options;
+    double exaggeration = 0.0;               // 0: automatic
+};
+
+struct GuiLaunch {
+    glm::ivec2 size{1280, 800};
+    int benchFrames = 0;  // > 0: the benchmark instead of the interactive loop
+    std::string benchOut, stateOut;
+    std::optional<TerrainLaunch> terrain;  // terrain mode; otherwise a scene (loaded by the runner)
+    SceneOptions scene;
+    FrameRequest request;  // scene mode
+};
+
+struct RenderLaunch {
+    glm::ivec2 size{1280, 800};
+    std::string screenshot, camera;
+    bool transparent = false, ui = false;
+    bool shadowSurface = false;  // terrain
+    float shadowMaxDepth = 30.0f;
+    std::optional<TerrainLaunch> terrain;
+    SceneOptions scene;
+    FrameRequest request;
+};
+
+// Throw InputError naming the option (nothing written, no window opened).
+GuiLaunch checkGuiOptions(const GuiOptions& o);
+RenderLaunch checkRenderOptions(const RenderOptions& o);
+
+// True for paths the viewer opens as scenes (.json, any case); everything else is a raster.
+bool isScenePath(const std::string& path);
+
+// "WxH" -> size (1..16384 per axis); throws InputError naming the option.
+glm::ivec2 parseSizeOption(std::string_view option, std::string_view text);
+// "A,B,..." -> minCount..maxCount finite numbers; throws InputError "<option>: ... expected <expected>".
+std::vector<double> parseNumberList(std::string_view option, std::string_view text, std::size_t minCount,
+                                    std::size_t maxCount, const std::string& expected);
+
+// --camera of a 3D view (scene or terrain): EX,EY,EZ (eye) or EX,EY,EZ,TX,TY,TZ (eye and target).
+struct OrbitCameraOption {
+    glm::dvec3 eye{0.0};
+    std::optional<glm::dvec3> target;
+};
+OrbitCameraOption parseOrbitCameraOption(const std::string& text);
+// --camera of a 2D view: CX,CY (view centre) or CX,CY,WIDTH (and the visible width, > 0).
+struct PlanarCameraOption {
+    glm::dvec2 center{0.0};
+    std::optional<double> width;
+};
+PlanarCameraOption parsePlanarCameraOption(const std::string& text);
+
+}  // namespace vantage::cli
