@@ -2,29 +2,18 @@
 
 #include "engine/error.h"
 #include "engine/level_set.h"
+#include "engine/timing.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
-#include <stdexcept>
 #include <string>
 
 namespace vantage {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-// The two axes that span a slice with normal `axis`, in increasing order.
-std::array<int, 2> sliceAxes(int axis) {
-    if (axis == 0) return {1, 2};
-    if (axis == 1) return {0, 2};
-    return {0, 1};
-}
+using Clock = SteadyClock;
 
 template <int D>
 void copyField(const Field<D>& src, Field<D>& dst) {
@@ -54,6 +43,12 @@ SceneModel buildSceneModel(const Scene& scene) {
     } else if (scene.dimension == 3) {
         m.phi3 = sampleLevelSet(scene.grid<3>(), scene.occluders<3>());
         m.occluderMesh = marchingCubes(m.phi3, 0.0f);  // normals toward phi > 0 (free space)
+        m.displayStride = displayStrideFor(m.phi3.grid);
+        if (m.displayStride > 1) {
+            Field3 coarse;
+            subsampleField(m.phi3, m.displayStride, coarse);
+            m.coarseOccluderMesh = marchingCubes(coarse, 0.0f);
+        }
     } else {
         throw InputError(scene.source + ": dimension: expected 2 or 3, got " +
                          std::to_string(scene.dimension));
@@ -62,36 +57,30 @@ SceneModel buildSceneModel(const Scene& scene) {
     return m;
 }
 
-// ------------------------------------------------------------------------------ slices
+// ------------------------------------------------------------------------------ display subgrid
 
-int sliceLayer(const Grid3& g, int axis, double fraction) {
-    if (axis < 0 || axis > 2) throw std::invalid_argument("slice axis must be 0, 1 or 2");
-    const int n = g.n[axis];
-    double f = std::isfinite(fraction) ? std::clamp(fraction, 0.0, 1.0) : 0.5;
-    return std::clamp(int(std::lround(f * (n - 1))), 0, n - 1);
+int displayStrideFor(const Grid3& g) {
+    for (int s = 1;; ++s) {
+        std::size_t n = 1;
+        for (int a = 0; a < 3; ++a) n *= std::size_t((g.n[a] - 1) / s + 1);
+        if (n <= kDisplayMeshMaxNodes || s >= std::max({g.n[0], g.n[1], g.n[2]})) return s;
+    }
 }
 
-Field2 extractSlice(const Field3& f, int axis, int layer) {
-    if (axis < 0 || axis > 2) throw std::invalid_argument("slice axis must be 0, 1 or 2");
-    const Grid3& g = f.grid;
-    if (layer < 0 || layer >= g.n[axis])
-        throw std::invalid_argument("slice layer " + std::to_string(layer) + " outside 0.." +
-                                    std::to_string(g.n[axis] - 1));
-    const auto [u, v] = sliceAxes(axis);
-    Grid2 g2;
-    g2.origin = {g.origin[u], g.origin[v]};
-    g2.spacing = {g.spacing[u], g.spacing[v]};
-    g2.n = {g.n[u], g.n[v]};
-    Field2 out(g2);
-    glm::ivec3 c(0);
-    c[axis] = layer;
-    for (int b = 0; b < g2.n[1]; ++b)
-        for (int a = 0; a < g2.n[0]; ++a) {
-            c[u] = a;
-            c[v] = b;
-            out[g2.index(a, b)] = f.at(c);
+void subsampleField(const Field3& src, int s, Field3& dst) {
+    const Grid3& g = src.grid;
+    Grid3 c;
+    c.origin = g.origin;
+    c.spacing = g.spacing * double(s);
+    for (int a = 0; a < 3; ++a) c.n[a] = (g.n[a] - 1) / s + 1;
+    dst.grid = c;
+    dst.values.resize(c.count());
+    for (int k = 0; k < c.n[2]; ++k)
+        for (int j = 0; j < c.n[1]; ++j) {
+            const float* row = &src.values[g.index(0, j * s, k * s)];
+            float* out = &dst.values[c.index(0, j, k)];
+            for (int i = 0; i < c.n[0]; ++i) out[i] = row[std::size_t(i) * std::size_t(s)];
         }
-    return out;
 }
 
 // ------------------------------------------------------------------------------ frame pipeline
@@ -100,6 +89,29 @@ struct FramePipeline::Impl {
     VisibilitySolver<2> solver2;  // buffers reused between frames
     VisibilitySolver<3> solver3;
     MarchingCubes mesher;         // edge -> vertex scratch reused between frames
+    // The display subgrid: phi subsampled once per (phi, stride), psi every frame.
+    int coarseStride = 0;
+    const float* coarseOf = nullptr;
+    Field3 phiCoarse, psiCoarse;
+
+    // Meshes {psi = 0} in free space on every `stride`-th node (see kShadowPhiMinCells).
+    void meshShadowBoundary(const Field3& psi, const Field3& phi, int stride, MeshBuffers& out) {
+        const Field3* f = &psi;
+        const Field3* keep = &phi;
+        if (stride > 1) {
+            if (coarseStride != stride || coarseOf != phi.values.data() || phiCoarse.grid.origin != phi.grid.origin ||
+                phiCoarse.grid.spacing != phi.grid.spacing * double(stride)) {
+                subsampleField(phi, stride, phiCoarse);
+                coarseStride = stride;
+                coarseOf = phi.values.data();
+            }
+            subsampleField(psi, stride, psiCoarse);
+            f = &psiCoarse;
+            keep = &phiCoarse;
+        }
+        const float keepMin = kShadowPhiMinCells * float(f->grid.minSpacing());
+        mesher.run(*f, 0.0f, out, keep, keepMin);
+    }
 };
 
 FramePipeline::FramePipeline() : impl_(std::make_unique<Impl>()) {}
@@ -121,8 +133,9 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         throw InputError("frame: scene dimension must be 2 or 3, got " + std::to_string(model.dimension));
     if (request.method == VisibilityMethod::Exact)
         throw InputError("frame: method exact needs the continuous level set; use sweep or pde");
-    if (model.dimension == 3 && request.slice && (request.sliceAxis < 0 || request.sliceAxis > 2))
-        throw InputError("frame: slice axis must be 0, 1 or 2, got " + std::to_string(request.sliceAxis));
+    if (request.shadowStride < 0)
+        throw InputError("frame: shadow stride must be >= 0 (0: the display stride), got " +
+                         std::to_string(request.shadowStride));
     const SweepOptions options{request.method, request.threads};
     FrameTimings timings;
 
@@ -137,11 +150,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         const Field2& psi = solver.solve(model.phi2, glm::dvec2(observer));
         timings.solveMs = msSince(t0);
 
-        // 2. (§3 stages go here, between the solve and the extraction: horizons
-        //    {psi = 0, d psi/dn = 0} (§3.1), terminators/shadow edges (§3.2) and the advection of
-        //    psi for a moving observer (§3.3) read psi and phi and add their own outputs.)
-
-        // 3. Extraction: the visibility boundary {psi = 0} (occluder outlines on the lit side
+        // 2. Extraction: the visibility boundary {psi = 0} (occluder outlines on the lit side
         //    plus the shadow boundaries behind them).
         t0 = Clock::now();
         out.visibleContours = marchingSquares(psi, 0.0f);
@@ -149,8 +158,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
 
         copyField(psi, out.psi2);
         clearField(out.psi3);
-        clearField(out.slice);
-        out.shadowSurface.clear();
+        out.shadowBoundary.clear();
         out.hiddenFraction = hiddenFraction(psi);
         out.observer = glm::dvec3(observer.x, observer.y, 0.0);
     } else {
@@ -163,29 +171,17 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         const Field3& psi = solver.solve(model.phi3, observer);
         timings.solveMs = msSince(t0);
 
-        // 2. (§3 stages go here, between the solve and the extraction: horizons (§3.1),
-        //    terminators/shadow edges (§3.2) and the advection of psi for a moving observer (§3.3).)
-
-        // 3. Extraction. Shadow surface: {psi = 0} where phi > 0, i.e. the boundary of the
-        //    shadow volume {psi < 0, phi > 0} in free space (the lit occluder surface, where
-        //    psi = phi = 0, is masked out: see kShadowPhiMinCells).
+        // 2. Extraction. The shadow boundary: {psi = 0} where phi > 0, i.e. the boundary of
+        //    the shadow volume {psi < 0, phi > 0} in free space (the lit occluder surface, where
+        //    psi = phi = 0, is masked out: see kShadowPhiMinCells), on the display subgrid.
         t0 = Clock::now();
-        if (request.shadowSurface) {
-            const float keepMin = kShadowPhiMinCells * float(model.phi3.grid.minSpacing());
-            impl_->mesher.run(psi, 0.0f, out.shadowSurface, &model.phi3, keepMin);
+        if (request.shadowBoundary) {
+            const int stride = request.shadowStride > 0 ? request.shadowStride : model.displayStride;
+            impl_->meshShadowBoundary(psi, model.phi3, std::max(stride, 1), out.shadowBoundary);
         } else {
-            out.shadowSurface.clear();
+            out.shadowBoundary.clear();
         }
         timings.meshingMs = msSince(t0);
-
-        t0 = Clock::now();
-        if (request.slice) {
-            const int layer = sliceLayer(psi.grid, request.sliceAxis, request.sliceFraction);
-            out.slice = extractSlice(psi, request.sliceAxis, layer);
-        } else {
-            clearField(out.slice);
-        }
-        timings.contoursMs = msSince(t0);
 
         copyField(psi, out.psi3);
         clearField(out.psi2);

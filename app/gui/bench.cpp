@@ -171,15 +171,16 @@ void timingJson(nlohmann::ordered_json& j, const DragRun& r, GlWindow& window) {
 // through the InputController, the ray hitting the heightfield), east-west through its start,
 // +-25 % of the raster's width, with the camera at the home view (north up).
 int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out) {
-    const TerrainModel& t = *viewer.terrain();
+    TerrainMode& mode = *viewer.terrainMode();
+    const TerrainModel& t = *mode.model();
     const Heightfield& f = t.dem.field;
     viewer.homeView();
     for (int i = 0; i < 2; ++i) {
         glfwPollEvents();
         viewer.frame({}, true);
     }
-    const glm::ivec2 startCell = viewer.observerCell();
-    const double e = viewer.exaggeration();
+    const glm::ivec2 startCell = mode.observerCell();
+    const double e = mode.exaggeration();
     const glm::dvec3 start = cellCentreWorld(f, startCell, e);
     const double amplitude = 0.25 * f.nx * f.cellX;
     const int n = options.frames;
@@ -191,14 +192,14 @@ int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& option
     DragRun r = runDrag(viewer, n, [&](int k, InputController& in, InputContext& ctx) {
         glm::ivec2 vp = ctx.viewport;
         if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, 3), false, ctx);
-        const glm::ivec2 before = viewer.observerCell();
+        const glm::ivec2 before = mode.observerCell();
         bool accepted = false;
         auto inner = ctx.moveObserver;
         ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
         double x = start.x + amplitude * std::sin(2.0 * kPi * double(k + 1) / double(std::max(n, 2)));
         in.mouseMove(toPixel(viewer, groundAt(x), vp, 3), ctx);
-        if (!accepted || viewer.observerCell() == before) {
-            viewer.postTerrainFrame();  // solve anyway, so every frame measures a solve
+        if (!accepted || mode.observerCell() == before) {
+            mode.post();  // solve anyway, so every frame measures a solve
             return false;
         }
         return true;
@@ -213,7 +214,7 @@ int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& option
     j["mesh_triangles"] = t.mesh.mesh.triangleCount();
     j["mesh_stride"] = t.mesh.stride;
     j["exaggeration"] = e;
-    j["method"] = std::string(viewshedMethodName(viewer.viewshedOptions().method));
+    j["method"] = std::string(viewshedMethodName(mode.viewshedOptions().method));
     j["path"] = {{"axis", "x"}, {"amplitude_m", amplitude}, {"start_cell", {startCell.x, startCell.y}}};
     const std::string text = j.dump(2) + "\n";
     if (!options.out.empty()) writeFileAtomic(options.out, text);
@@ -235,7 +236,8 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     viewer.waitUntilReady();
     window.setVsync(false);
     if (viewer.terrainMode()) return runTerrainBench(viewer, window, options, out);
-    const SceneModel& model = *viewer.model();
+    SceneMode& mode = *viewer.sceneMode();
+    const SceneModel& model = *mode.model();
     const int dim = model.dimension;
     const glm::dvec3 start = viewer.observer();
     const DragPath path = chooseDragPath(model, start);
@@ -272,13 +274,13 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     j["meshing_ms_p50"] = percentile(r.meshMs, 50);
     j["contours_ms_p50"] = percentile(r.contourMs, 50);
     j["shadow_triangles_p50"] = percentile(r.shadowTris, 50);
-    j["occluder_triangles"] = viewer.renderer().occluderTriangles();
+    j["occluder_triangles"] = mode.occluders() ? mode.occluders()->triangleCount() : 0;
     j["scene"] = model.scene.source;
     j["dimension"] = dim;
     if (dim == 3) j["resolution"] = {model.phi3.grid.n.x, model.phi3.grid.n.y, model.phi3.grid.n.z};
     else j["resolution"] = {model.phi2.grid.n.x, model.phi2.grid.n.y};
     j["nodes"] = dim == 3 ? model.phi3.values.size() : model.phi2.values.size();
-    j["method"] = std::string(methodName(viewer.request().method));
+    j["method"] = std::string(methodName(mode.request().method));
     j["path"] = {{"axis", path.axis == 0 ? "x" : "y"},
                  {"amplitude", path.amplitude},
                  {"start", {start.x, start.y, start.z}}};

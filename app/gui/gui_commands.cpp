@@ -26,7 +26,7 @@ constexpr double kPi = 3.14159265358979323846;
 // --camera for the loaded scene (after the home view, so omitted parts keep their defaults).
 void applyCameraOption(Viewer& viewer, const std::string& text, glm::ivec2 viewport) {
     if (text.empty()) return;
-    const SceneModel& m = *viewer.model();
+    const SceneModel& m = *viewer.sceneMode()->model();
     const Scene& s = m.scene;
     if (m.dimension == 3) {
         cli::OrbitCameraOption c = cli::parseOrbitCameraOption(text);
@@ -97,7 +97,7 @@ glm::dvec2 observerPixel(Viewer& viewer) {
     const Viewer::Rect rect = viewer.sceneRect();
     const glm::dvec3 p = viewer.observer();
     const render::CameraState& cam = viewer.camera();
-    const bool planar = !viewer.terrainMode() && viewer.model() && viewer.model()->dimension == 2;
+    const bool planar = viewer.sceneMode() && viewer.sceneMode()->dimension() == 2;
     if (planar) return glm::dvec2(rect.origin) + cam.planar.toPixel(glm::dvec2(p), rect.size);
     const OrbitCamera& o = cam.orbit;
     const glm::dvec3 v = p - o.eye();
@@ -111,22 +111,22 @@ glm::dvec2 observerPixel(Viewer& viewer) {
 // --state-out: what the viewer shows when the window closes (format: gui_commands.h).
 void writeState(const std::string& path, Viewer& viewer) {
     nlohmann::json j;
-    const bool terrain = viewer.terrainMode();
+    TerrainMode* terrain = viewer.terrainMode();
     j["mode"] = terrain ? "terrain" : "scene";
     j["observer"] = jsonVec(viewer.observer());
     if (terrain) {
-        if (const TerrainModel* t = viewer.terrain()) j["source"] = t->source;
-        j["observer_cell"] = {viewer.observerCell().x, viewer.observerCell().y};
-        if (const TerrainFrame* f = viewer.terrainFrame()) {
+        if (const TerrainModel* t = terrain->model()) j["source"] = t->source;
+        j["observer_cell"] = {terrain->observerCell().x, terrain->observerCell().y};
+        if (const TerrainFrame* f = terrain->frame()) {
             j["result_cell"] = {f->cell.x, f->cell.y};
             j["visible_cells"] = f->viewshed.visibleCount;
         }
-    } else {
-        if (const SceneModel* m = viewer.model()) {
+    } else if (SceneMode* scene = viewer.sceneMode()) {
+        if (const SceneModel* m = scene->model()) {
             j["source"] = m->scene.source;
             j["dimension"] = m->dimension;
         }
-        if (const FrameResult* r = viewer.result()) {
+        if (const FrameResult* r = scene->result()) {
             j["result_observer"] = jsonVec(r->observer);
             j["hidden_fraction"] = r->hiddenFraction;
         }
@@ -144,8 +144,8 @@ void writeState(const std::string& path, Viewer& viewer) {
                    {"planar_center", {cam.planar.center.x, cam.planar.center.y}},
                    {"pixels_per_unit", cam.planar.pixelsPerUnit}};
     j["observer_status"] = viewer.observerStatus();
-    j["engine_error"] = viewer.engineError();
-    j["scene_error"] = viewer.sceneError();
+    j["engine_error"] = viewer.mode() ? viewer.mode()->engineError() : std::string();
+    j["scene_error"] = viewer.openError();
     j["screenshot_status"] = viewer.screenshotStatus();
     writeFileAtomic(path, j.dump(2) + "\n");
 }
@@ -210,9 +210,9 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     }
     // The camera is set for the image's aspect (the hidden window may be clamped by the server).
     viewer.homeViewFor(viewer.sceneRectFor(r.size).size);
-    if (viewer.terrainMode()) {
-        viewer.settings().terrain.shadowSurface = r.shadowSurface;
-        viewer.settings().terrain.shadowMaxDepth = r.shadowMaxDepth;
+    if (TerrainMode* t = viewer.terrainMode()) {
+        t->lowestVisibleLayer().visible = r.shadowSurface;
+        t->style().shadowMaxDepth = r.shadowMaxDepth;
         applyTerrainCamera(viewer, r.camera);
     } else {
         applyCameraOption(viewer, r.camera, r.size);

@@ -107,7 +107,7 @@ void InputController::mouseMove(glm::dvec2 px, InputContext& ctx) {
         if (auto p = ctx.pickSurface(ray)) ctx.moveObserver(*p);
         return;
     }
-    if (dragMode == DragMode::Surface && ctx.model && ctx.model->dimension == 3) {
+    if (ctx.dragMode == DragMode::Surface && ctx.model && ctx.model->dimension == 3) {
         double level = std::max(standoff_, 1.5 * ctx.model->phi3.grid.minSpacing());
         if (auto p = traceLevel(ctx.model->phi3, ray, level)) ctx.moveObserver(*p);
         return;

@@ -36,6 +36,7 @@ struct InputContext {
     double discRadiusPixels = 7.0;  // 2D
     glm::ivec2 viewport{1};         // window size
     const SceneModel* model = nullptr;
+    DragMode dragMode = DragMode::CameraPlane;  // 3D scenes: how a dragged observer moves
     std::function<bool(const glm::dvec3&)> moveObserver;  // true if accepted
     std::function<void()> homeView, fitView;
     // Terrain mode: the observer is dragged over this surface (the ray's first hit), and arrow
@@ -57,8 +58,6 @@ public:
 
     bool draggingObserver() const { return mode_ == Mode::DragObserver; }
     bool active() const { return mode_ != Mode::Idle; }
-    DragMode dragMode = DragMode::CameraPlane;
-
 private:
     enum class Mode { Idle, DragObserver, Orbit, Pan };
     Mode mode_ = Mode::Idle;

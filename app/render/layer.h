@@ -1,8 +1,8 @@
-// The interface every drawable layer implements, and what a layer gets to draw with.
+// The GL primitives' interface, and what everything drawn gets to draw with.
 //
-// A layer owns its GPU data (uploaded by its own methods) and draws into whatever framebuffer is
-// bound, with the view in ViewContext. SceneRenderer (scene_renderer.h) orders the layers: opaque
-// ones first, then translucent ones (depth test on, depth writes off), then screen-space overlays.
+// A primitive (MeshLayer, LinesLayer, SliceLayer, ...) owns its GPU data (uploaded by its own
+// methods) and draws into whatever framebuffer is bound, with the view in ViewContext. The things
+// a view mode registers and the panel lists are ViewLayers (view_layer.h), built from these.
 #pragma once
 
 #include "app/render/gl_resources.h"
@@ -50,6 +50,10 @@ struct ViewContext {
     const FieldTexture* phi = nullptr;     // the scene's phi
     const ColormapTexture* colormap = nullptr;
     glm::vec2 range{-1.0f, 1.0f};          // colour-map range
+    bool interactive = false;              // the window (caches allowed), not an offscreen picture
+    bool transparent = false;              // transparent background (alpha 0)
+    GLuint targetFbo = 0;                  // the framebuffer being drawn into
+    glm::vec4 skyTop{0.74f, 0.82f, 0.92f, 1.0f}, skyBottom{0.97f, 0.975f, 0.98f, 1.0f};  // background
 };
 
 class Layer {

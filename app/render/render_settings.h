@@ -1,5 +1,4 @@
-// What the picture shows and how: layer toggles, colours, colour map and range, background.
-// Plain data, edited by the panel (app/gui/panel.cpp) and read by SceneRenderer.
+// Plain data the panel (app/gui/panel.cpp) and the command line edit and the renderer reads.
 #pragma once
 
 #include "app/render/camera.h"
@@ -23,36 +22,15 @@ struct TerrainStyle {
     glm::dvec3 observerGround{0.0};   // world, exaggerated (the marker's foot; set by the viewer)
 };
 
+// What every view shares: the colour map of the coloured fields (the psi slice, the 2D field,
+// the colour bar) and the background. Each layer's own options live in the layer
+// (view_layer.h); terrain layers share a TerrainStyle, which the terrain mode owns.
 struct RenderSettings {
-    // 3D layers
-    bool occluders = true;
-    bool visibilityTint = true;  // tint the parts of the occluders the observer sees
-    bool shadowSurface = true;   // {psi = 0} in free space, translucent
-    float shadowAlpha = 0.45f;
-    bool slice = true;
-    int sliceAxis = 0;           // slice normal: 0 x, 1 y, 2 z
-    float sliceFraction = 0.96f; // position along the axis, fraction of the domain
-    float sliceAlpha = 1.0f;
-    bool observer = true;
-    bool domainBox = true;
-    bool colorBar = true;
-    // 2D layers
-    bool field2D = true;
-    int field2DMode = 0;         // 0 psi, 1 phi, 2 none
-    bool tint2D = true;          // visible region light, hidden dark
-    bool outlines = true;        // {phi = 0}
-    bool contours = true;        // {psi = 0}
-    // colour map of the slice / 2D field
     Colormap colormap = Colormap::Coolwarm;
     bool autoRange = true;
     glm::vec2 range{-0.1f, 0.1f};
-    // colours
-    glm::vec3 occluderColor{0.26f, 0.45f, 0.82f};
-    glm::vec3 shadowColor{0.88f, 0.16f, 0.12f};
-    glm::vec3 observerColor{0.1f, 0.8f, 0.2f};
     // background: a light vertical gradient, or alpha 0 (transparent screenshots)
     bool transparentBackground = false;
-    TerrainStyle terrain;
 };
 
 // Both cameras; the scene's dimension picks one.

@@ -1,21 +1,21 @@
 // The interactive viewer (app/gui) driven directly, in a hidden window (needs a display: the "gl"
 // label runs under xvfb-run): the observer's validation (outside the domain, inside an occluder:
 // refused, last valid kept, the reason shown), a drag through the InputController (on the plane
-// facing the camera), keys, opening good and bad scene files, numbered screenshots with scale
-// and transparency, latest-request-wins on the engine worker; and the GL-free helpers
-// (percentiles, history, surface tracing, path of the benchmark, size parsing).
+// facing the camera), keys, opening good and bad scene files (and dropping them on the window: the
+// handler, which xdotool cannot reach), the registered layers, numbered screenshots with scale
+// and transparency; and the GL-free helpers (percentiles, history, surface tracing, path of the
+// benchmark, size parsing). The workers' job functions are tested GL-free in test_scene_jobs.cpp
+// and test_terrain_jobs.cpp.
 //
 // Built only with the app (VANTAGE_HAVE_GUI, set where app/gui/CMakeLists.txt links vantage_gui).
 #ifdef VANTAGE_HAVE_GUI
 
 #include "app/gui/bench.h"
-#include "app/gui/engine_worker.h"
 #include "app/gui/frame_stats.h"
 #include "app/gui/gl_window.h"
 #include "app/gui/gui_commands.h"
 #include "app/gui/input_controller.h"
 #include "app/gui/screenshot.h"
-#include "app/gui/shadow_mesher.h"
 #include "app/gui/viewer.h"
 #include "engine/error.h"
 #include "engine/io/scene.h"
@@ -95,7 +95,7 @@ TEST_CASE("viewer: an observer outside the domain or inside an occluder is refus
     viewer.waitUntilReady();
     const glm::dvec3 start = viewer.observer();
     CHECK(start == glm::dvec3(0.15, 0.5, 0.3));
-    REQUIRE(viewer.result() != nullptr);
+    REQUIRE(viewer.sceneMode()->result() != nullptr);
 
     CHECK_FALSE(viewer.tryMoveObserver({1.2, 0.5, 0.3}));
     CHECK(viewer.observer() == start);
@@ -108,7 +108,7 @@ TEST_CASE("viewer: an observer outside the domain or inside an occluder is refus
     CHECK(viewer.tryMoveObserver({0.15, 0.2, 0.5}));
     CHECK(viewer.observerStatus().empty());
     REQUIRE(viewer.waitIdle());
-    CHECK(viewer.result()->observer == glm::dvec3(0.15, 0.2, 0.5));
+    CHECK(viewer.sceneMode()->result()->observer == glm::dvec3(0.15, 0.2, 0.5));
 }
 
 TEST_CASE("viewer: dragging the observer moves it on the plane facing the camera, keys move it by a cell") {
@@ -148,7 +148,7 @@ TEST_CASE("viewer: dragging the observer moves it on the plane facing the camera
     viewer.input().key(GLFW_KEY_PAGE_UP, true, ctx);  // shift: ten cells
     CHECK(viewer.observer().z == doctest::Approx(moved.z + 11.0 / 32.0));
     REQUIRE(viewer.waitIdle());
-    CHECK(viewer.result()->observer == viewer.observer());
+    CHECK(viewer.sceneMode()->result()->observer == viewer.observer());
 }
 
 TEST_CASE("viewer: a bad scene file shows an error and leaves the current scene untouched") {
@@ -156,30 +156,77 @@ TEST_CASE("viewer: a bad scene file shows an error and leaves the current scene 
     GlWindow window(hiddenWindow());
     Viewer viewer(window, boxScene(), FrameRequest{});
     viewer.waitUntilReady();
-    const SceneModel* model = viewer.model();
-    const FrameResult* result = viewer.result();
+    const SceneModel* model = viewer.sceneMode()->model();
+    const FrameResult* result = viewer.sceneMode()->result();
 
     viewer.openFile(tmp.write("broken.json", "{\"dimension\": 3,").string());
-    CHECK(viewer.sceneError().find("broken.json") != std::string::npos);
+    CHECK(viewer.openError().find("broken.json") != std::string::npos);
     viewer.openFile((tmp.dir / "missing.json").string());
-    CHECK(viewer.sceneError().find("missing.json") != std::string::npos);
+    CHECK(viewer.openError().find("missing.json") != std::string::npos);
     // Parses, but its observer is inside the occluder: fails when built, on the worker.
     std::string inside = kBoxScene;
     inside.replace(inside.find("[0.15, 0.5, 0.3]"), 16, "[0.45, 0.5, 0.3]");
     viewer.openFile(tmp.write("inside.json", inside).string());
     REQUIRE(viewer.waitIdle());
-    CHECK(viewer.sceneError().find("occluder") != std::string::npos);
-    CHECK(viewer.model() == model);
-    CHECK(viewer.result() == result);
+    CHECK(viewer.openError().find("occluder") != std::string::npos);
+    CHECK(viewer.sceneMode()->model() == model);
+    CHECK(viewer.sceneMode()->result() == result);
     viewer.frame();  // still draws
 
     viewer.openFile(tmp.write("flat.json", kScene2D).string());
     REQUIRE(viewer.waitIdle());
-    CHECK(viewer.sceneError().empty());
-    REQUIRE(viewer.model() != nullptr);
-    CHECK(viewer.model()->dimension == 2);
+    CHECK(viewer.openError().empty());
+    REQUIRE(viewer.sceneMode()->model() != nullptr);
+    CHECK(viewer.sceneMode()->model()->dimension == 2);
     CHECK(viewer.observer() == glm::dvec3(0.1, 0.5, 0.0));
     viewer.frame();
+
+    // Dropped on the window (GLFW's drop callback ends in Viewer::drop): the last file wins.
+    viewer.drop({tmp.write("dropped_2d.json", kScene2D).string(), tmp.write("dropped_3d.json", kBoxScene).string()});
+    viewer.frame();
+    REQUIRE(viewer.waitIdle());
+    CHECK(viewer.openError().empty());
+    CHECK(viewer.sceneMode()->model()->dimension == 3);
+    CHECK(viewer.mode()->source().find("dropped_3d.json") != std::string::npos);
+}
+
+TEST_CASE("viewer: the scene mode's layers are registered, listed and switchable") {
+    GlWindow window(hiddenWindow());
+    Viewer viewer(window, boxScene(), FrameRequest{});
+    viewer.waitUntilReady();
+    SceneMode& mode = *viewer.sceneMode();
+    std::vector<std::string> names;
+    for (const auto& l : mode.layers().all()) names.emplace_back(l->name());
+    CHECK(names == std::vector<std::string>{"occluders {phi = 0}", "slice through psi", "observer", "domain box",
+                                            "shadow boundary {psi = 0}", "colour bar"});
+    REQUIRE(mode.shadowBoundary()->triangleCount() > 0);
+    viewer.frame();
+    const render::Image with = viewer.capture({240, 160}, 1.0f, false, false);
+
+    // Hiding the shadow boundary: the next frame is solved without meshing it, and the picture
+    // changes; showing it again brings it back.
+    mode.layers().find("shadow boundary {psi = 0}")->visible = false;
+    viewer.frame();
+    REQUIRE(viewer.waitIdle());
+    viewer.frame();
+    CHECK(mode.result()->shadowBoundary.triangleCount() == 0);
+    const render::Image without = viewer.capture({240, 160}, 1.0f, false, false);
+    CHECK(with.rgba != without.rgba);
+    mode.layers().find("shadow boundary {psi = 0}")->visible = true;
+    viewer.frame();
+    REQUIRE(viewer.waitIdle());
+    CHECK(mode.result()->shadowBoundary.triangleCount() > 0);
+
+    // Every layer hidden: only the background is left (one colour per row: the vertical gradient).
+    for (const auto& l : mode.layers().all()) l->visible = false;
+    const render::Image empty = viewer.capture({240, 160}, 1.0f, false, false);
+    bool rowsUniform = true;
+    for (int y = 0; y < empty.height; ++y)
+        for (int x = 1; x < empty.width; ++x)
+            for (int c = 0; c < 4; ++c)
+                rowsUniform &= empty.rgba[std::size_t(4 * (y * empty.width + x) + c)] ==
+                               empty.rgba[std::size_t(4 * (y * empty.width) + c)];
+    CHECK(rowsUniform);
 }
 
 TEST_CASE("viewer: screenshots are numbered, never overwrite, honour scale and transparency") {
@@ -214,32 +261,6 @@ TEST_CASE("viewer: screenshots are numbered, never overwrite, honour scale and t
     stbi_image_free(px);
 }
 
-TEST_CASE("engine worker: the latest frame request wins") {
-    EngineWorker worker;
-    Scene scene = boxScene();
-    std::uint64_t sceneId = worker.requestScene(scene, FrameRequest{});
-    auto s = worker.waitScene(sceneId, std::chrono::seconds(60));
-    REQUIRE(s);
-    REQUIRE(s->error.empty());
-    std::uint64_t last = 0;
-    for (int i = 0; i < 12; ++i) last = worker.requestFrame(sceneId, {0.1, 0.1 + 0.05 * i, 0.3}, FrameRequest{});
-    auto f = worker.waitFrame(last, std::chrono::seconds(60));
-    REQUIRE(f);
-    CHECK(f->id == last);
-    CHECK(f->observer == glm::dvec3(0.1, 0.1 + 0.05 * 11, 0.3));
-    REQUIRE(f->result);
-    CHECK(f->result->observer == f->observer);
-    // A frame for a scene the worker does not hold is dropped, not computed on the wrong model.
-    std::uint64_t stale = worker.requestFrame(sceneId + 1000, {0.1, 0.5, 0.3}, FrameRequest{});
-    CHECK_FALSE(worker.waitFrame(stale, std::chrono::seconds(60)));
-    // An observer inside the occluder: an error, reported with the request.
-    std::uint64_t bad = worker.requestFrame(sceneId, {0.45, 0.5, 0.3}, FrameRequest{});
-    auto e = worker.waitFrame(bad, std::chrono::seconds(60));
-    REQUIRE(e);
-    CHECK_FALSE(e->result);
-    CHECK(e->error.find("occluder") != std::string::npos);
-}
-
 TEST_CASE("helpers: percentiles, timing history, screenshot names, sizes") {
     CHECK(percentile({}, 50) == 0.0);
     CHECK(percentile({3.0, 1.0, 2.0}, 50) == 2.0);
@@ -269,7 +290,7 @@ TEST_CASE("helpers: percentiles, timing history, screenshot names, sizes") {
     CHECK_THROWS_AS(parseSizeOption("--size", "99999x10"), InputError);
 }
 
-TEST_CASE("helpers: surface drag tracing, benchmark path, shadow subgrid") {
+TEST_CASE("helpers: surface drag tracing, benchmark path") {
     // phi of a slab z < 0.2 (exact signed distance), on a 21^3 grid.
     Field3 phi(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {21, 21, 21}));
     for (std::size_t i = 0; i < phi.values.size(); ++i) phi.values[i] = float(phi.grid.node(phi.grid.coord(i)).z - 0.2);
@@ -287,15 +308,6 @@ TEST_CASE("helpers: surface drag tracing, benchmark path, shadow subgrid") {
     CHECK(p.axis == 1);  // along y (x runs into the box at 0.35)
     CHECK(p.amplitude == doctest::Approx(0.3).epsilon(0.05));
     CHECK(dragPathPoint(p, 0, 10) == glm::dvec3(0.15, 0.5, 0.3));
-
-    // Shadow subgrid: every s-th node, s the smallest with <= kShadowMeshMaxNodes nodes.
-    CHECK(shadowStrideFor(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {33, 33, 33})) == 1);
-    CHECK(shadowStrideFor(Grid3::fromDomain({0, 0, 0}, {1, 1, 0.5}, {97, 97, 49})) == 2);
-    Field3 coarse;
-    subsampleField(phi, 2, coarse);
-    CHECK(coarse.grid.n == glm::ivec3(11, 11, 11));
-    CHECK(coarse.grid.spacing.x == doctest::Approx(0.1));
-    CHECK(coarse.at({3, 4, 5}) == phi.at({6, 8, 10}));
 }
 
 #endif  // VANTAGE_HAVE_GUI

@@ -1,6 +1,6 @@
 // Tests of engine/pipeline.h: the per-frame pipeline reproduces the engine's psi (eq. 2.2) bit
 // for bit, meshes the shadow boundary in free space on the tangent cone behind an occluder,
-// extracts 2D contours and slices, and rejects bad observers and requests with InputError.
+// meshes it on the display subgrid, extracts 2D contours, and rejects bad observers and requests with InputError.
 #include "engine/pipeline.h"
 
 #include "engine/error.h"
@@ -8,6 +8,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace vantage;
@@ -81,7 +82,7 @@ TEST_CASE("3D frame: psi equals computeVisibility bit for bit, the shadow surfac
 
         // Shadow boundary {psi = 0} in free space: non-empty, every vertex has phi > 0, and it is
         // the cone of rays from the observer tangent to the sphere, beyond the tangent circle.
-        const MeshBuffers& sh = res.shadowSurface;
+        const MeshBuffers& sh = res.shadowBoundary;
         REQUIRE(sh.triangleCount() > 50);
         const glm::dvec3 axis = glm::normalize(c - obs);
         const double L = glm::length(c - obs), alpha = std::asin(r / L);
@@ -98,14 +99,6 @@ TEST_CASE("3D frame: psi equals computeVisibility bit for bit, the shadow surfac
         MESSAGE("shadow surface: " << sh.triangleCount() << " triangles, max distance to the cone "
                                    << worstCone / h << " h");
 
-        // Slice: psi on the node plane z = 0.5 (layer 24).
-        REQUIRE(res.slice.grid.n == glm::ivec2(49, 49));
-        CHECK(res.slice.grid.origin == glm::dvec2(0.0));
-        bool same = true;
-        for (int b = 0; b < 49; ++b)
-            for (int a = 0; a < 49; ++a) same &= res.slice[res.slice.grid.index(a, b)] == ref.at({a, b, 24});
-        CHECK(same);
-
         CHECK(res.timings.solveMs >= 0.0);
         CHECK(res.timings.meshingMs >= 0.0);
         CHECK(res.timings.contoursMs >= 0.0);
@@ -114,28 +107,65 @@ TEST_CASE("3D frame: psi equals computeVisibility bit for bit, the shadow surfac
     }
 }
 
-TEST_CASE("3D frame: request options (PDE method, slice axis, no shadow surface)") {
+TEST_CASE("3D frame: request options (PDE method, no shadow boundary)") {
     const SceneModel model = buildSceneModel(parseScene(kSphereScene, "sphere.json"));
     FramePipeline pipeline;
     FrameRequest req;
     req.method = VisibilityMethod::Pde;
-    req.shadowSurface = false;
-    req.sliceAxis = 0;
-    req.sliceFraction = 0.25;
+    req.shadowBoundary = false;
     req.threads = 1;
     const glm::dvec3 obs = model.scene.observer;
     const FrameResult res = pipeline.run(model, obs, req);
     const Field3 ref = computeVisibility(model.phi3, obs, SweepOptions{VisibilityMethod::Pde, 1});
     CHECK(res.psi3.values == ref.values);
-    CHECK(res.shadowSurface.triangleCount() == 0);
-    // Axis 0: the slice spans (y, z) at x node 12 (0.25 * 48).
-    REQUIRE(res.slice.grid.n == glm::ivec2(49, 49));
-    bool same = true;
-    for (int b = 0; b < 49; ++b)
-        for (int a = 0; a < 49; ++a) same &= res.slice[res.slice.grid.index(a, b)] == ref.at({12, a, b});
-    CHECK(same);
-    req.slice = false;
-    CHECK(pipeline.run(model, obs, req).slice.values.empty());
+    CHECK(res.shadowBoundary.triangleCount() == 0);
+}
+
+TEST_CASE("display subgrid: stride choice, subsampling, and the shadow boundary meshed on it") {
+    // Every s-th node, s the smallest with <= kDisplayMeshMaxNodes nodes.
+    CHECK(displayStrideFor(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {33, 33, 33})) == 1);
+    CHECK(displayStrideFor(Grid3::fromDomain({0, 0, 0}, {1, 1, 0.5}, {97, 97, 49})) == 2);
+    CHECK(displayStrideFor(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {129, 129, 129})) == 3);
+    const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {21, 21, 21});
+    Field3 phi(g);
+    for (std::size_t i = 0; i < phi.values.size(); ++i) phi.values[i] = float(i);
+    Field3 coarse;
+    subsampleField(phi, 2, coarse);
+    CHECK(coarse.grid.n == glm::ivec3(11, 11, 11));
+    CHECK(coarse.grid.spacing.x == doctest::Approx(0.1));
+    CHECK(coarse.at({3, 4, 5}) == phi.at({6, 8, 10}));
+
+    // A 97^3 sphere scene: the model carries the stride and a coarse occluder mesh; the shadow
+    // boundary on the stride-s subgrid still lies on the tangent cone (within s cells), with
+    // about s^2 times fewer triangles than on the full grid.
+    Scene s = parseScene(kSphereScene, "sphere.json");
+    s.resolution = glm::ivec3(97);
+    const SceneModel model = buildSceneModel(s);
+    REQUIRE(model.displayStride == 2);
+    CHECK(model.coarseOccluderMesh.triangleCount() > 0);
+    CHECK(model.coarseOccluderMesh.triangleCount() * 3 < model.occluderMesh.triangleCount());
+    FramePipeline pipeline;
+    FrameRequest full;
+    full.shadowStride = 1;
+    const FrameResult fine = pipeline.run(model, s.observer, full);
+    const FrameResult disp = pipeline.run(model, s.observer, FrameRequest{});
+    CHECK(disp.psi3.values == fine.psi3.values);
+    REQUIRE(disp.shadowBoundary.triangleCount() > 50);
+    CHECK(disp.shadowBoundary.triangleCount() * 2 < fine.shadowBoundary.triangleCount());
+    const glm::dvec3 c(0.55, 0.5, 0.5), obs = s.observer;
+    const double r = 0.15, h = 1.0 / 96;
+    const glm::dvec3 axis = glm::normalize(c - obs);
+    const double alpha = std::asin(r / glm::length(c - obs));
+    double worst = 0;
+    for (std::size_t v = 0; v < disp.shadowBoundary.vertexCount(); ++v) {
+        const glm::dvec3 d = vertex(disp.shadowBoundary, v) - obs;
+        const double theta = std::acos(std::clamp(glm::dot(glm::normalize(d), axis), -1.0, 1.0));
+        worst = std::max(worst, glm::length(d) * std::sin(std::abs(theta - alpha)));
+    }
+    CHECK(worst < 2.0 * h * model.displayStride);
+    FrameRequest bad;
+    bad.shadowStride = -1;
+    CHECK_THROWS_AS(pipeline.run(model, s.observer, bad), InputError);
 }
 
 TEST_CASE("2D frame: psi bit for bit, contours on the circle or on the two tangent rays") {
@@ -183,7 +213,7 @@ TEST_CASE("frames: bad observers and requests throw InputError and leave the out
     FrameResult out;
     pipeline.run(model, model.scene.observer, FrameRequest{}, out);
     const std::vector<float> before = out.psi3.values;
-    const std::size_t tris = out.shadowSurface.triangleCount();
+    const std::size_t tris = out.shadowBoundary.triangleCount();
 
     CHECK_THROWS_AS(pipeline.run(model, glm::dvec3(0.55, 0.5, 0.5), FrameRequest{}, out), InputError);  // inside the sphere
     CHECK_THROWS_AS(pipeline.run(model, glm::dvec3(1.5, 0.5, 0.5), FrameRequest{}, out), InputError);   // outside the domain
@@ -191,19 +221,19 @@ TEST_CASE("frames: bad observers and requests throw InputError and leave the out
     FrameRequest exact;
     exact.method = VisibilityMethod::Exact;
     CHECK_THROWS_AS(pipeline.run(model, model.scene.observer, exact, out), InputError);
-    FrameRequest badAxis;
-    badAxis.sliceAxis = 3;
-    CHECK_THROWS_AS(pipeline.run(model, model.scene.observer, badAxis, out), InputError);
+    FrameRequest badStride;
+    badStride.shadowStride = -2;
+    CHECK_THROWS_AS(pipeline.run(model, model.scene.observer, badStride, out), InputError);
     CHECK(out.psi3.values == before);
-    CHECK(out.shadowSurface.triangleCount() == tris);
+    CHECK(out.shadowBoundary.triangleCount() == tris);
 
     // The pipeline still works after the errors, and switches between 2D and 3D scenes.
     const SceneModel flat = buildSceneModel(parseScene(kCircleScene, "circle.json"));
     pipeline.run(flat, glm::dvec3(0.15, 0.45, 0.0), FrameRequest{}, out);
     CHECK(out.dimension == 2);
     CHECK(out.psi3.values.empty());
-    CHECK(out.shadowSurface.triangleCount() == 0);
+    CHECK(out.shadowBoundary.triangleCount() == 0);
     pipeline.run(model, model.scene.observer, FrameRequest{}, out);
     CHECK(out.psi3.values == before);
-    CHECK(out.shadowSurface.triangleCount() == tris);
+    CHECK(out.shadowBoundary.triangleCount() == tris);
 }

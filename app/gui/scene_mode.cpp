@@ -1,0 +1,376 @@
+#include "app/gui/scene_mode.h"
+
+#include "app/cli/common.h"
+#include "app/gui/panel_widgets.h"
+#include "app/gui/view_fit.h"
+#include "engine/default_scene.h"
+#include "engine/error.h"
+#include "engine/timing.h"
+#include "engine/visibility.h"
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vantage::gui {
+
+namespace {
+
+template <int D>
+glm::vec2 minMax(const Field<D>& f) {
+    if (f.values.empty()) return {-1.0f, 1.0f};
+    auto [lo, hi] = std::minmax_element(f.values.begin(), f.values.end());
+    return {*lo, *hi};
+}
+
+}  // namespace
+
+Scene viewerDefaultScene() {
+    Scene s = defaultScene();
+    s.resolution = kViewerCityResolution;
+    return s;
+}
+
+SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host, std::function<void()> wake)
+    : source_(scene.source), dimension_(scene.dimension), options_(options), host_(host),
+      observer_(scene.observer), loadStart_(SteadyClock::now()), wake_(wake), worker_(makeSceneWorker(std::move(wake))) {
+    // Layers in drawing order within each pass (view_layer.h).
+    using render::LayerPass;
+    using render::SegmentsLayer;
+    if (dimension_ == 3) {
+        occluders_ = &layers_.add<render::OccludersLayer>();
+        slice_ = &layers_.add<render::PsiSliceLayer>();
+        marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Sphere,
+                                                             glm::vec3(0.1f, 0.8f, 0.2f));
+        box_ = &layers_.add<SegmentsLayer>("domain box", "The grid's domain", LayerPass::Opaque,
+                                           SegmentsLayer::Options{{0.25f, 0.28f, 0.33f, 0.55f}, 1.25f});
+        shadow_ = &layers_.add<render::ShadowBoundaryLayer>();
+    } else {
+        field_ = &layers_.add<render::Field2DViewLayer>();
+        outlines_ = &layers_.add<SegmentsLayer>("occluder outlines {phi = 0}", "The occluders' boundaries",
+                                                LayerPass::Opaque, SegmentsLayer::Options{{0.05f, 0.1f, 0.25f, 1.0f}, 2.0f});
+        contours_ = &layers_.add<SegmentsLayer>(
+            "visibility contours {psi = 0}", "The boundary of the visible region: lit occluder sides and shadow edges",
+            LayerPass::Opaque, SegmentsLayer::Options{{0.88f, 0.16f, 0.12f, 1.0f}, 2.5f});
+        marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Disc,
+                                                             glm::vec3(0.1f, 0.8f, 0.2f));
+    }
+    layers_.add<render::ColorBarViewLayer>([this]() -> std::string {
+        if (!result_) return {};
+        if (slice_) return slice_->visible ? "psi" : "";
+        if (!field_->visible || field_->options.mode == 2) return {};
+        return field_->options.mode == 1 ? "phi" : "psi";
+    });
+
+    const std::size_t nodes = scene.nodeCount();
+    if (nodes > kMaxInteractiveNodes) {
+        loadError_ = source_ + ": " + std::to_string(nodes) + " grid nodes are too many for the interactive viewer (at most " +
+                     std::to_string(kMaxInteractiveNodes) + "); lower the resolution";
+        return;
+    }
+    SceneJob job;
+    job.scene = std::make_shared<const Scene>(std::move(scene));
+    job.request = frameRequest();
+    posted_ = job.request;
+    loadId_ = worker_->post(kSceneLoad, std::move(job));
+}
+
+SceneMode::~SceneMode() = default;
+
+FrameRequest SceneMode::frameRequest() const {
+    FrameRequest r = options_.request;
+    r.shadowBoundary = !shadow_ || shadow_->visible;  // no meshing for a hidden layer
+    r.shadowStride = options_.fullShadowDetail || (shadow_ && shadow_->options.fullGrid) ? 1 : 0;
+    return r;
+}
+
+double SceneMode::loadingMs() const { return ready() || !loadError_.empty() ? 0.0 : msSince(loadStart_); }
+
+bool SceneMode::busy() const {
+    return (loadId_ != 0 && !ready() && loadError_.empty()) || postedId_ > appliedId_;
+}
+
+double SceneMode::solvingMs() const { return worker_->status(kSceneFrame).elapsedMs; }
+
+double SceneMode::expectedMs() const { return host_.history ? host_.history->last(Stage::Engine) : 0.0; }
+
+// ---- results -----------------------------------------------------------------------------------
+
+void SceneMode::applyModel(const SceneJobResult& r) {
+    model_ = r.model;
+    const SceneModel& m = *model_;
+    if (m.dimension == 3) {
+        occluders_->setMesh(m.occluderMesh, &m.coarseOccluderMesh, m.phi3.grid.minSpacing());
+        phiMinMax_ = minMax(m.phi3);
+        box_->upload(render::boxSegments(glm::vec3(m.scene.domainMin), glm::vec3(m.scene.domainMax)));
+        slice_->setDomain(glm::vec3(m.scene.domainMin), glm::vec3(m.scene.domainMax));
+        const double diag = glm::length(m.scene.domainMax - m.scene.domainMin);
+        marker_->setRadius(std::max(0.016 * diag, 1.5 * m.phi3.grid.minSpacing()));
+    } else {
+        phi_.upload(m.phi2);
+        phiMinMax_ = minMax(m.phi2);
+        outlines_->upload(render::polylineSegments(m.occluderOutline));
+        field_->setDomain(glm::vec2(m.scene.domainMin), glm::vec2(m.scene.domainMax));
+    }
+    resolutionEdit_ = m.scene.resolution;
+}
+
+void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
+    const auto t0 = SteadyClock::now();
+    if (f.dimension == 3) {
+        psi_.upload(f.psi3);
+        psiMinMax_ = minMax(f.psi3);
+        shadow_->upload(f.shadowBoundary);
+        occluders_->setHaveFrame(true);
+        slice_->setHaveFrame(true);
+    } else {
+        psi_.upload(f.psi2);
+        psiMinMax_ = minMax(f.psi2);
+        contours_->upload(render::polylineSegments(f.visibleContours));
+    }
+    marker_->setPosition(f.observer);
+    sample.uploadMs = msSince(t0);
+    sample.newResult = true;
+    sample.engine = f.timings;
+    sample.shadowTriangles = f.shadowBoundary.triangleCount();
+    if (TimingHistory* h = host_.history) {
+        h->push(Stage::Solve, f.timings.solveMs);
+        h->push(Stage::Contours, f.timings.contoursMs);
+        h->push(Stage::Meshing, f.timings.meshingMs);
+        h->push(Stage::Engine, f.timings.engineMs());
+        h->push(Stage::Upload, sample.uploadMs);
+    }
+}
+
+void SceneMode::apply(const SceneWorker::Outcome& o, FrameSample& sample) {
+    if (o.lane == kSceneLoad) {
+        if (!o.result) {
+            std::string msg = o.error.empty() ? "unknown error" : o.error;
+            if (msg.rfind(source_, 0) != 0) msg = source_ + ": " + msg;
+            loadError_ = msg;
+            return;
+        }
+        applyModel(*o.result);
+        result_ = o.result;
+        observer_ = result_->frame.observer;
+        appliedId_ = std::max(appliedId_, o.id);
+        upload(result_->frame, sample);
+        return;
+    }
+    if (o.id < appliedId_) return;
+    appliedId_ = o.id;
+    if (!o.result) {
+        engineError_ = o.error;  // e.g. InputError for the observer: keep the last valid result
+        return;
+    }
+    if (o.result->model != model_) return;
+    result_ = o.result;
+    engineError_.clear();
+    upload(result_->frame, sample);
+}
+
+void SceneMode::poll(FrameSample& sample) {
+    if (auto o = worker_->take(kSceneLoad)) apply(*o, sample);
+    if (auto o = worker_->take(kSceneFrame)) apply(*o, sample);
+    // A frame the worker dropped (made for a model since replaced) leaves nothing to apply.
+    if (postedId_ > appliedId_ && worker_->done(kSceneFrame, postedId_)) {
+        if (auto o = worker_->take(kSceneFrame)) apply(*o, sample);
+        else appliedId_ = postedId_;
+    }
+    // The shadow boundary is meshed only while its layer is shown: solve again when that changes.
+    if (model_ && shadow_) {
+        const FrameRequest r = frameRequest();
+        if (r.shadowBoundary != posted_.shadowBoundary || r.shadowStride != posted_.shadowStride) post();
+    }
+}
+
+bool SceneMode::waitLoaded(std::chrono::milliseconds timeout) {
+    if (ready() || !loadError_.empty()) return true;
+    auto o = worker_->wait(kSceneLoad, loadId_, timeout);
+    if (!o) return false;
+    FrameSample sample;
+    apply(*o, sample);
+    return true;
+}
+
+bool SceneMode::waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) {
+    if (postedId_ <= appliedId_) return true;
+    if (auto o = worker_->wait(kSceneFrame, postedId_, timeout)) {
+        apply(*o, sample);
+        return true;
+    }
+    if (worker_->done(kSceneFrame, postedId_)) {  // dropped
+        appliedId_ = postedId_;
+        return true;
+    }
+    return false;
+}
+
+void SceneMode::post() {
+    if (!model_) return;
+    SceneJob job;
+    job.model = model_;
+    job.observer = observer_;
+    job.request = frameRequest();
+    posted_ = job.request;
+    postedId_ = worker_->post(kSceneFrame, std::move(job));
+}
+
+void SceneMode::setFullShadowDetail(bool full) {
+    options_.fullShadowDetail = full;
+    post();
+}
+
+// ---- observer ----------------------------------------------------------------------------------
+
+bool SceneMode::moveObserver(const glm::dvec3& requested) {
+    if (!model_) return false;
+    const int dim = model_->dimension;
+    glm::dvec3 p = requested;
+    if (dim == 2) p.z = 0.0;
+    try {
+        if (dim == 3) checkObserver<3>(model_->phi3, p);
+        else checkObserver<2>(model_->phi2, glm::dvec2(p));
+    } catch (const InputError& e) {
+        observerStatus_ = std::string(e.what()) + "; the observer stays at " + cli::formatPoint(observer_, dim);
+        return false;
+    }
+    observer_ = p;
+    observerStatus_.clear();
+    marker_->setPosition(observer_);
+    post();
+    return true;
+}
+
+// ---- view --------------------------------------------------------------------------------------
+
+void SceneMode::homeView(render::CameraState& camera, glm::ivec2 viewport) const {
+    if (!model_) return;
+    viewport = glm::max(viewport, glm::ivec2(1));
+    const Scene& s = model_->scene;
+    if (model_->dimension == 3) {
+        OrbitCamera c;
+        c.yaw = -2.25;
+        c.pitch = 0.62;
+        fitBoxTightly(c, s.domainMin, s.domainMax, double(viewport.x) / double(viewport.y));
+        camera.orbit = c;
+    } else {
+        // Leave room for the colour bar at the right edge (the view stays centred).
+        glm::ivec2 room(std::max(viewport.x - 220, viewport.x / 2), viewport.y);
+        camera.planar.fit(glm::dvec2(s.domainMin), glm::dvec2(s.domainMax), room);
+    }
+}
+
+void SceneMode::fitView(render::CameraState& camera, glm::ivec2 viewport) const {
+    if (!model_) return;
+    if (model_->dimension != 3) {
+        homeView(camera, viewport);
+        return;
+    }
+    viewport = glm::max(viewport, glm::ivec2(1));
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    const auto& pos = model_->occluderMesh.positions;
+    for (std::size_t i = 0; i + 2 < pos.size(); i += 3)
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], double(pos[i + std::size_t(a)]));
+            hi[a] = std::max(hi[a], double(pos[i + std::size_t(a)]));
+        }
+    lo = glm::min(lo, observer_);
+    hi = glm::max(hi, observer_);
+    if (!(hi.x > lo.x)) {
+        lo = model_->scene.domainMin;
+        hi = model_->scene.domainMax;
+    }
+    fitBoxTightly(camera.orbit, lo, hi, double(viewport.x) / double(viewport.y));
+}
+
+void SceneMode::fillInput(InputContext& c) {
+    c.dimension = dimension_;
+    c.observer = observer_;
+    c.observerRadius = marker_->radius();
+    c.discRadiusPixels = render::ObserverMarkerLayer::kDiscRadiusPixels;
+    c.model = model_.get();
+    c.dragMode = dragMode_;
+}
+
+render::ViewSetup SceneMode::viewSetup(const render::RenderSettings& s) const {
+    render::ViewSetup v;
+    v.planar = dimension_ == 2;
+    v.psi = &psi_;
+    v.phi = &phi_;
+    const bool showsPhi = field_ && field_->options.mode == 1;
+    const glm::vec2 mm = result_ && !showsPhi ? psiMinMax_ : phiMinMax_;
+    v.range = s.autoRange || !(s.range.y > s.range.x) ? render::autoColorRange(mm, s.colormap) : s.range;
+    return v;
+}
+
+// ---- panel -------------------------------------------------------------------------------------
+
+std::string SceneMode::summary() const { return source_; }
+
+void SceneMode::drawPanel(ModeRequests& requests) {
+    const SceneModel* m = model_.get();
+    if (!m) return;
+    const int dim = m->dimension;
+    if (ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) {
+        const Scene& s = m->scene;
+        ImGui::TextWrapped("%s", s.source.c_str());
+        if (!s.description.empty()) wrappedColored(kDimColor, s.description);
+        if (dim == 3)
+            ImGui::Text("3D, %d x %d x %d nodes, h = %.4g", m->phi3.grid.n.x, m->phi3.grid.n.y, m->phi3.grid.n.z,
+                        m->phi3.grid.minSpacing());
+        else
+            ImGui::Text("2D, %d x %d nodes, h = %.4g", m->phi2.grid.n.x, m->phi2.grid.n.y, m->phi2.grid.minSpacing());
+        ImGui::Text("%zu occluders", s.occluderCount());
+        if (dim == 3)
+            ImGui::Text("mesh: %zu occluder, %zu shadow triangles", occluders_->triangleCount(), shadow_->triangleCount());
+        ImGui::Text("scene built in %.0f ms", m->buildMs);
+        ImGui::SetNextItemWidth(-80.0f);
+        if (dim == 3) ImGui::InputInt3("##res", &resolutionEdit_.x);
+        else ImGui::InputInt2("##res", &resolutionEdit_.x);
+        ImGui::SameLine();
+        if (ImGui::Button("Resolve")) {
+            Scene next = s;
+            next.resolution = resolutionEdit_;
+            if (dim == 2) next.resolution.z = 1;
+            next.observer = observer_;
+            next.source = s.source;
+            requests.replaceWith = std::make_unique<SceneMode>(std::move(next), options_, host_, wake_);
+            requests.keepCamera = true;
+        }
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("Rebuild the scene on this grid (nodes per axis)");
+    }
+    if (ImGui::CollapsingHeader("Observer", ImGuiTreeNodeFlags_DefaultOpen)) {
+        if (!editingObserver_)
+            for (int a = 0; a < 3; ++a) observerEdit_[a] = float(observer_[a]);
+        if (dim == 3) ImGui::InputFloat3("x_o", observerEdit_, "%.4f");
+        else ImGui::InputFloat2("x_o", observerEdit_, "%.4f");
+        editingObserver_ = ImGui::IsItemActive();
+        if (ImGui::IsItemDeactivatedAfterEdit())
+            moveObserver(glm::dvec3(observerEdit_[0], observerEdit_[1], dim == 3 ? observerEdit_[2] : 0.0f));
+        if (dim == 3) {
+            ImGui::TextUnformatted("drag:");
+            ImGui::SameLine();
+            if (ImGui::RadioButton("facing camera", dragMode_ == DragMode::CameraPlane)) dragMode_ = DragMode::CameraPlane;
+            ImGui::SameLine();
+            if (ImGui::RadioButton("along surface", dragMode_ == DragMode::Surface)) dragMode_ = DragMode::Surface;
+        }
+        if (stale()) solvingProgress(solvingMs(), expectedMs());
+        if (!observerStatus_.empty()) wrappedColored(kWarnColor, observerStatus_);
+        if (!engineError_.empty()) wrappedColored(kErrorColor, engineError_);
+        wrappedColored(kDimColor, dim == 3 ? "drag the green sphere; arrows/WASD move, PgUp/PgDn height, shift x10"
+                                           : "drag the green disc; arrows/WASD move, shift x10");
+    }
+    if (ImGui::CollapsingHeader("Visibility", ImGuiTreeNodeFlags_DefaultOpen)) {
+        int method = options_.request.method == VisibilityMethod::Pde ? 1 : 0;
+        if (ImGui::Combo("method", &method, "sweep (Alg. 2.1)\0pde (Alg. 2.4)\0\0")) {
+            options_.request.method = method == 1 ? VisibilityMethod::Pde : VisibilityMethod::Sweep;
+            post();
+        }
+        if (result_) ImGui::Text("hidden: %.1f %% of the nodes (psi < 0)", 100.0 * result_->frame.hiddenFraction);
+    }
+}
+
+}  // namespace vantage::gui

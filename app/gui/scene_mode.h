@@ -1,0 +1,124 @@
+// The scene mode: analytic occluders on a grid (a scene file, the built-in city or 2D scene), the
+// visibility psi solved for the observer on the mode's worker (scene_jobs.h) whenever it moves,
+// and its layers (scene_layers.h, marker_layer.h). See view_mode.h for the interface.
+//
+// The UI thread posts the current observer (latest request wins), keeps drawing the last
+// completed frame, uploads a new one when it is ready and shows "solving..." while the picture
+// is older than the observer, so a slow solve never freezes the window.
+#pragma once
+
+#include "app/gui/scene_jobs.h"
+#include "app/gui/view_mode.h"
+#include "app/render/field_texture.h"
+#include "app/render/marker_layer.h"
+#include "app/render/scene_layers.h"
+
+#include <glm/glm.hpp>
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+
+namespace vantage::gui {
+
+// The built-in city runs in the viewer at h = 1/96 (97 x 97 x 49 nodes) unless --resolution says
+// otherwise: the finest grid whose per-frame solve + meshing stays within the interactive budget
+// on a 2-core machine (docs/app.md).
+inline constexpr glm::ivec3 kViewerCityResolution{97, 97, 49};
+Scene viewerDefaultScene();
+
+// Largest grid the interactive viewer accepts (the engine keeps several float fields per node,
+// the GPU a copy of psi).
+inline constexpr std::size_t kMaxInteractiveNodes = std::size_t(1) << 25;
+
+struct SceneModeOptions {
+    FrameRequest request;           // method, threads
+    bool fullShadowDetail = false;  // mesh the shadow boundary on the full grid (pictures)
+};
+
+class SceneMode : public ViewMode {
+public:
+    // Starts building the scene (a grid over kMaxInteractiveNodes fails at once, with loadError).
+    // wake: called on the worker thread when a result is ready (glfwPostEmptyEvent).
+    SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host, std::function<void()> wake);
+    ~SceneMode() override;
+
+    std::string_view kind() const override { return "scene"; }
+    std::string source() const override { return source_; }
+    bool ready() const override { return model_ && result_; }
+    const std::string& loadError() const override { return loadError_; }
+    double loadingMs() const override;
+    bool busy() const override;
+    void poll(FrameSample& sample) override;
+    bool waitLoaded(std::chrono::milliseconds timeout) override;
+    bool waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) override;
+    void post() override;
+    bool stale() const override { return postedId_ > appliedId_; }
+    double solvingMs() const override;
+    double expectedMs() const override;
+
+    glm::dvec3 observer() const override { return observer_; }
+    bool moveObserver(const glm::dvec3& p) override;
+    const std::string& observerStatus() const override { return observerStatus_; }
+    const std::string& engineError() const override { return engineError_; }
+
+    void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
+    void fitView(render::CameraState& camera, glm::ivec2 viewport) const override;
+    void fillInput(InputContext& ctx) override;
+    render::LayerStack& layers() override { return layers_; }
+    render::ViewSetup viewSetup(const render::RenderSettings& settings) const override;
+    bool usesColormap() const override { return true; }
+    void drawPanel(ModeRequests& requests) override;
+    std::string summary() const override;
+
+    // ---- the scene's own (the command line, the benchmark, tests) ----
+    const SceneModel* model() const { return model_.get(); }
+    const FrameResult* result() const { return result_ ? &result_->frame : nullptr; }
+    int dimension() const { return dimension_; }
+    FrameRequest& request() { return options_.request; }
+    void setFullShadowDetail(bool full);
+    const render::OccludersLayer* occluders() const { return occluders_; }
+    const render::ShadowBoundaryLayer* shadowBoundary() const { return shadow_; }
+    render::PsiSliceLayer* slice() { return slice_; }
+
+private:
+    void apply(const SceneWorker::Outcome& o, FrameSample& sample);
+    void applyModel(const SceneJobResult& r);
+    void upload(const FrameResult& f, FrameSample& sample);
+    FrameRequest frameRequest() const;
+
+    std::string source_;
+    int dimension_ = 3;
+    SceneModeOptions options_;
+    ModeHost host_;
+    std::shared_ptr<const SceneModel> model_;
+    std::shared_ptr<const SceneJobResult> result_;
+    glm::dvec3 observer_{0.0};
+    std::string loadError_, observerStatus_, engineError_;
+    std::chrono::steady_clock::time_point loadStart_;
+    std::function<void()> wake_;
+    FrameRequest posted_;  // the last request sent
+    std::uint64_t loadId_ = 0, postedId_ = 0, appliedId_ = 0;
+    float observerEdit_[3] = {0.0f, 0.0f, 0.0f};
+    bool editingObserver_ = false;
+    glm::ivec3 resolutionEdit_{0};
+    DragMode dragMode_ = DragMode::CameraPlane;
+
+    // GPU side (UI thread): the fields the layers sample, and the layers.
+    render::FieldTexture psi_, phi_;
+    glm::vec2 psiMinMax_{-1.0f, 1.0f}, phiMinMax_{-1.0f, 1.0f};
+    render::LayerStack layers_;
+    render::OccludersLayer* occluders_ = nullptr;
+    render::PsiSliceLayer* slice_ = nullptr;
+    render::ShadowBoundaryLayer* shadow_ = nullptr;
+    render::SegmentsLayer* box_ = nullptr;
+    render::Field2DViewLayer* field_ = nullptr;
+    render::SegmentsLayer* outlines_ = nullptr;
+    render::SegmentsLayer* contours_ = nullptr;
+    render::ObserverMarkerLayer* marker_ = nullptr;
+
+    std::unique_ptr<SceneWorker> worker_;  // last: joins first on destruction
+};
+
+}  // namespace vantage::gui

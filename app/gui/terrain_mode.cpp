@@ -1,0 +1,343 @@
+#include "app/gui/terrain_mode.h"
+
+#include "app/gui/panel_widgets.h"
+#include "app/gui/view_fit.h"
+#include "engine/default_terrain.h"
+#include "engine/error.h"
+#include "engine/timing.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace vantage::gui {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+}
+
+TerrainSource defaultTerrainSource() {
+    TerrainSource t;
+    t.load = [] { return defaultTerrain(); };
+    t.source = "the default terrain";
+    t.observerCell = defaultTerrainObserver();
+    return t;
+}
+
+TerrainSource defaultCitySource() {
+    TerrainSource t;
+    t.load = [] { return defaultCity(); };
+    t.source = "the default city";
+    t.observerCell = defaultCityObserver();
+    return t;
+}
+
+TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& options) {
+    TerrainSource t;
+    t.load = [path] { return readDemOrHeightmap(path, 1.0, 1.0, 0); };  // decoded on all cores
+    t.source = path;
+    t.options = options;
+    return t;
+}
+
+TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> wake)
+    : source_(t.source), host_(host), options_(t.options), requestedExaggeration_(t.exaggeration),
+      loadStart_(SteadyClock::now()), worker_(makeTerrainWorker(std::move(wake))) {
+    layers_.add<render::TerrainSurfaceLayer>(gpu_, style_);
+    marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Mast, style_.observerColor);
+    lowest_ = &layers_.add<render::LowestVisibleLayer>(gpu_, style_);
+    TerrainJob job;
+    job.load = std::move(t.load);
+    job.source = t.source;
+    job.observerCell = t.observerCell;
+    job.options = t.options;
+    loadId_ = worker_->post(kTerrainLoad, std::move(job));
+}
+
+TerrainMode::~TerrainMode() = default;
+
+double TerrainMode::loadingMs() const { return ready() || !loadError_.empty() ? 0.0 : msSince(loadStart_); }
+
+bool TerrainMode::busy() const { return (!ready() && loadError_.empty()) || postedId_ > appliedId_; }
+
+double TerrainMode::solvingMs() const { return worker_->status(kTerrainFrame).elapsedMs; }
+
+double TerrainMode::expectedMs() const { return host_.history ? host_.history->last(Stage::Engine) : 0.0; }
+
+// ---- results -----------------------------------------------------------------------------------
+
+void TerrainMode::apply(const TerrainWorker::Outcome& o, FrameSample& sample) {
+    if (o.lane == kTerrainLoad) {
+        if (!o.result) {
+            std::string msg = o.error.empty() ? "unknown error" : o.error;
+            if (msg.find(source_) == std::string::npos) msg = source_ + ": " + msg;
+            loadError_ = msg;
+            return;
+        }
+        const TerrainModel& m = *o.result->model;
+        try {
+            gpu_.setTerrain(m.mesh, m.dem.field, m.range);  // throws when the raster exceeds the GL limits
+        } catch (const std::exception& e) {
+            loadError_ = m.source + ": " + e.what();
+            return;
+        }
+        model_ = o.result->model;
+        const Heightfield& f = model_->dem.field;
+        style_.exaggeration = requestedExaggeration_ > 0.0 ? requestedExaggeration_ : model_->suggestedExaggeration;
+        marker_->setRadius(0.009 * std::hypot(f.nx * f.cellX, f.ny * f.cellY));
+        appliedId_ = std::max(appliedId_, o.id);
+    } else {
+        if (o.id < appliedId_) return;
+        appliedId_ = o.id;
+        if (!o.result) {
+            engineError_ = o.error;
+            return;
+        }
+        if (o.result->model != model_) return;
+    }
+    const auto t0 = SteadyClock::now();
+    frame_ = o.result;
+    gpu_.setViewshed(frame_->frame.viewshed);
+    sample.uploadMs = msSince(t0);
+    if (o.lane == kTerrainLoad) {
+        cell_ = frame_->frame.cell;
+        options_ = frame_->frame.options;
+        updateEye();
+    }
+    engineError_.clear();
+    sample.newResult = true;
+    sample.engine.solveMs = frame_->frame.solveMs;
+    if (TimingHistory* h = host_.history) {
+        h->push(Stage::Solve, frame_->frame.solveMs);
+        h->push(Stage::Engine, frame_->frame.solveMs);
+        h->push(Stage::Upload, sample.uploadMs);
+    }
+}
+
+void TerrainMode::poll(FrameSample& sample) {
+    if (auto o = worker_->take(kTerrainLoad)) apply(*o, sample);
+    if (auto o = worker_->take(kTerrainFrame)) apply(*o, sample);
+    if (postedId_ > appliedId_ && worker_->done(kTerrainFrame, postedId_)) {  // dropped
+        if (auto o = worker_->take(kTerrainFrame)) apply(*o, sample);
+        else appliedId_ = postedId_;
+    }
+}
+
+bool TerrainMode::waitLoaded(std::chrono::milliseconds timeout) {
+    if (ready() || !loadError_.empty()) return true;
+    auto o = worker_->wait(kTerrainLoad, loadId_, timeout);
+    if (!o) return false;
+    FrameSample sample;
+    apply(*o, sample);
+    return true;
+}
+
+bool TerrainMode::waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) {
+    if (postedId_ <= appliedId_) return true;
+    if (auto o = worker_->wait(kTerrainFrame, postedId_, timeout)) {
+        apply(*o, sample);
+        return true;
+    }
+    if (worker_->done(kTerrainFrame, postedId_)) {
+        appliedId_ = postedId_;
+        return true;
+    }
+    return false;
+}
+
+void TerrainMode::post() {
+    if (!model_) return;
+    updateEye();
+    TerrainJob job;
+    job.model = model_;
+    job.cell = cell_;
+    job.options = options_;
+    postedId_ = worker_->post(kTerrainFrame, std::move(job));
+}
+
+// ---- observer ----------------------------------------------------------------------------------
+
+void TerrainMode::updateEye() {
+    if (!model_) return;
+    const double e = style_.exaggeration;
+    const glm::dvec3 ground = cellCentreWorld(model_->dem.field, cell_, e);
+    eye_ = ground + glm::dvec3(0.0, 0.0, options_.observerHeight * e);
+    style_.observerGround = ground;
+    style_.observerXY = glm::vec2(float(ground.x), float(ground.y));
+    marker_->setPosition(eye_, ground);
+}
+
+void TerrainMode::setExaggeration(double e) {
+    if (!(e > 0.0) || !std::isfinite(e)) return;
+    style_.exaggeration = e;
+    updateEye();
+}
+
+bool TerrainMode::moveObserverCell(glm::ivec2 cell) {
+    if (!model_) return false;
+    try {
+        checkObserverCell(model_->dem.field, cell);
+    } catch (const InputError& e) {
+        observerStatus_ = std::string(e.what()) + "; the observer stays at cell " + std::to_string(cell_.x) + "," +
+                          std::to_string(cell_.y);
+        return false;
+    }
+    observerStatus_.clear();
+    if (cell == cell_) return true;
+    cell_ = cell;
+    post();
+    return true;
+}
+
+bool TerrainMode::moveObserver(const glm::dvec3& requested) {
+    if (!model_) return false;
+    auto cell = cellAtWorld(model_->dem.field, glm::dvec2(requested));
+    if (!cell) {
+        observerStatus_ = "that point is outside the raster; the observer stays at cell " + std::to_string(cell_.x) +
+                          "," + std::to_string(cell_.y);
+        return false;
+    }
+    return moveObserverCell(*cell);
+}
+
+bool TerrainMode::key(int k, bool shift) {
+    const bool up = k == GLFW_KEY_PAGE_UP || k == GLFW_KEY_E, down = k == GLFW_KEY_PAGE_DOWN || k == GLFW_KEY_Q;
+    if (!up && !down) return false;
+    // The observer's height above the ground: 1 m (shift: 10 m).
+    const double dh = (shift ? 10.0 : 1.0) * (up ? 1.0 : -1.0);
+    options_.observerHeight = std::max(0.0, options_.observerHeight + dh);
+    post();
+    return true;
+}
+
+// ---- view --------------------------------------------------------------------------------------
+
+void TerrainMode::box(glm::dvec3& lo, glm::dvec3& hi) const {
+    const Heightfield& f = model_->dem.field;
+    const double e = style_.exaggeration;
+    lo = glm::dvec3(0.0, 0.0, model_->range.x * e);
+    hi = glm::dvec3(f.nx * f.cellX, f.ny * f.cellY, std::max(model_->range.y * e, eye_.z));
+}
+
+void TerrainMode::homeView(render::CameraState& camera, glm::ivec2 viewport) const {
+    if (!model_) return;
+    viewport = glm::max(viewport, glm::ivec2(1));
+    // From the south, looking north (north up on the screen), 50 degrees down.
+    OrbitCamera c;
+    c.yaw = -kPi / 2;
+    c.pitch = 0.87;
+    glm::dvec3 lo, hi;
+    box(lo, hi);
+    fitBoxTightly(c, lo, hi, double(viewport.x) / double(viewport.y));
+    camera.orbit = c;
+}
+
+void TerrainMode::fitView(render::CameraState& camera, glm::ivec2 viewport) const {
+    if (!model_) return;
+    viewport = glm::max(viewport, glm::ivec2(1));
+    glm::dvec3 lo, hi;
+    box(lo, hi);
+    fitBoxTightly(camera.orbit, lo, hi, double(viewport.x) / double(viewport.y));
+}
+
+void TerrainMode::fillInput(InputContext& c) {
+    c.dimension = 3;
+    c.observer = eye_;
+    c.observerRadius = marker_->radius();
+    c.model = nullptr;
+    if (!model_) return;
+    const Heightfield& f = model_->dem.field;
+    c.step = std::min(f.cellX, f.cellY) * std::max(1, model_->mesh.stride);
+    c.pickSurface = [this](const Ray& ray) -> std::optional<glm::dvec3> {
+        if (!model_) return std::nullopt;
+        auto hit = intersectHeightfield(model_->dem.field, ray, style_.exaggeration);
+        if (!hit) return std::nullopt;
+        return hit->point;
+    };
+}
+
+render::ViewSetup TerrainMode::viewSetup(const render::RenderSettings&) const { return {}; }
+
+// ---- panel -------------------------------------------------------------------------------------
+
+void TerrainMode::drawPanel(ModeRequests&) {
+    if (!model_) return;
+    const TerrainModel& t = *model_;
+    const Heightfield& f = t.dem.field;
+    if (ImGui::CollapsingHeader("Terrain", ImGuiTreeNodeFlags_DefaultOpen)) {
+        ImGui::TextWrapped("%s", t.source.c_str());
+        ImGui::Text("%d x %d cells of %.4g x %.4g m", f.nx, f.ny, f.cellX, f.cellY);
+        ImGui::Text("heights %.1f .. %.1f m, %zu valid cells", t.range.x, t.range.y, t.validCells);
+        ImGui::Text("mesh: %zu triangles (%zu walls), stride %d", t.mesh.mesh.triangleCount(), t.mesh.wallTriangles,
+                    t.mesh.stride);
+        if (t.mesh.stride > 1) wrappedColored(kDimColor, "display mesh decimated; the viewshed uses every cell");
+        float e = float(style_.exaggeration);
+        if (ImGui::SliderFloat("exaggeration", &e, 0.1f, 50.0f, "%.2f x", ImGuiSliderFlags_Logarithmic))
+            setExaggeration(e);
+        ImGui::SameLine();
+        if (ImGui::SmallButton("auto")) setExaggeration(t.suggestedExaggeration);
+    }
+    if (ImGui::CollapsingHeader("Viewshed", ImGuiTreeNodeFlags_DefaultOpen)) {
+        ViewshedOptions& o = options_;
+        bool changed = false;
+        if (!editingCell_) {
+            cellEdit_[0] = cell_.x;
+            cellEdit_[1] = cell_.y;
+        }
+        ImGui::InputInt2("observer cell", cellEdit_);
+        editingCell_ = ImGui::IsItemActive();
+        if (ImGui::IsItemDeactivatedAfterEdit()) moveObserverCell(glm::ivec2(cellEdit_[0], cellEdit_[1]));
+        const float ground = f.z[f.index(cell_.x, cell_.y)];
+        ImGui::Text("ground %.1f m, eye %.1f m", double(ground), double(ground) + o.observerHeight);
+        auto number = [&](const char* label, double& v, double lo, double hi, const char* fmt) {
+            float x = float(v);
+            if (ImGui::DragFloat(label, &x, float(std::max(0.1, 0.005 * (hi - lo))), float(lo), float(hi), fmt)) {
+                v = double(x);
+                changed = true;
+            }
+        };
+        number("observer height", o.observerHeight, 0.0, 500.0, "%.1f m");
+        number("target height", o.targetHeight, 0.0, 500.0, "%.1f m");
+        number("max distance", o.maxDistance, 0.0, 200000.0, o.maxDistance > 0 ? "%.0f m" : "unlimited");
+        bool curvature = o.curvatureCoefficient != 0.0;
+        if (ImGui::Checkbox("earth curvature", &curvature)) {
+            o.curvatureCoefficient = curvature ? 0.85714 : 0.0;
+            changed = true;
+        }
+        ImGui::SameLine();
+        int method = o.method == ViewshedMethod::Exact ? 1 : 0;
+        ImGui::SetNextItemWidth(100.0f);
+        if (ImGui::Combo("method", &method, "sweep\0exact\0\0")) {
+            o.method = method == 1 ? ViewshedMethod::Exact : ViewshedMethod::Sweep;
+            changed = true;
+        }
+        if (o.method == ViewshedMethod::Sweep) {
+            ImGui::SetNextItemWidth(-1.0f);
+            if (ImGui::SliderInt("##lines", &o.sweepLines, 1, 4, "%d grid line(s) exact per step")) {
+                o.sweepLines = std::clamp(o.sweepLines, 1, 64);
+                changed = true;
+            }
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("Grid lines crossed exactly before the swept slope is interpolated: more lines, "
+                                  "fewer wrong cells, a slower sweep (1 is vectorised)");
+        }
+        if (changed) post();
+        if (frame_) {
+            const Viewshed& v = frame_->frame.viewshed;
+            ImGui::Text("visible: %zu cells (%.1f %% of the valid ones)", v.visibleCount,
+                        100.0 * double(v.visibleCount) / double(std::max<std::size_t>(t.validCells, 1)));
+            ImGui::Text("solved in %.1f ms", frame_->frame.solveMs);
+        }
+        if (stale()) solvingProgress(solvingMs(), expectedMs());
+        if (!observerStatus_.empty()) wrappedColored(kWarnColor, observerStatus_);
+        if (!engineError_.empty()) wrappedColored(kErrorColor, engineError_);
+        wrappedColored(kDimColor, "drag the orange marker over the terrain; arrows/WASD move it one mesh cell "
+                                  "(shift x10), PgUp/PgDn the eye height 1 m (shift 10 m)");
+    }
+}
+
+}  // namespace vantage::gui

@@ -1,0 +1,114 @@
+// The terrain mode: an elevation raster (a DEM file, the default terrain or city), its viewshed
+// recomputed on the mode's worker (terrain_jobs.h) whenever the observer moves, and its layers
+// (terrain_layers.h, marker_layer.h). See view_mode.h for the interface.
+//
+// The observer stands on a cell: dragging moves the marker over the terrain (the first hit of
+// the pick ray), the arrows move it one mesh cell, PgUp / PgDn change its height above the
+// ground. The vertical exaggeration scales the drawing only (a shader uniform), never the
+// viewshed.
+#pragma once
+
+#include "app/gui/terrain_jobs.h"
+#include "app/gui/view_mode.h"
+#include "app/render/marker_layer.h"
+#include "app/render/terrain_layers.h"
+
+#include <glm/glm.hpp>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace vantage::gui {
+
+// A heightfield to open in terrain mode: `load` runs on the worker (a file read or a generator),
+// the observer defaults to the valid cell nearest the centre, the exaggeration to the raster's
+// suggestedExaggeration (0).
+struct TerrainSource {
+    std::function<Dem()> load;
+    std::string source;
+    std::optional<glm::ivec2> observerCell;
+    ViewshedOptions options;
+    double exaggeration = 0.0;
+};
+TerrainSource defaultTerrainSource();  // engine/default_terrain.h, generated in memory
+TerrainSource defaultCitySource();
+TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& options);  // decoded on all cores
+
+class TerrainMode : public ViewMode {
+public:
+    TerrainMode(TerrainSource source, ModeHost host, std::function<void()> wake);
+    ~TerrainMode() override;
+
+    std::string_view kind() const override { return "terrain"; }
+    std::string source() const override { return source_; }
+    bool ready() const override { return model_ && frame_; }
+    const std::string& loadError() const override { return loadError_; }
+    double loadingMs() const override;
+    bool busy() const override;
+    void poll(FrameSample& sample) override;
+    bool waitLoaded(std::chrono::milliseconds timeout) override;
+    bool waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) override;
+    void post() override;
+    bool stale() const override { return postedId_ > appliedId_; }
+    double solvingMs() const override;
+    double expectedMs() const override;
+
+    glm::dvec3 observer() const override { return eye_; }
+    bool moveObserver(const glm::dvec3& p) override;
+    const std::string& observerStatus() const override { return observerStatus_; }
+    const std::string& engineError() const override { return engineError_; }
+
+    void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
+    void fitView(render::CameraState& camera, glm::ivec2 viewport) const override;
+    void fillInput(InputContext& ctx) override;
+    bool key(int glfwKey, bool shift) override;
+    render::LayerStack& layers() override { return layers_; }
+    render::ViewSetup viewSetup(const render::RenderSettings& settings) const override;
+    bool usesColormap() const override { return false; }
+    void drawPanel(ModeRequests& requests) override;
+    std::string summary() const override { return source_; }
+
+    // ---- the terrain's own (the command line, the benchmark, tests) ----
+    const TerrainModel* model() const { return model_.get(); }
+    const TerrainFrame* frame() const { return frame_ ? &frame_->frame : nullptr; }
+    glm::ivec2 observerCell() const { return cell_; }
+    // Moves the observer to a cell if it is inside the raster and not nodata (else keeps it and
+    // says why) and posts a viewshed. True if accepted.
+    bool moveObserverCell(glm::ivec2 cell);
+    double exaggeration() const { return style_.exaggeration; }
+    void setExaggeration(double e);
+    ViewshedOptions& viewshedOptions() { return options_; }  // post() after changing them
+    render::LowestVisibleLayer& lowestVisibleLayer() { return *lowest_; }
+    render::TerrainStyle& style() { return style_; }
+
+private:
+    void apply(const TerrainWorker::Outcome& o, FrameSample& sample);
+    void updateEye();
+    void box(glm::dvec3& lo, glm::dvec3& hi) const;
+
+    std::string source_;
+    ModeHost host_;
+    ViewshedOptions options_;
+    double requestedExaggeration_ = 0.0;
+    std::shared_ptr<const TerrainModel> model_;
+    std::shared_ptr<const TerrainJobResult> frame_;
+    glm::ivec2 cell_{0};
+    glm::dvec3 eye_{0.0};
+    std::string loadError_, observerStatus_, engineError_;
+    std::chrono::steady_clock::time_point loadStart_;
+    std::uint64_t loadId_ = 0, postedId_ = 0, appliedId_ = 0;
+    int cellEdit_[2] = {0, 0};
+    bool editingCell_ = false;
+
+    render::TerrainStyle style_;
+    render::TerrainLayer gpu_;
+    render::LayerStack layers_;
+    render::LowestVisibleLayer* lowest_ = nullptr;
+    render::ObserverMarkerLayer* marker_ = nullptr;
+
+    std::unique_ptr<TerrainWorker> worker_;  // last: joins first on destruction
+};
+
+}  // namespace vantage::gui
