@@ -1,10 +1,10 @@
 #include "app/gui/scene_mode.h"
 
-#include "app/cli/common.h"
 #include "app/gui/panel_widgets.h"
 #include "app/gui/view_fit.h"
 #include "engine/default_scene.h"
 #include "engine/error.h"
+#include "engine/format.h"
 #include "engine/timing.h"
 #include "engine/visibility.h"
 
@@ -228,13 +228,14 @@ void SceneMode::setFullShadowDetail(bool full) {
 bool SceneMode::moveObserver(const glm::dvec3& requested) {
     if (!model_) return false;
     const int dim = model_->dimension;
+    const double h = dim == 3 ? model_->phi3.grid.minSpacing() : model_->phi2.grid.minSpacing();
     glm::dvec3 p = requested;
     if (dim == 2) p.z = 0.0;
     try {
         if (dim == 3) checkObserver<3>(model_->phi3, p);
         else checkObserver<2>(model_->phi2, glm::dvec2(p));
     } catch (const InputError& e) {
-        observerStatus_ = std::string(e.what()) + "; the observer stays at " + cli::formatPoint(observer_, dim);
+        observerStatus_ = std::string(e.what()) + "; the observer stays at " + formatPoint(observer_, dim, decimalsForSpacing(h));
         return false;
     }
     observer_ = p;
