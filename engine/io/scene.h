@@ -57,8 +57,11 @@
 // The observer is not checked against the domain or the occluders here: the command line may
 // override it, and checkObserver() (engine/visibility.h) does that check on the final one.
 //
-// Occluder types are parsed through a table in scene.cpp (one entry per "type"), so new kinds
-// slot in without touching the rest of the parser.
+// Files: scene.cpp (parseScene, loadScene), scene_writer.cpp (sceneToJson), scene_json.h (the
+// strict JSON reading and its located messages), scene_occluders.h (the occluder types, parsed
+// through a table with one entry per "type", so new kinds slot in without touching the rest of
+// the parser; and the default grid of heightfields). The parser records where a heightfield comes
+// from (HeightfieldOccluder::Source); engine/io/heightfield_source.h reads and resamples it.
 #pragma once
 
 #include "engine/scene.h"

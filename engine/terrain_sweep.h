@@ -1,0 +1,365 @@
+// The slope sweep's kernels (engine/terrain.cpp runs them; the model and the layout of the sweep
+// are described there and in engine/terrain.h): per-solve constants, the classification of a
+// cell, the axis half-lines, and a row segment of a quadrant with one grid line crossed exactly
+// (eq. 2.3 with max; the bracket of the exact method) or K lines. Also the exact R3 walk
+// (engine/terrain_exact.cpp). Internal to the engine.
+#pragma once
+
+#include "engine/heightfield.h"
+#include "engine/scratch_buffer.h"
+#include "engine/terrain.h"
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+namespace vantage::terrain_sweep {
+
+constexpr double kEarthDiameter = 12741994.0;  // as gdal_viewshed
+constexpr float kNoCrossing = -1e30f;          // S where no grid line lies before the cell
+
+// Per-thread results of the classification (one cache line each: no false sharing).
+struct alignas(64) Tally {
+    std::size_t visible = 0;
+    std::vector<std::size_t> uncertain;  // Exact: cells to re-check by R3
+};
+
+// The swept slopes of one quadrant (sx, sy), kept for a ring of rows only. Row t (t = |j - or|)
+// reads row t - 1 alone, so `rows` = threads + 1 slots are enough: row t + rows reuses the slot
+// of row t, and it is started by a thread that has finished row t + rows - threads >= t + 1,
+// which (rows of a quadrant finish in order: each waits for the whole previous row) means the
+// only reader of row t is done. Position u (u = |i - oc|) 0..uMax; u = 0 is the cell on the
+// observer's column (the y half-line), row 0 is the x half-line. The ring stays in cache, where
+// a full-raster S array would cost 4 bytes a cell of fresh memory (page faults) per solve.
+struct QuadrantRing {
+    int sx = 1, sy = 1, uMax = 0, tMax = 0, rows = 0;
+    std::size_t stride = 0;
+    SweepVector<float> s, lo, hi;  // rows x stride; lo/hi: Exact only
+    std::size_t slot(int t) const { return std::size_t(t % rows) * stride; }
+};
+
+// Per-solve constants and outputs of the sweep kernels.
+struct SlopeSweep {
+    const Heightfield& dem;
+    int oc, orow;
+    double zo;       // observer altitude
+    double cx, cy;   // cell size in metres
+    double ccd;      // curvature coefficient / earth diameter
+    double ht;       // target height
+    double md2;      // squared max distance, < 0 when unlimited
+    float* alt;      // lowest visible altitude (output; null when not wanted)
+    CellState* state;
+    const float* invU;      // 1/u, u = 0..max(nx, ny) (entry 0 unused)
+    const float* fracU;     // (u - 1)/u = 1 - 1/u (entry 0 unused)
+    const float* invFracU;  // u/(u - 1) (entries 0, 1 unused)
+
+    double dist2(int i, int j) const {
+        double dx = (i - oc) * cx, dy = (j - orow) * cy;
+        return dx * dx + dy * dy;
+    }
+
+    // Classify cell c with max crossing slope s (kNoCrossing when none), in double precision
+    // (the few cells on the axes and next to the observer):
+    //   visible iff (z + h_t - c(d) - z_o) / d >= S,
+    //   lowest visible altitude = max(z, z_o + S d + c(d)).
+    template <bool kBracket>
+    void classify(std::size_t c, double d2, double D, float s, float slo, float shi, Tally& tally) const {
+        const float zc = dem.z[c];
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        if (zc != zc) {
+            state[c] = CellState::NoData;
+            if (alt) alt[c] = nan;
+            return;
+        }
+        if (md2 >= 0 && d2 > md2) {
+            state[c] = CellState::OutOfRange;
+            if (alt) alt[c] = nan;
+            return;
+        }
+        if (s <= kNoCrossing || D == 0.0) {
+            state[c] = CellState::Visible;
+            if (alt) alt[c] = zc;
+            ++tally.visible;
+            return;
+        }
+        const double curv = ccd * d2;
+        const double targetSlope = (double(zc) + ht - curv - zo) / D;
+        const bool vis = targetSlope >= double(s);
+        state[c] = vis ? CellState::Visible : CellState::Invisible;
+        tally.visible += vis;
+        if (alt) alt[c] = float(std::max(double(zc), zo + double(s) * D + curv));
+        if constexpr (kBracket) {
+            const double tol = 1e-5 * (1.0 + std::abs(targetSlope));
+            if (targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) tally.uncertain.push_back(c);
+        }
+    }
+
+    // Axis half-line from the observer in direction (sx, sy) (one of them 0), cells at distance
+    // k = 1..n - 1 (n = cells on the half-line, the observer included): x' is the previous node
+    // on the line, S(k) = max(S(k - 1), slope(k - 1)); S(0) = S(1) = no crossing. Writes S into
+    // line[0..n) and classifies the cells k >= 1.
+    template <bool kBracket>
+    void axisLine(int sx, int sy, int n, float* line, Tally& tally) const {
+        line[0] = kNoCrossing;
+        for (int k = 1; k < n; ++k) {
+            const int i = oc + sx * k, j = orow + sy * k;
+            if (k >= 2) {
+                const int pi = i - sx, pj = j - sy;
+                const double dp = std::sqrt(dist2(pi, pj));
+                const float slope = float((double(dem.z[dem.index(pi, pj)]) - ccd * dp * dp - zo) / dp);
+                line[k] = slope > line[k - 1] ? slope : line[k - 1];  // NaN (nodata) never blocks
+            } else {
+                line[k] = kNoCrossing;
+            }
+            const double d2 = dist2(i, j);
+            classify<kBracket>(dem.index(i, j), d2, std::sqrt(d2), line[k], line[k], line[k], tally);
+        }
+    }
+
+    // The sweep with K >= 2 grid lines walked exactly (ViewshedOptions::sweepLines): the ray from
+    // (u, t) back to the observer is intersected exactly (R3) with every grid line, of both
+    // families, up to the K-th line of the dominant family, k = min(K, max(u, t) - 1), and S is
+    // interpolated only there:
+    //     S(x) = max( max over those crossings c of slope(c), S interpolated at the k-th line ),
+    // i.e. eq. (2.3) taken k lines at a time. The interpolation of S, the scheme's one source of
+    // error, is then met once every k lines instead of at every line. K = 1 is rowSegment. A
+    // crossing at parameter s (0 at the cell, 1 at the observer) lies at distance D (1 - s):
+    // column u - a at s = a/u, row t - b at s = b/t, kept when s <= k/m (m = max(u, t)).
+    template <int kSx>
+    void rowSegmentLines(QuadrantRing& q, int t, int u0, int u1, int K, const float* axisY, Tally& tally) const {
+        const int nx = dem.nx;
+        const int sy = q.sy;
+        const float* Z = dem.z.data();
+        auto zAt = [&](int uu, int tt) { return Z[std::size_t(orow + sy * tt) * std::size_t(nx) + std::size_t(oc + kSx * uu)]; };
+        auto sAt = [&](int uu, int tt) { return q.s[q.slot(tt) + std::size_t(uu)]; };
+        float* Sc = q.s.data() + q.slot(t);
+        const float fzo = float(zo), fccd = float(ccd);
+        if (u0 == 1) Sc[0] = axisY[t];
+        const int j = orow + sy * t;
+        for (int u = u0; u < u1; ++u) {
+            const std::size_t c = dem.index(oc + kSx * u, j);
+            const double d2 = dist2(oc + kSx * u, j);
+            const double Dd = std::sqrt(d2);
+            const float D = float(Dd);
+            const int m = std::max(u, t);
+            if (m == 1) {  // the diagonal neighbour: no grid line strictly between
+                Sc[u] = kNoCrossing;
+                classify<false>(c, d2, Dd, kNoCrossing, kNoCrossing, kNoCrossing, tally);
+                continue;
+            }
+            const int k = std::min(K, m - 1);
+            float best = kNoCrossing;
+            auto cross = [&](float z, float sParam) {
+                const float d = D * (1.0f - sParam);
+                const float slope = (z - fccd * d * d - fzo) / d;
+                if (slope > best) best = slope;  // NaN (nodata) never blocks
+            };
+            // Columns u - a, s = a/u <= k/m  <=>  a m <= k u.
+            for (int a = 1; a < u && a * m <= k * u; ++a) {
+                const float sParam = float(a) / float(u);
+                const float y = float(t) - sParam * float(t);
+                const int y0 = std::min(int(std::floor(y)), t);
+                const float w = y - float(y0);
+                const float z0 = zAt(u - a, y0);
+                cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(u - a, y0 + 1), sParam);
+            }
+            // Rows t - b, s = b/t <= k/m.
+            for (int b = 1; b < t && b * m <= k * t; ++b) {
+                const float sParam = float(b) / float(t);
+                const float x = float(u) - sParam * float(u);
+                const int x0 = std::min(int(std::floor(x)), u);
+                const float w = x - float(x0);
+                const float z0 = zAt(x0, t - b);
+                cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(x0 + 1, t - b), sParam);
+            }
+            // S at the k-th line of the dominant family.
+            float si;
+            if (t > u) {
+                const float x = float(u) - float(k) * float(u) / float(t);
+                const int x0 = std::min(int(std::floor(x)), u);
+                const float w = x - float(x0);
+                const float a0 = sAt(x0, t - k);
+                si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(x0 + 1, t - k);
+            } else {
+                const float y = float(t) - float(k) * float(t) / float(u);
+                const int y0 = std::min(int(std::floor(y)), t);
+                const float w = y - float(y0);
+                const float a0 = sAt(u - k, y0);  // rows t - k .. t (row t: computed earlier in this row)
+                si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(u - k, y0 + 1);
+            }
+            const float sc = best > si ? best : si;
+            Sc[u] = sc;
+            classify<false>(c, d2, Dd, sc, sc, sc, tally);
+        }
+    }
+
+    // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q. Upwind point x' of (u, t):
+    //   u < t  (y dominant): on row t - 1 between (u, t-1) [weight 1 - w] and (u-1, t-1) [w],
+    //                        w = u/t;
+    //   u = t  (diagonal):   the node (u-1, t-1) itself (w = 1);
+    //   u > t  (x dominant): on column u - 1 between (u-1, t) [1 - w] and (u-1, t-1) [w], w = t/u;
+    // at distance d' = D (1 - 1/max(u, t)). The y-dominant part reads the previous row only: no
+    // dependence along the row, so it vectorises; the x-dominant part carries S(u-1, t) in a
+    // register. Single precision with per-solve tables; the exact method re-checks, in double,
+    // every cell whose slope is within the bracket, which is far wider than the rounding here.
+    template <int kSx, bool kBracket, bool kAlt>
+    void rowSegment(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
+        const int nx = dem.nx;
+        const int j = orow + q.sy * t;
+        const std::ptrdiff_t rowOff = std::ptrdiff_t(j) * nx + oc;
+        const std::ptrdiff_t prevOff = std::ptrdiff_t(j - q.sy) * nx + oc;
+        const float* __restrict Zc = dem.z.data() + rowOff;
+        const float* __restrict Zp = dem.z.data() + prevOff;
+        CellState* __restrict st = state + rowOff;
+        float* __restrict al = kAlt ? alt + rowOff : nullptr;
+        float* __restrict Sc = q.s.data() + q.slot(t);
+        const float* __restrict Sp = q.s.data() + q.slot(t - 1);
+        float* __restrict Lc = kBracket ? q.lo.data() + q.slot(t) : nullptr;
+        float* __restrict Hc = kBracket ? q.hi.data() + q.slot(t) : nullptr;
+        const float* __restrict Lp = kBracket ? q.lo.data() + q.slot(t - 1) : nullptr;
+        const float* __restrict Hp = kBracket ? q.hi.data() + q.slot(t - 1) : nullptr;
+        const float fcx = float(cx), fccd = float(ccd), fzo = float(zo), fht = float(ht);
+        const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
+        const float dyf = float(t * cy), dy2 = dyf * dyf;
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        std::size_t vis = 0;
+
+        // Classification of (u, t) with swept slope sc: see classify(); branch-free.
+        auto finish = [&](int u, float d2, float D, float invD, float sc, std::size_t& visCount) {
+            const float zc = Zc[kSx * u];
+            const float curv = fccd * d2;
+            const float targetSlope = (zc + fht - curv - fzo) * invD;
+            const bool valid = zc == zc;
+            const bool inRange = d2 <= fmd2;
+            const bool v = targetSlope >= sc;
+            const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
+                                             : (!inRange ? std::uint8_t(CellState::OutOfRange)
+                                                         : (v ? std::uint8_t(CellState::Visible)
+                                                              : std::uint8_t(CellState::Invisible)));
+            st[kSx * u] = CellState(code);
+            if constexpr (kAlt) {
+                const float a = std::max(zc, fzo + sc * D + curv);
+                al[kSx * u] = valid && inRange ? a : nan;
+            }
+            visCount += std::size_t(valid & inRange & v);
+            if constexpr (kBracket) {
+                if (valid && inRange) {
+                    const float tol = 1e-5f * (1.0f + std::abs(targetSlope));
+                    if (targetSlope >= Lc[u] - tol && targetSlope <= Hc[u] + tol)
+                        tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
+                }
+            }
+        };
+        auto bracket = [&](int u, float zlo, float zhi, float lo, float hi, float curvP, float invDp) {
+            if constexpr (kBracket) {
+                const float slopeLo = (zlo - curvP - fzo) * invDp;
+                const float slopeHi = (zhi - curvP - fzo) * invDp;
+                Lc[u] = slopeLo > lo ? slopeLo : lo;
+                Hc[u] = slopeHi > hi ? slopeHi : hi;
+            }
+        };
+
+        if (u0 == 1) {  // the cell on the observer's column (the y half-line), read by u = 1
+            Sc[0] = axisY[t];
+            if constexpr (kBracket) Lc[0] = Hc[0] = axisY[t];
+        }
+
+        // y dominant: u in [u0, min(u1, t)).
+        const int yEnd = std::min(u1, t);
+        if (u0 < yEnd) {
+            const float invT = invU[t], rf = fracU[t], rif = invFracU[t];
+            for (int u = u0; u < yEnd; ++u) {
+                const float w = float(u) * invT, w1 = 1.0f - w;
+                const float dx = float(u) * fcx;
+                const float d2 = dx * dx + dy2;
+                const float D = std::sqrt(d2);
+                const float invD = 1.0f / D;
+                const float dp = D * rf, invDp = invD * rif;
+                const float zA = Zp[kSx * u], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;  // linear along the crossed grid line (R3)
+                const float curvP = fccd * dp * dp;
+                const float slope = (zx - curvP - fzo) * invDp;
+                const float si = w1 * Sp[u] + w * Sp[u - 1];
+                const float sc = slope > si ? slope : si;  // NaN slope (nodata crossing) never blocks
+                Sc[u] = sc;
+                if constexpr (kBracket)
+                    bracket(u, std::min(zA, zB), std::max(zA, zB), std::min(Lp[u], Lp[u - 1]),
+                            std::max(Hp[u], Hp[u - 1]), curvP, invDp);
+                finish(u, d2, D, invD, sc, vis);
+            }
+        }
+
+        // Diagonal u = t: the crossing is the node (t-1, t-1); for t = 1 there is none.
+        if (t >= u0 && t < u1) {
+            const int u = t;
+            const float dx = float(u) * fcx;
+            const float d2 = dx * dx + dy2;
+            const float D = std::sqrt(d2);
+            const float invD = 1.0f / D;
+            if (t == 1) {
+                Sc[u] = kNoCrossing;
+                if constexpr (kBracket) Lc[u] = Hc[u] = kNoCrossing;
+                const std::size_t c = std::size_t(rowOff + kSx * u);
+                const double dd2 = dist2(oc + kSx * u, j);
+                classify<kBracket>(c, dd2, std::sqrt(dd2), kNoCrossing, kNoCrossing, kNoCrossing, tally);
+            } else {
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float z = Zp[kSx * (u - 1)];
+                const float curvP = fccd * dp * dp;
+                const float slope = (z - curvP - fzo) * invDp;
+                const float si = Sp[u - 1];
+                const float sc = slope > si ? slope : si;
+                Sc[u] = sc;
+                if constexpr (kBracket) bracket(u, z, z, Lp[u - 1], Hp[u - 1], curvP, invDp);
+                finish(u, d2, D, invD, sc, vis);
+            }
+        }
+
+        // x dominant: u in [max(u0, t + 1), u1).
+        const int xBegin = std::max(u0, t + 1);
+        if (xBegin < u1) {
+            const float ft = float(t);
+            float sPrev = Sc[xBegin - 1];  // S(u - 1, t), carried along the row
+            for (int u = xBegin; u < u1; ++u) {
+                const float w = std::min(1.0f, ft * invU[u]), w1 = 1.0f - w;
+                const float dx = float(u) * fcx;
+                const float d2 = dx * dx + dy2;
+                const float D = std::sqrt(d2);
+                const float invD = 1.0f / D;
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float zA = Zc[kSx * (u - 1)], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;
+                const float curvP = fccd * dp * dp;
+                const float slope = (zx - curvP - fzo) * invDp;
+                const float si = w1 * sPrev + w * Sp[u - 1];
+                const float sc = slope > si ? slope : si;
+                Sc[u] = sc;
+                sPrev = sc;
+                if constexpr (kBracket)
+                    bracket(u, std::min(zA, zB), std::max(zA, zB), std::min(Lc[u - 1], Lp[u - 1]),
+                            std::max(Hc[u - 1], Hp[u - 1]), curvP, invDp);
+                finish(u, d2, D, invD, sc, vis);
+            }
+        }
+        tally.visible += vis;
+    }
+};
+
+// Max slope (z(c) - c(d) - z_o)/d over crossings c of grid lines strictly between observer o and
+// target t (R3), in double precision; -inf when there is none. The walk stops early, returning a
+// slope > stopAbove, as soon as one exceeds stopAbove. ccOverD: curvature coefficient / earth
+// diameter. (engine/terrain_exact.cpp)
+double maxCrossingSlopeR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t, double ccOverD,
+                          double stopAbove = std::numeric_limits<double>::infinity());
+
+// The exact method's re-check: the cells in `uncertain` get their state (and, when
+// out.lowestVisible is not empty, their lowest visible altitude) from the exact R3 walk, on
+// `threads` threads. Returns the change in the number of visible cells.
+long long recheckR3(const Heightfield& dem, glm::ivec2 obs, double zo, double ccOverD, double targetHeight,
+                    const std::vector<std::size_t>& uncertain, int threads, Viewshed& out);
+
+}  // namespace vantage::terrain_sweep
