@@ -1,15 +1,22 @@
-// Shared pieces of the `vantage` commands: scene/observer/resolution/method options, parsing of
-// option values with messages that name the option, timing and error reporting.
+// Shared pieces of the `vantage` commands: scene/observer/resolution/method options, the lines of
+// points/observers files, observer checks that say where the observer came from, exit codes and
+// error reporting. (Parsing of option values: app/common/lists.h.)
 #pragma once
 
+#include "app/common/format.h"
+#include "app/common/lists.h"
+#include "engine/error.h"
+#include "engine/format.h"
 #include "engine/grid.h"
 #include "engine/io/scene.h"
+#include "engine/terrain.h"
+#include "engine/timing.h"
 #include "engine/visibility.h"
 
 #include <glm/glm.hpp>
 
-#include <chrono>
 #include <functional>
+#include <initializer_list>
 #include <iosfwd>
 #include <string>
 #include <string_view>
@@ -20,6 +27,18 @@ class App;
 }
 
 namespace vantage::cli {
+
+// The shared parsers and formatters (app/common/lists.h, app/common/format.h; points and numbers
+// at a grid's precision: engine/format.h), by their short names in the commands.
+using common::format;
+using common::parseCellOption;
+using common::parseNumber;
+using common::parseNumberList;
+using common::parseNumberOption;
+using common::parsePairOption;
+using common::parseResolutionOption;
+using common::parseVectorOption;
+using common::splitFields;
 
 // Exit codes of every command.
 inline constexpr int kExitOk = 0;
@@ -51,19 +70,6 @@ struct LoadedScene {
 // Throws InputError naming the file or the option.
 LoadedScene loadSceneWithOverrides(const SceneOptions& opts);
 
-// "1,2.5,3" -> a vector of `dim` numbers; whitespace around numbers is allowed. Throws InputError
-// "<option>: expected D comma-separated numbers ..." on a wrong count or a non-number.
-glm::dvec3 parseVectorOption(std::string_view option, std::string_view text, int dim);
-// "N" or "NX,NY[,NZ]" -> nodes per axis (each >= 2). Throws InputError naming the option.
-glm::ivec3 parseResolutionOption(std::string_view option, std::string_view text, int dim);
-
-// A whole string as a finite double (std::from_chars; no trailing junk). False otherwise.
-bool parseNumber(std::string_view text, double& out);
-
-// The fields of one line of a points/observers file: separated by spaces, tabs, '\r' and/or
-// commas (empty fields are skipped).
-std::vector<std::string_view> splitFields(std::string_view line);
-
 // One data line of a points/observers file, as forEachDataLine hands it over.
 struct DataLine {
     std::vector<std::string_view> fields;  // splitFields of the line without its comment
@@ -75,11 +81,6 @@ struct DataLine {
 // fn gets every other line. Throws InputError "NAME: read error" when the stream fails.
 void forEachDataLine(std::istream& in, const std::string& name, const std::function<void(const DataLine&)>& fn);
 
-// "(0.5, 0.25[, 1])" with up to 9 significant digits.
-std::string formatPoint(const glm::dvec3& p, int dim);
-// printf-style formatting into a std::string.
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-
 // Prefixes an observer error from checkObserver with where the observer came from.
 template <int D>
 void checkObserverFrom(const Field<D>& phi, const typename Grid<D>::Vec& observer, const std::string& origin);
@@ -88,13 +89,21 @@ template <int D>
 void checkObserverExact(const Grid<D>& grid, const Occluders<D>& occ, const typename Grid<D>::Vec& observer,
                         const std::string& origin);
 
+// An engine option error (checkOptions: InputError::field is the option's member name) in the
+// command's terms: "<--option>: <reason>", the option found in `names` ({member, option} pairs),
+// field = the option. An error about no option in `names` is rethrown as it is.
+struct OptionName {
+    std::string_view member, option;
+};
+[[noreturn]] void rethrowWithOptionName(const InputError& e, std::initializer_list<OptionName> names);
+// checkOptions (engine/terrain.h) with the errors named by the options of `viewshed` and `gui`
+// ("--observer-height", "--target-height", "--max-distance", "--curvature-coefficient",
+// "--sweep-lines", "--threads").
+void checkViewshedOptions(const ViewshedOptions& options);
+
 // Warns on stderr when a grid needs several GiB of memory.
 void warnIfHuge(std::size_t nodes, std::ostream& err);
 
-using Clock = std::chrono::steady_clock;
-inline double millisecondsSince(Clock::time_point t0, Clock::time_point t1 = Clock::now()) {
-    return std::chrono::duration<double, std::milli>(t1 - t0).count();
-}
 // Peak resident set size of this process in MiB (getrusage ru_maxrss).
 double peakRssMb();
 

@@ -68,12 +68,9 @@ TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
     try {
         vo.method = parseViewshedMethod(s.method);
     } catch (const InputError& e) {
-        throw InputError(std::string("--method: ") + e.what() + " (rasters: sweep or exact)");
+        throw InputError(std::string("--method: ") + e.reason + " (rasters: sweep or exact)");
     }
-    for (auto [name, v] : {std::pair{"--observer-height", t.observerHeight}, {"--target-height", t.targetHeight},
-                           {"--max-distance", t.maxDistance}, {"--curvature-coefficient", t.curvatureCoefficient}})
-        if (!std::isfinite(v)) throw InputError(std::string(name) + ": expected a finite number");
-    if (t.maxDistance < 0.0) throw InputError("--max-distance: expected a distance >= 0");
+    checkViewshedOptions(vo);  // the engine's checks, named by the options here
     if (!(t.exaggeration >= 0.0) || !std::isfinite(t.exaggeration))
         throw InputError("--exaggeration: expected a positive number (0 = automatic)");
     auto dem = std::make_shared<const Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0, 0));
@@ -84,13 +81,7 @@ TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
     const Heightfield& f = dem->field;
     std::optional<glm::ivec2> cell;
     if (!t.observerCell.empty()) {
-        auto v = parseNumberList("--observer-cell", t.observerCell, 2, 2, "COL,ROW (whole numbers)");
-        if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
-            throw InputError("--observer-cell: expected COL,ROW (whole numbers), got \"" + t.observerCell + "\"");
-        cell = glm::ivec2(int(v[0]), int(v[1]));
-        if (cell->x < 0 || cell->y < 0 || cell->x >= f.nx || cell->y >= f.ny)
-            throw InputError("--observer-cell: " + t.observerCell + " is outside the raster (" + std::to_string(f.nx) +
-                             " x " + std::to_string(f.ny) + " cells)");
+        cell = parseCellOption("--observer-cell", t.observerCell);
     } else if (!s.observer.empty()) {
         auto v = parseNumberList("--observer", s.observer, 2, 2, "X,Y (georeferenced coordinates of the raster)");
         try {
@@ -99,8 +90,14 @@ TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
             throw InputError(std::string("--observer: ") + e.what());
         }
     }
-    if (cell && !f.valid(cell->x, cell->y))
-        throw InputError("observer: cell " + std::to_string(cell->x) + "," + std::to_string(cell->y) + " is nodata");
+    if (cell) {
+        try {
+            checkObserverCell(f, *cell);  // the engine's check; the option named here
+        } catch (const InputError& e) {
+            throw InputError(std::string(t.observerCell.empty() ? "--observer" : "--observer-cell") + ": " + e.what(),
+                             e.field);
+        }
+    }
     launch.observerCell = cell;
     launch.dem = std::move(dem);
     return launch;
@@ -127,28 +124,6 @@ glm::ivec2 parseSizeOption(std::string_view option, std::string_view text) {
         if (p.empty() || ec != std::errc() || ptr != p.data() + p.size() || v[a] < 1 || v[a] > 16384)
             throw InputError(std::string(option) + ": " + expected);
     }
-    return v;
-}
-
-std::vector<double> parseNumberList(std::string_view option, std::string_view text, std::size_t minCount,
-                                    std::size_t maxCount, const std::string& expected) {
-    std::vector<double> v;
-    std::size_t start = 0;
-    for (;;) {
-        std::size_t comma = text.find(',', start);
-        std::string_view part = text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
-        while (!part.empty() && part.front() == ' ') part.remove_prefix(1);
-        while (!part.empty() && part.back() == ' ') part.remove_suffix(1);
-        double x = 0.0;
-        if (!parseNumber(part, x))
-            throw InputError(std::string(option) + ": \"" + std::string(part) + "\" is not a finite number; expected " +
-                             expected + ", got \"" + std::string(text) + "\"");
-        v.push_back(x);
-        if (comma == std::string_view::npos) break;
-        start = comma + 1;
-    }
-    if (v.size() < minCount || v.size() > maxCount)
-        throw InputError(std::string(option) + ": expected " + expected + ", got \"" + std::string(text) + "\"");
     return v;
 }
 

@@ -119,9 +119,6 @@ bool isScenePath(const std::string& path);
 
 // "WxH" -> size (1..16384 per axis); throws InputError naming the option.
 glm::ivec2 parseSizeOption(std::string_view option, std::string_view text);
-// "A,B,..." -> minCount..maxCount finite numbers; throws InputError "<option>: ... expected <expected>".
-std::vector<double> parseNumberList(std::string_view option, std::string_view text, std::size_t minCount,
-                                    std::size_t maxCount, const std::string& expected);
 
 // --camera of a 3D view (scene or terrain): EX,EY,EZ (eye) or EX,EY,EZ,TX,TY,TZ (eye and target).
 struct OrbitCameraOption {

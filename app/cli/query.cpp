@@ -57,9 +57,12 @@ std::string answer(const LoadedScene& ls, VisibilityMethod method, const std::ve
     for (const Point& pt : points) {
         typename Grid<D>::Vec v;
         for (int a = 0; a < D; ++a) v[a] = pt.p[a];
-        if (!grid.contains(v))
-            throw InputError(pointsName + ":" + std::to_string(pt.line) + ": point " + formatPoint(pt.p, D) +
-                             " is outside the domain " + formatPoint(lo3, D) + " .. " + formatPoint(hi3, D));
+        if (!grid.contains(v)) {
+            const int decimals = decimalsForSpacing(grid.minSpacing());  // the grid's precision
+            throw InputError(pointsName + ":" + std::to_string(pt.line) + ": point " + formatPoint(pt.p, D, decimals) +
+                             " is outside the domain " + formatPoint(lo3, D, decimals) + " .. " +
+                             formatPoint(hi3, D, decimals));
+        }
         pts.push_back(v);
     }
 

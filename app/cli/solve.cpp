@@ -4,6 +4,7 @@
 #include "engine/io/atomic_file.h"
 #include "engine/io/volume_io.h"
 #include "engine/level_set.h"
+#include "engine/parallel.h"
 #include "engine/visibility.h"
 
 #include <CLI/CLI.hpp>
@@ -12,7 +13,6 @@
 #include <algorithm>
 #include <limits>
 #include <ostream>
-#include <thread>
 #include <vector>
 
 namespace vantage::cli {
@@ -36,7 +36,7 @@ nlohmann::ordered_json vecJson(const typename Grid<D>::Vec& v) {
 }
 
 template <int D>
-int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod method, Clock::time_point start,
+int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod method, SteadyClock::time_point start,
            std::ostream& out) {
     const Scene& scene = ls.scene;
     const Grid<D> grid = scene.grid<D>();
@@ -50,18 +50,17 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
 
     if (method == VisibilityMethod::Exact) {
         checkObserverExact<D>(grid, occ, observer, ls.observerOrigin);
-        unsigned hc = std::thread::hardware_concurrency();
-        r.threads = opts.threads > 0 ? opts.threads : (hc == 0 ? 1 : int(hc));
+        r.threads = parallel::resolveThreads(opts.threads);
         for (int k = 0; k < opts.repeat; ++k) {
-            auto t0 = Clock::now();
+            auto t0 = SteadyClock::now();
             exactPsi = exactVisibility<D>(grid, occ, observer, r.threads);
-            r.solveMs.push_back(millisecondsSince(t0));
+            r.solveMs.push_back(msSince(t0));
         }
         psi = &exactPsi;
     } else {
-        auto t0 = Clock::now();
+        auto t0 = SteadyClock::now();
         Field<D> phi = sampleLevelSet<D>(grid, occ);
-        r.phiMs = millisecondsSince(t0);
+        r.phiMs = msSince(t0);
         checkObserverFrom<D>(phi, observer, ls.observerOrigin);
         SweepOptions so;
         so.method = method;
@@ -69,9 +68,9 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         solver.setOptions(so);
         r.threads = solver.threadCount();
         for (int k = 0; k < opts.repeat; ++k) {
-            auto t1 = Clock::now();
+            auto t1 = SteadyClock::now();
             solver.solve(phi, observer);
-            r.solveMs.push_back(millisecondsSince(t1));
+            r.solveMs.push_back(msSince(t1));
         }
         psi = &solver.psi();
     }
@@ -85,12 +84,12 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     }
 
     if (!opts.out.empty()) {
-        auto t0 = Clock::now();
+        auto t0 = SteadyClock::now();
         writeVolume<D>(opts.out, *psi, "psi");
-        r.writeMs = millisecondsSince(t0);
+        r.writeMs = msSince(t0);
     }
     const double bestMs = *std::min_element(r.solveMs.begin(), r.solveMs.end());
-    const double totalMs = millisecondsSince(start);
+    const double totalMs = msSince(start);
     const double rss = peakRssMb();
 
     if (!opts.stats.empty()) {
@@ -169,9 +168,13 @@ CLI::App* addSolveCommand(CLI::App& parent, SolveOptions& opts) {
 }
 
 int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
-    const auto start = Clock::now();
+    const auto start = SteadyClock::now();
     const VisibilityMethod method = parseMethod(opts.scene.method);
-    if (opts.threads < 0) throw InputError("--threads: expected 0 or more, got " + std::to_string(opts.threads));
+    try {
+        checkOptions(SweepOptions{method, opts.threads});
+    } catch (const InputError& e) {
+        rethrowWithOptionName(e, {{"threads", "--threads"}});
+    }
     if (opts.repeat < 1) throw InputError("--repeat: expected 1 or more, got " + std::to_string(opts.repeat));
     // Fail on bad output paths before a possibly long solve.
     auto checkOutput = [](const char* option, const std::string& path, bool volume) {

@@ -3,6 +3,7 @@
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/raster_io.h"
+#include "engine/parallel.h"
 #include "engine/terrain.h"
 
 #include <CLI/CLI.hpp>
@@ -10,14 +11,12 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <ostream>
-#include <thread>
 #include <vector>
 
 namespace vantage::cli {
@@ -34,79 +33,22 @@ OutputMode parseMode(const std::string& s) {
     throw InputError("--mode: expected visibility, height, ground or psi, got \"" + s + "\"");
 }
 
-std::string_view trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-    return s;
-}
-
-std::vector<std::string_view> splitCommas(std::string_view s) {
-    std::vector<std::string_view> parts;
-    std::size_t start = 0;
-    while (true) {
-        std::size_t comma = s.find(',', start);
-        parts.push_back(trim(s.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
-        if (comma == std::string_view::npos) break;
-        start = comma + 1;
-    }
-    return parts;
-}
-
-double numberOption(std::string_view option, const std::string& text) {
-    double v = 0.0;
-    if (!parseNumber(trim(text), v))
-        throw InputError(std::string(option) + ": expected a finite number, got \"" + text + "\"");
-    return v;
-}
-
-glm::dvec2 pairOption(std::string_view option, const std::string& text, const char* what) {
-    auto parts = splitCommas(text);
-    const std::string expected = std::string("expected ") + what + " (two comma-separated numbers), got \"" + text + "\"";
-    if (parts.size() != 2) throw InputError(std::string(option) + ": " + expected);
-    glm::dvec2 v(0.0);
-    for (int a = 0; a < 2; ++a)
-        if (!parseNumber(parts[std::size_t(a)], v[a]))
-            throw InputError(std::string(option) + ": \"" + std::string(parts[std::size_t(a)]) +
-                             "\" is not a finite number; " + expected);
-    return v;
-}
-
-glm::ivec2 cellPairOption(std::string_view option, const std::string& text) {
-    auto parts = splitCommas(text);
-    const std::string expected = "expected COL,ROW (two whole numbers of cells), got \"" + text + "\"";
-    if (parts.size() != 2) throw InputError(std::string(option) + ": " + expected);
-    glm::ivec2 v(0);
-    for (int a = 0; a < 2; ++a) {
-        std::string_view p = parts[std::size_t(a)];
-        if (!p.empty() && p.front() == '+') p.remove_prefix(1);
-        auto [ptr, ec] = std::from_chars(p.data(), p.data() + p.size(), v[a]);
-        if (p.empty() || ec != std::errc() || ptr != p.data() + p.size())
-            throw InputError(std::string(option) + ": \"" + std::string(parts[std::size_t(a)]) +
-                             "\" is not a whole number; " + expected);
-    }
-    return v;
-}
-
 std::uint8_t byteOption(std::string_view option, const std::string& text) {
     double v = 0.0;
-    if (!parseNumber(trim(text), v) || v != std::floor(v) || v < 0.0 || v > 255.0)
+    if (!parseNumber(common::trim(text), v) || v != std::floor(v) || v < 0.0 || v > 255.0)
         throw InputError(std::string(option) + ": expected a whole number 0 .. 255 (the output is a Byte raster), got \"" +
                          text + "\"");
     return std::uint8_t(v);
 }
 
-std::string cellText(glm::ivec2 c) { return format("(%d, %d)", c.x, c.y); }
-
-// Checks an observer cell (inside, on data); `where` prefixes the message.
+// The engine's observer-cell check (inside, on data), the message prefixed with where the
+// observer came from and the raster.
 void checkObserverCellFor(const Dem& dem, glm::ivec2 c, const std::string& where) {
-    const Heightfield& f = dem.field;
-    if (c.x < 0 || c.y < 0 || c.x >= f.nx || c.y >= f.ny)
-        throw InputError(where + ": cell " + cellText(c) + " is outside the raster " + dem.info.path + " (" +
-                         std::to_string(f.nx) + " x " + std::to_string(f.ny) + " cells: columns 0 .. " +
-                         std::to_string(f.nx - 1) + ", rows 0 .. " + std::to_string(f.ny - 1) + ")");
-    if (!f.valid(c.x, c.y))
-        throw InputError(where + ": cell " + cellText(c) + " is nodata in " + dem.info.path +
-                         "; the observer must stand on a valid cell");
+    try {
+        checkObserverCell(dem.field, c);
+    } catch (const InputError& e) {
+        throw InputError(where + ": " + dem.info.path + ": " + e.what(), e.field);
+    }
 }
 
 glm::ivec2 observerFromXY(const Dem& dem, double x, double y, const std::string& where) {
@@ -258,7 +200,7 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
 }
 
 int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostream& /*err*/) {
-    const auto start = Clock::now();
+    const auto start = SteadyClock::now();
 
     // ---- options (all checked before any reading) ----
     const int observerSources = int(!opts.observer.empty()) + int(!opts.observerCell.empty()) + int(!opts.observers.empty());
@@ -273,27 +215,24 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
                          " is only for a single observer");
     ViewshedOptions vo;
     vo.method = parseViewshedMethod(opts.method);
-    vo.observerHeight = numberOption("--observer-height", opts.observerHeight);
-    vo.targetHeight = numberOption("--target-height", opts.targetHeight);
-    vo.maxDistance = numberOption("--max-distance", opts.maxDistance);
-    if (vo.maxDistance < 0.0)
-        throw InputError("--max-distance: expected 0 (unlimited) or a positive distance in metres, got \"" +
-                         opts.maxDistance + "\"");
-    vo.curvatureCoefficient = numberOption("--curvature-coefficient", opts.curvatureCoefficient);
-    if (opts.threads < 0) throw InputError("--threads: expected 0 or more");
+    vo.observerHeight = parseNumberOption("--observer-height", opts.observerHeight);
+    vo.targetHeight = parseNumberOption("--target-height", opts.targetHeight);
+    vo.maxDistance = parseNumberOption("--max-distance", opts.maxDistance);
+    vo.curvatureCoefficient = parseNumberOption("--curvature-coefficient", opts.curvatureCoefficient);
     vo.threads = opts.threads;
     vo.lowestVisible = mode != OutputMode::Visibility;  // the altitude only for height/ground/psi
     vo.sweepLines = opts.sweepLines;
+    checkViewshedOptions(vo);  // the engine's checks, named by the options here
     const std::uint8_t vv = byteOption("--visible-value", opts.visibleValue);
     const std::uint8_t iv = byteOption("--invisible-value", opts.invisibleValue);
     const std::uint8_t ov = byteOption("--out-of-range-value", opts.outOfRangeValue);
-    const double pngCell = numberOption("--png-cell-size", opts.pngCellSize);
-    const double pngScale = numberOption("--png-vertical-scale", opts.pngVerticalScale);
+    const double pngCell = parseNumberOption("--png-cell-size", opts.pngCellSize);
+    const double pngScale = parseNumberOption("--png-vertical-scale", opts.pngVerticalScale);
     if (!(pngCell > 0.0)) throw InputError("--png-cell-size: expected a positive size in metres, got \"" + opts.pngCellSize + "\"");
     glm::dvec2 observerXY(0.0);
     glm::ivec2 observerCell(0);
-    if (!opts.observer.empty()) observerXY = pairOption("--observer", opts.observer, "X,Y");
-    if (!opts.observerCell.empty()) observerCell = cellPairOption("--observer-cell", opts.observerCell);
+    if (!opts.observer.empty()) observerXY = parsePairOption("--observer", opts.observer, "X,Y");
+    if (!opts.observerCell.empty()) observerCell = parseCellOption("--observer-cell", opts.observerCell);
 
     rasterFormatFor(opts.out);
     checkOutputDirectory(opts.out);
@@ -306,18 +245,17 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     if (cumulative) observerLines = readObserversFile(opts.observers);
 
     // ---- read ----
-    auto t0 = Clock::now();
+    auto t0 = SteadyClock::now();
     // Decoded on all threads (the GeoTIFF path's or GDAL's; raster_io keeps GDAL's worker
     // threads quiet), every message captured into InputErrors.
     Dem dem = readDemOrHeightmap(opts.dem, pngCell, pngScale, opts.threads);
-    const double readMs = millisecondsSince(t0);
+    const double readMs = msSince(t0);
     const Heightfield& f = dem.field;
     const std::size_t cells = f.count();
     std::size_t validCells = 0;
     for (float z : f.z) validCells += z == z;
 
-    unsigned hc = std::thread::hardware_concurrency();
-    const int threads = opts.threads > 0 ? opts.threads : (hc == 0 ? 1 : int(hc));
+    const int threads = parallel::resolveThreads(opts.threads);
 
     nlohmann::ordered_json stats;
     std::string text;
@@ -335,22 +273,22 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             double h = ol.height ? *ol.height : vo.observerHeight;
             specs.push_back({c, h});
         }
-        auto t1 = Clock::now();
+        auto t1 = SteadyClock::now();
         std::vector<std::uint32_t> counts = cumulativeViewshed(f, specs, vo);
-        computeMs = millisecondsSince(t1);
+        computeMs = msSince(t1);
         std::uint32_t maxCount = 0;
         for (std::size_t i = 0; i < cells; ++i) {
             if (counts[i] > 0) ++visibleCells;
             maxCount = std::max(maxCount, counts[i]);
         }
-        auto t2 = Clock::now();
+        auto t2 = SteadyClock::now();
         if (specs.size() <= 65535) {
             std::vector<std::uint16_t> c16(counts.begin(), counts.end());
             writeRaster(opts.out, dem.info, f.nx, f.ny, c16);
         } else {
             writeRaster(opts.out, dem.info, f.nx, f.ny, counts);
         }
-        writeMs = millisecondsSince(t2);
+        writeMs = msSince(t2);
         stats["observers"] = specs.size();
         stats["max_count"] = maxCount;
         text += format("observers  %zu from %s\n", specs.size(), opts.observers.c_str());
@@ -368,9 +306,9 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             where = "--observer-cell " + opts.observerCell;
             checkObserverCellFor(dem, observerCell, where);
         }
-        auto t1 = Clock::now();
+        auto t1 = SteadyClock::now();
         Viewshed v = computeViewshed(f, observerCell, vo);
-        computeMs = millisecondsSince(t1);
+        computeMs = msSince(t1);
         visibleCells = v.visibleCount;
         exactChecks = v.exactChecks;
         for (CellState s : v.state) {
@@ -378,7 +316,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             outOfRange += s == CellState::OutOfRange;
         }
 
-        auto t2 = Clock::now();
+        auto t2 = SteadyClock::now();
         if (mode == OutputMode::Visibility) {
             std::vector<std::uint8_t> px(cells);
             for (std::size_t i = 0; i < cells; ++i) {
@@ -407,7 +345,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             writeRaster(opts.out, dem.info, f.nx, f.ny, val, nd);
             stats["nodata"] = nd;
         }
-        writeMs = millisecondsSince(t2);
+        writeMs = msSince(t2);
 
         const glm::dvec2 centre = cellCentre(dem.info, observerCell.x, observerCell.y);
         const double ground = f.z[f.index(observerCell.x, observerCell.y)];
@@ -425,8 +363,8 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         o["height"] = vo.observerHeight;
         o["altitude"] = v.observerAltitude;
         stats["observer"] = o;
-        text += format("observer   cell %s, centre (%.10g, %.10g); ground %.6g m, eye at %.6g m\n",
-                       cellText(observerCell).c_str(), centre.x, centre.y, ground, v.observerAltitude);
+        text += format("observer   cell (%d, %d), centre (%.10g, %.10g); ground %.6g m, eye at %.6g m\n",
+                       observerCell.x, observerCell.y, centre.x, centre.y, ground, v.observerAltitude);
         text += format("method     %s, %d thread%s", std::string(viewshedMethodName(vo.method)).c_str(), threads,
                        threads == 1 ? "" : "s");
         if (vo.method == ViewshedMethod::Exact) text += format(", %zu exact re-checks", exactChecks);
@@ -437,7 +375,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         text += "\n";
     }
 
-    const double totalMs = millisecondsSince(start);
+    const double totalMs = msSince(start);
     const double rss = peakRssMb();
     text += "time       read " + fmtMs(readMs) + ", compute " + fmtMs(computeMs) + ", write " + fmtMs(writeMs) +
             ", total " + fmtMs(totalMs) + format("; peak RSS %.1f MiB\n", rss);
