@@ -8,6 +8,7 @@
 #include "engine/level_set.h"
 #include "engine/terrain.h"
 #include "engine/visibility.h"
+#include "tests/engine/raster_fixtures.h"
 #include "tests/temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -24,24 +25,14 @@
 #include <vector>
 
 using namespace vantage;
+using testing::makeRaster;
+using testing::writeAsc;
+using testing::writeText;
 namespace fs = std::filesystem;
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// A raster of nx x ny cells of size `cell`, z = f(x, y) at the cell centres in scene coordinates
-// (x = col * cell, y = (ny - 1 - row) * cell: origin 0, row 0 north).
-Heightfield makeRaster(int nx, int ny, double cell, const std::function<double(double, double)>& f) {
-    Heightfield h;
-    h.nx = nx;
-    h.ny = ny;
-    h.cellX = h.cellY = cell;
-    h.z.resize(h.count());
-    for (int r = 0; r < ny; ++r)
-        for (int c = 0; c < nx; ++c) h.z[h.index(c, r)] = float(f(c * cell, (ny - 1 - r) * cell));
-    return h;
-}
 
 HeightfieldOccluder occluderOf(const Heightfield& h, glm::dvec3 origin = glm::dvec3(0.0)) {
     HeightfieldOccluder o;
@@ -134,32 +125,6 @@ double exactShadowR3(const Heightfield& h, glm::ivec2 obs, double zo, glm::ivec2
         (lineOfSightR3(h, obs, zo, t, mid, 0.0) ? hi : lo) = mid;
     }
     return ground + hi;
-}
-
-void writeText(const std::string& path, const std::string& text) {
-    std::ofstream out(path, std::ios::binary);
-    out << text;
-}
-
-// An ESRI ASCII grid (north-up, square cells) written by hand: row 0 first (north).
-void writeAsc(const std::string& path, const Heightfield& h, double nodata = -9999) {
-    std::ofstream out(path);
-    out << "ncols " << h.nx << "\nnrows " << h.ny << "\nxllcorner 0\nyllcorner 0\ncellsize " << h.cellX
-        << "\nNODATA_value " << nodata << "\n";
-    out.precision(9);
-    for (int r = 0; r < h.ny; ++r) {
-        for (int c = 0; c < h.nx; ++c) out << (h.valid(c, r) ? double(h.z[h.index(c, r)]) : nodata) << " ";
-        out << "\n";
-    }
-}
-
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
 }
 
 std::string sharedDems() { return std::string(VANTAGE_SHARED_DIR) + "/data/dems"; }
@@ -512,131 +477,6 @@ TEST_CASE("real DEM (../shared n43_utm17.tif): 3D shadow heights agree with the 
     CHECK(sh.p95 < 1.5);
     CHECK(s.median < 0.5);
     CHECK(s.p95 < 1.5);
-}
-
-// ------------------------------------------------------------------------------ scene format
-
-TEST_CASE("heightfield scene: fields, default grid, origin, crop, stride, round trip") {
-    testing::TempDir dir("vantage-hf");
-    // 6 x 5 cells of 3 m, z = col + 10 row (row 0 north, so the south-west cell is the highest
-    // of its column), one nodata cell.
-    Heightfield h = makeRaster(6, 5, 3.0, [](double x, double y) { return x / 3.0 + 10.0 * (4 - y / 3.0); });
-    h.z[h.index(5, 0)] = std::numeric_limits<float>::quiet_NaN();
-    fs::create_directory(dir.path / "sub");
-    writeAsc(dir / "sub/t.asc", h);
-    writeText(dir / "a.json", R"({"dimension": 3, "occluders": [{"type": "heightfield", "file": "sub/t.asc"}],
-                                  "observer": [1, 1, 60]})");
-    Scene s = loadScene(dir / "a.json");
-    const HeightfieldOccluder& hf = s.occluders3.heightfields.at(0);
-    CHECK(hf.field->nx == 6);
-    CHECK(hf.field->cellX == 3.0);
-    CHECK(fs::path(hf.source.file).is_absolute());
-    CHECK(fs::equivalent(hf.source.file, dir.path / "sub/t.asc"));
-    // Default domain: the rectangle of cell centres, z from min - R/16 to max + R/2 (R = 45 - 0).
-    CHECK(s.domainMin.x == 0.0);
-    CHECK(s.domainMax.x == doctest::Approx(15.0));
-    CHECK(s.domainMax.y == doctest::Approx(12.0));
-    CHECK(s.domainMin.z == doctest::Approx(-45.0 / 16));
-    CHECK(s.domainMax.z >= 45.0 + 22.5);
-    CHECK(s.resolution == glm::ivec3(6, 5, s.resolution.z));
-    Grid3 g = s.grid<3>();
-    CHECK(g.spacing.x == doctest::Approx(3.0));
-    CHECK(g.spacing.z == doctest::Approx(std::min(3.0, (45.0 * 1.5625) / 48)));
-    CHECK(g.n[2] >= 49);
-    // y is north: the south-west cell (col 0, last row: height 40) sits at the origin.
-    CHECK(hf.height(0.0, 0.0) == doctest::Approx(40.0));
-    CHECK(hf.height(0.0, 12.0) == doctest::Approx(0.0));
-    CHECK(hf.height(3.0, 0.0) == doctest::Approx(41.0));
-    CHECK(hf.height(4.5, 1.5) == doctest::Approx(36.5));
-
-    // origin, vertical_scale, cell_size, crop, stride.
-    writeText(dir / "b.json", R"({"dimension": 3, "domain": {"min": [0, 0, 0], "max": [1, 1, 1]}, "resolution": 9,
-        "occluders": [{"type": "heightfield", "file": "sub/t.asc", "origin": [100, 200, -5], "vertical_scale": 2,
-                       "cell_size": 0.5, "crop": [1, 0, 5, 5], "stride": 2}],
-        "observer": [0.5, 0.5, 0.5]})");
-    Scene b = loadScene(dir / "b.json");
-    CHECK(b.domainMax == glm::dvec3(1.0));  // an explicit domain and resolution are kept
-    CHECK(b.resolution == glm::ivec3(9));
-    const HeightfieldOccluder& hb = b.occluders3.heightfields.at(0);
-    CHECK(hb.field->nx == 3);  // columns 1, 3, 5
-    CHECK(hb.field->ny == 3);  // rows 0, 2, 4
-    CHECK(hb.field->cellX == 1.0);
-    // Cell (col 0, last row) = file (1, 4): height (1 + 40) * 2 - 5 at the origin.
-    CHECK(hb.cellCentre(0, 2) == glm::dvec3(100.0, 200.0, 77.0));
-    CHECK(hb.cellCentre(1, 0) == glm::dvec3(101.0, 202.0, 2.0 * (3 + 0) - 5.0));
-    CHECK(std::isnan(hb.cellCentre(2, 0).z));  // file (5, 0) is nodata
-
-    // Round trip: the absolute path, domain and resolution are written out.
-    for (const Scene* sc : {&s, &b}) {
-        Scene back = parseScene(sceneToJson(*sc), "/elsewhere/copy.json");
-        CHECK(sceneToJson(back) == sceneToJson(*sc));
-        REQUIRE(back.occluders3.heightfields.size() == 1);
-        CHECK(back.occluders3.heightfields[0].field->z.size() == sc->occluders3.heightfields[0].field->z.size());
-        CHECK(back.domainMax == sc->domainMax);
-        CHECK(back.resolution == sc->resolution);
-    }
-    // A heightfield together with boxes writes valid JSON.
-    writeText(dir / "c.json", R"({"dimension": 3, "occluders": [{"type": "box", "min": [1, 1, 0], "max": [2, 2, 50]},
-        {"type": "heightfield", "file": "sub/t.asc"}], "observer": [1, 1, 60]})");
-    Scene c = loadScene(dir / "c.json");
-    CHECK(c.domainMax.z >= 50.0 + 25.0);  // the box is in the default domain
-    CHECK(sceneToJson(parseScene(sceneToJson(c), "x.json")) == sceneToJson(c));
-}
-
-TEST_CASE("heightfield scene: bad input names the file, the field and what was expected") {
-    testing::TempDir dir("vantage-hf");
-    Heightfield h = makeRaster(4, 4, 1.0, [](double x, double) { return x; });
-    writeAsc(dir / "t.asc", h);
-    Heightfield allNodata = h;
-    for (float& z : allNodata.z) z = std::numeric_limits<float>::quiet_NaN();
-    writeAsc(dir / "void.asc", allNodata);
-    writeText(dir / "junk.tif", "not a raster");
-    auto err = [&](const std::string& occ, int dim = 3) {
-        std::string obs = dim == 3 ? "[0.5, 0.5, 0.5]" : "[0.5, 0.5]";
-        writeText(dir / "s.json", "{\"dimension\": " + std::to_string(dim) + ", \"occluders\": [" + occ +
-                                      "], \"observer\": " + obs + "}");
-        return errorOf([&] { loadScene(dir / "s.json"); });
-    };
-    auto has = [](const std::string& msg, const std::string& part) {
-        INFO("message: " << msg << " / expected part: " << part);
-        CHECK(msg.find(part) != std::string::npos);
-    };
-    std::string m = err(R"({"type": "heightfield", "file": "missing.tif"})");
-    has(m, "s.json: occluders[0].file: ");
-    has(m, "missing.tif");
-    m = err(R"({"type": "heightfield", "file": "junk.tif"})");
-    has(m, "occluders[0].file: ");
-    has(m, "junk.tif");
-    has(err(R"({"type": "heightfield"})"), "occluders[0]: missing required key \"file\"");
-    has(err(R"({"type": "heightfield", "file": 3})"), "occluders[0].file: expected the raster file name");
-    has(err(R"({"type": "heightfield", "file": ""})"), "occluders[0].file: expected the raster file name");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "vertical_scale": "big"})"),
-        "occluders[0].vertical_scale: expected a positive number, got \"big\"");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "vertical_scale": 0})"),
-        "occluders[0].vertical_scale: expected a positive number, got 0");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "cell_size": -1})"),
-        "occluders[0].cell_size: expected a positive number");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "origin": [1, 2]})"),
-        "occluders[0].origin: expected the origin, an array of 3 numbers");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "stride": 0})"),
-        "occluders[0].stride: expected a whole number >= 1, got 0");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "stride": 1.5})"), "occluders[0].stride: expected a whole number");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "stride": 4})"), "at least 2 x 2 cells");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "crop": [0, 0, 2]})"),
-        "occluders[0].crop: expected [col0, row0, ncols, nrows]");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "crop": [-1, 0, 2, 2]})"),
-        "occluders[0].crop[0]: expected a whole number >= 0");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "crop": [3, 0, 2, 2]})"),
-        "occluders[0].crop: the crop [3, 0, 2, 2] does not fit in the raster of 4 x 4 cells");
-    has(err(R"({"type": "heightfield", "file": "t.asc", "crop": [0, 0, 1, 4]})"), "at least 2 x 2 cells");
-    has(err(R"({"type": "heightfield", "file": "void.asc"})"), "occluders[0].file: every cell of the heightfield is nodata");
-    m = err(R"({"type": "heightfield", "file": "t.asc", "scale": 2})");
-    has(m, "occluders[0].scale: unknown key");
-    has(m, "\"vertical_scale\"");
-    has(err(R"({"type": "heightfield", "file": "t.asc"})", 2), "occluders[0].type: \"heightfield\" is not available in a 2D scene");
-    // The default grid is capped (a relief of 3e8 cells needs that many nodes in z).
-    has(err(R"({"type": "heightfield", "file": "t.asc", "vertical_scale": 1e8})"),
-        "resolution: the default grid of the heightfield");
 }
 
 TEST_CASE("exact method on a heightfield: minOnSegment's sign agrees with the R3 line of sight") {
