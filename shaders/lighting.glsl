@@ -40,7 +40,10 @@ vec3 lit(vec3 base, vec3 world, vec3 n) {
     float fill = max(dot(n, fillDir), 0.0);
     float hemi = 0.5 + 0.5 * n.z;
     vec3 h = normalize(l + v);
-    float spec = pow(max(dot(n, h), 0.0), 48.0) * uSpecular;
+    // pow(s, 48) as s^32 * s^16 (six products: a software rasteriser's pow is exp2(48 log2 s)).
+    float s = max(dot(n, h), 0.0);
+    float s2 = s * s, s4 = s2 * s2, s8 = s4 * s4, s16 = s8 * s8;
+    float spec = s16 * s16 * s16 * uSpecular;
     return base * (0.30 + 0.22 * hemi + 0.55 * diffuse + 0.15 * fill) + vec3(spec);
 }
 

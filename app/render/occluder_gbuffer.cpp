@@ -21,7 +21,8 @@ TextureName makeTarget(GLenum internalFormat, GLenum format, GLenum type, glm::i
 
 }  // namespace
 
-OccluderGBuffer::OccluderGBuffer() : emptyVao_(makeVertexArray()) {}
+OccluderGBuffer::OccluderGBuffer()
+    : emptyVao_(makeVertexArray()), motion_(ShaderProgram::fromEmbedded("motion.vert", "motion.frag")) {}
 
 void OccluderGBuffer::allocate(glm::ivec2 size) {
     GLuint id = 0;
@@ -75,7 +76,18 @@ bool OccluderGBuffer::update(const MeshLayer& mesh, const MeshLayer* coarse, std
     const bool sameView = valid_ && size_ == ctx.viewport && viewProj_ == ctx.viewProj && version_ == meshVersion &&
                           sameLighting(style_, style);
     if (sameView && !coarse_) return false;
-    const bool useCoarse = !sameView && coarse && !coarse->empty();
+    if (!sameView && coarse && !coarse->empty()) {
+        // Moving: composite() draws the coarse mesh directly; the next still frame renders the
+        // full mesh here (the key below makes that frame's view "the same").
+        viewProj_ = ctx.viewProj;
+        version_ = meshVersion;
+        style_ = style;
+        valid_ = true;
+        coarse_ = true;
+        moving_ = coarse;
+        return true;
+    }
+    moving_ = nullptr;
     if (!fbo_ || size_ != ctx.viewport) allocate(ctx.viewport);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
     glViewport(0, 0, size_.x, size_.y);
@@ -94,7 +106,7 @@ bool OccluderGBuffer::update(const MeshLayer& mesh, const MeshLayer* coarse, std
     p.set("uViewProj", ctx.viewProj);
     p.set("uModel", glm::mat4(1.0f));
     setLightingUniforms(p, style, ctx);
-    (useCoarse ? *coarse : mesh).drawGeometry();
+    mesh.drawGeometry();
     glDisable(GL_CULL_FACE);
     glEnable(GL_BLEND);
     glBindFramebuffer(GL_FRAMEBUFFER, restoreFbo);
@@ -103,13 +115,52 @@ bool OccluderGBuffer::update(const MeshLayer& mesh, const MeshLayer* coarse, std
     version_ = meshVersion;
     style_ = style;
     valid_ = true;
-    coarse_ = useCoarse;
+    coarse_ = false;
     return true;
+}
+
+void OccluderGBuffer::drawMoving(const ViewContext& ctx, const MeshStyle& style, bool transparent,
+                                 const glm::vec4& skyTop, const glm::vec4& skyBottom) const {
+    // 1. The coarse mesh, opaque, with depth (the target's depth was cleared: nothing is drawn
+    //    before the occluders). Closed surface: back faces can go, as in the G-buffer pass.
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    motion_.use();
+    motion_.set("uViewProj", ctx.viewProj);
+    motion_.set("uModel", glm::mat4(1.0f));
+    setLightingUniforms(motion_, style, ctx);
+    moving_->drawGeometry();
+    glDisable(GL_CULL_FACE);
+    // 2. The background where the mesh left depth 1 (early depth test: those pixels only).
+    const ShaderProgram& sky = ctx.programs->sky;
+    sky.use();
+    sky.set("uTransparent", transparent);
+    sky.set("uSkyTop", skyTop);
+    sky.set("uSkyBottom", skyBottom);
+    sky.set("uViewport", glm::vec2(ctx.viewport));
+    sky.set("uOrigin", glm::vec2(ctx.origin));
+    sky.set("uDepth", 1.0f);
+    glDepthFunc(GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    glBindVertexArray(emptyVao_.id());
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindVertexArray(0);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glEnable(GL_BLEND);
 }
 
 void OccluderGBuffer::composite(const ViewContext& ctx, const MeshStyle& style, bool transparent,
                                 const glm::vec4& skyTop, const glm::vec4& skyBottom, GLuint targetFbo) const {
     if (!valid_) return;
+    if (coarse_ && moving_) {
+        drawMoving(ctx, style, transparent, skyTop, skyBottom);
+        return;
+    }
     const bool tint = style.visibilityTint && ctx.psi && !ctx.psi->empty() && ctx.psi->target() == GL_TEXTURE_3D;
     glBindVertexArray(emptyVao_.id());
     const GLuint textures[5] = {probe_.id(), litBase_.id(), litSeen_.id(), depth_.id(), seen_.id()};

@@ -8,6 +8,12 @@
 // pass, draws the background where there is no occluder, and writes the cached depth so the
 // layers drawn after it are depth-tested correctly.
 //
+// While the camera moves the G-buffer would be re-rendered every frame and then composited (five
+// passes over the screen in all); instead, a moving view draws the coarse mesh directly into the
+// target (shaders/motion.*: lit per pixel, the seen amount looked up in psi per vertex), then the
+// background over the pixels it left (depth 1): two passes. The first frame whose view is the
+// same as the previous one renders the full mesh into the G-buffer, as above.
+//
 // Used for the interactive window; `vantage render` and screenshots draw the mesh directly
 // (multisampled).
 #pragma once
@@ -25,12 +31,14 @@ class OccluderGBuffer {
 public:
     OccluderGBuffer();
     // Re-renders the G-buffer unless the view, size, mesh version and style are those of the
-    // last call. A new view is drawn with `coarse` (if given and not empty), a view unchanged
-    // since the previous call with the full `mesh`: camera motion stays fluid, and the full
-    // detail comes back on the first still frame. Returns true if it re-rendered. Restores the
-    // draw framebuffer `restoreFbo`.
+    // last call. A new view with a `coarse` mesh (given and not empty) is not cached: composite()
+    // draws `coarse` directly (see above); a view unchanged since the previous call is rendered
+    // with the full `mesh`: camera motion stays fluid, and the full detail comes back on the
+    // first still frame. Returns true if it re-rendered. Restores the draw framebuffer
+    // `restoreFbo`.
     bool update(const MeshLayer& mesh, const MeshLayer* coarse, std::uint64_t meshVersion, const MeshStyle& style,
                 const ViewContext& ctx, GLuint restoreFbo);
+    // Whether this frame shows the coarse mesh (drawn directly while the view changes).
     bool coarse() const { return coarse_; }
     // The seen amount at half resolution (this frame's psi), then a full-screen pass into
     // `targetFbo`: shaded occluders + background, with depth.
@@ -43,6 +51,8 @@ public:
 
 private:
     void allocate(glm::ivec2 size);
+    void drawMoving(const ViewContext& ctx, const MeshStyle& style, bool transparent, const glm::vec4& skyTop,
+                    const glm::vec4& skyBottom) const;
 
     FramebufferName fbo_, seenFbo_;
     TextureName probe_, litBase_, litSeen_, depth_, seen_;
@@ -53,7 +63,9 @@ private:
     std::uint64_t version_ = 0;
     MeshStyle style_;
     bool valid_ = false;
-    bool coarse_ = false;  // the cache holds the coarse mesh
+    bool coarse_ = false;  // this frame draws the coarse mesh directly (the cache is not valid)
+    const MeshLayer* moving_ = nullptr;  // that mesh
+    ShaderProgram motion_;  // motion.vert/frag
     mutable int blitDepth_ = -1;  // -1 untried, 0 fails for this target, 1 works
     mutable GLuint blitTarget_ = 0;
 };
