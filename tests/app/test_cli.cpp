@@ -271,6 +271,11 @@ TEST_CASE("bad input: non-zero exit, a clear message, no output file") {
         {"solve circle.json --observer 0.5,0.55 --out o.vtk", "", "is inside an occluder", 1},
         {"solve circle.json --observer 0.5,0.55 --method exact --out o.vtk", "", "is inside an occluder", 1},
         {"query circle.json --observer 0.5,0.55 --points pts.txt", "", "is inside an occluder", 1},
+        // Coordinates at the grid's precision: spacing 1/200 -> 5 decimals (engine/format.h).
+        {"solve circle.json --observer 0.512345678,0.55123456 --out o.vtk", "",
+         "vantage: error: --observer: observer (0.51235, 0.55123) is inside an occluder (phi = -0.0", 1},
+        {"solve circle.json --observer 0.512345678,0.55123456 --method exact --out o.vtk", "",
+         "vantage: error: --observer: observer (0.51235, 0.55123) is inside an occluder (phi = -0.0", 1},
         {"query circle.json --points -", "0.2 0.5\n0.3 0.5\n0.4 x\n", "vantage: error: <stdin>:3: \"x\" is not a finite number", 1},
         {"query circle.json --points -", "0.2 0.5\n\n0.3 0.5 0.1\n",
          "vantage: error: <stdin>:3: expected 2 numbers (the scene is 2D), got 3 values", 1},

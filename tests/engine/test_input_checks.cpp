@@ -5,6 +5,7 @@
 #include "engine/format.h"
 #include "engine/terrain.h"
 #include "engine/visibility.h"
+#include "tests/engine/input_error_of.h"
 
 #include <doctest/doctest.h>
 
@@ -14,19 +15,9 @@
 #include <string>
 
 using namespace vantage;
+using testing::inputErrorOf;
 
 namespace {
-
-// The InputError f throws (FAIL when it throws none).
-InputError errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e;
-    }
-    FAIL("no InputError thrown");
-    return InputError("");
-}
 
 Heightfield flat(int nx, int ny) {
     Heightfield h;
@@ -60,13 +51,13 @@ TEST_CASE("checkOptions (viewshed): each bad option names its member, reason and
     for (const Case& c : cases) {
         ViewshedOptions o;
         c.spoil(o);
-        const InputError e = errorOf([&] { checkOptions(o); });
+        const InputError e = inputErrorOf([&] { checkOptions(o); });
         CAPTURE(e.what());
         CHECK(e.field == c.field);
         CHECK(std::string(e.what()) == std::string(c.name) + ": " + e.reason);
         CHECK(e.reason.rfind("expected ", 0) == 0);
         // computeViewshed refuses the same options with the same error.
-        const InputError s = errorOf([&] { computeViewshed(flat(4, 4), {1, 1}, o); });
+        const InputError s = inputErrorOf([&] { computeViewshed(flat(4, 4), {1, 1}, o); });
         CHECK(s.field == e.field);
         CHECK(std::string(s.what()) == e.what());
     }
@@ -79,7 +70,7 @@ TEST_CASE("checkOptions (viewshed): each bad option names its member, reason and
     // The reason carries the value refused.
     ViewshedOptions far;
     far.maxDistance = -5;
-    CHECK(errorOf([&] { checkOptions(far); }).reason ==
+    CHECK(inputErrorOf([&] { checkOptions(far); }).reason ==
           "expected 0 (unlimited) or a positive distance in metres, got -5");
 }
 
@@ -87,18 +78,18 @@ TEST_CASE("checkObserverCell: outside the raster on each side, nodata, and valid
     Heightfield h = flat(10, 5);
     h.z[h.index(3, 3)] = std::numeric_limits<float>::quiet_NaN();
     for (glm::ivec2 c : {glm::ivec2(-1, 2), glm::ivec2(10, 2), glm::ivec2(2, -1), glm::ivec2(2, 5)}) {
-        const InputError e = errorOf([&] { checkObserverCell(h, c); });
+        const InputError e = inputErrorOf([&] { checkObserverCell(h, c); });
         CHECK(e.field == "observer");
         CHECK(std::string(e.what()) == "observer cell (" + std::to_string(c.x) + ", " + std::to_string(c.y) +
                                            ") is outside the raster (10 x 5 cells: columns 0 .. 9, rows 0 .. 4)");
     }
-    const InputError nodata = errorOf([&] { checkObserverCell(h, {3, 3}); });
+    const InputError nodata = inputErrorOf([&] { checkObserverCell(h, {3, 3}); });
     CHECK(nodata.field == "observer");
     CHECK(std::string(nodata.what()) == "observer cell (3, 3) is nodata; the observer must stand on a valid cell");
     CHECK(nodata.reason == nodata.what());
     for (glm::ivec2 c : {glm::ivec2(0, 0), glm::ivec2(9, 4), glm::ivec2(3, 2)}) CHECK_NOTHROW(checkObserverCell(h, c));
     // computeViewshed makes the same check.
-    CHECK(errorOf([&] { computeViewshed(h, {3, 3}, ViewshedOptions{}); }).field == "observer");
+    CHECK(inputErrorOf([&] { computeViewshed(h, {3, 3}, ViewshedOptions{}); }).field == "observer");
 }
 
 TEST_CASE("checkObserver: not finite, outside, inside an occluder, messages at the grid's precision") {
@@ -109,46 +100,46 @@ TEST_CASE("checkObserver: not finite, outside, inside an occluder, messages at t
     Field<2> phi(g);
     for (std::size_t i = 0; i < g.count(); ++i) phi[i] = float(occ.phi(g.node(g.coord(i))));
 
-    const InputError nan = errorOf([&] { checkObserver<2>(phi, {std::nan(""), 0.5}); });
+    const InputError nan = inputErrorOf([&] { checkObserver<2>(phi, {std::nan(""), 0.5}); });
     CHECK(nan.field == "observer");
     CHECK(std::string(nan.what()) == "observer: coordinate 0 is not a finite number");
 
-    const InputError out = errorOf([&] { checkObserver<2>(phi, {1.5, 0.25}); });
+    const InputError out = inputErrorOf([&] { checkObserver<2>(phi, {1.5, 0.25}); });
     CHECK(out.field == "observer");
     CHECK(std::string(out.what()) == "observer (1.5, 0.25) is outside the domain (0, 0) .. (1, 1)");
 
     // 0.608733501 on this grid is written 0.6087; phi there (sampled) is negative.
-    const InputError in = errorOf([&] { checkObserver<2>(phi, {0.608733501, 0.362868615}); });
+    const InputError in = inputErrorOf([&] { checkObserver<2>(phi, {0.608733501, 0.362868615}); });
     CHECK(in.field == "observer");
     const double p = phi.sample({0.608733501, 0.362868615});
     REQUIRE(p < 0.0);
     CHECK(std::string(in.what()) == "observer (0.6087, 0.3629) is inside an occluder (phi = " + formatNumber(p, 4) +
                                         " < 0); move it into free space");
     // The exact method's check (the occluders' own phi) gives the same verdicts.
-    CHECK(errorOf([&] { checkObserver<2>(g, occ, {1.5, 0.25}); }).what() == std::string(out.what()));
-    const InputError inExact = errorOf([&] { checkObserver<2>(g, occ, {0.608733501, 0.362868615}); });
+    CHECK(inputErrorOf([&] { checkObserver<2>(g, occ, {1.5, 0.25}); }).what() == std::string(out.what()));
+    const InputError inExact = inputErrorOf([&] { checkObserver<2>(g, occ, {0.608733501, 0.362868615}); });
     CHECK(std::string(inExact.what()).rfind("observer (0.6087, 0.3629) is inside an occluder (phi = -", 0) == 0);
     CHECK_NOTHROW(checkObserver<2>(phi, {0.1, 0.1}));
     CHECK_NOTHROW(checkObserver<2>(g, occ, {0.1, 0.1}));
     // The solvers make the same checks.
-    CHECK(errorOf([&] { computeVisibility<2>(phi, {1.5, 0.25}); }).field == "observer");
-    CHECK(errorOf([&] { exactVisibility<2>(g, occ, {0.6, 0.4}); }).field == "observer");
+    CHECK(inputErrorOf([&] { computeVisibility<2>(phi, {1.5, 0.25}); }).field == "observer");
+    CHECK(inputErrorOf([&] { exactVisibility<2>(g, occ, {0.6, 0.4}); }).field == "observer");
 }
 
 TEST_CASE("checkOptions (sweep): negative threads is refused by name, the solver checks it too") {
     SweepOptions o;
     CHECK_NOTHROW(checkOptions(o));
     o.threads = -2;
-    const InputError e = errorOf([&] { checkOptions(o); });
+    const InputError e = inputErrorOf([&] { checkOptions(o); });
     CHECK(e.field == "threads");
     CHECK(std::string(e.what()) == "threads: " + e.reason);
     const Grid<2> g = Grid<2>::fromDomain({0.0, 0.0}, {1.0, 1.0}, {9, 9});
     Field<2> phi(g);
     for (std::size_t i = 0; i < g.count(); ++i) phi[i] = 1.0f;
-    CHECK(errorOf([&] { computeVisibility<2>(phi, {0.5, 0.5}, o); }).field == "threads");
+    CHECK(inputErrorOf([&] { computeVisibility<2>(phi, {0.5, 0.5}, o); }).field == "threads");
     // The method parsers name their field too.
-    CHECK(errorOf([] { parseMethod("raytrace"); }).field == "method");
-    CHECK(errorOf([] { parseViewshedMethod("fast"); }).field == "method");
+    CHECK(inputErrorOf([] { parseMethod("raytrace"); }).field == "method");
+    CHECK(inputErrorOf([] { parseViewshedMethod("fast"); }).field == "method");
 }
 
 TEST_CASE("formatNumber, formatPoint, decimalsForSpacing") {

@@ -6,6 +6,7 @@
 #include "engine/io/heightfield_source.h"
 #include "engine/io/scene.h"
 #include "engine/level_set.h"
+#include "tests/engine/input_error_of.h"
 #include "tests/engine/raster_fixtures.h"
 #include "tests/temp_dir.h"
 
@@ -18,6 +19,7 @@
 #include <string>
 
 using namespace vantage;
+using testing::inputErrorOf;
 using testing::makeRaster;
 using testing::writeAsc;
 using testing::writeText;
@@ -32,17 +34,6 @@ std::string errorOf(const std::function<void()>& f) {
         return e.what();
     }
     return "";
-}
-
-// The InputError f throws (FAIL when none).
-InputError inputErrorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e;
-    }
-    FAIL("no InputError thrown");
-    return InputError("");
 }
 
 }  // namespace
