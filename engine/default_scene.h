@@ -4,7 +4,7 @@
 // (tests/engine/test_scene_io.cpp checks they agree).
 #pragma once
 
-#include "engine/io/scene.h"
+#include "engine/scene.h"
 
 namespace vantage {
 
