@@ -132,6 +132,7 @@ void writeState(const std::string& path, Viewer& viewer) {
         }
     }
     j["frames"] = ImGui::GetFrameCount();  // ImGui frames begun: one per frame drawn
+    j["results_applied"] = viewer.resultsApplied();  // engine results uploaded (loads and frames)
     const Viewer::Rect rect = viewer.sceneRect();
     j["scene_rect"] = {rect.origin.x, rect.origin.y, rect.size.x, rect.size.y};  // x 0: the panel is hidden
     const glm::dvec2 px = observerPixel(viewer);

@@ -16,6 +16,8 @@
 
 namespace vantage::gui {
 
+static_assert(kSceneLoad == kLoadLane && kSceneFrame == kFrameLane);
+
 namespace {
 
 template <int D>
@@ -34,8 +36,8 @@ Scene viewerDefaultScene() {
 }
 
 SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host, std::function<void()> wake)
-    : source_(scene.source), dimension_(scene.dimension), options_(options), host_(host),
-      observer_(scene.observer), loadStart_(SteadyClock::now()), wake_(wake), worker_(makeSceneWorker(std::move(wake))) {
+    : WorkerMode(host, makeSceneWorker(wake)), source_(scene.source), dimension_(scene.dimension), options_(options),
+      observer_(scene.observer), wake_(std::move(wake)) {
     // Layers in drawing order within each pass (view_layer.h).
     using render::LayerPass;
     using render::SegmentsLayer;
@@ -74,7 +76,7 @@ SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host
     job.scene = std::make_shared<const Scene>(std::move(scene));
     job.request = frameRequest();
     posted_ = job.request;
-    loadId_ = worker_->post(kSceneLoad, std::move(job));
+    postLoad(std::move(job));
 }
 
 SceneMode::~SceneMode() = default;
@@ -85,16 +87,6 @@ FrameRequest SceneMode::frameRequest() const {
     r.shadowStride = options_.fullShadowDetail || (shadow_ && shadow_->options.fullGrid) ? 1 : 0;
     return r;
 }
-
-double SceneMode::loadingMs() const { return ready() || !loadError_.empty() ? 0.0 : msSince(loadStart_); }
-
-bool SceneMode::busy() const {
-    return (loadId_ != 0 && !ready() && loadError_.empty()) || postedId_ > appliedId_;
-}
-
-double SceneMode::solvingMs() const { return worker_->status(kSceneFrame).elapsedMs; }
-
-double SceneMode::expectedMs() const { return host_.history ? host_.history->last(Stage::Engine) : 0.0; }
 
 // ---- results -----------------------------------------------------------------------------------
 
@@ -144,23 +136,20 @@ void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
     }
 }
 
-void SceneMode::apply(const SceneWorker::Outcome& o, FrameSample& sample) {
+void SceneMode::apply(const Outcome& o, FrameSample& sample) {
     if (o.lane == kSceneLoad) {
         if (!o.result) {
-            std::string msg = o.error.empty() ? "unknown error" : o.error;
-            if (msg.rfind(source_, 0) != 0) msg = source_ + ": " + msg;
-            loadError_ = msg;
+            failLoad(source_, o.error);
             return;
         }
         applyModel(*o.result);
         result_ = o.result;
         observer_ = result_->frame.observer;
-        appliedId_ = std::max(appliedId_, o.id);
+        advance(o);
         upload(result_->frame, sample);
         return;
     }
-    if (o.id < appliedId_) return;
-    appliedId_ = o.id;
+    if (!advance(o)) return;
     if (!o.result) {
         engineError_ = o.error;  // e.g. InputError for the observer: keep the last valid result
         return;
@@ -172,40 +161,12 @@ void SceneMode::apply(const SceneWorker::Outcome& o, FrameSample& sample) {
 }
 
 void SceneMode::poll(FrameSample& sample) {
-    if (auto o = worker_->take(kSceneLoad)) apply(*o, sample);
-    if (auto o = worker_->take(kSceneFrame)) apply(*o, sample);
-    // A frame the worker dropped (made for a model since replaced) leaves nothing to apply.
-    if (postedId_ > appliedId_ && worker_->done(kSceneFrame, postedId_)) {
-        if (auto o = worker_->take(kSceneFrame)) apply(*o, sample);
-        else appliedId_ = postedId_;
-    }
+    WorkerMode::poll(sample);
     // The shadow boundary is meshed only while its layer is shown: solve again when that changes.
     if (model_ && shadow_) {
         const FrameRequest r = frameRequest();
         if (r.shadowBoundary != posted_.shadowBoundary || r.shadowStride != posted_.shadowStride) post();
     }
-}
-
-bool SceneMode::waitLoaded(std::chrono::milliseconds timeout) {
-    if (ready() || !loadError_.empty()) return true;
-    auto o = worker_->wait(kSceneLoad, loadId_, timeout);
-    if (!o) return false;
-    FrameSample sample;
-    apply(*o, sample);
-    return true;
-}
-
-bool SceneMode::waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) {
-    if (postedId_ <= appliedId_) return true;
-    if (auto o = worker_->wait(kSceneFrame, postedId_, timeout)) {
-        apply(*o, sample);
-        return true;
-    }
-    if (worker_->done(kSceneFrame, postedId_)) {  // dropped
-        appliedId_ = postedId_;
-        return true;
-    }
-    return false;
 }
 
 void SceneMode::post() {
@@ -215,7 +176,7 @@ void SceneMode::post() {
     job.observer = observer_;
     job.request = frameRequest();
     posted_ = job.request;
-    postedId_ = worker_->post(kSceneFrame, std::move(job));
+    postFrame(std::move(job));
 }
 
 void SceneMode::setFullShadowDetail(bool full) {

@@ -9,6 +9,7 @@
 
 #include "app/gui/scene_jobs.h"
 #include "app/gui/view_mode.h"
+#include "app/gui/worker_mode.h"
 #include "app/render/field_texture.h"
 #include "app/render/marker_layer.h"
 #include "app/render/scene_layers.h"
@@ -37,7 +38,7 @@ struct SceneModeOptions {
     bool fullShadowDetail = false;  // mesh the shadow boundary on the full grid (pictures)
 };
 
-class SceneMode : public ViewMode {
+class SceneMode : public WorkerMode<SceneJob, SceneJobResult> {
 public:
     // Starts building the scene (a grid over kMaxInteractiveNodes fails at once, with loadError).
     // wake: called on the worker thread when a result is ready (glfwPostEmptyEvent).
@@ -47,16 +48,7 @@ public:
     std::string_view kind() const override { return "scene"; }
     std::string source() const override { return source_; }
     bool ready() const override { return model_ && result_; }
-    const std::string& loadError() const override { return loadError_; }
-    double loadingMs() const override;
-    bool busy() const override;
-    void poll(FrameSample& sample) override;
-    bool waitLoaded(std::chrono::milliseconds timeout) override;
-    bool waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) override;
     void post() override;
-    bool stale() const override { return postedId_ > appliedId_; }
-    double solvingMs() const override;
-    double expectedMs() const override;
 
     glm::dvec3 observer() const override { return observer_; }
     bool moveObserver(const glm::dvec3& p) override;
@@ -83,7 +75,8 @@ public:
     render::PsiSliceLayer* slice() { return slice_; }
 
 private:
-    void apply(const SceneWorker::Outcome& o, FrameSample& sample);
+    void apply(const Outcome& o, FrameSample& sample) override;
+    void poll(FrameSample& sample) override;
     void applyModel(const SceneJobResult& r);
     void upload(const FrameResult& f, FrameSample& sample);
     FrameRequest frameRequest() const;
@@ -91,15 +84,12 @@ private:
     std::string source_;
     int dimension_ = 3;
     SceneModeOptions options_;
-    ModeHost host_;
     std::shared_ptr<const SceneModel> model_;
     std::shared_ptr<const SceneJobResult> result_;
     glm::dvec3 observer_{0.0};
-    std::string loadError_, observerStatus_, engineError_;
-    std::chrono::steady_clock::time_point loadStart_;
+    std::string observerStatus_, engineError_;
     std::function<void()> wake_;
     FrameRequest posted_;  // the last request sent
-    std::uint64_t loadId_ = 0, postedId_ = 0, appliedId_ = 0;
     float observerEdit_[3] = {0.0f, 0.0f, 0.0f};
     bool editingObserver_ = false;
     glm::ivec3 resolutionEdit_{0};
@@ -117,8 +107,6 @@ private:
     render::SegmentsLayer* outlines_ = nullptr;
     render::SegmentsLayer* contours_ = nullptr;
     render::ObserverMarkerLayer* marker_ = nullptr;
-
-    std::unique_ptr<SceneWorker> worker_;  // last: joins first on destruction
 };
 
 }  // namespace vantage::gui

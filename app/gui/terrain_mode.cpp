@@ -15,6 +15,8 @@
 
 namespace vantage::gui {
 
+static_assert(kTerrainLoad == kLoadLane && kTerrainFrame == kFrameLane);
+
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
@@ -45,8 +47,8 @@ TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& 
 }
 
 TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> wake)
-    : source_(t.source), host_(host), options_(t.options), requestedExaggeration_(t.exaggeration),
-      loadStart_(SteadyClock::now()), worker_(makeTerrainWorker(std::move(wake))) {
+    : WorkerMode(host, makeTerrainWorker(std::move(wake))), source_(t.source), options_(t.options),
+      requestedExaggeration_(t.exaggeration) {
     layers_.add<render::TerrainSurfaceLayer>(gpu_, style_);
     marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Mast, style_.observerColor);
     lowest_ = &layers_.add<render::LowestVisibleLayer>(gpu_, style_);
@@ -55,27 +57,17 @@ TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> w
     job.source = t.source;
     job.observerCell = t.observerCell;
     job.options = t.options;
-    loadId_ = worker_->post(kTerrainLoad, std::move(job));
+    postLoad(std::move(job));
 }
 
 TerrainMode::~TerrainMode() = default;
 
-double TerrainMode::loadingMs() const { return ready() || !loadError_.empty() ? 0.0 : msSince(loadStart_); }
-
-bool TerrainMode::busy() const { return (!ready() && loadError_.empty()) || postedId_ > appliedId_; }
-
-double TerrainMode::solvingMs() const { return worker_->status(kTerrainFrame).elapsedMs; }
-
-double TerrainMode::expectedMs() const { return host_.history ? host_.history->last(Stage::Engine) : 0.0; }
-
 // ---- results -----------------------------------------------------------------------------------
 
-void TerrainMode::apply(const TerrainWorker::Outcome& o, FrameSample& sample) {
+void TerrainMode::apply(const Outcome& o, FrameSample& sample) {
     if (o.lane == kTerrainLoad) {
         if (!o.result) {
-            std::string msg = o.error.empty() ? "unknown error" : o.error;
-            if (msg.find(source_) == std::string::npos) msg = source_ + ": " + msg;
-            loadError_ = msg;
+            failLoad(source_, o.error);
             return;
         }
         const TerrainModel& m = *o.result->model;
@@ -89,10 +81,9 @@ void TerrainMode::apply(const TerrainWorker::Outcome& o, FrameSample& sample) {
         const Heightfield& f = model_->dem.field;
         style_.exaggeration = requestedExaggeration_ > 0.0 ? requestedExaggeration_ : model_->suggestedExaggeration;
         marker_->setRadius(0.009 * std::hypot(f.nx * f.cellX, f.ny * f.cellY));
-        appliedId_ = std::max(appliedId_, o.id);
+        advance(o);
     } else {
-        if (o.id < appliedId_) return;
-        appliedId_ = o.id;
+        if (!advance(o)) return;
         if (!o.result) {
             engineError_ = o.error;
             return;
@@ -118,37 +109,6 @@ void TerrainMode::apply(const TerrainWorker::Outcome& o, FrameSample& sample) {
     }
 }
 
-void TerrainMode::poll(FrameSample& sample) {
-    if (auto o = worker_->take(kTerrainLoad)) apply(*o, sample);
-    if (auto o = worker_->take(kTerrainFrame)) apply(*o, sample);
-    if (postedId_ > appliedId_ && worker_->done(kTerrainFrame, postedId_)) {  // dropped
-        if (auto o = worker_->take(kTerrainFrame)) apply(*o, sample);
-        else appliedId_ = postedId_;
-    }
-}
-
-bool TerrainMode::waitLoaded(std::chrono::milliseconds timeout) {
-    if (ready() || !loadError_.empty()) return true;
-    auto o = worker_->wait(kTerrainLoad, loadId_, timeout);
-    if (!o) return false;
-    FrameSample sample;
-    apply(*o, sample);
-    return true;
-}
-
-bool TerrainMode::waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) {
-    if (postedId_ <= appliedId_) return true;
-    if (auto o = worker_->wait(kTerrainFrame, postedId_, timeout)) {
-        apply(*o, sample);
-        return true;
-    }
-    if (worker_->done(kTerrainFrame, postedId_)) {
-        appliedId_ = postedId_;
-        return true;
-    }
-    return false;
-}
-
 void TerrainMode::post() {
     if (!model_) return;
     updateEye();
@@ -156,7 +116,7 @@ void TerrainMode::post() {
     job.model = model_;
     job.cell = cell_;
     job.options = options_;
-    postedId_ = worker_->post(kTerrainFrame, std::move(job));
+    postFrame(std::move(job));
 }
 
 // ---- observer ----------------------------------------------------------------------------------

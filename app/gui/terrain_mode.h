@@ -10,6 +10,7 @@
 
 #include "app/gui/terrain_jobs.h"
 #include "app/gui/view_mode.h"
+#include "app/gui/worker_mode.h"
 #include "app/render/marker_layer.h"
 #include "app/render/terrain_layers.h"
 
@@ -36,7 +37,7 @@ TerrainSource defaultTerrainSource();  // engine/default_terrain.h, generated in
 TerrainSource defaultCitySource();
 TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& options);  // decoded on all cores
 
-class TerrainMode : public ViewMode {
+class TerrainMode : public WorkerMode<TerrainJob, TerrainJobResult> {
 public:
     TerrainMode(TerrainSource source, ModeHost host, std::function<void()> wake);
     ~TerrainMode() override;
@@ -44,16 +45,7 @@ public:
     std::string_view kind() const override { return "terrain"; }
     std::string source() const override { return source_; }
     bool ready() const override { return model_ && frame_; }
-    const std::string& loadError() const override { return loadError_; }
-    double loadingMs() const override;
-    bool busy() const override;
-    void poll(FrameSample& sample) override;
-    bool waitLoaded(std::chrono::milliseconds timeout) override;
-    bool waitFrame(std::chrono::milliseconds timeout, FrameSample& sample) override;
     void post() override;
-    bool stale() const override { return postedId_ > appliedId_; }
-    double solvingMs() const override;
-    double expectedMs() const override;
 
     glm::dvec3 observer() const override { return eye_; }
     bool moveObserver(const glm::dvec3& p) override;
@@ -84,21 +76,18 @@ public:
     render::TerrainStyle& style() { return style_; }
 
 private:
-    void apply(const TerrainWorker::Outcome& o, FrameSample& sample);
+    void apply(const Outcome& o, FrameSample& sample) override;
     void updateEye();
     void box(glm::dvec3& lo, glm::dvec3& hi) const;
 
     std::string source_;
-    ModeHost host_;
     ViewshedOptions options_;
     double requestedExaggeration_ = 0.0;
     std::shared_ptr<const TerrainModel> model_;
     std::shared_ptr<const TerrainJobResult> frame_;
     glm::ivec2 cell_{0};
     glm::dvec3 eye_{0.0};
-    std::string loadError_, observerStatus_, engineError_;
-    std::chrono::steady_clock::time_point loadStart_;
-    std::uint64_t loadId_ = 0, postedId_ = 0, appliedId_ = 0;
+    std::string observerStatus_, engineError_;
     int cellEdit_[2] = {0, 0};
     bool editingCell_ = false;
 
@@ -107,8 +96,6 @@ private:
     render::LayerStack layers_;
     render::LowestVisibleLayer* lowest_ = nullptr;
     render::ObserverMarkerLayer* marker_ = nullptr;
-
-    std::unique_ptr<TerrainWorker> worker_;  // last: joins first on destruction
 };
 
 }  // namespace vantage::gui

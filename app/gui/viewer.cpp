@@ -17,12 +17,6 @@
 
 namespace vantage::gui {
 
-bool isScenePath(const std::string& path) {
-    std::string ext = path.size() >= 5 ? path.substr(path.size() - 5) : "";
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    return ext == ".json";
-}
-
 Viewer::Viewer(GlWindow& window, Scene scene, const FrameRequest& request, const ViewerOptions& options)
     : window_(window), options_(options), request_(request), renderer_(std::make_unique<render::Renderer>()),
       panelVisible_(options.panelVisible) {

@@ -12,6 +12,7 @@
 // `vantage gui --bench-frames N` (a scripted drag through the same input and frame code).
 #pragma once
 
+#include "app/cli/gui_options.h"
 #include "app/gui/frame_stats.h"
 #include "app/gui/gl_window.h"
 #include "app/gui/input_controller.h"
@@ -40,7 +41,7 @@ struct ViewerOptions {
 };
 
 // True for paths the viewer opens as scenes (.json); everything else is read as a raster.
-bool isScenePath(const std::string& path);
+using cli::isScenePath;
 
 class Viewer {
 public:
