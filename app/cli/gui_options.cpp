@@ -174,8 +174,8 @@ RenderLaunch checkRenderOptions(const RenderOptions& o) {
     r.camera = o.camera;
     r.transparent = o.transparent;
     r.ui = o.ui;
-    r.shadowSurface = o.terrain.shadowSurface;
-    r.shadowMaxDepth = o.terrain.shadowMaxDepth;
+    r.lowestVisible = o.terrain.lowestVisible;
+    r.lowestVisibleMaxDepth = o.terrain.lowestVisibleMaxDepth;
     r.scene = o.scene;
     if (isTerrain(o.scene)) r.terrain = checkTerrain(o.scene, o.terrain);
     else r.request = frameRequest(o.scene);
@@ -204,10 +204,10 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     render->add_option("--screenshot", cmds.render.screenshot, "Output PNG")->type_name("OUT.png")->required();
     render->add_flag("--transparent", cmds.render.transparent, "Transparent background (alpha 0)");
     render->add_flag("--ui", cmds.render.ui, "Draw the panel into the picture too");
-    render->add_flag("--shadow-surface", cmds.render.terrain.shadowSurface,
+    render->add_flag("--shadow-surface", cmds.render.terrain.lowestVisible,
                      "Terrain: draw the shadow surface (lowest visible altitude over hidden cells)")
         ->group(kTerrainGroup);
-    render->add_option("--shadow-max-depth", cmds.render.terrain.shadowMaxDepth,
+    render->add_option("--shadow-max-depth", cmds.render.terrain.lowestVisibleMaxDepth,
                        "Terrain: draw the shadow surface where it is at most this high above the ground (metres)")
         ->check(CLI::PositiveNumber)
         ->group(kTerrainGroup);

@@ -41,8 +41,8 @@ struct TerrainCliOptions {
     double maxDistance = 0.0;
     double curvatureCoefficient = 0.85714;
     double exaggeration = 0.0;   // 0: automatic
-    bool shadowSurface = false;  // render: draw the shadow surface
-    float shadowMaxDepth = 30.0f;  // ... up to this height above the ground (metres)
+    bool lowestVisible = false;  // --shadow-surface: draw the lowest visible altitude over hidden cells
+    float lowestVisibleMaxDepth = 30.0f;  // ... up to this height above the ground (metres)
 };
 
 struct GuiOptions {
@@ -103,8 +103,8 @@ struct RenderLaunch {
     glm::ivec2 size{1280, 800};
     std::string screenshot, camera;
     bool transparent = false, ui = false;
-    bool shadowSurface = false;  // terrain
-    float shadowMaxDepth = 30.0f;
+    bool lowestVisible = false;  // terrain: --shadow-surface
+    float lowestVisibleMaxDepth = 30.0f;
     std::optional<TerrainLaunch> terrain;
     SceneOptions scene;
     FrameRequest request;

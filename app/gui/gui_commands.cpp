@@ -212,8 +212,8 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     // The camera is set for the image's aspect (the hidden window may be clamped by the server).
     viewer.homeViewFor(viewer.sceneRectFor(r.size).size);
     if (TerrainMode* t = viewer.terrainMode()) {
-        t->lowestVisibleLayer().visible = r.shadowSurface;
-        t->style().shadowMaxDepth = r.shadowMaxDepth;
+        t->lowestVisibleLayer().visible = r.lowestVisible;
+        t->style().shadowMaxDepth = r.lowestVisibleMaxDepth;
         applyTerrainCamera(viewer, r.camera);
     } else {
         applyCameraOption(viewer, r.camera, r.size);
