@@ -33,6 +33,50 @@ TextureName makeTexture() {
     return TextureName(id);
 }
 
+TextureName makeRenderTexture(GLenum internalFormat, GLenum format, GLenum type, glm::ivec2 size) {
+    TextureName t = makeTexture();
+    glBindTexture(GL_TEXTURE_2D, t.id());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexImage2D(GL_TEXTURE_2D, 0, GLint(internalFormat), size.x, size.y, 0, format, type, nullptr);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    return t;
+}
+
+FramebufferName makeFramebuffer() {
+    GLuint id = 0;
+    glGenFramebuffers(1, &id);
+    return FramebufferName(id);
+}
+
+void requireCompleteFramebuffer(const char* what) {
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE) return;
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    throw std::runtime_error(std::string(what) + " framebuffer incomplete");
+}
+
+bool DepthCopy::copy(GLuint from, GLuint target, glm::ivec2 size, glm::ivec2 origin) {
+    if (target_ != target) {
+        target_ = target;
+        state_ = -1;
+    }
+    bool copied = false;
+    if (state_ != 0) {
+        while (glGetError() != GL_NO_ERROR) {
+        }
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, from);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target);
+        glBlitFramebuffer(0, 0, size.x, size.y, origin.x, origin.y, origin.x + size.x, origin.y + size.y,
+                          GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+        copied = glGetError() == GL_NO_ERROR;
+        state_ = copied ? 1 : 0;
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, target);
+    return copied;
+}
+
 void bindMeshAttributes(GLuint vao, GLuint positions, GLuint normals, GLuint indices) {
     glBindVertexArray(vao);
     glBindBuffer(GL_ARRAY_BUFFER, positions);

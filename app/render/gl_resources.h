@@ -60,6 +60,33 @@ BufferName makeBuffer();
 VertexArrayName makeVertexArray();
 TextureName makeTexture();
 
+// A 2D texture of `size` with nearest filtering, clamped, no mipmaps, contents undefined: a
+// render target of the G-buffers (occluder_gbuffer.h, terrain_gbuffer.h).
+TextureName makeRenderTexture(GLenum internalFormat, GLenum format, GLenum type, glm::ivec2 size);
+
+// glGenFramebuffers, owned.
+FramebufferName makeFramebuffer();
+
+// Throws std::runtime_error("<what> framebuffer incomplete") unless the bound framebuffer is
+// complete (then binds framebuffer 0 first).
+void requireCompleteFramebuffer(const char* what);
+
+// Copies a G-buffer's depth into the target being drawn with glBlitFramebuffer, which needs the
+// same depth format on both sides (the window's default framebuffer is usually 24-bit depth +
+// 8-bit stencil, as the G-buffers are): it remembers, per target, whether the copy worked, so a
+// target it fails for is not tried again and the caller writes the depth from its shader.
+class DepthCopy {
+public:
+    // Copies `from`'s depth (size) into `target` at origin; false when the formats do not allow
+    // it. Leaves `target` bound as the framebuffer.
+    bool copy(GLuint from, GLuint target, glm::ivec2 size, glm::ivec2 origin);
+    bool works() const { return state_ == 1; }
+
+private:
+    int state_ = -1;  // -1 untried, 0 fails for target_, 1 works
+    GLuint target_ = 0;
+};
+
 // Uploads `bytes` to a buffer (glBufferData, or glBufferSubData when the size is unchanged).
 // Returns the new size in bytes.
 std::size_t uploadBuffer(GLenum target, GLuint buffer, const void* data, std::size_t bytes,

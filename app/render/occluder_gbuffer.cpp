@@ -2,37 +2,19 @@
 
 #include "app/render/field_texture.h"
 
-#include <stdexcept>
 
 namespace vantage::render {
-
-namespace {
-
-TextureName makeTarget(GLenum internalFormat, GLenum format, GLenum type, glm::ivec2 size) {
-    TextureName t = makeTexture();
-    glBindTexture(GL_TEXTURE_2D, t.id());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glTexImage2D(GL_TEXTURE_2D, 0, GLint(internalFormat), size.x, size.y, 0, format, type, nullptr);
-    return t;
-}
-
-}  // namespace
 
 OccluderGBuffer::OccluderGBuffer()
     : emptyVao_(makeVertexArray()), motion_(ShaderProgram::fromEmbedded("motion.vert", "motion.frag")) {}
 
 void OccluderGBuffer::allocate(glm::ivec2 size) {
-    GLuint id = 0;
-    glGenFramebuffers(1, &id);
-    fbo_ = FramebufferName(id);
-    probe_ = makeTarget(GL_RGBA32F, GL_RGBA, GL_FLOAT, size);
-    litBase_ = makeTarget(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, size);
-    litSeen_ = makeTarget(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, size);
+    fbo_ = makeFramebuffer();
+    probe_ = makeRenderTexture(GL_RGBA32F, GL_RGBA, GL_FLOAT, size);
+    litBase_ = makeRenderTexture(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, size);
+    litSeen_ = makeRenderTexture(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, size);
     // Depth + stencil, like the usual default framebuffer, so glBlitFramebuffer can copy the depth.
-    depth_ = makeTarget(GL_DEPTH24_STENCIL8, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8, size);
+    depth_ = makeRenderTexture(GL_DEPTH24_STENCIL8, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8, size);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, probe_.id(), 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, litBase_.id(), 0);
@@ -40,25 +22,16 @@ void OccluderGBuffer::allocate(glm::ivec2 size) {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_TEXTURE_2D, depth_.id(), 0);
     const GLenum buffers[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
     glDrawBuffers(3, buffers);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-        fbo_.reset();
-        throw std::runtime_error("occluder G-buffer framebuffer incomplete");
-    }
+    requireCompleteFramebuffer("occluder G-buffer");
     seenSize_ = glm::max(size / 2, glm::ivec2(1));
-    seen_ = makeTarget(GL_R8, GL_RED, GL_UNSIGNED_BYTE, seenSize_);
+    seen_ = makeRenderTexture(GL_R8, GL_RED, GL_UNSIGNED_BYTE, seenSize_);
     glBindTexture(GL_TEXTURE_2D, seen_.id());
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glGenFramebuffers(1, &id);
-    seenFbo_ = FramebufferName(id);
+    seenFbo_ = makeFramebuffer();
     glBindFramebuffer(GL_FRAMEBUFFER, seenFbo_.id());
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, seen_.id(), 0);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-        fbo_.reset();
-        throw std::runtime_error("occluder seen-amount framebuffer incomplete");
-    }
+    requireCompleteFramebuffer("occluder seen-amount");
     size_ = size;
 }
 
@@ -199,22 +172,7 @@ void OccluderGBuffer::composite(const ViewContext& ctx, const MeshStyle& style, 
         p.set("uViewport", glm::vec2(ctx.viewport));
         p.set("uOrigin", glm::vec2(ctx.origin));
     };
-    if (blitTarget_ != targetFbo) {
-        blitTarget_ = targetFbo;
-        blitDepth_ = -1;
-    }
-    bool blitted = false;
-    if (blitDepth_ != 0) {
-        while (glGetError() != GL_NO_ERROR) {
-        }
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_.id());
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targetFbo);
-        glBlitFramebuffer(0, 0, size_.x, size_.y, ctx.origin.x, ctx.origin.y, ctx.origin.x + size_.x,
-                          ctx.origin.y + size_.y, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
-        blitted = glGetError() == GL_NO_ERROR;
-        blitDepth_ = blitted ? 1 : 0;
-        glBindFramebuffer(GL_FRAMEBUFFER, targetFbo);
-    }
+    const bool blitted = depthCopy_.copy(fbo_.id(), targetFbo, size_, ctx.origin);
     glEnable(GL_DEPTH_TEST);
     if (blitted) {
         glDepthMask(GL_FALSE);

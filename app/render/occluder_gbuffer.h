@@ -47,7 +47,7 @@ public:
     void invalidate() { valid_ = false; }
     // Whether the last composite copied the depth with glBlitFramebuffer (true) or wrote it from
     // the shader (false: the target's depth format differs from the G-buffer's).
-    bool blitsDepth() const { return blitDepth_ == 1; }
+    bool blitsDepth() const { return depthCopy_.works(); }
 
 private:
     void allocate(glm::ivec2 size);
@@ -66,8 +66,7 @@ private:
     bool coarse_ = false;  // this frame draws the coarse mesh directly (the cache is not valid)
     const MeshLayer* moving_ = nullptr;  // that mesh
     ShaderProgram motion_;  // motion.vert/frag
-    mutable int blitDepth_ = -1;  // -1 untried, 0 fails for this target, 1 works
-    mutable GLuint blitTarget_ = 0;
+    mutable DepthCopy depthCopy_;
 };
 
 }  // namespace vantage::render

@@ -19,12 +19,6 @@ RenderbufferName makeRenderbuffer(GLenum format, glm::ivec2 size, int samples) {
     return RenderbufferName(id);
 }
 
-FramebufferName makeFramebuffer() {
-    GLuint id = 0;
-    glGenFramebuffers(1, &id);
-    return FramebufferName(id);
-}
-
 void checkComplete(const char* what) {
     GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE) {

@@ -1,24 +1,6 @@
 #include "app/render/terrain_gbuffer.h"
 
-#include <stdexcept>
-
 namespace vantage::render {
-
-namespace {
-
-TextureName makeTarget(GLenum internalFormat, GLenum format, GLenum type, glm::ivec2 size) {
-    TextureName t = makeTexture();
-    glBindTexture(GL_TEXTURE_2D, t.id());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glTexImage2D(GL_TEXTURE_2D, 0, GLint(internalFormat), size.x, size.y, 0, format, type, nullptr);
-    glBindTexture(GL_TEXTURE_2D, 0);
-    return t;
-}
-
-}  // namespace
 
 TerrainGBuffer::TerrainGBuffer()
     : geometry_(ShaderProgram::fromEmbedded("terrain.vert", "terrain_gbuffer.frag")),
@@ -27,21 +9,15 @@ TerrainGBuffer::TerrainGBuffer()
       emptyVao_(makeVertexArray()) {}
 
 void TerrainGBuffer::allocate(glm::ivec2 size) {
-    GLuint id = 0;
-    glGenFramebuffers(1, &id);
-    fbo_ = FramebufferName(id);
-    colors_ = makeTarget(GL_RGBA32UI, GL_RGBA_INTEGER, GL_UNSIGNED_INT, size);
-    depth_ = makeTarget(GL_DEPTH24_STENCIL8, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8, size);
+    fbo_ = makeFramebuffer();
+    colors_ = makeRenderTexture(GL_RGBA32UI, GL_RGBA_INTEGER, GL_UNSIGNED_INT, size);
+    depth_ = makeRenderTexture(GL_DEPTH24_STENCIL8, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8, size);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, colors_.id(), 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_TEXTURE_2D, depth_.id(), 0);
     const GLenum buffers[1] = {GL_COLOR_ATTACHMENT0};
     glDrawBuffers(1, buffers);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-        fbo_.reset();
-        throw std::runtime_error("terrain G-buffer framebuffer incomplete");
-    }
+    requireCompleteFramebuffer("terrain G-buffer");
     size_ = size;
 }
 
@@ -70,22 +46,7 @@ void TerrainGBuffer::composite(const ShaderProgram*& used, GLuint targetFbo, glm
     // The target gets the cached depth: copied with glBlitFramebuffer when the formats allow (the
     // colour pass then shades only terrain pixels, selected by the early depth test), otherwise
     // written by the shader.
-    if (blitTarget_ != targetFbo) {
-        blitTarget_ = targetFbo;
-        blitDepth_ = -1;
-    }
-    bool blitted = false;
-    if (blitDepth_ != 0) {
-        while (glGetError() != GL_NO_ERROR) {
-        }
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_.id());
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targetFbo);
-        glBlitFramebuffer(0, 0, size_.x, size_.y, origin.x, origin.y, origin.x + size_.x, origin.y + size_.y,
-                          GL_DEPTH_BUFFER_BIT, GL_NEAREST);
-        blitted = glGetError() == GL_NO_ERROR;
-        blitDepth_ = blitted ? 1 : 0;
-        glBindFramebuffer(GL_FRAMEBUFFER, targetFbo);
-    }
+    const bool blitted = depthCopy_.copy(fbo_.id(), targetFbo, size_, origin);
     used = blitted ? &composite_ : &compositeDepth_;
     used->use();
     glActiveTexture(GLenum(GL_TEXTURE0 + firstUnit_));

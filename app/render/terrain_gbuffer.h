@@ -49,7 +49,7 @@ public:
     void composite(const ShaderProgram*& used, GLuint targetFbo, glm::ivec2 origin);
     void drawComposite() const;
     // Whether the last composite copied the depth with glBlitFramebuffer.
-    bool blitsDepth() const { return blitDepth_ == 1; }
+    bool blitsDepth() const { return depthCopy_.works(); }
     void invalidate() { valid_ = false; }
 
 private:
@@ -63,8 +63,7 @@ private:
     Key key_;
     bool valid_ = false;
     int firstUnit_ = 10;           // texture units 10, 11 (free of the other layers' units)
-    int blitDepth_ = -1;           // -1 untried, 0 fails for this target, 1 works
-    GLuint blitTarget_ = 0;
+    DepthCopy depthCopy_;
 };
 
 }  // namespace vantage::render

@@ -70,6 +70,15 @@ Frame drawFrame(const TerrainLayer& layer, const OffscreenTarget& target, const 
     return f;
 }
 
+// The same frame from a new layer (its first draw: the mesh, directly).
+Frame drawFresh(const TerrainMesh& mesh, const Heightfield& f, glm::dvec2 range, const Viewshed& v,
+                const OffscreenTarget& target, const ViewContext& ctx, const TerrainStyle& style) {
+    TerrainLayer fresh;
+    fresh.setTerrain(mesh, f, range);
+    fresh.setViewshed(v);
+    return drawFrame(fresh, target, ctx, style);
+}
+
 void checkCacheMatchesDirect(const Dem& dem, int stride, glm::ivec2 observerA, glm::ivec2 observerB) {
     const Heightfield& f = dem.field;
     const TerrainMesh mesh = buildTerrainMesh(f, {stride, 1.0, -1.0});
@@ -106,10 +115,7 @@ void checkCacheMatchesDirect(const Dem& dem, int stride, glm::ivec2 observerA, g
     style.observerXY = glm::vec2(cellCentreWorld(f, observerB));
     const Frame third = drawFrame(layer, single, ctx, style);
     CHECK(third.cached);
-    TerrainLayer fresh;
-    fresh.setTerrain(mesh, f, range);
-    fresh.setViewshed(b);
-    const Frame reference = drawFrame(fresh, single, ctx, style);
+    const Frame reference = drawFresh(mesh, f, range, b, single, ctx, style);
     CHECK_FALSE(reference.cached);
     CHECK(differingPixels(third.image, reference.image) == 0);
     // (and the viewshed did change the picture)
@@ -119,10 +125,7 @@ void checkCacheMatchesDirect(const Dem& dem, int stride, glm::ivec2 observerA, g
     style.tint = false;
     const Frame plain = drawFrame(layer, single, ctx, style);
     CHECK(plain.cached);
-    TerrainLayer freshPlain;
-    freshPlain.setTerrain(mesh, f, range);
-    freshPlain.setViewshed(b);
-    const Frame plainReference = drawFrame(freshPlain, single, ctx, style);
+    const Frame plainReference = drawFresh(mesh, f, range, b, single, ctx, style);
     CHECK_FALSE(plainReference.cached);
     CHECK(differingPixels(plain.image, plainReference.image) == 0);
     style.tint = true;
