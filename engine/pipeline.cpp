@@ -143,8 +143,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         VisibilitySolver<2>& solver = impl_->solver2;
         if (solver.options().method != options.method || solver.options().threads != options.threads)
             solver.setOptions(options);
-        // 1. §2.2: psi(x) = min of phi on the segment [x_o, x] (eq. 2.2), by Algorithm 2.1
-        //    (psi = min(psi(x'), phi), eq. 2.3) or Algorithm 2.4 (upwind grad psi . r = 0,
+        // 1. §2.1-2.2: psi(x) = min of phi on the segment [x_o, x] (eq. 2.2), by Algorithm 2.1
+        //    (§2.1: psi = min(psi(x'), phi), eq. 2.3) or Algorithm 2.4 (§2.2: upwind grad psi . r = 0,
         //    eq. 2.4-2.5). Throws InputError for an observer outside the grid or inside an occluder.
         auto t0 = Clock::now();
         const Field2& psi = solver.solve(model.phi2, glm::dvec2(observer));
@@ -165,7 +165,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         VisibilitySolver<3>& solver = impl_->solver3;
         if (solver.options().method != options.method || solver.options().threads != options.threads)
             solver.setOptions(options);
-        // 1. §2.2 in 3D: eq. 2.2 by Algorithm 2.1 (bilinear interpolation on the upwind face,
+        // 1. §2.1-2.2 in 3D: eq. 2.2 by Algorithm 2.1 (bilinear interpolation on the upwind face,
         //    App. A.1) or Algorithm 2.4. Throws InputError for a bad observer.
         auto t0 = Clock::now();
         const Field3& psi = solver.solve(model.phi3, observer);

@@ -213,7 +213,7 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     viewer.homeViewFor(viewer.sceneRectFor(r.size).size);
     if (TerrainMode* t = viewer.terrainMode()) {
         t->lowestVisibleLayer().visible = r.lowestVisible;
-        t->style().shadowMaxDepth = r.lowestVisibleMaxDepth;
+        t->style().lowestMaxDepth = r.lowestVisibleMaxDepth;
         applyTerrainCamera(viewer, r.camera);
     } else {
         applyCameraOption(viewer, r.camera, r.size);

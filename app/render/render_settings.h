@@ -8,18 +8,19 @@
 
 namespace vantage::render {
 
-// Terrain mode (app/render/terrain_layer.h).
+// Terrain mode (app/render/terrain_layer.h): what the terrain primitive draws with, shared by the
+// terrain mode's two layers (terrain_layers.h).
 struct TerrainStyle {
     double exaggeration = 1.0;
-    bool tint = true;           // visible cells green, hidden darker
-    bool shadowSurface = true;  // lowest visible altitude over hidden cells, translucent,
-    float shadowMaxDepth = 30.0f;  // drawn up to this height above the ground (metres), fading out
-                                   // (far from the observer it climbs high and would veil the view)
-    float shadowAlpha = 0.3f;
-    glm::vec3 shadowColor{0.45f, 0.35f, 0.85f};
+    bool tint = true;               // visible cells green, hidden darker
+    // The lowest visible altitude over hidden cells (translucent), drawn up to this height above
+    // the ground (metres), fading out: far from the observer it climbs high and would veil the view.
+    float lowestMaxDepth = 30.0f;
+    float lowestAlpha = 0.3f;
+    glm::vec3 lowestColor{0.45f, 0.35f, 0.85f};
     glm::vec3 observerColor{1.0f, 0.35f, 0.08f};  // orange: stands out from the green viewshed
-    glm::vec2 observerXY{0.0f};       // world (set by the viewer)
-    glm::dvec3 observerGround{0.0};   // world, exaggerated (the marker's foot; set by the viewer)
+    glm::vec2 observerXY{0.0f};       // world (set by the terrain mode)
+    glm::dvec3 observerGround{0.0};   // world, exaggerated (the marker's foot; set by the terrain mode)
 };
 
 // What every view shares: the colour map of the coloured fields (the psi slice, the 2D field,

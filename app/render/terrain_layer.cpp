@@ -202,12 +202,12 @@ void TerrainLayer::setViewshed(const Viewshed& v) {
 
 void TerrainLayer::updateShadowIndices(const TerrainStyle& s) const {
     const float lift = shadowLift(cellSize_, s.exaggeration);
-    if (shadowVersion_ == viewshedVersion_ && shadowMaxDepth_ == s.shadowMaxDepth && shadowLift_ == lift) return;
+    if (shadowVersion_ == viewshedVersion_ && shadowMaxDepth_ == s.lowestMaxDepth && shadowLift_ == lift) return;
     shadowVersion_ = viewshedVersion_;
-    shadowMaxDepth_ = s.shadowMaxDepth;
+    shadowMaxDepth_ = s.lowestMaxDepth;
     shadowLift_ = lift;
     auto tooDeep = [&](std::uint32_t v) {
-        return depthCull_ && vertexLowest_[v] + lift - vertexGround_[v] > s.shadowMaxDepth;
+        return depthCull_ && vertexLowest_[v] + lift - vertexGround_[v] > s.lowestMaxDepth;
     };
     shadowScratch_.clear();
     for (const Triangle& t : shadowCandidates_) {
@@ -239,9 +239,9 @@ void TerrainLayer::setUniforms(const ShaderProgram& p, const ViewContext& ctx, c
     p.set("uHeightRange", heightRange_);
     p.set("uEye", ctx.eye);
     p.set("uObserverXY", s.observerXY);
-    p.set("uShadowColor", s.shadowColor);
-    p.set("uAlpha", s.shadowAlpha);
-    p.set("uShadowMaxDepth", s.shadowMaxDepth);
+    p.set("uShadowColor", s.lowestColor);
+    p.set("uAlpha", s.lowestAlpha);
+    p.set("uShadowMaxDepth", s.lowestMaxDepth);
     bindViewshed(p);
 }
 

@@ -98,7 +98,7 @@ void checkCacheMatchesDirect(const Dem& dem, int stride, glm::ivec2 observerA, g
     ctx.projection = glm::perspective(glm::radians(40.0f), float(size.x) / float(size.y), 0.01f * extent, 4.0f * extent);
     ctx.viewProj = ctx.projection * ctx.view;
     TerrainStyle style;
-    style.shadowMaxDepth = 1e6f;  // the whole shadow surface, so that it covers much of the picture
+    style.lowestMaxDepth = 1e6f;  // the whole shadow surface, so that it covers much of the picture
     style.observerXY = glm::vec2(cellCentreWorld(f, observerA));
 
     TerrainLayer layer;
