@@ -36,7 +36,7 @@ Scene viewerDefaultScene() {
 }
 
 SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host, std::function<void()> wake)
-    : WorkerMode(host, makeSceneWorker(wake)), source_(scene.source), dimension_(scene.dimension), options_(options),
+    : WorkerMode(scene.source, host, makeSceneWorker(wake)), dimension_(scene.dimension), options_(options),
       observer_(scene.observer), wake_(std::move(wake)) {
     // Layers in drawing order within each pass (view_layer.h).
     using render::LayerPass;

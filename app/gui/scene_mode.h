@@ -46,14 +46,11 @@ public:
     ~SceneMode() override;
 
     std::string_view kind() const override { return "scene"; }
-    std::string source() const override { return source_; }
     bool ready() const override { return model_ && result_; }
     void post() override;
 
     glm::dvec3 observer() const override { return observer_; }
     bool moveObserver(const glm::dvec3& p) override;
-    const std::string& observerStatus() const override { return observerStatus_; }
-    const std::string& engineError() const override { return engineError_; }
 
     void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
     void fitView(render::CameraState& camera, glm::ivec2 viewport) const override;
@@ -81,13 +78,11 @@ private:
     void upload(const FrameResult& f, FrameSample& sample);
     FrameRequest frameRequest() const;
 
-    std::string source_;
     int dimension_ = 3;
     SceneModeOptions options_;
     std::shared_ptr<const SceneModel> model_;
     std::shared_ptr<const SceneJobResult> result_;
     glm::dvec3 observer_{0.0};
-    std::string observerStatus_, engineError_;
     std::function<void()> wake_;
     FrameRequest posted_;  // the last request sent
     float observerEdit_[3] = {0.0f, 0.0f, 0.0f};

@@ -47,7 +47,7 @@ TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& 
 }
 
 TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> wake)
-    : WorkerMode(host, makeTerrainWorker(std::move(wake))), source_(t.source), options_(t.options),
+    : WorkerMode(t.source, host, makeTerrainWorker(std::move(wake))), options_(t.options),
       requestedExaggeration_(t.exaggeration) {
     layers_.add<render::TerrainSurfaceLayer>(gpu_, style_);
     marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Mast, style_.observerColor);

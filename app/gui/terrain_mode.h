@@ -43,14 +43,11 @@ public:
     ~TerrainMode() override;
 
     std::string_view kind() const override { return "terrain"; }
-    std::string source() const override { return source_; }
     bool ready() const override { return model_ && frame_; }
     void post() override;
 
     glm::dvec3 observer() const override { return eye_; }
     bool moveObserver(const glm::dvec3& p) override;
-    const std::string& observerStatus() const override { return observerStatus_; }
-    const std::string& engineError() const override { return engineError_; }
 
     void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
     void fitView(render::CameraState& camera, glm::ivec2 viewport) const override;
@@ -80,14 +77,12 @@ private:
     void updateEye();
     void box(glm::dvec3& lo, glm::dvec3& hi) const;
 
-    std::string source_;
     ViewshedOptions options_;
     double requestedExaggeration_ = 0.0;
     std::shared_ptr<const TerrainModel> model_;
     std::shared_ptr<const TerrainJobResult> frame_;
     glm::ivec2 cell_{0};
     glm::dvec3 eye_{0.0};
-    std::string observerStatus_, engineError_;
     int cellEdit_[2] = {0, 0};
     bool editingCell_ = false;
 

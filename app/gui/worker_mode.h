@@ -22,7 +22,10 @@ public:
     using Worker = LatestWinsWorker<Job, Result>;
     using Outcome = typename Worker::Outcome;
 
+    std::string source() const override { return source_; }
     const std::string& loadError() const override { return loadError_; }
+    const std::string& observerStatus() const override { return observerStatus_; }
+    const std::string& engineError() const override { return engineError_; }
     double loadingMs() const override { return ready() || !loadError_.empty() ? 0.0 : msSince(loadStart_); }
     bool busy() const override { return (!ready() && loadError_.empty()) || stale(); }
     bool stale() const override { return postedId_ > appliedId_; }
@@ -62,8 +65,8 @@ public:
     }
 
 protected:
-    WorkerMode(ModeHost host, std::unique_ptr<Worker> worker)
-        : host_(host), loadStart_(SteadyClock::now()), worker_(std::move(worker)) {}
+    WorkerMode(std::string source, ModeHost host, std::unique_ptr<Worker> worker)
+        : source_(std::move(source)), host_(host), loadStart_(SteadyClock::now()), worker_(std::move(worker)) {}
 
     // Applies an outcome of either lane (o.lane); called on the UI thread only.
     virtual void apply(const Outcome& o, FrameSample& sample) = 0;
@@ -83,8 +86,11 @@ protected:
         loadError_ = msg;
     }
 
+    std::string source_;  // what is shown: a file, or "the default terrain"
     ModeHost host_;
     std::string loadError_;
+    std::string observerStatus_;  // why the last observer move was refused (empty: accepted)
+    std::string engineError_;     // the last solve's error (empty: it succeeded)
 
 private:
     SteadyClock::time_point loadStart_;

@@ -131,6 +131,17 @@ std::string resolveIncludes(std::string_view file, std::string_view source) {
     return out;
 }
 
+// The info log of a shader or program (getIv / getLog: glGetShaderiv and glGetShaderInfoLog, or
+// the program pair).
+template <class GetIv, class GetLog>
+std::string infoLog(GLuint object, GetIv getIv, GetLog getLog) {
+    GLint logLen = 0;
+    getIv(object, GL_INFO_LOG_LENGTH, &logLen);
+    std::vector<char> log(std::size_t(logLen > 1 ? logLen : 1), '\0');
+    getLog(object, GLsizei(log.size()), nullptr, log.data());
+    return log.data();
+}
+
 GLuint compile(GLenum type, std::string_view file) {
     std::string_view embedded = vantage::shaders::shaderSource(file);
     if (embedded.empty()) throw std::runtime_error("shader '" + std::string(file) + "' is not embedded in the binary");
@@ -143,12 +154,9 @@ GLuint compile(GLenum type, std::string_view file) {
     GLint ok = 0;
     glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
     if (!ok) {
-        GLint logLen = 0;
-        glGetShaderiv(s, GL_INFO_LOG_LENGTH, &logLen);
-        std::vector<char> log(std::size_t(logLen > 1 ? logLen : 1), '\0');
-        glGetShaderInfoLog(s, GLsizei(log.size()), nullptr, log.data());
+        const std::string log = infoLog(s, glGetShaderiv, glGetShaderInfoLog);
         glDeleteShader(s);
-        throw std::runtime_error("shaders/" + std::string(file) + ": compile error:\n" + log.data());
+        throw std::runtime_error("shaders/" + std::string(file) + ": compile error:\n" + log);
     }
     return s;
 }
@@ -176,13 +184,10 @@ ShaderProgram ShaderProgram::fromEmbedded(std::string_view vertexFile, std::stri
     GLint ok = 0;
     glGetProgramiv(p, GL_LINK_STATUS, &ok);
     if (!ok) {
-        GLint logLen = 0;
-        glGetProgramiv(p, GL_INFO_LOG_LENGTH, &logLen);
-        std::vector<char> log(std::size_t(logLen > 1 ? logLen : 1), '\0');
-        glGetProgramInfoLog(p, GLsizei(log.size()), nullptr, log.data());
+        const std::string log = infoLog(p, glGetProgramiv, glGetProgramInfoLog);
         glDeleteProgram(p);
         throw std::runtime_error("shaders/" + std::string(vertexFile) + " + " + std::string(fragmentFile) +
-                                 ": link error:\n" + log.data());
+                                 ": link error:\n" + log);
     }
     ShaderProgram prog;
     prog.program_ = ProgramName(p);
@@ -218,6 +223,15 @@ std::string glErrors() {
         out += buf;
     }
     return out;
+}
+
+void beginGeometryPass(GLuint fbo, glm::ivec2 size) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glViewport(0, 0, size.x, size.y);
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
 }
 
 }  // namespace vantage::render

@@ -70,6 +70,9 @@ FramebufferName makeFramebuffer();
 // Throws std::runtime_error("<what> framebuffer incomplete") unless the bound framebuffer is
 // complete (then binds framebuffer 0 first).
 void requireCompleteFramebuffer(const char* what);
+// Binds `fbo` for a geometry pass over all of it (a G-buffer): viewport 0,0..size, no blending,
+// depth test (less) and writes on. The caller clears it.
+void beginGeometryPass(GLuint fbo, glm::ivec2 size);
 
 // Copies a G-buffer's depth into the target being drawn with glBlitFramebuffer, which needs the
 // same depth format on both sides (the window's default framebuffer is usually 24-bit depth +

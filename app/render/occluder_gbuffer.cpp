@@ -62,12 +62,7 @@ bool OccluderGBuffer::update(const MeshLayer& mesh, const MeshLayer* coarse, std
     }
     moving_ = nullptr;
     if (!fbo_ || size_ != ctx.viewport) allocate(ctx.viewport);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
-    glViewport(0, 0, size_.x, size_.y);
-    glDisable(GL_BLEND);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glDepthMask(GL_TRUE);
+    beginGeometryPass(fbo_.id(), size_);
     glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
     glClearDepth(1.0);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);

@@ -23,12 +23,7 @@ void TerrainGBuffer::allocate(glm::ivec2 size) {
 
 void TerrainGBuffer::begin(const Key& key) {
     if (!fbo_ || size_ != key.size) allocate(key.size);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
-    glViewport(0, 0, size_.x, size_.y);
-    glDisable(GL_BLEND);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glDepthMask(GL_TRUE);
+    beginGeometryPass(fbo_.id(), size_);
     const GLuint zero[4] = {0u, 0u, 0u, 0u};
     glClearBufferuiv(GL_COLOR, 0, zero);
     glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
