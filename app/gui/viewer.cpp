@@ -9,6 +9,7 @@
 #include <glad/gl.h>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
 #include <imgui.h>
 
 #include <algorithm>
@@ -35,11 +36,13 @@ Viewer::Viewer(GlWindow& window, TerrainSource terrain, const FrameRequest& requ
 void Viewer::init() {
     glfwSetWindowUserPointer(window_.handle(), this);
     glfwSetDropCallback(window_.handle(), &Viewer::dropCallback);
+    glfwSetKeyCallback(window_.handle(), &Viewer::keyCallback);
     glRenderer_ = window_.glRenderer() + ", OpenGL " + window_.glVersion();
 }
 
 Viewer::~Viewer() {
     glfwSetDropCallback(window_.handle(), nullptr);
+    glfwSetKeyCallback(window_.handle(), ImGui_ImplGlfw_KeyCallback);
     glfwSetWindowUserPointer(window_.handle(), nullptr);
 }
 
@@ -54,6 +57,16 @@ void Viewer::dropCallback(GLFWwindow* w, int count, const char** paths) {
     for (int i = 0; i < count; ++i)
         if (paths[i]) p.emplace_back(paths[i]);
     self->drop(p);
+}
+
+// Keys reach ImGui as before, and are also queued here: ImGui 1.86 keeps only the key state per
+// frame, so a key pressed and released between two frames (a quick tap on a slow software
+// renderer, or `xdotool key`) would be lost.
+void Viewer::keyCallback(GLFWwindow* w, int key, int scancode, int action, int mods) {
+    ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
+    auto* self = static_cast<Viewer*>(glfwGetWindowUserPointer(w));
+    if (self && (action == GLFW_PRESS || action == GLFW_REPEAT))
+        self->keys_.push_back(KeyEvent{key, (mods & GLFW_MOD_SHIFT) != 0, action == GLFW_REPEAT});
 }
 
 void Viewer::drop(const std::vector<std::string>& paths) {
@@ -205,12 +218,21 @@ void Viewer::handleInput() {
     }
     for (int b = 0; b < 3; ++b)
         if (ImGui::IsMouseReleased(b)) input_.mouseUp(MouseButton(b), ctx);
-    if (ImGui::IsKeyPressed(GLFW_KEY_F12, false)) screenshotRequested_ = true;
-    if (io.WantCaptureKeyboard) return;
-    if (ImGui::IsKeyPressed(GLFW_KEY_TAB, false)) panelVisible_ = !panelVisible_;
-    for (int k : {GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_UP, GLFW_KEY_DOWN, GLFW_KEY_PAGE_UP, GLFW_KEY_PAGE_DOWN,
-                  GLFW_KEY_W, GLFW_KEY_A, GLFW_KEY_S, GLFW_KEY_D, GLFW_KEY_Q, GLFW_KEY_E, GLFW_KEY_H, GLFW_KEY_F})
-        if (ImGui::IsKeyPressed(k, true) && !(active_ && active_->key(k, io.KeyShift))) input_.key(k, io.KeyShift, ctx);
+    std::vector<KeyEvent> keys;
+    keys.swap(keys_);
+    for (const KeyEvent& e : keys) {
+        if (e.key == GLFW_KEY_F12 && !e.repeat) screenshotRequested_ = true;
+        if (io.WantCaptureKeyboard) continue;  // typing into the panel
+        if (e.key == GLFW_KEY_TAB && !e.repeat) panelVisible_ = !panelVisible_;
+        static constexpr int kViewKeys[] = {GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_UP, GLFW_KEY_DOWN,
+                                            GLFW_KEY_PAGE_UP, GLFW_KEY_PAGE_DOWN, GLFW_KEY_W, GLFW_KEY_A,
+                                            GLFW_KEY_S, GLFW_KEY_D, GLFW_KEY_Q, GLFW_KEY_E, GLFW_KEY_H, GLFW_KEY_F};
+        if (std::find(std::begin(kViewKeys), std::end(kViewKeys), e.key) == std::end(kViewKeys)) continue;
+        if (!(active_ && active_->key(e.key, e.shift))) {
+            ctx = inputContext();  // the previous key may have moved the observer
+            input_.key(e.key, e.shift, ctx);
+        }
+    }
 }
 
 void Viewer::drawPanel() {
@@ -264,6 +286,7 @@ FrameSample Viewer::frame(const std::function<void(InputController&, InputContex
 
     window_.beginImGuiFrame();
     if (!script) handleInput();
+    else keys_.clear();
     if (panelVisible_) drawPanel();
     window_.endImGuiFrame();
 

@@ -121,6 +121,12 @@ public:
 
 private:
     static void dropCallback(struct GLFWwindow* w, int count, const char** paths);
+    static void keyCallback(struct GLFWwindow* w, int key, int scancode, int action, int mods);
+    struct KeyEvent {
+        int key;
+        bool shift, repeat;
+    };
+    std::vector<KeyEvent> keys_;  // presses and repeats since the last frame (keyCallback)
     void init();
     void pollModes(FrameSample& sample);
     void promote();

@@ -303,13 +303,13 @@ void drag(const PrivateDisplay& d, const RunningGui& app, glm::dvec2 from, glm::
 }
 
 // Keys go to the window under the pointer (no window manager: the focus follows the pointer).
-// Each key is held for 0.15 s as a hand holds it: the viewer (ImGui 1.86) reads which keys are
-// down once per frame, so a press and release that both arrive between two frames (`xdotool
-// key` sends them back to back) would be missed when frames are slow.
+// `xdotool key` taps: the press and the release arrive back to back, usually between two frames;
+// the viewer queues key events from GLFW's callback (ImGui 1.86 alone would see no key down at
+// the next frame and drop the tap).
 void keys(const PrivateDisplay& d, const RunningGui& app, const SceneRect& r, const std::vector<std::string>& names) {
     std::string chain = "mousemove --window " + app.window() + " " + std::to_string(r.x + r.w - 10) + " " +
                         std::to_string(r.y + r.h - 10) + " sleep 0.2";
-    for (const std::string& k : names) chain += " keydown " + k + " sleep 0.15 keyup " + k + " sleep 0.3";
+    for (const std::string& k : names) chain += " key " + k + " sleep 0.3";
     d.xdotool(chain);
 }
 
@@ -433,7 +433,7 @@ TEST_CASE("mouse: a drag on empty space orbits the camera by the dragged distanc
     CHECK(differing(s0, s1, r.x, r.y, r.x + r.w, r.y + r.h) > 5000);  // the view turned
 }
 
-TEST_CASE("keys: arrows move the observer by a grid cell, F12 writes a screenshot, Tab hides the panel") {
+TEST_CASE("keys: a tap of an arrow moves the observer by one grid cell, F12 writes a screenshot, Tab hides the panel") {
     Sandbox box;
     writeText(box / "sphere.json", kSphereScene);
     PrivateDisplay display;
@@ -449,19 +449,16 @@ TEST_CASE("keys: arrows move the observer by a grid cell, F12 writes a screensho
     Shot s1 = app.waitQuiet({});
     nlohmann::json after = app.close();
 
-    // Right then Up: whole grid cells (h = 1/48) along the view's horizontal right, then along
-    // its horizontal forward, no vertical part. (One cell each, unless the viewer's key repeat
-    // fired: a key held across a frame longer than ImGui's repeat delay, 0.275 s, counts twice.)
+    // Right then Up, two taps: one grid cell (h = 1/48) along the view's horizontal right, then
+    // one along its horizontal forward, no vertical part.
     const glm::dvec3 d = vec3Of(after["observer"]) - glm::dvec3(0.2, 0.5, 0.5);
     const double yaw = after["camera"]["yaw"];
     const glm::dvec3 right(-std::sin(yaw), std::cos(yaw), 0.0), forward(-std::cos(yaw), -std::sin(yaw), 0.0);
     const double cellsRight = glm::dot(d, right) / kSphereSceneH, cellsForward = glm::dot(d, forward) / kSphereSceneH;
     MESSAGE("keys moved the observer " << cellsRight << " cells right and " << cellsForward << " forward");
     CHECK(d.z == doctest::Approx(0.0));
-    CHECK(cellsRight >= 0.999);
-    CHECK(cellsForward >= 0.999);
-    CHECK(cellsRight == doctest::Approx(std::round(cellsRight)).epsilon(1e-6));
-    CHECK(cellsForward == doctest::Approx(std::round(cellsForward)).epsilon(1e-6));
+    CHECK(cellsRight == doctest::Approx(1.0).epsilon(1e-6));
+    CHECK(cellsForward == doctest::Approx(1.0).epsilon(1e-6));
     CHECK(vec3Of(after["result_observer"]) == vec3Of(after["observer"]));
     // F12: the picture of the window (the scene only, the panel is not in it by default).
     Image shot = readPng(box / "screenshot_000001.png");
