@@ -88,6 +88,9 @@ TEST_CASE("latest wins per lane, lane 0 first, one job at a time") {
     CHECK(w.status(1).latestDone == id3);
     CHECK(w.status(1).latestPosted == id3);
     CHECK_FALSE(w.take(1));  // taken by wait
+    // onDone runs on the worker after the outcome is published, so the last wake may come just
+    // after wait() returns: give it a moment, then there must be one per job that ran.
+    for (int i = 0; i < 1000 && wakes.load() < 3; ++i) std::this_thread::sleep_for(10ms);
     CHECK(wakes.load() == 3);
 }
 
