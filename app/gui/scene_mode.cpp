@@ -270,8 +270,6 @@ render::ViewSetup SceneMode::viewSetup(const render::RenderSettings& s) const {
 
 // ---- panel -------------------------------------------------------------------------------------
 
-std::string SceneMode::summary() const { return source_; }
-
 void SceneMode::drawPanel(ModeRequests& requests) {
     const SceneModel* m = model_.get();
     if (!m) return;

@@ -59,7 +59,6 @@ public:
     render::ViewSetup viewSetup(const render::RenderSettings& settings) const override;
     bool usesColormap() const override { return true; }
     void drawPanel(ModeRequests& requests) override;
-    std::string summary() const override;
 
     // ---- the scene's own (the command line, the benchmark, tests) ----
     const SceneModel* model() const { return model_.get(); }

@@ -57,7 +57,6 @@ public:
     render::ViewSetup viewSetup(const render::RenderSettings& settings) const override;
     bool usesColormap() const override { return false; }
     void drawPanel(ModeRequests& requests) override;
-    std::string summary() const override { return source_; }
 
     // ---- the terrain's own (the command line, the benchmark, tests) ----
     const TerrainModel* model() const { return model_.get(); }

@@ -107,8 +107,6 @@ public:
     // The mode's own sections (everything but the file, layer, colour-map, timing, screenshot
     // and view sections, which the panel host draws).
     virtual void drawPanel(ModeRequests& requests) = 0;
-    // One line for the panel's header / the window title.
-    virtual std::string summary() const = 0;
 };
 
 }  // namespace vantage::gui

@@ -313,18 +313,21 @@ void keys(const PrivateDisplay& d, const RunningGui& app, const SceneRect& r, co
     d.xdotool(chain);
 }
 
+// The state of a run that is only waited for and closed: where the first frame puts the
+// marker, the scene's rectangle and the camera, for the run that then uses the mouse.
+nlohmann::json untouchedState(const PrivateDisplay& d, const fs::path& dir, std::vector<std::string> args) {
+    RunningGui app(d, dir, std::move(args));
+    app.waitQuiet({});
+    return app.close();
+}
+
 }  // namespace
 
 TEST_CASE("mouse: dragging the observer in the scene mode moves it and draws the new visibility") {
     Sandbox box;
     writeText(box / "sphere.json", kSphereScene);
     PrivateDisplay display;
-    nlohmann::json before;
-    {
-        RunningGui app(display, box.dir, {"sphere.json"});
-        app.waitQuiet({});
-        before = app.close();
-    }
+    const nlohmann::json before = untouchedState(display, box.dir, {"sphere.json"});
     const SceneRect r = sceneRectOf(before);
     const glm::dvec2 p0 = pixelOf(before);
     const glm::dvec3 o0 = vec3Of(before["observer"]);
@@ -366,12 +369,7 @@ TEST_CASE("mouse: dragging the observer in the scene mode moves it and draws the
 TEST_CASE("mouse: dragging the observer in the terrain mode moves it to another cell and draws its viewshed") {
     Sandbox box;
     PrivateDisplay display;
-    nlohmann::json before;
-    {
-        RunningGui app(display, box.dir, {kTerrain});
-        app.waitQuiet({});
-        before = app.close();
-    }
+    const nlohmann::json before = untouchedState(display, box.dir, {kTerrain});
     REQUIRE(before["mode"] == "terrain");
     REQUIRE(before["result_cell"] == before["observer_cell"]);
     const SceneRect r = sceneRectOf(before);
@@ -410,12 +408,7 @@ TEST_CASE("mouse: a drag on empty space orbits the camera by the dragged distanc
     Sandbox box;
     writeText(box / "sphere.json", kSphereScene);
     PrivateDisplay display;
-    nlohmann::json before;
-    {
-        RunningGui app(display, box.dir, {"sphere.json"});
-        app.waitQuiet({});
-        before = app.close();
-    }
+    const nlohmann::json before = untouchedState(display, box.dir, {"sphere.json"});
     const SceneRect r = sceneRectOf(before);
     RunningGui app(display, box.dir, {"sphere.json"});
     Shot s0 = app.waitQuiet(r);
