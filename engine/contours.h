@@ -18,7 +18,11 @@
 
 #include "engine/grid.h"
 #include "engine/meshing.h"
+#include "engine/visibility.h"
 
+#include <memory>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 namespace vantage {
@@ -42,5 +46,115 @@ struct HorizonPoint2 {
 // {phi = 0} (marching squares), each located by linear interpolation on its polyline segment.
 // psi: the visibility of phi from the same observer (same grid), sampled at each point.
 std::vector<HorizonPoint2> horizonPoints(const Field2& phi, const Field2& hbar, const Field2& psi);
+
+// ---------------------------------------------------------------------------------------------
+// Horizons and terminators, all and visible, in 2D (points) and 3D (curves on {phi = 0}).
+//
+//   psi    the visibility of phi (the existing sweep, Alg. 2.1 / 2.4)
+//   psi~   the visibility of phi~ = max(phi, -hbar) (same sweep); optionally evolved in the
+//          pseudo-time of §3.1.2, psi~_tau + sgn(phi) grad psi~ . grad phi / |grad phi| = 0,
+//          for tau in [0, tau_1], so that {psi~ = 0} meets {phi = 0} orthogonally
+//   horizons      {phi = 0} n {hbar = 0}; visible where psi >= -tol  (§3.1.1)
+//   terminators   {phi = 0} n {psi~ = 0}, without the horizons themselves (where psi~ crosses
+//                 zero at a horizon: {psi~ = 0} leaves every body there); visible where psi >= -tol
+//                 (the visible part of the surface)  (§3.1.2)
+// 3D curves are the intersections of two level sets on the meshed {phi = 0} (marching cubes of
+// phi): the second field (hbar or psi~) is interpolated at the mesh's vertices, cut along the
+// mesh's edges (sub-cell), and the cuts chained through the triangles into ordered polylines,
+// closed where the curve is closed; each curve is then split into visible and hidden runs.
+// ---------------------------------------------------------------------------------------------
+
+struct ContourOptions {
+    SweepOptions sweep;            // the two visibility solves (method Sweep or Pde, threads)
+    bool terminators = true;       // false: skip psi~ (one sweep): horizons only
+    double orthogonalizeCells = 0; // pseudo-time tau_1 of §3.1.2 in cells (0: off); e.g. 3
+    double visibleToleranceCells = 0.5;  // visible: psi >= -tol h (h the smallest spacing)
+};
+
+// InputError (field "orthogonalizeCells" / "visibleToleranceCells" / "threads") when an option
+// is negative or not finite.
+void checkOptions(const ContourOptions& options);
+
+struct ContourPoint2 {
+    glm::dvec2 point{0.0};
+    double psi = 0.0;     // visibility of phi there (bilinear)
+    bool visible = false; // psi >= -tol h
+};
+
+struct ContourCurve3 {
+    std::vector<glm::dvec3> points;  // ordered; closed curves repeat the first point at the end
+    bool closed = false;
+    bool visible = false;            // every point of the run has psi >= -tol h (runs are split)
+};
+
+struct Contours2 {
+    std::vector<ContourPoint2> horizons, terminators;  // all of them; visible ones flagged
+};
+struct Contours3 {
+    std::vector<ContourCurve3> horizons, terminators;  // visible and hidden runs, flagged
+};
+template <int D>
+using ContoursOf = std::conditional_t<D == 2, Contours2, Contours3>;
+
+struct ContourTimings {
+    double hbarMs = 0, solveMs = 0, solveTildeMs = 0, orthogonalizeMs = 0, extractMs = 0;
+    double totalMs() const { return hbarMs + solveMs + solveTildeMs + orthogonalizeMs + extractMs; }
+};
+
+// Repeated solves (the viewer, every frame while the observer is dragged): keeps two
+// VisibilitySolvers, hbar, phi~ and the extraction scratch. In 3D the surface {phi = 0} is given
+// by the caller (the scene's occluder mesh: it does not change with the observer) or meshed here
+// once and cached for the same phi (by address and grid) when `surface` is null.
+// Throws InputError for a bad observer (checkObserver) or bad options.
+template <int D>
+class ContourSolver {
+public:
+    using Vec = typename Grid<D>::Vec;
+    explicit ContourSolver(ContourOptions options = {});
+    ~ContourSolver();
+    ContourSolver(ContourSolver&&) noexcept;
+    ContourSolver& operator=(ContourSolver&&) noexcept;
+
+    const ContoursOf<D>& solve(const Field<D>& phi, const Vec& observer,
+                               const MeshBuffers* surface = nullptr);
+
+    const ContoursOf<D>& contours() const;
+    const Field<D>& hbar() const;      // eq. 3.1
+    const Field<D>& phiTilde() const;  // max(phi, -hbar)
+    const Field<D>& psi() const;       // visibility of phi
+    const Field<D>& psiTilde() const;  // visibility of phi~ (after the pseudo-time evolution, if any)
+    const ContourTimings& timings() const;
+    const ContourOptions& options() const;
+    void setOptions(const ContourOptions&);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// The one-off call.
+template <int D>
+ContoursOf<D> computeContours(const Field<D>& phi, const typename Grid<D>::Vec& observer,
+                              const ContourOptions& options = {});
+
+// The pseudo-time evolution of §3.1.2 on its own (upwind, first order, CFL 0.5, tau_1 in cells):
+//   f_tau + sgn(phi) grad f . grad phi / |grad phi| = 0
+// carries f's values outward along the normals of {phi = 0} on both sides, so that after it
+// {f = 0} is orthogonal to {phi = 0} within a tube of radius tau_1 around their intersection.
+template <int D>
+void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells);
+
+// The shadow surface {psi~ = 0} in the free space of phi~ (phi~ > 0: free space and the carved-off
+// parts of the occluders), without the lit surface where psi~ = phi~ = 0: it extends today's
+// shadow boundary {psi = 0} from the horizons into the bodies and cuts them at the terminators.
+MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, const Field3& phi);
+
+// Polylines through a triangle mesh: {g = 0} on the surface, g given per mesh vertex.
+// The building block of the 3D curves, public for tests and for the terrain lines.
+std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std::vector<float>& g);
+
+// OBJ or PLY (by extension, case-insensitive) through OpenMesh's IO, atomically (temp file, then
+// rename). InputError naming the file for another extension or a failed write.
+void writeMesh(const MeshBuffers& mesh, const std::string& path);
 
 }  // namespace vantage
