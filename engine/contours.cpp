@@ -1,34 +1,97 @@
 #include "engine/contours.h"
 
 #include "engine/error.h"
+#include "engine/format.h"
+#include "engine/parallel.h"
+#include "engine/timing.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <string>
+#include <unordered_map>
 
 namespace vantage {
 
 namespace {
 
-// d phi / d x_a at node c: central inside, second-order one-sided at the faces.
+// Rows of a grid (lines of nodes along x): D == 2 row j, D == 3 row j + ny * k.
 template <int D>
-double partial(const Field<D>& f, typename Grid<D>::IVec c, int a) {
-    const Grid<D>& g = f.grid;
-    const int n = g.n[a], i = c[a];
-    const double h = g.spacing[a];
-    auto at = [&](int k) {
-        typename Grid<D>::IVec q = c;
-        q[a] = k;
-        return double(f.at(q));
-    };
-    if (i == 0) return (-3.0 * at(0) + 4.0 * at(1) - at(2)) / (2.0 * h);
-    if (i == n - 1) return (3.0 * at(n - 1) - 4.0 * at(n - 2) + at(n - 3)) / (2.0 * h);
-    return (at(i + 1) - at(i - 1)) / (2.0 * h);
+std::size_t rowCount(const Grid<D>& g) {
+    return g.count() / std::size_t(g.n[0]);
 }
 
-}  // namespace
+// Splits rows [0, rows) into `threads` contiguous blocks and runs fn(r0, r1) on each.
+template <class F>
+void forRowBlocks(int threads, std::size_t rows, F&& fn) {
+    threads = std::max(1, std::min<int>(threads, int(std::max<std::size_t>(rows / 4, 1))));
+    parallel::runThreads(threads, [&](int tid) {
+        const std::size_t r0 = rows * std::size_t(tid) / std::size_t(threads);
+        const std::size_t r1 = rows * std::size_t(tid + 1) / std::size_t(threads);
+        if (r0 < r1) fn(r0, r1);
+    });
+}
+
+// The three-point difference along one axis at index i of n (spacing h): central inside,
+// second-order one-sided (-3 f0 + 4 f1 - f2) / 2h at the faces. Offsets in index steps.
+struct Stencil {
+    int off[3];
+    double coef[3];
+};
+inline Stencil stencilAt(int i, int n) {
+    if (i == 0) return {{0, 1, 2}, {-3.0, 4.0, -1.0}};
+    if (i == n - 1) return {{0, -1, -2}, {3.0, -4.0, 1.0}};
+    return {{1, -1, 0}, {1.0, -1.0, 0.0}};
+}
+
+// hbar (eq. 3.1) on rows [r0, r1), and phi~ = max(phi, -hbar) when pt is not null.
+template <int D>
+void horizonRows(const Field<D>& phi, const typename Grid<D>::Vec& obs, float* hb, float* pt,
+                 std::size_t r0, std::size_t r1) {
+    const Grid<D>& g = phi.grid;
+    const float* f = phi.values.data();
+    const int nx = g.n[0];
+    const double hx2 = 2.0 * g.spacing[0];
+    for (std::size_t r = r0; r < r1; ++r) {
+        int j = int(r % std::size_t(g.n[1]));
+        int k = D == 3 ? int(r / std::size_t(g.n[1])) : 0;
+        const std::size_t base = r * std::size_t(nx);
+        // The y (and z) differences are the same stencil for the whole row.
+        Stencil sy = stencilAt(j, g.n[1]);
+        Stencil sz = D == 3 ? stencilAt(k, g.n[D - 1]) : Stencil{{0, 0, 0}, {0.0, 0.0, 0.0}};
+        const std::ptrdiff_t strideY = g.stride(1), strideZ = D == 3 ? g.stride(D - 1) : 0;
+        const double hy2 = 2.0 * g.spacing[1], hz2 = 2.0 * g.spacing[D - 1];
+        const double ry = g.origin[1] + g.spacing[1] * j - obs[1];
+        const double rz = D == 3 ? g.origin[D - 1] + g.spacing[D - 1] * k - obs[D - 1] : 0.0;
+        for (int i = 0; i < nx; ++i) {
+            const std::size_t p = base + std::size_t(i);
+            double dx;
+            if (i > 0 && i < nx - 1) dx = (double(f[p + 1]) - double(f[p - 1])) / hx2;
+            else {
+                const Stencil s = stencilAt(i, nx);
+                dx = (s.coef[0] * f[p + std::ptrdiff_t(s.off[0])] + s.coef[1] * f[p + std::ptrdiff_t(s.off[1])] +
+                      s.coef[2] * f[p + std::ptrdiff_t(s.off[2])]) / hx2;
+            }
+            const double dy = (sy.coef[0] * f[p + sy.off[0] * strideY] + sy.coef[1] * f[p + sy.off[1] * strideY] +
+                               sy.coef[2] * f[p + sy.off[2] * strideY]) / hy2;
+            double v = (g.origin[0] + g.spacing[0] * i - obs[0]) * dx + ry * dy;
+            if constexpr (D == 3) {
+                const double dz = (sz.coef[0] * f[p + sz.off[0] * strideZ] + sz.coef[1] * f[p + sz.off[1] * strideZ] +
+                                   sz.coef[2] * f[p + sz.off[2] * strideZ]) / hz2;
+                v += rz * dz;
+            } else {
+                (void)rz;
+                (void)hz2;
+            }
+            hb[p] = float(v);
+            if (pt) pt[p] = std::max(f[p], -hb[p]);
+        }
+    }
+}
 
 template <int D>
-Field<D> horizonFunction(const Field<D>& phi, const typename Grid<D>::Vec& observer) {
+void checkHorizonInput(const Field<D>& phi) {
     const Grid<D>& g = phi.grid;
     for (int a = 0; a < D; ++a)
         if (g.n[a] < 3)
@@ -36,14 +99,176 @@ Field<D> horizonFunction(const Field<D>& phi, const typename Grid<D>::Vec& obser
                                  std::to_string(g.n[a]) + " on axis " + std::to_string(a),
                              "phi");
     if (phi.values.size() != g.count()) throw InputError("horizon function: phi does not fit its grid", "phi");
-    Field<D> hbar(g);
-    for (std::size_t idx = 0; idx < g.count(); ++idx) {
-        const typename Grid<D>::IVec c = g.coord(idx);
-        const typename Grid<D>::Vec r = g.node(c) - observer;
-        double v = 0.0;
-        for (int a = 0; a < D; ++a) v += r[a] * partial(phi, c, a);  // eq. 3.1
-        hbar.values[idx] = float(v);
+}
+
+// hbar into `hbar` and (if not null) phi~ into `phiTilde`, reusing their storage.
+template <int D>
+void horizonInto(const Field<D>& phi, const typename Grid<D>::Vec& observer, Field<D>& hbar,
+                 Field<D>* phiTilde, int threads) {
+    checkHorizonInput(phi);
+    const Grid<D>& g = phi.grid;
+    hbar.grid = g;
+    hbar.values.resize(g.count());
+    if (phiTilde) {
+        phiTilde->grid = g;
+        phiTilde->values.resize(g.count());
     }
+    float* hb = hbar.values.data();
+    float* pt = phiTilde ? phiTilde->values.data() : nullptr;
+    forRowBlocks(threads, rowCount(g), [&](std::size_t r0, std::size_t r1) { horizonRows<D>(phi, observer, hb, pt, r0, r1); });
+}
+
+bool sameGrid2(const Grid2& a, const Grid2& b) { return a.n == b.n && a.origin == b.origin && a.spacing == b.spacing; }
+bool sameGrid3(const Grid3& a, const Grid3& b) { return a.n == b.n && a.origin == b.origin && a.spacing == b.spacing; }
+template <int D>
+bool sameGrid(const Grid<D>& a, const Grid<D>& b) {
+    if constexpr (D == 2) return sameGrid2(a, b);
+    else return sameGrid3(a, b);
+}
+
+// Where a function sampled at the two ends of a segment changes sign (a < 0 at one end, >= 0 at
+// the other: each zero counted once), as the parameter t in [0, 1]; -1 when it does not.
+inline double crossing(double a, double b) {
+    if ((a < 0.0) == (b < 0.0)) return -1.0;
+    return std::clamp(a / (a - b), 0.0, 1.0);
+}
+
+// The crossings of f (bilinear) along the polylines of {phi = 0}.
+std::vector<glm::dvec2> crossingsAlong(const Polylines& lines, const Field2& f) {
+    std::vector<glm::dvec2> out;
+    for (const auto& line : lines.lines) {
+        double a = line.empty() ? 0.0 : f.sample(line[0]);
+        for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+            const double b = f.sample(line[k + 1]);
+            const double t = crossing(a, b);
+            if (t >= 0.0) out.push_back(line[k] + t * (line[k + 1] - line[k]));
+            a = b;
+        }
+    }
+    return out;
+}
+
+double pointSegmentDistance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 ab = b - a;
+    const double len2 = glm::dot(ab, ab);
+    const double t = len2 > 0.0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + t * ab));
+}
+
+// Distances to a set of polylines within a radius: segments hashed into cubes of that size.
+class NearCurves {
+public:
+    NearCurves(const std::vector<ContourCurve3>& curves, double radius) : radius_(radius), curves_(&curves) {
+        if (!(radius > 0.0)) return;
+        for (std::uint32_t c = 0; c < curves.size(); ++c)
+            for (std::uint32_t k = 0; k + 1 < curves[c].points.size(); ++k) {
+                const glm::dvec3 &a = curves[c].points[k], &b = curves[c].points[k + 1];
+                const glm::ivec3 lo = cell(glm::min(a, b)), hi = cell(glm::max(a, b));
+                for (int z = lo.z; z <= hi.z; ++z)
+                    for (int y = lo.y; y <= hi.y; ++y)
+                        for (int x = lo.x; x <= hi.x; ++x) cells_[key({x, y, z})].push_back({c, k});
+            }
+    }
+    // True when p is within the radius of a segment.
+    bool near(const glm::dvec3& p) const {
+        if (cells_.empty()) return false;
+        const glm::ivec3 c = cell(p);
+        for (int z = c.z - 1; z <= c.z + 1; ++z)
+            for (int y = c.y - 1; y <= c.y + 1; ++y)
+                for (int x = c.x - 1; x <= c.x + 1; ++x) {
+                    auto it = cells_.find(key({x, y, z}));
+                    if (it == cells_.end()) continue;
+                    for (const auto& [cu, k] : it->second) {
+                        const auto& pts = (*curves_)[cu].points;
+                        if (pointSegmentDistance(p, pts[k], pts[k + 1]) <= radius_) return true;
+                    }
+                }
+        return false;
+    }
+
+private:
+    glm::ivec3 cell(const glm::dvec3& p) const { return glm::ivec3(glm::floor(p / radius_)); }
+    static std::uint64_t key(const glm::ivec3& c) {
+        auto u = [](int v) { return std::uint64_t(std::uint32_t(v + (1 << 20)) & 0x1fffffu); };
+        return u(c.x) | u(c.y) << 21 | u(c.z) << 42;
+    }
+    double radius_;
+    const std::vector<ContourCurve3>* curves_;
+    std::unordered_map<std::uint64_t, std::vector<std::pair<std::uint32_t, std::uint32_t>>> cells_;
+};
+
+// Splits curves into runs by a per-point label: -1 drops the point (and the segments touching
+// it), 0 / 1 are hidden / visible runs. Between two kept points with different labels the run
+// boundary is placed where `level` (linear along the segment) crosses zero, and both runs end
+// there, so that the visible and hidden runs of a curve join up. A closed curve that keeps one
+// label throughout stays closed; otherwise its first and last runs are joined when they meet.
+template <class Label, class Level>
+void splitRuns(const std::vector<ContourCurve3>& curves, Label&& label, Level&& level,
+               std::vector<ContourCurve3>& out) {
+    std::vector<int> lab;
+    std::vector<double> lev;
+    for (const ContourCurve3& c : curves) {
+        const std::size_t n = c.points.size();
+        if (n < 2) continue;
+        lab.resize(n);
+        lev.resize(n);
+        bool uniform = true;
+        for (std::size_t k = 0; k < n; ++k) {
+            lab[k] = label(c.points[k]);
+            lev[k] = level(c.points[k]);
+            if (lab[k] != lab[0]) uniform = false;
+        }
+        if (uniform) {
+            if (lab[0] < 0) continue;
+            ContourCurve3 r = c;
+            r.visible = lab[0] == 1;
+            out.push_back(std::move(r));
+            continue;
+        }
+        const std::size_t first = out.size();
+        ContourCurve3 run;
+        auto flush = [&] {
+            if (run.points.size() >= 2) out.push_back(run);
+            run.points.clear();
+        };
+        for (std::size_t k = 0; k < n; ++k) {
+            if (lab[k] < 0) {
+                flush();
+                continue;
+            }
+            if (k > 0 && lab[k - 1] >= 0 && lab[k - 1] != lab[k]) {
+                const double t = std::clamp(lev[k - 1] / (lev[k - 1] - lev[k]), 0.0, 1.0);
+                const glm::dvec3 q = c.points[k - 1] + t * (c.points[k] - c.points[k - 1]);
+                run.points.push_back(q);
+                flush();
+                run.visible = lab[k] == 1;
+                run.points.push_back(q);
+            } else if (run.points.empty()) {
+                run.visible = lab[k] == 1;
+            }
+            run.points.push_back(c.points[k]);
+        }
+        flush();
+        // A closed curve: the last run ends at the first point, where the first run starts.
+        if (c.closed && out.size() - first >= 2 && lab.front() >= 0) {
+            ContourCurve3& head = out[first];
+            ContourCurve3& tail = out.back();
+            if (tail.visible == head.visible && tail.points.back() == head.points.front()) {
+                tail.points.insert(tail.points.end(), head.points.begin() + 1, head.points.end());
+                head = std::move(tail);
+                out.pop_back();
+            }
+        }
+        for (std::size_t r = first; r < out.size(); ++r) out[r].closed = false;
+    }
+}
+
+}  // namespace
+
+template <int D>
+Field<D> horizonFunction(const Field<D>& phi, const typename Grid<D>::Vec& observer) {
+    Field<D> hbar;
+    horizonInto<D>(phi, observer, hbar, nullptr, 1);
     return hbar;
 }
 
@@ -60,24 +285,342 @@ std::vector<HorizonPoint2> horizonPoints(const Field2& phi, const Field2& hbar, 
     if (phi.grid.n != hbar.grid.n || phi.grid.n != psi.grid.n)
         throw InputError("horizon points: phi, hbar and psi must share a grid", "hbar");
     std::vector<HorizonPoint2> out;
-    for (const auto& line : marchingSquares(phi, 0.0f).lines) {
-        for (std::size_t k = 0; k + 1 < line.size(); ++k) {
-            const double a = hbar.sample(line[k]), b = hbar.sample(line[k + 1]);
-            // A crossing: hbar < 0 at one end, >= 0 at the other (each zero counted once).
-            if ((a < 0.0) == (b < 0.0)) continue;
-            const double t = std::clamp(a / (a - b), 0.0, 1.0);
-            HorizonPoint2 p;
-            p.point = line[k] + t * (line[k + 1] - line[k]);
-            p.psi = psi.sample(p.point);
-            out.push_back(p);
-        }
+    for (const glm::dvec2& q : crossingsAlong(marchingSquares(phi, 0.0f), hbar)) {
+        HorizonPoint2 p;
+        p.point = q;
+        p.psi = psi.sample(q);
+        out.push_back(p);
     }
     return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Horizons and terminators
+
+void checkOptions(const ContourOptions& options) {
+    checkOptions(options.sweep);
+    if (options.sweep.method == VisibilityMethod::Exact)
+        throw InputError("method", "method", "contours need a grid solve (sweep or pde), got exact");
+    auto nonNegative = [](double v, const char* name) {
+        if (!(std::isfinite(v) && v >= 0.0))
+            throw InputError(name, name, "expected a finite number >= 0, got " + formatNumber(v));
+    };
+    nonNegative(options.orthogonalizeCells, "orthogonalizeCells");
+    nonNegative(options.visibleToleranceCells, "visibleToleranceCells");
+}
+
+template <int D>
+void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells) {
+    if (!(std::isfinite(tauCells) && tauCells >= 0.0))
+        throw InputError("orthogonalizeCells", "orthogonalizeCells",
+                         "expected a finite number >= 0, got " + formatNumber(tauCells));
+    if (!sameGrid<D>(f.grid, phi.grid) || f.values.size() != phi.values.size() || phi.values.size() != phi.grid.count())
+        throw InputError("orthogonalize: f and phi must share a grid", "phi");
+    if (tauCells == 0.0) return;
+    const Grid<D>& g = phi.grid;
+    const std::size_t count = g.count();
+    const double h = g.minSpacing();
+    // CFL 0.5 for |v| = 1: dt * sum_a |v_a| / h_a <= dt * sqrt(sum_a 1 / h_a^2) = 0.5.
+    double inv2 = 0.0;
+    for (int a = 0; a < D; ++a) inv2 += 1.0 / (g.spacing[a] * g.spacing[a]);
+    const double tau = tauCells * h;
+    const int steps = std::max(1, int(std::ceil(tau / (0.5 / std::sqrt(inv2)))));
+    const double dt = tau / steps;
+
+    // The velocity v = S(phi) grad phi / |grad phi| per node, S(phi) = phi / sqrt(phi^2 + h^2) the
+    // smoothed sign of Sussman, Smereka and Osher (1994), so that the nodes next to {phi = 0}
+    // move slowly instead of switching direction across it; central differences (one-sided at
+    // the faces) for grad phi.
+    std::vector<float> vel(static_cast<std::size_t>(D) * count);
+    const int threads = parallel::resolveThreads(0);
+    const std::size_t rows = rowCount(g);
+    forRowBlocks(threads, rows, [&](std::size_t r0, std::size_t r1) {
+        for (std::size_t p = r0 * std::size_t(g.n[0]); p < r1 * std::size_t(g.n[0]); ++p) {
+            const typename Grid<D>::IVec c = g.coord(p);
+            double grad[D], len2 = 0.0;
+            for (int a = 0; a < D; ++a) {
+                const std::ptrdiff_t s = g.stride(a);
+                const std::size_t lo = c[a] > 0 ? p - std::size_t(s) : p;
+                const std::size_t hi = c[a] < g.n[a] - 1 ? p + std::size_t(s) : p;
+                grad[a] = (double(phi.values[hi]) - double(phi.values[lo])) / (double(hi - lo) / double(s) * g.spacing[a]);
+                len2 += grad[a] * grad[a];
+            }
+            const double ph = phi.values[p];
+            const double sgn = ph / std::sqrt(ph * ph + h * h);
+            const double len = std::sqrt(len2);
+            for (int a = 0; a < D; ++a) vel[std::size_t(D) * p + std::size_t(a)] = len > 0.0 ? float(sgn * grad[a] / len) : 0.0f;
+        }
+    });
+    // First-order upwind, explicit Euler (Jacobi: reads the previous step, writes the next):
+    //   f_tau + v . grad f = 0, the upwind difference on the side the flow comes from, none
+    //   across the domain's faces (inflow there keeps the value).
+    std::vector<float> next(count);
+    for (int step = 0; step < steps; ++step) {
+        const float* cur = f.values.data();
+        float* dst = next.data();
+        forRowBlocks(threads, rows, [&](std::size_t r0, std::size_t r1) {
+            for (std::size_t r = r0; r < r1; ++r) {
+                typename Grid<D>::IVec c = g.coord(r * std::size_t(g.n[0]));
+                for (int i = 0; i < g.n[0]; ++i) {
+                    c[0] = i;
+                    const std::size_t p = r * std::size_t(g.n[0]) + std::size_t(i);
+                    double rate = 0.0;
+                    for (int a = 0; a < D; ++a) {
+                        const double v = vel[std::size_t(D) * p + std::size_t(a)];
+                        const std::size_t s = std::size_t(g.stride(a));
+                        double d = 0.0;
+                        if (v > 0.0 && c[a] > 0) d = (double(cur[p]) - cur[p - s]) / g.spacing[a];
+                        else if (v < 0.0 && c[a] < g.n[a] - 1) d = (double(cur[p + s]) - cur[p]) / g.spacing[a];
+                        rate += v * d;
+                    }
+                    dst[p] = float(cur[p] - dt * rate);
+                }
+            }
+        });
+        f.values.swap(next);
+    }
+}
+
+MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, const Field3& phi) {
+    if (!sameGrid<3>(psiTilde.grid, phi.grid) || !sameGrid<3>(phiTilde.grid, phi.grid) ||
+        psiTilde.values.size() != phi.grid.count() || phiTilde.values.size() != phi.grid.count() ||
+        phi.values.size() != phi.grid.count())
+        throw InputError("shadow surface: psi~, phi~ and phi must share a grid", "phi");
+    // The mask: a first-order distance to {phi~ <= 0}. Where phi~ = phi this is phi itself (a
+    // signed distance); in the carved parts (phi~ = -hbar > phi) hbar is no distance (its gradient
+    // is about |x - x_o| / radius of curvature), so it is divided by |grad phi~| (central
+    // differences) when that exceeds 1. Cells are meshed only when some corner lies at least
+    // kShadowTildeMinCells h from {phi~ <= 0}: the lit surface {psi~ = phi~ = 0} (the visible cut
+    // {hbar = 0} inside the bodies, the lit back faces) is left out as in the pipeline's {psi = 0}.
+    const Grid3& g = phi.grid;
+    Field3 keep(g);
+    const float* pt = phiTilde.values.data();
+    for (std::size_t p = 0; p < g.count(); ++p) {
+        if (!(pt[p] > phi.values[p])) {
+            keep.values[p] = phi.values[p];
+            continue;
+        }
+        const glm::ivec3 c = g.coord(p);
+        double len2 = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const std::size_t s = std::size_t(g.stride(a));
+            const std::size_t lo = c[a] > 0 ? p - s : p, hi = c[a] < g.n[a] - 1 ? p + s : p;
+            const double d = (double(pt[hi]) - pt[lo]) / (double((hi - lo) / s) * g.spacing[a]);
+            len2 += d * d;
+        }
+        keep.values[p] = float(pt[p] / std::max(1.0, std::sqrt(len2)));
+    }
+    return marchingCubesMasked(psiTilde, keep, float(kShadowTildeMinCells * g.minSpacing()), 0.0f);
+}
+
+// ---------------------------------------------------------------------------------------------
+// ContourSolver
+
+template <int D>
+struct ContourSolver<D>::Impl {
+    ContourOptions options;
+    VisibilitySolver<D> solver, solverTilde;
+    Field<D> hbar, phiTilde, psiTildeOwn, empty;
+    bool ownTilde = false;  // psiTilde() is psiTildeOwn (evolved), else solverTilde's buffer
+    ContoursOf<D> contours;
+    ContourTimings timings;
+
+    // The surface {phi = 0}: marching squares (2D) / cubes (3D) of phi, cached for one phi.
+    const float* surfaceOf = nullptr;
+    Grid<D> surfaceGrid;
+    std::size_t surfaceCount = 0;
+    Polylines lines2;
+    MeshBuffers mesh3;
+    MarchingCubes mesher;
+    std::vector<float> vertexField;
+    std::vector<ContourCurve3> rawH, rawT;
+
+    bool surfaceCached(const Field<D>& phi) const {
+        return surfaceOf == phi.values.data() && surfaceCount == phi.values.size() && sameGrid<D>(surfaceGrid, phi.grid);
+    }
+    void remember(const Field<D>& phi) {
+        surfaceOf = phi.values.data();
+        surfaceCount = phi.values.size();
+        surfaceGrid = phi.grid;
+    }
+
+    const Field<D>& psiTilde() const { return ownTilde ? psiTildeOwn : (options.terminators ? solverTilde.psi() : empty); }
+
+    void extract2(const Field2& phi, const Field2& psi) requires(D == 2);
+    void extract3(const Field3& phi, const Field3& psi, const MeshBuffers* surface) requires(D == 3);
+};
+
+template <int D>
+void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& psi) requires(D == 2) {
+    if (!surfaceCached(phi)) {
+        lines2 = marchingSquares(phi, 0.0f);
+        remember(phi);
+    }
+    const double h = phi.grid.minSpacing(), tol = options.visibleToleranceCells * h;
+    contours.horizons.clear();
+    contours.terminators.clear();
+    for (const glm::dvec2& q : crossingsAlong(lines2, hbar)) {
+        ContourPoint2 p;
+        p.point = q;
+        p.psi = psi.sample(q);
+        p.visible = p.psi >= -tol;
+        contours.horizons.push_back(p);
+    }
+    if (!options.terminators) return;
+    const double gap = kTerminatorHorizonCells * h;
+    for (const glm::dvec2& q : crossingsAlong(lines2, psiTilde())) {
+        // A terminator lies on a face toward the observer (hbar < 0) and away from the horizons,
+        // where psi~ also crosses zero (see kTerminatorHorizonCells).
+        if (!(hbar.sample(q) < 0.0)) continue;
+        bool nearHorizon = false;
+        for (const ContourPoint2& hp : contours.horizons)
+            if (glm::length(hp.point - q) <= gap) nearHorizon = true;
+        if (nearHorizon) continue;
+        ContourPoint2 p;
+        p.point = q;
+        p.psi = psi.sample(q);
+        p.visible = p.psi >= -tol;
+        contours.terminators.push_back(p);
+    }
+}
+
+template <int D>
+void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, const MeshBuffers* surface)
+    requires(D == 3)
+{
+    if (!surface) {
+        if (!surfaceCached(phi)) {
+            mesher.run(phi, 0.0f, mesh3);
+            remember(phi);
+        }
+        surface = &mesh3;
+    }
+    const double h = phi.grid.minSpacing(), tol = options.visibleToleranceCells * h;
+    const std::size_t nv = surface->vertexCount();
+    const int threads = parallel::resolveThreads(options.sweep.threads);
+    auto sampleAtVertices = [&](const Field3& f) {
+        vertexField.resize(nv);
+        const float* P = surface->positions.data();
+        forRowBlocks(threads, nv, [&](std::size_t v0, std::size_t v1) {
+            for (std::size_t v = v0; v < v1; ++v)
+                vertexField[v] = float(f.sample(glm::dvec3(P[3 * v], P[3 * v + 1], P[3 * v + 2])));
+        });
+    };
+    auto visibleLabel = [&](const glm::dvec3& p) { return psi.sample(p) >= -tol ? 1 : 0; };
+    auto visibleLevel = [&](const glm::dvec3& p) { return psi.sample(p) + tol; };
+
+    sampleAtVertices(hbar);
+    rawH = meshLevelCurves(*surface, vertexField);
+    contours.horizons.clear();
+    splitRuns(rawH, visibleLabel, visibleLevel, contours.horizons);
+    contours.terminators.clear();
+    if (!options.terminators) return;
+    sampleAtVertices(psiTilde());
+    rawT = meshLevelCurves(*surface, vertexField);
+    // The psi~ crossings that are horizons, not terminators (see kTerminatorHorizonCells): on a
+    // face turned away from the observer (hbar >= 0) or within the gap of a horizon curve.
+    const NearCurves nearHorizon(rawH, kTerminatorHorizonCells * h);
+    auto terminatorLabel = [&](const glm::dvec3& p) {
+        if (!(hbar.sample(p) < 0.0) || nearHorizon.near(p)) return -1;
+        return visibleLabel(p);
+    };
+    splitRuns(rawT, terminatorLabel, visibleLevel, contours.terminators);
+}
+
+template <int D>
+ContourSolver<D>::ContourSolver(ContourOptions options) : impl_(std::make_unique<Impl>()) {
+    setOptions(options);
+}
+template <int D>
+ContourSolver<D>::~ContourSolver() = default;
+template <int D>
+ContourSolver<D>::ContourSolver(ContourSolver&&) noexcept = default;
+template <int D>
+ContourSolver<D>& ContourSolver<D>::operator=(ContourSolver&&) noexcept = default;
+
+template <int D>
+void ContourSolver<D>::setOptions(const ContourOptions& options) {
+    checkOptions(options);
+    impl_->options = options;
+    impl_->solver.setOptions(options.sweep);
+    impl_->solverTilde.setOptions(options.sweep);
+}
+
+template <int D>
+const ContoursOf<D>& ContourSolver<D>::solve(const Field<D>& phi, const Vec& observer, const MeshBuffers* surface) {
+    Impl& m = *impl_;
+    checkOptions(m.options);
+    checkHorizonInput(phi);
+    checkObserver(phi, observer);  // before any work (the sweeps check it again)
+    const int threads = parallel::resolveThreads(m.options.sweep.threads);
+    m.timings = {};
+
+    auto t0 = SteadyClock::now();
+    horizonInto<D>(phi, observer, m.hbar, m.options.terminators ? &m.phiTilde : nullptr, threads);
+    m.timings.hbarMs = msSince(t0);
+
+    t0 = SteadyClock::now();
+    const Field<D>& psi = m.solver.solve(phi, observer);
+    m.timings.solveMs = msSince(t0);
+
+    m.ownTilde = false;
+    if (m.options.terminators) {
+        t0 = SteadyClock::now();
+        m.solverTilde.solve(m.phiTilde, observer);
+        m.timings.solveTildeMs = msSince(t0);
+        if (m.options.orthogonalizeCells > 0.0) {
+            t0 = SteadyClock::now();
+            m.psiTildeOwn.grid = phi.grid;
+            m.psiTildeOwn.values = m.solverTilde.psi().values;
+            orthogonalize<D>(m.psiTildeOwn, phi, m.options.orthogonalizeCells);
+            m.ownTilde = true;
+            m.timings.orthogonalizeMs = msSince(t0);
+        }
+    }
+
+    t0 = SteadyClock::now();
+    if constexpr (D == 2) {
+        (void)surface;
+        m.extract2(phi, psi);
+    } else {
+        m.extract3(phi, psi, surface);
+    }
+    m.timings.extractMs = msSince(t0);
+    return m.contours;
+}
+
+template <int D>
+const ContoursOf<D>& ContourSolver<D>::contours() const { return impl_->contours; }
+template <int D>
+const Field<D>& ContourSolver<D>::hbar() const { return impl_->hbar; }
+template <int D>
+const Field<D>& ContourSolver<D>::phiTilde() const { return impl_->options.terminators ? impl_->phiTilde : impl_->empty; }
+template <int D>
+const Field<D>& ContourSolver<D>::psi() const { return impl_->solver.psi(); }
+template <int D>
+const Field<D>& ContourSolver<D>::psiTilde() const { return impl_->psiTilde(); }
+template <int D>
+const ContourTimings& ContourSolver<D>::timings() const { return impl_->timings; }
+template <int D>
+const ContourOptions& ContourSolver<D>::options() const { return impl_->options; }
+template <int D>
+const MeshBuffers& ContourSolver<D>::surface() const requires(D == 3) { return impl_->mesh3; }
+
+template <int D>
+ContoursOf<D> computeContours(const Field<D>& phi, const typename Grid<D>::Vec& observer, const ContourOptions& options) {
+    ContourSolver<D> solver(options);
+    return solver.solve(phi, observer);
 }
 
 template Field<2> horizonFunction<2>(const Field<2>&, const Grid<2>::Vec&);
 template Field<3> horizonFunction<3>(const Field<3>&, const Grid<3>::Vec&);
 template Field<2> carvedLevelSet<2>(const Field<2>&, const Field<2>&);
 template Field<3> carvedLevelSet<3>(const Field<3>&, const Field<3>&);
+template void orthogonalize<2>(Field<2>&, const Field<2>&, double);
+template void orthogonalize<3>(Field<3>&, const Field<3>&, double);
+template class ContourSolver<2>;
+template class ContourSolver<3>;
+template Contours2 computeContours<2>(const Field<2>&, const Grid<2>::Vec&, const ContourOptions&);
+template Contours3 computeContours<3>(const Field<3>&, const Grid<3>::Vec&, const ContourOptions&);
 
 }  // namespace vantage

@@ -57,12 +57,31 @@ std::vector<HorizonPoint2> horizonPoints(const Field2& phi, const Field2& hbar, 
 //   horizons      {phi = 0} n {hbar = 0}; visible where psi >= -tol  (§3.1.1)
 //   terminators   {phi = 0} n {psi~ = 0}, without the horizons themselves (where psi~ crosses
 //                 zero at a horizon: {psi~ = 0} leaves every body there); visible where psi >= -tol
-//                 (the visible part of the surface)  (§3.1.2)
+//                 (the visible part of the surface)  (§3.1.2). The rule that tells them apart (see
+//                 kTerminatorHorizonCells): a terminator lies where hbar < 0 and farther than
+//                 kTerminatorHorizonCells h from every horizon.
 // 3D curves are the intersections of two level sets on the meshed {phi = 0} (marching cubes of
 // phi): the second field (hbar or psi~) is interpolated at the mesh's vertices, cut along the
 // mesh's edges (sub-cell), and the cuts chained through the triangles into ordered polylines,
 // closed where the curve is closed; each curve is then split into visible and hidden runs.
 // ---------------------------------------------------------------------------------------------
+
+// The rule that separates terminators from horizons among the crossings of psi~ on {phi = 0}.
+// psi~ changes sign on the surface at every horizon (the carved front face has phi~ = -hbar > 0
+// and psi~ > 0 up to the horizon; behind it the ray has crossed {phi < 0, hbar > 0}, so psi~ < 0
+// on the whole face turned away from the observer), and a ray from x_o can only enter a body
+// through a face turned toward it, hbar <= 0. So a crossing is a terminator only where hbar < 0
+// (sampled at the crossing) and farther than kTerminatorHorizonCells h from every horizon (its
+// points in 2D, its curves' segments in 3D): within that gap the discrete psi~ crossing at a
+// horizon is found (the sweep smears {psi~ = 0} over about a cell), and a true terminator closer
+// than that to a horizon is dropped (a shadow edge that grazes a body loses 2 h at its ends).
+inline constexpr double kTerminatorHorizonCells = 2.0;
+
+// The shadow surface {psi~ = 0} is meshed only in cells with a corner at least this many cells
+// from {phi~ <= 0} (a first-order distance: see shadowSurfaceTilde), so that the lit surface,
+// where psi~ = phi~ = 0, is left out; the same rule and value as kShadowPhiMinCells for {psi = 0}
+// in engine/pipeline.h.
+inline constexpr double kShadowTildeMinCells = 2.0;
 
 struct ContourOptions {
     SweepOptions sweep;            // the two visibility solves (method Sweep or Pde, threads)
@@ -123,6 +142,9 @@ public:
     const Field<D>& phiTilde() const;  // max(phi, -hbar)
     const Field<D>& psi() const;       // visibility of phi
     const Field<D>& psiTilde() const;  // visibility of phi~ (after the pseudo-time evolution, if any)
+    // (phiTilde and psiTilde are empty fields when options.terminators is false.)
+    // 3D: the mesh of {phi = 0} made and cached here (empty while the caller passes `surface`).
+    const MeshBuffers& surface() const requires(D == 3);
     const ContourTimings& timings() const;
     const ContourOptions& options() const;
     void setOptions(const ContourOptions&);
@@ -141,20 +163,36 @@ ContoursOf<D> computeContours(const Field<D>& phi, const typename Grid<D>::Vec& 
 //   f_tau + sgn(phi) grad f . grad phi / |grad phi| = 0
 // carries f's values outward along the normals of {phi = 0} on both sides, so that after it
 // {f = 0} is orthogonal to {phi = 0} within a tube of radius tau_1 around their intersection.
+// sgn(phi) is smoothed, phi / sqrt(phi^2 + h^2) (Sussman et al. 1994), grad phi by central
+// differences; it runs on the whole grid (all hardware threads). InputError for tauCells < 0 or
+// not finite (field "orthogonalizeCells") or fields on different grids ("phi").
 template <int D>
 void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells);
 
 // The shadow surface {psi~ = 0} in the free space of phi~ (phi~ > 0: free space and the carved-off
 // parts of the occluders), without the lit surface where psi~ = phi~ = 0: it extends today's
 // shadow boundary {psi = 0} from the horizons into the bodies and cuts them at the terminators.
+// The lit surface is masked out by a first-order distance to {phi~ <= 0}: phi where phi~ = phi,
+// phi~ / max(1, |grad phi~|) in the carved parts, where phi~ = -hbar is no distance (see
+// kShadowTildeMinCells). InputError ("phi") when the grids differ.
 MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, const Field3& phi);
 
 // Polylines through a triangle mesh: {g = 0} on the surface, g given per mesh vertex.
 // The building block of the 3D curves, public for tests and for the terrain lines.
+// A vertex with g >= 0 counts as positive (as marching cubes treats f = iso), so g exactly 0 at a
+// vertex is no special case; every mesh edge whose ends differ in sign holds one crossing (keyed
+// by its vertex pair, linear interpolation, kept 1e-3 of the edge away from its ends as in
+// engine/meshing.h), and each triangle with a sign change joins its two crossings. The crossings
+// are chained into polylines through the triangles: open where the curve reaches the mesh's
+// border, closed (first point repeated at the end, closed = true) otherwise. The mesh must share
+// its vertices between triangles (as marchingCubes makes it); at a non-manifold edge (more than
+// two triangles) only the first two links are kept. visible is left false. InputError ("g") when
+// g has not one value per vertex.
 std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std::vector<float>& g);
 
 // OBJ or PLY (by extension, case-insensitive) through OpenMesh's IO, atomically (temp file, then
-// rename). InputError naming the file for another extension or a failed write.
+// rename). InputError naming the file for another extension or a failed write; no file is left
+// behind then. Vertex normals are written when the mesh has them; ASCII, 9 significant digits.
 void writeMesh(const MeshBuffers& mesh, const std::string& path);
 
 }  // namespace vantage
