@@ -118,6 +118,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
     const std::size_t N = dem.count();
     const bool exact = opt.method == ViewshedMethod::Exact;
     const bool wantAlt = opt.lowestVisible;
+    const bool wantShadow = opt.shadowAltitude;
     // Grid lines walked exactly per step (sweep only; the exact method's bracket is for 1).
     const int lines = exact ? 1 : opt.sweepLines;
     const double zo = double(dem.z[dem.index(obs.x, obs.y)]) + opt.observerHeight;
@@ -131,6 +132,8 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
     out.state.resize(N);  // SweepVector: no zero fill, every cell is written below
     if (wantAlt) out.lowestVisible.resize(N);
     else out.lowestVisible = {};
+    if (wantShadow) out.shadowAltitude.resize(N);
+    else out.shadowAltitude = {};
     tallies.assign(T, Tally{});
     const int L = std::max(nx, ny) + 1;
     if (int(invU.size()) != L) {
@@ -146,15 +149,17 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
 
     SlopeSweep sw{dem, obs.x, obs.y, zo, dem.cellX, dem.cellY, ccOverD, opt.targetHeight,
                   opt.maxDistance > 0 ? opt.maxDistance * opt.maxDistance : -1.0,
-                  wantAlt ? out.lowestVisible.data() : nullptr, out.state.data(),
+                  wantAlt ? out.lowestVisible.data() : nullptr, wantShadow ? out.shadowAltitude.data() : nullptr,
+                  out.state.data(),
                   invU.data(), fracU.data(), invFracU.data()};
 
     // Half-line lengths (cells, the observer included) in the directions +x, -x, +y, -y.
     const int len[4] = {nx - obs.x, obs.x + 1, ny - obs.y, obs.y + 1};
     const int dirX[4] = {1, -1, 0, 0}, dirY[4] = {0, 0, 1, -1};
-    auto sweep = [&](auto bracketTag, auto altTag) {
+    auto sweep = [&](auto bracketTag, auto altTag, auto shadowTag) {
         constexpr bool kB = decltype(bracketTag)::value;
         constexpr bool kA = decltype(altTag)::value;
+        constexpr bool kS = decltype(shadowTag)::value;
         // The observer, then the four axis half-lines (no grid line strictly between the
         // observer and its 8 neighbours: S = no crossing there).
         {
@@ -203,18 +208,23 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                 if (r.sx > 0) sw.rowSegmentLines<1>(r, t, u0, u1, lines, axisY, tallies[tid]);
                 else sw.rowSegmentLines<-1>(r, t, u0, u1, lines, axisY, tallies[tid]);
             } else if (r.sx > 0) {
-                sw.rowSegment<1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                sw.rowSegment<1, kB, kA, kS>(r, t, u0, u1, axisY, tallies[tid]);
             } else {
-                sw.rowSegment<-1, kB, kA>(r, t, u0, u1, axisY, tallies[tid]);
+                sw.rowSegment<-1, kB, kA, kS>(r, t, u0, u1, axisY, tallies[tid]);
             }
         });
     };
+    // One kernel per combination of outputs: an output not wanted costs nothing.
+    auto withShadow = [&](auto bracketTag, auto altTag) {
+        if (wantShadow) sweep(bracketTag, altTag, std::true_type{});
+        else sweep(bracketTag, altTag, std::false_type{});
+    };
     if (exact) {
-        if (wantAlt) sweep(std::true_type{}, std::true_type{});
-        else sweep(std::true_type{}, std::false_type{});
+        if (wantAlt) withShadow(std::true_type{}, std::true_type{});
+        else withShadow(std::true_type{}, std::false_type{});
     } else {
-        if (wantAlt) sweep(std::false_type{}, std::true_type{});
-        else sweep(std::false_type{}, std::false_type{});
+        if (wantAlt) withShadow(std::false_type{}, std::true_type{});
+        else withShadow(std::false_type{}, std::false_type{});
     }
 
     std::size_t visible = 0;
@@ -250,6 +260,7 @@ std::vector<std::uint32_t> cumulativeViewshed(const Heightfield& dem,
         ViewshedOptions o = opt;
         o.observerHeight = ob.height;
         o.lowestVisible = false;
+        o.shadowAltitude = false;
         solver.solve(dem, ob.cell, o, v);
         for (std::size_t c = 0; c < counts.size(); ++c) counts[c] += v.state[c] == CellState::Visible;
     }

@@ -50,6 +50,8 @@ struct ViewshedOptions {
     int sweepLines = 1;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
                                             // touches 1 byte a cell of fresh memory instead of 5)
+    bool shadowAltitude = false;            // also compute Viewshed::shadowAltitude (4 more bytes a
+                                            // cell; engine/terrain_contours.h needs it)
 };
 
 // Per cell.
@@ -63,6 +65,13 @@ struct Viewshed {
     // Empty when ViewshedOptions::lowestVisible is false. Sweep: from the swept slope. Exact:
     // exact (R3, every crossing walked) on the re-checked cells, the sweep's value elsewhere.
     SweepVector<float> lowestVisible;
+    // The sight line's altitude above each cell, un-clamped: z_o + S d + c(d) (S the steepest slope
+    // met before the cell, the swept quantity; c the curvature drop, added back: the input's
+    // vertical frame), so that z + h_t - shadowAltitude is the signed visibility margin (>= 0
+    // visible; its sign is the state's up to rounding, the state decides). -inf where no grid line
+    // lies between the cell and the observer, NaN for nodata/out of range. Empty unless
+    // ViewshedOptions::shadowAltitude. Exact: from R3 on the re-checked cells, as lowestVisible.
+    SweepVector<float> shadowAltitude;
     std::size_t visibleCount = 0;
     std::size_t exactChecks = 0;  // Exact method: cells re-checked against R3 by line of sight
     glm::ivec2 observerCell{0};
@@ -106,6 +115,8 @@ private:
 };
 
 // Brute-force R3 line of sight for one target cell: true if visible. Cost O(distance in cells).
+// Ties (a crossing exactly on the sight line) are decided exactly: only terrain strictly above
+// the sight line blocks (engine/terrain_exact.cpp).
 bool lineOfSightR3(const Heightfield& dem, glm::ivec2 observerCell, double observerAltitude,
                    glm::ivec2 target, double targetHeight, double curvatureCoefficient);
 

@@ -1,5 +1,22 @@
 // The exact R3 line of sight (engine/terrain.h: the reference model) and the exact method's
 // re-check of the cells the sweep's bracket leaves uncertain.
+//
+// Ties. The rule is that terrain strictly above the sight line blocks. A crossing of the vertical
+// grid line a cells from the observer (of n = |t.x - o.x| to the target) lies at the fraction
+// a/n of the way, at the row offset a |dy| / n, i.e. between rows y0 and y0 + 1 at the weight
+// k/n (k an integer remainder): the crossing's height is ((n - k) z0 + k z1) / n and the sight
+// line's there is zo + (a/n)(zt - zo). Multiplied by n the comparison is
+//     P = (n - k) z0 + k z1 - n c - n zo - a zt + a zo > 0
+// (c the curvature drop at the crossing, zt the target's altitude less its own drop): a sum of
+// six products of an integer and a double. On integer-height DEMs many sight lines touch a
+// crossing exactly (P = 0), where the old slope comparison in double let rounding decide. P is
+// evaluated in double with an error bound (recursive summation: |error| <= 6 u sum |terms|,
+// u = 2^-53; the bound used is 1e-15 sum |terms|); only when |P| is inside the bound is its sign
+// taken exactly, from the products split by fma (TwoProduct) and summed as a floating-point
+// expansion (Shewchuk's Grow-Expansion: the sign of a non-overlapping expansion is the sign of
+// its largest component). The doubles zo, zt and c are the inputs the predicate is exact for:
+// with no curvature (c = 0) and float heights plus a height offset they are the data itself.
+// Crossings are located with integer arithmetic (no floor of a rounded fraction).
 #include "engine/terrain.h"
 #include "engine/terrain_sweep.h"
 
@@ -7,9 +24,150 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 namespace vantage {
+
+namespace {
+
+// Exact sign of sum_i a[i] * b[i] for finite doubles (no overflow or underflow assumed).
+int exactSignOfProducts(const double (&a)[6], const double (&b)[6]) {
+    double e[12];  // non-overlapping expansion, increasing magnitude, zeros removed
+    int m = 0;
+    auto grow = [&](double x) {
+        double q = x;
+        int k = 0;
+        for (int i = 0; i < m; ++i) {
+            const double s = q + e[i];
+            const double bv = s - q;
+            const double h = (q - (s - bv)) + (e[i] - bv);  // TwoSum(q, e[i]) = (s, h)
+            if (h != 0.0) e[k++] = h;
+            q = s;
+        }
+        if (q != 0.0) e[k++] = q;
+        m = k;
+    };
+    for (int i = 0; i < 6; ++i) {
+        const double p = a[i] * b[i];
+        const double err = std::fma(a[i], b[i], -p);  // TwoProduct: a b = p + err exactly
+        grow(p);
+        grow(err);
+    }
+    if (m == 0) return 0;
+    return e[m - 1] > 0 ? 1 : -1;
+}
+
+// The sign of P (see the top of the file), filtered.
+int crossingAboveSign(double n, double a, double k, double z0, double z1, double c, double zo, double zt) {
+    const double ca[6] = {n - k, k, -n, -n, -a, a};
+    const double cb[6] = {z0, k != 0.0 ? z1 : 0.0, c, zo, zt, zo};
+    double v = 0.0, mag = 0.0;
+    for (int i = 0; i < 6; ++i) {
+        const double p = ca[i] * cb[i];
+        v += p;
+        mag += std::abs(p);
+    }
+    const double bound = 1e-15 * mag;
+    if (v > bound) return 1;
+    if (v < -bound) return -1;
+    return exactSignOfProducts(ca, cb);
+}
+
+struct WalkResult {
+    double maxSlope = -std::numeric_limits<double>::infinity();
+    bool blocked = false;
+};
+
+// Walks the crossings of the grid lines strictly between o and t, outward from the observer
+// (vertical and horizontal lines merged by their fraction a/n, compared as integers), in R3:
+// heights linear along the grid lines, nodata never blocks. Tracks the max crossing slope
+// (double: magnitudes, the lowest visible altitude) and whether a crossing lies strictly above
+// the sight line to the target altitude zt (exact). Stops at the first blocking crossing when
+// stopWhenBlocked, or as soon as the max slope exceeds stopAbove.
+WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t, double ccOverD, double zt,
+                  bool decide, bool stopWhenBlocked, double stopAbove) {
+    WalkResult r;
+    const long long dx = t.x - o.x, dy = t.y - o.y;
+    const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
+    const double D = std::sqrt(D2);
+    // Vertical line a (a = 1 .. nxl - 1): x = o.x + sx a, row offset a nyl / nxl = qa + ra / nxl.
+    // Horizontal line b (b = 1 .. nyl - 1): y = o.y + sy b, column offset b nxl / nyl = qb + rb / nyl.
+    long long a = 1, b = 1;
+    long long qa = nxl > 0 ? nyl / nxl : 0, ra = nxl > 0 ? nyl % nxl : 0;
+    long long qb = nyl > 0 ? nxl / nyl : 0, rb = nyl > 0 ? nxl % nyl : 0;
+    const long long stepQa = qa, stepRa = ra, stepQb = qb, stepRb = rb;
+    while (true) {
+        const bool haveA = a < nxl, haveB = b < nyl;
+        if (!haveA && !haveB) break;
+        // Fraction a/nxl vs b/nyl: vertical first on a tie (both lines through one node).
+        const bool vertical = haveA && (!haveB || a * nyl <= b * nxl);
+        long long n, num, k;
+        float z0, z1 = 0.0f;
+        if (vertical) {
+            n = nxl;
+            num = a;
+            // Row: o.y + sy (qa + ra/nxl); the lower row of the pair and the weight k/n of the upper.
+            long long y0;
+            if (sy > 0 || ra == 0) {
+                y0 = o.y + sy * qa;
+                k = ra;
+            } else {
+                y0 = o.y - qa - 1;
+                k = nxl - ra;
+            }
+            const int i = o.x + sx * int(a);
+            z0 = dem.z[dem.index(i, int(y0))];
+            if (k != 0) z1 = dem.z[dem.index(i, int(y0) + 1)];
+            ++a;
+            qa += stepQa;
+            ra += stepRa;
+            if (ra >= nxl) {
+                ra -= nxl;
+                ++qa;
+            }
+        } else {
+            n = nyl;
+            num = b;
+            long long x0;
+            if (sx > 0 || rb == 0) {
+                x0 = o.x + sx * qb;
+                k = rb;
+            } else {
+                x0 = o.x - qb - 1;
+                k = nyl - rb;
+            }
+            const int j = o.y + sy * int(b);
+            z0 = dem.z[dem.index(int(x0), j)];
+            if (k != 0) z1 = dem.z[dem.index(int(x0) + 1, j)];
+            ++b;
+            qb += stepQb;
+            rb += stepRb;
+            if (rb >= nyl) {
+                rb -= nyl;
+                ++qb;
+            }
+        }
+        if (z0 != z0 || z1 != z1) continue;  // nodata never blocks
+        const double nd = double(n), numd = double(num), kd = double(k);
+        const double frac = numd / nd;
+        const double zc = k == 0 ? double(z0) : ((nd - kd) * double(z0) + kd * double(z1)) / nd;
+        const double d = frac * D;
+        const double curv = ccOverD * d * d;
+        const double slope = (zc - curv - zo) / d;
+        if (slope > r.maxSlope) r.maxSlope = slope;
+        if (decide && !r.blocked && crossingAboveSign(nd, numd, kd, double(z0), double(z1), curv, zo, zt) > 0) {
+            r.blocked = true;
+            if (stopWhenBlocked) break;
+        }
+        if (r.maxSlope > stopAbove) break;
+    }
+    return r;
+}
+
+}  // namespace
 
 // Max slope (z(c) - c(d) - z_o)/d over crossings c of grid lines strictly between observer and
 // target, in double precision; -inf when there is none. Crossings are visited outward from the
@@ -17,55 +175,18 @@ namespace vantage {
 // are); the walk stops early, returning a slope > stopAbove, as soon as one exceeds stopAbove.
 double terrain_sweep::maxCrossingSlopeR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
                                          double ccOverD, double stopAbove) {
-    const double dx = t.x - o.x, dy = t.y - o.y;
-    const double D = std::sqrt(dx * dx * dem.cellX * dem.cellX + dy * dy * dem.cellY * dem.cellY);
-    double best = -std::numeric_limits<double>::infinity();
-    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
-    int i = o.x + sx, j = o.y + sy;  // next vertical line x = i, next horizontal line y = j
-    const bool hasX = dx != 0, hasY = dy != 0;
-    auto fracX = [&] { return hasX && i != t.x ? (i - o.x) / dx : 2.0; };
-    auto fracY = [&] { return hasY && j != t.y ? (j - o.y) / dy : 2.0; };
-    while (true) {
-        const double fx = fracX(), fy = fracY();
-        if (fx >= 1.0 && fy >= 1.0) break;
-        double frac, zc;
-        if (fx <= fy) {  // crossing of the vertical line x = i
-            frac = fx;
-            double y = o.y + frac * dy;
-            int y0 = int(std::floor(y));
-            double w = y - y0;
-            zc = w == 0.0 ? dem.z[dem.index(i, y0)]
-                          : (1 - w) * dem.z[dem.index(i, y0)] + w * dem.z[dem.index(i, y0 + 1)];
-            i += sx;
-        } else {  // crossing of the horizontal line y = j
-            frac = fy;
-            double x = o.x + frac * dx;
-            int x0 = int(std::floor(x));
-            double w = x - x0;
-            zc = w == 0.0 ? dem.z[dem.index(x0, j)]
-                          : (1 - w) * dem.z[dem.index(x0, j)] + w * dem.z[dem.index(x0 + 1, j)];
-            j += sy;
-        }
-        if (zc != zc) continue;  // nodata never blocks
-        const double d = frac * D;
-        const double slope = (zc - ccOverD * d * d - zo) / d;
-        if (slope > best) {
-            best = slope;
-            if (best > stopAbove) break;
-        }
-    }
-    return best;
+    return walkR3(dem, o, zo, t, ccOverD, 0.0, false, false, stopAbove).maxSlope;
 }
 
 bool lineOfSightR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
                    double targetHeight, double curvatureCoefficient) {
     if (t == o) return true;
     const double ccOverD = curvatureCoefficient / terrain_sweep::kEarthDiameter;
-    double D = std::sqrt(std::pow((t.x - o.x) * dem.cellX, 2) + std::pow((t.y - o.y) * dem.cellY, 2));
-    double target = double(dem.z[dem.index(t.x, t.y)]) + targetHeight - ccOverD * D * D;
-    double targetSlope = (target - zo) / D;
-    // Hidden iff some crossing's terrain rises strictly above the sight line.
-    return !(terrain_sweep::maxCrossingSlopeR3(dem, o, zo, t, ccOverD) > targetSlope);
+    const double dx = (t.x - o.x) * dem.cellX, dy = (t.y - o.y) * dem.cellY;
+    const double D2 = dx * dx + dy * dy;
+    const double target = double(dem.z[dem.index(t.x, t.y)]) + targetHeight - ccOverD * D2;
+    // Hidden iff some crossing's terrain rises strictly above the sight line (exact).
+    return !walkR3(dem, o, zo, t, ccOverD, target, true, true, std::numeric_limits<double>::infinity()).blocked;
 }
 
 long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, double zo, double ccOverD,
@@ -73,6 +194,7 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
                                    Viewshed& out) {
     const int nx = dem.nx;
     const bool wantAlt = !out.lowestVisible.empty();
+    const bool wantShadow = !out.shadowAltitude.empty();
     std::vector<long long> delta(T, 0);
     parallel::runThreads(T, [&](int tid) {
         std::size_t k0 = uncertain.size() * tid / T, k1 = uncertain.size() * (tid + 1) / T;
@@ -83,18 +205,22 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
             double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
             double curv = ccOverD * d2;
             double zc = dem.z[c];
-            double targetSlope = (zc + targetHeight - curv - zo) / d;
             // Visibility alone: stop at the first crossing above the sight line (then
-            // hidden). With the lowest visible altitude wanted every crossing is walked, so
-            // the max slope, and the altitude, are exact on every re-checked cell.
-            const double stop = wantAlt ? std::numeric_limits<double>::infinity() : targetSlope;
-            double s = maxCrossingSlopeR3(dem, obs, zo, t, ccOverD, stop);
-            bool vis = !(s > targetSlope);
+            // hidden). With the lowest visible (or shadow) altitude wanted every crossing is
+            // walked, so the max slope, and the altitude, are exact on every re-checked cell.
+            const bool full = wantAlt || wantShadow;
+            const WalkResult w = walkR3(dem, obs, zo, t, ccOverD, zc + targetHeight - curv, true, !full,
+                                        std::numeric_limits<double>::infinity());
+            const double s = w.maxSlope;
+            bool vis = !w.blocked;
             bool was = out.state[c] == CellState::Visible;
             if (vis != was) delta[tid] += vis ? 1 : -1;
             out.state[c] = vis ? CellState::Visible : CellState::Invisible;
             if (wantAlt)
                 out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
+            if (wantShadow)
+                out.shadowAltitude[c] = std::isfinite(s) ? float(zo + s * d + curv)
+                                                         : -std::numeric_limits<float>::infinity();
         }
     });
     long long sum = 0;

@@ -52,6 +52,7 @@ struct SlopeSweep {
     double ht;       // target height
     double md2;      // squared max distance, < 0 when unlimited
     float* alt;      // lowest visible altitude (output; null when not wanted)
+    float* shadow;   // shadow altitude z_o + S d + c(d), un-clamped (output; null when not wanted)
     CellState* state;
     const float* invU;      // 1/u, u = 0..max(nx, ny) (entry 0 unused)
     const float* fracU;     // (u - 1)/u = 1 - 1/u (entry 0 unused)
@@ -73,16 +74,19 @@ struct SlopeSweep {
         if (zc != zc) {
             state[c] = CellState::NoData;
             if (alt) alt[c] = nan;
+            if (shadow) shadow[c] = nan;
             return;
         }
         if (md2 >= 0 && d2 > md2) {
             state[c] = CellState::OutOfRange;
             if (alt) alt[c] = nan;
+            if (shadow) shadow[c] = nan;
             return;
         }
         if (s <= kNoCrossing || D == 0.0) {
             state[c] = CellState::Visible;
             if (alt) alt[c] = zc;
+            if (shadow) shadow[c] = -std::numeric_limits<float>::infinity();
             ++tally.visible;
             return;
         }
@@ -92,6 +96,7 @@ struct SlopeSweep {
         state[c] = vis ? CellState::Visible : CellState::Invisible;
         tally.visible += vis;
         if (alt) alt[c] = float(std::max(double(zc), zo + double(s) * D + curv));
+        if (shadow) shadow[c] = float(zo + double(s) * D + curv);
         if constexpr (kBracket) {
             const double tol = 1e-5 * (1.0 + std::abs(targetSlope));
             if (targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) tally.uncertain.push_back(c);
@@ -206,7 +211,7 @@ struct SlopeSweep {
     // dependence along the row, so it vectorises; the x-dominant part carries S(u-1, t) in a
     // register. Single precision with per-solve tables; the exact method re-checks, in double,
     // every cell whose slope is within the bracket, which is far wider than the rounding here.
-    template <int kSx, bool kBracket, bool kAlt>
+    template <int kSx, bool kBracket, bool kAlt, bool kShadow>
     void rowSegment(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
         const int nx = dem.nx;
         const int j = orow + q.sy * t;
@@ -216,6 +221,7 @@ struct SlopeSweep {
         const float* __restrict Zp = dem.z.data() + prevOff;
         CellState* __restrict st = state + rowOff;
         float* __restrict al = kAlt ? alt + rowOff : nullptr;
+        float* __restrict sh = kShadow ? shadow + rowOff : nullptr;
         float* __restrict Sc = q.s.data() + q.slot(t);
         const float* __restrict Sp = q.s.data() + q.slot(t - 1);
         float* __restrict Lc = kBracket ? q.lo.data() + q.slot(t) : nullptr;
@@ -245,6 +251,7 @@ struct SlopeSweep {
                 const float a = std::max(zc, fzo + sc * D + curv);
                 al[kSx * u] = valid && inRange ? a : nan;
             }
+            if constexpr (kShadow) sh[kSx * u] = valid && inRange ? fzo + sc * D + curv : nan;
             visCount += std::size_t(valid & inRange & v);
             if constexpr (kBracket) {
                 if (valid && inRange) {
