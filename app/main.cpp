@@ -3,6 +3,7 @@
 //   vantage query SCENE --points FILE ...   visibility of given points
 //   vantage solve [SCENE] ...               psi on the grid, volume + stats output
 //   vantage viewshed DEM --observer X,Y ... viewshed of a heightfield DEM (GeoTIFF, .hgt, .asc, ...)
+//   vantage contours SCENE|DEM --out ...    horizons and terminators (JSON; GeoJSON for a DEM)
 //   vantage gui [SCENE] ...                 the interactive viewer (also: no command at all)
 //   vantage render [SCENE] --screenshot OUT.png ...  one frame offscreen to a PNG
 //
@@ -11,6 +12,7 @@
 // and add a line to the dispatch. Errors: "vantage: error: ..." on stderr; exit 1 for bad input,
 // 2 for command-line usage errors.
 #include "app/cli/common.h"
+#include "app/cli/contours.h"
 #include "app/cli/query.h"
 #include "app/cli/solve.h"
 #include "app/cli/viewshed.h"
@@ -53,6 +55,8 @@ int main(int argc, char** argv) {
     CLI::App* solve = addSolveCommand(app, solveOpts);
     ViewshedCommandOptions viewshedOpts;
     CLI::App* viewshed = addViewshedCommand(app, viewshedOpts);
+    ContoursCommandOptions contoursOpts;
+    CLI::App* contours = addContoursCommand(app, contoursOpts);
     vantage::gui::GuiCommands guiCmds;  // `gui`, `render`; no command: the GUI
     vantage::gui::addGuiCommands(app, guiCmds);
 
@@ -66,6 +70,7 @@ int main(int argc, char** argv) {
         if (query->parsed()) return runQuery(queryOpts, std::cin, std::cout, std::cerr);
         if (solve->parsed()) return runSolve(solveOpts, std::cout, std::cerr);
         if (viewshed->parsed()) return runViewshed(viewshedOpts, std::cout, std::cerr);
+        if (contours->parsed()) return runContours(contoursOpts, std::cout, std::cerr);
         if (auto rc = vantage::gui::runGuiCommands(app, guiCmds, std::cout, std::cerr)) return *rc;
         std::cout << app.help();
         return kExitOk;

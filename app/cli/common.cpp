@@ -2,6 +2,7 @@
 
 #include "engine/default_scene.h"
 #include "engine/error.h"
+#include "engine/io/raster_io.h"
 
 #include <CLI/CLI.hpp>
 
@@ -88,6 +89,25 @@ void checkViewshedOptions(const ViewshedOptions& options) {
                                   {"sweepLines", "--sweep-lines"},
                                   {"threads", "--threads"}});
     }
+}
+
+void checkObserverCellFor(const Dem& dem, glm::ivec2 cell, const std::string& where) {
+    try {
+        checkObserverCell(dem.field, cell);
+    } catch (const InputError& e) {
+        throw InputError(where + ": " + dem.info.path + ": " + e.what(), e.field);
+    }
+}
+
+glm::ivec2 observerFromXY(const Dem& dem, double x, double y, const std::string& where) {
+    glm::ivec2 c;
+    try {
+        c = cellOf(dem.info, dem.field.nx, dem.field.ny, x, y);
+    } catch (const InputError& e) {
+        throw InputError(where + ": " + e.what());
+    }
+    checkObserverCellFor(dem, c, where);
+    return c;
 }
 
 void warnIfHuge(std::size_t nodes, std::ostream& err) {

@@ -26,6 +26,10 @@ namespace CLI {
 class App;
 }
 
+namespace vantage {
+struct Dem;  // engine/io/raster_io.h
+}
+
 namespace vantage::cli {
 
 // The shared parsers and formatters (app/common/lists.h, app/common/format.h; points and numbers
@@ -100,6 +104,13 @@ struct OptionName {
 // ("--observer-height", "--target-height", "--max-distance", "--curvature-coefficient",
 // "--sweep-lines", "--threads").
 void checkViewshedOptions(const ViewshedOptions& options);
+
+// A raster observer (viewshed, contours): the engine's observer-cell check (inside, on data), the
+// message prefixed with where the observer came from ("--observer-cell 3,4") and the raster.
+void checkObserverCellFor(const Dem& dem, glm::ivec2 cell, const std::string& where);
+// The cell holding the georeferenced point (X, Y) of `dem`, checked as above; InputError
+// "<where>: ..." when it lies outside the raster or on nodata.
+glm::ivec2 observerFromXY(const Dem& dem, double x, double y, const std::string& where);
 
 // Warns on stderr when a grid needs several GiB of memory.
 void warnIfHuge(std::size_t nodes, std::ostream& err);

@@ -41,27 +41,6 @@ std::uint8_t byteOption(std::string_view option, const std::string& text) {
     return std::uint8_t(v);
 }
 
-// The engine's observer-cell check (inside, on data), the message prefixed with where the
-// observer came from and the raster.
-void checkObserverCellFor(const Dem& dem, glm::ivec2 c, const std::string& where) {
-    try {
-        checkObserverCell(dem.field, c);
-    } catch (const InputError& e) {
-        throw InputError(where + ": " + dem.info.path + ": " + e.what(), e.field);
-    }
-}
-
-glm::ivec2 observerFromXY(const Dem& dem, double x, double y, const std::string& where) {
-    glm::ivec2 c;
-    try {
-        c = cellOf(dem.info, dem.field.nx, dem.field.ny, x, y);
-    } catch (const InputError& e) {
-        throw InputError(where + ": " + e.what());
-    }
-    checkObserverCellFor(dem, c, where);
-    return c;
-}
-
 struct ObserverLine {
     double x = 0, y = 0;
     std::optional<double> height;
