@@ -33,8 +33,8 @@ void forRowBlocks(int threads, std::size_t rows, F&& fn) {
     });
 }
 
-// The three-point difference along one axis at index i of n (spacing h): central inside,
-// second-order one-sided (-3 f0 + 4 f1 - f2) / 2h at the faces. Offsets in index steps.
+// The three-point difference along one axis at index i of n: central inside, second-order
+// one-sided (-3 f0 + 4 f1 - f2) / 2h at the faces; offsets in index steps, coefficients of 1 / 2h.
 struct Stencil {
     int off[3];
     double coef[3];
@@ -45,47 +45,50 @@ inline Stencil stencilAt(int i, int n) {
     return {{1, -1, 0}, {1.0, -1.0, 0.0}};
 }
 
-// hbar (eq. 3.1) on rows [r0, r1), and phi~ = max(phi, -hbar) when pt is not null.
+// hbar (eq. 3.1) on rows [r0, r1), and phi~ = max(phi, -hbar) when pt is not null. Per row the
+// y (and z) stencils are fixed, so the inner loop over x is branch-free (it vectorises); the x
+// faces are done apart.
 template <int D>
 void horizonRows(const Field<D>& phi, const typename Grid<D>::Vec& obs, float* hb, float* pt,
                  std::size_t r0, std::size_t r1) {
     const Grid<D>& g = phi.grid;
-    const float* f = phi.values.data();
     const int nx = g.n[0];
-    const double hx2 = 2.0 * g.spacing[0];
+    // Double precision (the products are of order |x - x_o|; in float the exactness on quadratics
+    // of the tests would be lost to rounding), four nodes per AVX instruction.
+    const double ihx = 0.5 / g.spacing[0], ihy = 0.5 / g.spacing[1], ihz = 0.5 / g.spacing[D - 1];
+    const double x0 = g.origin[0] - obs[0], hx = g.spacing[0];
     for (std::size_t r = r0; r < r1; ++r) {
-        int j = int(r % std::size_t(g.n[1]));
-        int k = D == 3 ? int(r / std::size_t(g.n[1])) : 0;
+        const int j = int(r % std::size_t(g.n[1]));
+        const int k = D == 3 ? int(r / std::size_t(g.n[1])) : 0;
         const std::size_t base = r * std::size_t(nx);
-        // The y (and z) differences are the same stencil for the whole row.
-        Stencil sy = stencilAt(j, g.n[1]);
-        Stencil sz = D == 3 ? stencilAt(k, g.n[D - 1]) : Stencil{{0, 0, 0}, {0.0, 0.0, 0.0}};
-        const std::ptrdiff_t strideY = g.stride(1), strideZ = D == 3 ? g.stride(D - 1) : 0;
-        const double hy2 = 2.0 * g.spacing[1], hz2 = 2.0 * g.spacing[D - 1];
+        const float* __restrict c = phi.values.data() + base;
+        const Stencil sy = stencilAt(j, g.n[1]);
+        const std::ptrdiff_t strideY = g.stride(1);
+        const float* __restrict y0 = c + sy.off[0] * strideY;
+        const float* __restrict y1 = c + sy.off[1] * strideY;
+        const float* __restrict y2 = c + sy.off[2] * strideY;
+        const double cy0 = sy.coef[0] * ihy, cy1 = sy.coef[1] * ihy, cy2 = sy.coef[2] * ihy;
         const double ry = g.origin[1] + g.spacing[1] * j - obs[1];
+        // 2D: a zero z term (the row itself, coefficient 0).
+        const Stencil sz = D == 3 ? stencilAt(k, g.n[D - 1]) : Stencil{{0, 0, 0}, {0.0, 0.0, 0.0}};
+        const std::ptrdiff_t strideZ = D == 3 ? g.stride(D - 1) : 0;
+        const float* __restrict z0 = c + sz.off[0] * strideZ;
+        const float* __restrict z1 = c + sz.off[1] * strideZ;
+        const float* __restrict z2 = c + sz.off[2] * strideZ;
+        const double cz0 = sz.coef[0] * ihz, cz1 = sz.coef[1] * ihz, cz2 = sz.coef[2] * ihz;
         const double rz = D == 3 ? g.origin[D - 1] + g.spacing[D - 1] * k - obs[D - 1] : 0.0;
-        for (int i = 0; i < nx; ++i) {
-            const std::size_t p = base + std::size_t(i);
-            double dx;
-            if (i > 0 && i < nx - 1) dx = (double(f[p + 1]) - double(f[p - 1])) / hx2;
-            else {
-                const Stencil s = stencilAt(i, nx);
-                dx = (s.coef[0] * f[p + std::ptrdiff_t(s.off[0])] + s.coef[1] * f[p + std::ptrdiff_t(s.off[1])] +
-                      s.coef[2] * f[p + std::ptrdiff_t(s.off[2])]) / hx2;
-            }
-            const double dy = (sy.coef[0] * f[p + sy.off[0] * strideY] + sy.coef[1] * f[p + sy.off[1] * strideY] +
-                               sy.coef[2] * f[p + sy.off[2] * strideY]) / hy2;
-            double v = (g.origin[0] + g.spacing[0] * i - obs[0]) * dx + ry * dy;
-            if constexpr (D == 3) {
-                const double dz = (sz.coef[0] * f[p + sz.off[0] * strideZ] + sz.coef[1] * f[p + sz.off[1] * strideZ] +
-                                   sz.coef[2] * f[p + sz.off[2] * strideZ]) / hz2;
-                v += rz * dz;
-            } else {
-                (void)rz;
-                (void)hz2;
-            }
-            hb[p] = float(v);
-            if (pt) pt[p] = std::max(f[p], -hb[p]);
+        float* __restrict H = hb + base;
+        auto node = [&](int i, double dx) {
+            const double dy = cy0 * y0[i] + cy1 * y1[i] + cy2 * y2[i];
+            const double dz = cz0 * z0[i] + cz1 * z1[i] + cz2 * z2[i];
+            return float((x0 + hx * i) * dx + ry * dy + rz * dz);
+        };
+        H[0] = node(0, (-3.0 * c[0] + 4.0 * c[1] - c[2]) * ihx);
+        for (int i = 1; i < nx - 1; ++i) H[i] = node(i, (double(c[i + 1]) - double(c[i - 1])) * ihx);
+        H[nx - 1] = node(nx - 1, (3.0 * c[nx - 1] - 4.0 * c[nx - 2] + c[nx - 3]) * ihx);
+        if (pt) {
+            float* __restrict T = pt + base;
+            for (int i = 0; i < nx; ++i) T[i] = std::max(c[i], -H[i]);
         }
     }
 }
@@ -310,7 +313,7 @@ void checkOptions(const ContourOptions& options) {
 }
 
 template <int D>
-void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells) {
+void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells, int threadsRequested) {
     if (!(std::isfinite(tauCells) && tauCells >= 0.0))
         throw InputError("orthogonalizeCells", "orthogonalizeCells",
                          "expected a finite number >= 0, got " + formatNumber(tauCells));
@@ -332,7 +335,7 @@ void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells) {
     // move slowly instead of switching direction across it; central differences (one-sided at
     // the faces) for grad phi.
     std::vector<float> vel(static_cast<std::size_t>(D) * count);
-    const int threads = parallel::resolveThreads(0);
+    const int threads = parallel::resolveThreads(threadsRequested);
     const std::size_t rows = rowCount(g);
     forRowBlocks(threads, rows, [&](std::size_t r0, std::size_t r1) {
         for (std::size_t p = r0 * std::size_t(g.n[0]); p < r1 * std::size_t(g.n[0]); ++p) {
@@ -386,30 +389,41 @@ MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, c
         psiTilde.values.size() != phi.grid.count() || phiTilde.values.size() != phi.grid.count() ||
         phi.values.size() != phi.grid.count())
         throw InputError("shadow surface: psi~, phi~ and phi must share a grid", "phi");
-    // The mask: a first-order distance to {phi~ <= 0}. Where phi~ = phi this is phi itself (a
-    // signed distance); in the carved parts (phi~ = -hbar > phi) hbar is no distance (its gradient
-    // is about |x - x_o| / radius of curvature), so it is divided by |grad phi~| (central
-    // differences) when that exceeds 1. Cells are meshed only when some corner lies at least
-    // kShadowTildeMinCells h from {phi~ <= 0}: the lit surface {psi~ = phi~ = 0} (the visible cut
-    // {hbar = 0} inside the bodies, the lit back faces) is left out as in the pipeline's {psi = 0}.
+    // The mask: a first-order distance to {phi~ <= 0}. In free space (phi >= 0) phi itself: {phi~
+    // <= 0} lies inside {phi <= 0}, so phi is at most the distance to it, and it is a signed
+    // distance. Inside the bodies where they are not carved (phi~ = phi < 0) too. In the carved
+    // parts (phi < 0 < phi~ = -hbar) hbar is no distance (its gradient is about |x - x_o| over the
+    // radius of curvature), so phi~ is divided by |grad phi~| (central differences) when that
+    // exceeds 1. Cells are meshed only when some corner lies at least kShadowTildeMinCells h from
+    // {phi~ <= 0}: the lit surface {psi~ = phi~ = 0} (the visible cut {hbar = 0} inside the bodies,
+    // lit faces of non-convex bodies) is left out as the pipeline leaves out the lit surface of
+    // {psi = 0}.
     const Grid3& g = phi.grid;
     Field3 keep(g);
     const float* pt = phiTilde.values.data();
-    for (std::size_t p = 0; p < g.count(); ++p) {
-        if (!(pt[p] > phi.values[p])) {
-            keep.values[p] = phi.values[p];
-            continue;
+    const float* ph = phi.values.data();
+    const std::size_t rows = rowCount(g), nx = std::size_t(g.n[0]);
+    forRowBlocks(parallel::resolveThreads(0), rows, [&](std::size_t r0, std::size_t r1) {
+        for (std::size_t r = r0; r < r1; ++r) {
+            const int j = int(r % std::size_t(g.n[1])), k = int(r / std::size_t(g.n[1]));
+            for (std::size_t i = 0; i < nx; ++i) {
+                const std::size_t p = r * nx + i;
+                if (ph[p] >= 0.0f || !(pt[p] > ph[p])) {
+                    keep.values[p] = ph[p];
+                    continue;
+                }
+                const int c[3] = {int(i), j, k};
+                double len2 = 0.0;
+                for (int a = 0; a < 3; ++a) {
+                    const std::size_t s = std::size_t(g.stride(a));
+                    const std::size_t lo = c[a] > 0 ? p - s : p, hi = c[a] < g.n[a] - 1 ? p + s : p;
+                    const double d = (double(pt[hi]) - pt[lo]) / (double((hi - lo) / s) * g.spacing[a]);
+                    len2 += d * d;
+                }
+                keep.values[p] = float(pt[p] / std::max(1.0, std::sqrt(len2)));
+            }
         }
-        const glm::ivec3 c = g.coord(p);
-        double len2 = 0.0;
-        for (int a = 0; a < 3; ++a) {
-            const std::size_t s = std::size_t(g.stride(a));
-            const std::size_t lo = c[a] > 0 ? p - s : p, hi = c[a] < g.n[a] - 1 ? p + s : p;
-            const double d = (double(pt[hi]) - pt[lo]) / (double((hi - lo) / s) * g.spacing[a]);
-            len2 += d * d;
-        }
-        keep.values[p] = float(pt[p] / std::max(1.0, std::sqrt(len2)));
-    }
+    });
     return marchingCubesMasked(psiTilde, keep, float(kShadowTildeMinCells * g.minSpacing()), 0.0f);
 }
 
@@ -432,7 +446,15 @@ struct ContourSolver<D>::Impl {
     Polylines lines2;
     MeshBuffers mesh3;
     MarchingCubes mesher;
-    std::vector<float> vertexField;
+    // Trilinear stencils of the surface's vertices on phi's grid (cached with mesh3; recomputed
+    // per solve for a caller's surface), and hbar / psi~ sampled there.
+    struct VertexStencil {
+        std::uint32_t base;  // linear index of the cell's corner 0
+        float t[3];          // position in the cell
+    };
+    std::vector<VertexStencil> stencils;
+    bool stencilsOfMesh3 = false;
+    std::vector<float> vertexHbar, vertexTilde;
     std::vector<ContourCurve3> rawH, rawT;
 
     bool surfaceCached(const Field<D>& phi) const {
@@ -488,35 +510,72 @@ template <int D>
 void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, const MeshBuffers* surface)
     requires(D == 3)
 {
-    if (!surface) {
+    const Grid3& g = phi.grid;
+    const bool own = surface == nullptr;
+    if (own) {
         if (!surfaceCached(phi)) {
             mesher.run(phi, 0.0f, mesh3);
             remember(phi);
+            stencilsOfMesh3 = false;
         }
         surface = &mesh3;
     }
-    const double h = phi.grid.minSpacing(), tol = options.visibleToleranceCells * h;
+    const double h = g.minSpacing(), tol = options.visibleToleranceCells * h;
     const std::size_t nv = surface->vertexCount();
     const int threads = parallel::resolveThreads(options.sweep.threads);
-    auto sampleAtVertices = [&](const Field3& f) {
-        vertexField.resize(nv);
+    const bool tilde = options.terminators;
+    if (!own || !stencilsOfMesh3) {
+        stencils.resize(nv);
         const float* P = surface->positions.data();
         forRowBlocks(threads, nv, [&](std::size_t v0, std::size_t v1) {
-            for (std::size_t v = v0; v < v1; ++v)
-                vertexField[v] = float(f.sample(glm::dvec3(P[3 * v], P[3 * v + 1], P[3 * v + 2])));
+            for (std::size_t v = v0; v < v1; ++v) {
+                const glm::dvec3 q = g.toIndex(glm::dvec3(P[3 * v], P[3 * v + 1], P[3 * v + 2]));
+                int b[3];
+                VertexStencil& st = stencils[v];
+                for (int a = 0; a < 3; ++a) {
+                    const double qa = std::clamp(std::isnan(q[a]) ? 0.0 : q[a], 0.0, double(g.n[a] - 1));
+                    b[a] = std::min(int(std::floor(qa)), g.n[a] - 2);
+                    st.t[a] = float(qa - b[a]);
+                }
+                st.base = std::uint32_t(g.index(b[0], b[1], b[2]));
+            }
         });
-    };
+        stencilsOfMesh3 = own;
+    }
+    // hbar and psi~ at the vertices (trilinear, as Field::sample), in one pass.
+    vertexHbar.resize(nv);
+    vertexTilde.resize(tilde ? nv : 0);
+    {
+        const float* H = hbar.values.data();
+        const float* T = tilde ? psiTilde().values.data() : nullptr;
+        const std::size_t sy = std::size_t(g.stride(1)), sz = std::size_t(g.stride(2));
+        const std::size_t off[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
+        forRowBlocks(threads, nv, [&](std::size_t v0, std::size_t v1) {
+            for (std::size_t v = v0; v < v1; ++v) {
+                const VertexStencil& st = stencils[v];
+                const float tx = st.t[0], ty = st.t[1], tz = st.t[2];
+                const float w[8] = {(1 - tx) * (1 - ty) * (1 - tz), tx * (1 - ty) * (1 - tz), (1 - tx) * ty * (1 - tz),
+                                    tx * ty * (1 - tz),             (1 - tx) * (1 - ty) * tz, tx * (1 - ty) * tz,
+                                    (1 - tx) * ty * tz,             tx * ty * tz};
+                float a = 0.0f, b = 0.0f;
+                for (int c = 0; c < 8; ++c) a += w[c] * H[st.base + off[c]];
+                vertexHbar[v] = a;
+                if (T) {
+                    for (int c = 0; c < 8; ++c) b += w[c] * T[st.base + off[c]];
+                    vertexTilde[v] = b;
+                }
+            }
+        });
+    }
     auto visibleLabel = [&](const glm::dvec3& p) { return psi.sample(p) >= -tol ? 1 : 0; };
     auto visibleLevel = [&](const glm::dvec3& p) { return psi.sample(p) + tol; };
 
-    sampleAtVertices(hbar);
-    rawH = meshLevelCurves(*surface, vertexField);
+    rawH = meshLevelCurves(*surface, vertexHbar);
     contours.horizons.clear();
     splitRuns(rawH, visibleLabel, visibleLevel, contours.horizons);
     contours.terminators.clear();
-    if (!options.terminators) return;
-    sampleAtVertices(psiTilde());
-    rawT = meshLevelCurves(*surface, vertexField);
+    if (!tilde) return;
+    rawT = meshLevelCurves(*surface, vertexTilde);
     // The psi~ crossings that are horizons, not terminators (see kTerminatorHorizonCells): on a
     // face turned away from the observer (hbar >= 0) or within the gap of a horizon curve.
     const NearCurves nearHorizon(rawH, kTerminatorHorizonCells * h);
@@ -572,7 +631,7 @@ const ContoursOf<D>& ContourSolver<D>::solve(const Field<D>& phi, const Vec& obs
             t0 = SteadyClock::now();
             m.psiTildeOwn.grid = phi.grid;
             m.psiTildeOwn.values = m.solverTilde.psi().values;
-            orthogonalize<D>(m.psiTildeOwn, phi, m.options.orthogonalizeCells);
+            orthogonalize<D>(m.psiTildeOwn, phi, m.options.orthogonalizeCells, threads);
             m.ownTilde = true;
             m.timings.orthogonalizeMs = msSince(t0);
         }
@@ -616,8 +675,8 @@ template Field<2> horizonFunction<2>(const Field<2>&, const Grid<2>::Vec&);
 template Field<3> horizonFunction<3>(const Field<3>&, const Grid<3>::Vec&);
 template Field<2> carvedLevelSet<2>(const Field<2>&, const Field<2>&);
 template Field<3> carvedLevelSet<3>(const Field<3>&, const Field<3>&);
-template void orthogonalize<2>(Field<2>&, const Field<2>&, double);
-template void orthogonalize<3>(Field<3>&, const Field<3>&, double);
+template void orthogonalize<2>(Field<2>&, const Field<2>&, double, int);
+template void orthogonalize<3>(Field<3>&, const Field<3>&, double, int);
 template class ContourSolver<2>;
 template class ContourSolver<3>;
 template Contours2 computeContours<2>(const Field<2>&, const Grid<2>::Vec&, const ContourOptions&);

@@ -91,7 +91,7 @@ struct ContourOptions {
 };
 
 // InputError (field "orthogonalizeCells" / "visibleToleranceCells" / "threads") when an option
-// is negative or not finite.
+// is negative or not finite, and ("method") for the exact method (the contours need a grid solve).
 void checkOptions(const ContourOptions& options);
 
 struct ContourPoint2 {
@@ -164,17 +164,19 @@ ContoursOf<D> computeContours(const Field<D>& phi, const typename Grid<D>::Vec& 
 // carries f's values outward along the normals of {phi = 0} on both sides, so that after it
 // {f = 0} is orthogonal to {phi = 0} within a tube of radius tau_1 around their intersection.
 // sgn(phi) is smoothed, phi / sqrt(phi^2 + h^2) (Sussman et al. 1994), grad phi by central
-// differences; it runs on the whole grid (all hardware threads). InputError for tauCells < 0 or
+// differences; it runs on the whole grid (threads: 0 all hardware threads; the result does not
+// depend on it). InputError for tauCells < 0 or
 // not finite (field "orthogonalizeCells") or fields on different grids ("phi").
 template <int D>
-void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells);
+void orthogonalize(Field<D>& f, const Field<D>& phi, double tauCells, int threads = 0);
 
 // The shadow surface {psi~ = 0} in the free space of phi~ (phi~ > 0: free space and the carved-off
 // parts of the occluders), without the lit surface where psi~ = phi~ = 0: it extends today's
 // shadow boundary {psi = 0} from the horizons into the bodies and cuts them at the terminators.
-// The lit surface is masked out by a first-order distance to {phi~ <= 0}: phi where phi~ = phi,
-// phi~ / max(1, |grad phi~|) in the carved parts, where phi~ = -hbar is no distance (see
-// kShadowTildeMinCells). InputError ("phi") when the grids differ.
+// The lit surface is masked out by a first-order distance to {phi~ <= 0}: phi in free space and
+// where phi~ = phi, phi~ / max(1, |grad phi~|) in the carved parts of the bodies, where phi~ =
+// -hbar is no distance (see kShadowTildeMinCells). All hardware threads for the mask. InputError
+// ("phi") when the grids differ.
 MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, const Field3& phi);
 
 // Polylines through a triangle mesh: {g = 0} on the surface, g given per mesh vertex.

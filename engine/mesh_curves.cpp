@@ -19,10 +19,12 @@ std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std
                          "g");
     // Crossings, one per cut mesh edge (key: the vertex pair, smaller index first).
     std::unordered_map<std::uint64_t, std::int32_t> crossingOf;
+    crossingOf.reserve(4096);
     std::vector<glm::dvec3> points;
     std::vector<std::array<std::int32_t, 2>> links;  // up to two neighbours per crossing
     const float* P = surface.positions.data();
-    auto positive = [&](std::uint32_t v) { return g[v] >= 0.0f; };  // NaN: negative
+    std::vector<std::uint8_t> sign(nv);
+    for (std::size_t v = 0; v < nv; ++v) sign[v] = g[v] >= 0.0f ? 1 : 0;  // NaN: negative
     auto crossing = [&](std::uint32_t a, std::uint32_t b) -> std::int32_t {
         if (a > b) std::swap(a, b);
         const std::uint64_t key = std::uint64_t(a) << 32 | b;
@@ -50,7 +52,7 @@ std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std
     for (std::size_t t = 0; t < nt; ++t) {
         const std::uint32_t v[3] = {surface.indices[3 * t], surface.indices[3 * t + 1], surface.indices[3 * t + 2]};
         if (v[0] >= nv || v[1] >= nv || v[2] >= nv) continue;
-        const bool s[3] = {positive(v[0]), positive(v[1]), positive(v[2])};
+        const bool s[3] = {sign[v[0]] != 0, sign[v[1]] != 0, sign[v[2]] != 0};
         if (s[0] == s[1] && s[1] == s[2]) continue;
         // Exactly two of the three edges change sign.
         std::int32_t c[2];

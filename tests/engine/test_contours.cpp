@@ -734,3 +734,84 @@ TEST_CASE("writeMesh: OBJ and PLY round-trip through OpenMesh, a bad name or dir
     CHECK(files == 2);  // no temporary left behind
     std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("3D contours: a horizon partly hidden by another body splits into visible and hidden runs") {
+    // B moved up so that A, in front of it, hides part of B's silhouette: B's horizon is seen in
+    // part, and A's shadow edge on B (the terminator) is an open arc ending near B's horizon.
+    const glm::dvec3 b(0.78, 0.62, 0.49);
+    Occluders<3> occ;
+    occ.primitives.push_back(Ball<3>{kA3, kRA});
+    occ.primitives.push_back(Ball<3>{b, kRB});
+    const Circle3 hB = horizonCircle(b, kRB, kO3), hA = horizonCircle(kA3, kRA, kO3);
+    // Clearance of the sight line from o to p past A: > 0 visible, < 0 hidden (exact).
+    auto clearance = [&](const glm::dvec3& p) { return segmentDistance(kA3, kO3, p) - kRA; };
+    for (int n : {96, 128}) {
+        const Field3 phi = sampleLevelSet(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {n, n, n}), occ);
+        const double h = phi.grid.spacing.x;
+        const Contours3 c = computeContours<3>(phi, kO3);
+        std::vector<const ContourCurve3*> onB;
+        std::size_t visibleRuns = 0, hiddenRuns = 0, wrong = 0, checked = 0;
+        for (const ContourCurve3& cv : c.horizons) {
+            if (hA.distance(cv.points[0]) < 0.25 * h) {
+                CHECK(cv.closed);  // A's horizon: whole and visible
+                CHECK(cv.visible);
+                continue;
+            }
+            onB.push_back(&cv);
+            CHECK_FALSE(cv.closed);
+            (cv.visible ? visibleRuns : hiddenRuns) += 1;
+            for (const glm::dvec3& p : cv.points) {
+                CHECK(hB.distance(p) <= 0.25 * h);
+                const double cl = clearance(p);
+                if (std::abs(cl) < 1.5 * h) continue;  // the transition, smeared by the sweep
+                ++checked;
+                wrong += (cl > 0.0) != cv.visible;
+            }
+        }
+        // The runs join up: every end of a run is the end of another run, and together they cover
+        // the circle.
+        for (const ContourCurve3* r : onB)
+            for (const glm::dvec3& end : {r->points.front(), r->points.back()}) {
+                std::size_t meets = 0;
+                for (const ContourCurve3* s : onB)
+                    if (s != r && (s->points.front() == end || s->points.back() == end)) ++meets;
+                CHECK(meets == 1);
+            }
+        double gap = 0.0;
+        for (int s = 0; s < 360; ++s) {
+            double d = 1e9;
+            for (const ContourCurve3* r : onB) d = std::min(d, polylineDistance(hB.at(s * M_PI / 180.0), r->points));
+            gap = std::max(gap, d);
+        }
+        // The terminator on B: the tangent rays from o past A that enter B, as one open arc.
+        std::vector<std::vector<glm::dvec3>> arcs(1);
+        for (int s = 0; s <= 4000; ++s) {
+            const glm::dvec3 q = hA.at(2.0 * M_PI * s / 4000);
+            glm::dvec3 hit;
+            if (rayEnters(kO3, glm::normalize(q - kO3), b, kRB, glm::length(q - kO3), hit)) arcs.back().push_back(hit);
+            else if (!arcs.back().empty()) arcs.emplace_back();
+        }
+        double tWorst = 0.0;
+        std::size_t tPoints = 0;
+        for (const ContourCurve3& t : c.terminators)
+            for (const glm::dvec3& p : t.points) {
+                double d = 1e9;
+                for (const auto& arc : arcs) d = std::min(d, polylineDistance(p, arc));
+                tWorst = std::max(tWorst, d);
+                ++tPoints;
+            }
+        MESSAGE("N = " << n << ": B's horizon in " << visibleRuns << " visible and " << hiddenRuns << " hidden runs; "
+                       << wrong << " of " << checked << " points off the transition flagged wrongly; circle covered within "
+                       << gap / h << " h; terminator: " << c.terminators.size() << " curves, " << tPoints
+                       << " points within " << tWorst / h << " h");
+        CHECK(visibleRuns >= 1);
+        CHECK(hiddenRuns >= 1);
+        CHECK(checked > 100);
+        CHECK(wrong == 0);
+        CHECK(gap <= 0.25 * h);
+        REQUIRE(c.terminators.size() == 1);
+        CHECK_FALSE(c.terminators[0].closed);
+        CHECK(c.terminators[0].visible);
+        CHECK(tWorst <= 1.0 * h);
+    }
+}
