@@ -222,7 +222,7 @@ int sceneContoursD(const ContoursCommandOptions& opts, const LoadedScene& ls, co
                    j["counts"]["visible_horizons"].get<std::size_t>());
     text += format("terminators  %zu (%zu visible)\n", j["counts"]["terminators"].get<std::size_t>(),
                    j["counts"]["visible_terminators"].get<std::size_t>());
-    text += format("time         contours %.3f ms (phi %.3f ms); total %.3f ms\n", tm.totalMs(), phiMs, msSince(start));
+    text += format("time         contours %.3f ms (phi %.3f ms); total %.3f ms with writing\n", tm.totalMs(), phiMs, msSince(start));
     text += "wrote        " + opts.out + "\n";
     if (!opts.meshOut.empty())
         text += format("mesh         %s ({psi~ = 0}: %zu triangles), %s ({psi = 0}: %zu triangles)\n",
@@ -293,7 +293,10 @@ int runSceneContours(const ContoursCommandOptions& opts, SteadyClock::time_point
 
 // ---- rasters -------------------------------------------------------------------------------
 
-// The legacy GeoJSON "crs" member for the raster's CRS; null without one.
+// The legacy GeoJSON "crs" member for the raster's CRS. Without one, a local engineering CRS in
+// metres (what raster_io takes such coordinates to be): GDAL reads a GeoJSON without "crs" (or
+// with "crs": null) as WGS 84 longitude/latitude (RFC 7946), which would put local coordinates on
+// the globe.
 Json crsMember(const RasterInfo& info, std::string& description) {
     std::string wkt = info.crsWkt;
     int code = epsgCode(info.geoTiffKeys.get(), wkt);
@@ -309,8 +312,8 @@ Json crsMember(const RasterInfo& info, std::string& description) {
         name = wkt;
         description = "WKT (no EPSG code)";
     } else {
-        description = "none (local coordinates)";
-        return nullptr;
+        name = R"wkt(LOCAL_CS["local coordinates (the raster has no CRS)",UNIT["metre",1]])wkt";
+        description = "none: a local CRS in metres";
     }
     return {{"type", "name"}, {"properties", {{"name", name}}}};
 }
@@ -399,7 +402,7 @@ int runDemContours(const ContoursCommandOptions& opts, SteadyClock::time_point s
     const int xyDecimals = decimalsForSpacing(cell);  // a hundredth of a cell
     constexpr int kZDecimals = 3;                     // millimetres: below any DEM's precision
     std::string crsText;
-    Json crs = crsMember(dem.info, crsText);
+    const Json crs = crsMember(dem.info, crsText);
     Json features = Json::array();
     std::size_t horizons = 0, visibleHorizons = 0, terminators = 0, dropped = 0, points = 0;
     for (const TerrainLine& line : tc.lines) {
@@ -429,7 +432,7 @@ int runDemContours(const ContoursCommandOptions& opts, SteadyClock::time_point s
     Json g;
     g["type"] = "FeatureCollection";
     g["name"] = fs::path(opts.out).stem().string();
-    if (!crs.is_null()) g["crs"] = std::move(crs);
+    g["crs"] = crs;
     g["features"] = std::move(features);
     auto t2 = SteadyClock::now();
     writeFileAtomic(opts.out, g.dump() + "\n");

@@ -35,7 +35,8 @@
 // geotransform; z the terrain height), properties {"kind": "horizon" | "terminator", "visible",
 // "closed"}; the CRS as the legacy "crs" member (GeoJSON 2008), an EPSG URN
 // "urn:ogc:def:crs:EPSG::CODE" when the CRS has an EPSG code, else its WKT (GDAL's GeoJSON reader
-// accepts both); no member without a CRS. Lines of one point are left out (a LineString needs two).
+// accepts both); a raster without a CRS gets a local one in metres (LOCAL_CS), since GDAL takes a
+// GeoJSON without "crs" for WGS 84 longitude/latitude. Lines of one point are left out (a LineString needs two).
 // x, y to a hundredth of a cell, z to the millimetre.
 //
 // A summary goes to stdout. Errors (bad observer, option, extension, unwritable path): InputError

@@ -343,9 +343,17 @@ TEST_CASE("contours: bad input names the option, exits 1 and leaves no file") {
         CHECK(r.out.empty());
         CHECK(box.files() == before);
     }
+    // --out naming a directory: refused before any work, no mesh written.
+    std::filesystem::create_directory(box / "dir.json");
+    const auto withDir = box.files();
+    Result r = box.run("contours sphere.json --out dir.json --mesh-out m.obj");
+    CHECK(r.code == 1);
+    CHECK(r.err.find("dir.json") != std::string::npos);
+    CHECK(box.files() == withDir);
+    std::filesystem::remove(box / "dir.json");
     // A missing --out is a command-line usage error (CLI11, like every command's required option):
     // exit 2, the option named, nothing written.
-    Result r = box.run("contours circle.json");
+    r = box.run("contours circle.json");
     CHECK(r.code == 2);
     CHECK(r.err.find("--out") != std::string::npos);
     CHECK(box.files() == before);
@@ -404,7 +412,7 @@ TEST_CASE("contours: a wall on flat ground (DEM): the horizon on the wall, the t
     CHECK(terminators >= 1);
 }
 
-TEST_CASE("contours: a CRS without an EPSG code goes into the GeoJSON as its WKT (GDAL reads it back)") {
+TEST_CASE("contours: a CRS without an EPSG code goes into the GeoJSON as its WKT, no CRS as a local one") {
     Sandbox box;
     writeWallDem((box / "custom.tif").string(), kCustomWkt);
     Result r = box.run("contours custom.tif --observer-cell 5,10 --observer-height 20 --curvature-coefficient 0 "
@@ -419,7 +427,7 @@ TEST_CASE("contours: a CRS without an EPSG code goes into the GeoJSON as its WKT
     CHECK(OSRIsSame(a, b));
     OSRDestroySpatialReference(a);
     OSRDestroySpatialReference(b);
-    // Without a CRS: no "crs" member.
+    // Without a CRS: a local one (GDAL would read a GeoJSON without "crs" as WGS 84 lon/lat).
     RasterInfo info;
     std::vector<float> z(std::size_t(kNx) * kNy, 0.0f);
     for (int row = 0; row < kNy; ++row) z[std::size_t(row) * kNx + kWallCol] = float(kWall);
@@ -427,8 +435,14 @@ TEST_CASE("contours: a CRS without an EPSG code goes into the GeoJSON as its WKT
     r = box.run("contours local.tif --observer-cell 5,10 --observer-height 20 --out local.geojson");
     REQUIRE(r.code == 0);
     const Json j = Json::parse(readText(box / "local.geojson"));
-    CHECK(!j.contains("crs"));
     CHECK(!j["features"].empty());
+    const GeoFile local = readGeoJson((box / "local.geojson").string());
+    REQUIRE(local.opened);
+    REQUIRE(!local.srsWkt.empty());
+    OGRSpatialReferenceH l = OSRNewSpatialReference(local.srsWkt.c_str());
+    CHECK(OSRIsLocal(l));
+    CHECK(!OSRIsGeographic(l));
+    OSRDestroySpatialReference(l);
 }
 
 TEST_CASE("contours on n43 (shared DEM): GeoJSON that GDAL opens, both kinds, inside the raster, its CRS") {
