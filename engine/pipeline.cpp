@@ -27,6 +27,38 @@ void clearField(Field<D>& f) {
     f.values.clear();
 }
 
+// The parts of the polylines where keep >= keepMin (sampled at their points): each line is cut
+// where it leaves that region (a closed loop cut open stays open).
+Polylines keepWhere(const Polylines& lines, const Field2& keep, float keepMin) {
+    Polylines out;
+    for (const auto& line : lines.lines) {
+        std::vector<glm::dvec2> run;
+        for (const glm::dvec2& p : line) {
+            if (keep.sample(p) >= keepMin) {
+                run.push_back(p);
+                continue;
+            }
+            if (run.size() >= 2) out.lines.push_back(std::move(run));
+            run.clear();
+        }
+        if (run.size() >= 2) out.lines.push_back(std::move(run));
+    }
+    return out;
+}
+
+ContourOptions contourOptions(const SweepOptions& sweep, const FrameRequest& r) {
+    ContourOptions o;
+    o.sweep = sweep;
+    o.terminators = true;
+    o.orthogonalizeCells = r.orthogonalizeCells;
+    return o;
+}
+
+bool sameOptions(const ContourOptions& a, const ContourOptions& b) {
+    return a.sweep.method == b.sweep.method && a.sweep.threads == b.sweep.threads && a.terminators == b.terminators &&
+           a.orthogonalizeCells == b.orthogonalizeCells && a.visibleToleranceCells == b.visibleToleranceCells;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------ scene model
@@ -88,6 +120,8 @@ void subsampleField(const Field3& src, int s, Field3& dst) {
 struct FramePipeline::Impl {
     VisibilitySolver<2> solver2;  // buffers reused between frames
     VisibilitySolver<3> solver3;
+    ContourSolver<2> contours2;   // §3.1: hbar, phi~, psi~, the horizons and terminators
+    ContourSolver<3> contours3;
     MarchingCubes mesher;         // edge -> vertex scratch reused between frames
     // The display subgrid: phi subsampled once per (phi, stride), psi every frame.
     int coarseStride = 0;
@@ -111,6 +145,21 @@ struct FramePipeline::Impl {
         }
         const float keepMin = kShadowPhiMinCells * float(f->grid.minSpacing());
         mesher.run(*f, 0.0f, out, keep, keepMin);
+    }
+
+    // {psi~ = 0} (shadowSurfaceTilde) on every `stride`-th node.
+    Field3 psiTildeCoarse, phiTildeCoarse;
+    MeshBuffers meshShadowTilde(const ContourSolver<3>& cs, const Field3& phi, int stride) {
+        if (stride <= 1) return shadowSurfaceTilde(cs.psiTilde(), cs.phiTilde(), phi);
+        if (coarseStride != stride || coarseOf != phi.values.data() || phiCoarse.grid.origin != phi.grid.origin ||
+            phiCoarse.grid.spacing != phi.grid.spacing * double(stride)) {
+            subsampleField(phi, stride, phiCoarse);
+            coarseStride = stride;
+            coarseOf = phi.values.data();
+        }
+        subsampleField(cs.psiTilde(), stride, psiTildeCoarse);
+        subsampleField(cs.phiTilde(), stride, phiTildeCoarse);
+        return shadowSurfaceTilde(psiTildeCoarse, phiTildeCoarse, phiCoarse);
     }
 };
 
@@ -137,7 +186,9 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         throw InputError("frame: shadow stride must be >= 0 (0: the display stride), got " +
                          std::to_string(request.shadowStride));
     const SweepOptions options{request.method, request.threads};
+    if (request.contours) checkOptions(contourOptions(options, request));
     FrameTimings timings;
+    out.haveContours = request.contours;
 
     if (model.dimension == 2) {
         VisibilitySolver<2>& solver = impl_->solver2;
@@ -146,9 +197,34 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         // 1. §2.1-2.2: psi(x) = min of phi on the segment [x_o, x] (eq. 2.2), by Algorithm 2.1
         //    (§2.1: psi = min(psi(x'), phi), eq. 2.3) or Algorithm 2.4 (§2.2: upwind grad psi . r = 0,
         //    eq. 2.4-2.5). Throws InputError for an observer outside the grid or inside an occluder.
+        //    With contours, ContourSolver makes that sweep itself (its psi()), then hbar (eq.
+        //    3.1), phi~ = max(phi, -hbar) and its sweep psi~, and the points (§3.1).
         auto t0 = Clock::now();
-        const Field2& psi = solver.solve(model.phi2, glm::dvec2(observer));
-        timings.solveMs = msSince(t0);
+        const Field2* psiOut = nullptr;
+        if (request.contours) {
+            ContourSolver<2>& cs = impl_->contours2;
+            const ContourOptions co = contourOptions(options, request);
+            if (!sameOptions(cs.options(), co)) cs.setOptions(co);
+            out.contours2 = cs.solve(model.phi2, glm::dvec2(observer));
+            const ContourTimings& ct = cs.timings();
+            timings.solveMs = ct.solveMs;
+            timings.horizonsMs = ct.totalMs() - ct.solveMs;
+            psiOut = &cs.psi();
+            if (request.shadowTilde) {
+                t0 = Clock::now();
+                const float keepMin = kShadowPhiMinCells * float(model.phi2.grid.minSpacing());
+                out.shadowTildeLines = keepWhere(marchingSquares(cs.psiTilde(), 0.0f), cs.phiTilde(), keepMin);
+                timings.horizonsMs += msSince(t0);
+            } else {
+                out.shadowTildeLines.lines.clear();
+            }
+        } else {
+            psiOut = &solver.solve(model.phi2, glm::dvec2(observer));
+            timings.solveMs = msSince(t0);
+            out.contours2 = {};
+            out.shadowTildeLines.lines.clear();
+        }
+        const Field2& psi = *psiOut;
 
         // 2. Extraction: the visibility boundary {psi = 0} (occluder outlines on the lit side
         //    plus the shadow boundaries behind them).
@@ -159,6 +235,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         copyField(psi, out.psi2);
         clearField(out.psi3);
         out.shadowBoundary.clear();
+        out.contours3 = {};
+        out.shadowTilde.clear();
         out.hiddenFraction = hiddenFraction(psi);
         out.observer = glm::dvec3(observer.x, observer.y, 0.0);
     } else {
@@ -167,9 +245,34 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
             solver.setOptions(options);
         // 1. §2.1-2.2 in 3D: eq. 2.2 by Algorithm 2.1 (bilinear interpolation on the upwind face,
         //    App. A.1) or Algorithm 2.4. Throws InputError for a bad observer.
+        //    With contours, by ContourSolver (its first sweep), as in 2D; the surface {phi = 0}
+        //    the curves are traced on is the model's occluder mesh (meshed once per scene).
         auto t0 = Clock::now();
-        const Field3& psi = solver.solve(model.phi3, observer);
-        timings.solveMs = msSince(t0);
+        const Field3* psiOut = nullptr;
+        if (request.contours) {
+            ContourSolver<3>& cs = impl_->contours3;
+            const ContourOptions co = contourOptions(options, request);
+            if (!sameOptions(cs.options(), co)) cs.setOptions(co);
+            out.contours3 = cs.solve(model.phi3, observer, &model.occluderMesh);
+            const ContourTimings& ct = cs.timings();
+            timings.solveMs = ct.solveMs;
+            timings.horizonsMs = ct.totalMs() - ct.solveMs;
+            psiOut = &cs.psi();
+            if (request.shadowTilde) {
+                t0 = Clock::now();
+                const int stride = request.shadowStride > 0 ? request.shadowStride : model.displayStride;
+                out.shadowTilde = impl_->meshShadowTilde(cs, model.phi3, std::max(stride, 1));
+                timings.horizonsMs += msSince(t0);
+            } else {
+                out.shadowTilde.clear();
+            }
+        } else {
+            psiOut = &solver.solve(model.phi3, observer);
+            timings.solveMs = msSince(t0);
+            out.contours3 = {};
+            out.shadowTilde.clear();
+        }
+        const Field3& psi = *psiOut;
 
         // 2. Extraction. The shadow boundary: {psi = 0} where phi > 0, i.e. the boundary of
         //    the shadow volume {psi < 0, phi > 0} in free space (the lit occluder surface, where
@@ -186,6 +289,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         copyField(psi, out.psi3);
         clearField(out.psi2);
         out.visibleContours.lines.clear();
+        out.contours2 = {};
+        out.shadowTildeLines.lines.clear();
         out.hiddenFraction = hiddenFraction(psi);
         out.observer = observer;
     }

@@ -9,6 +9,13 @@
 //                                      2. extract  2D: the visibility contours {psi = 0};
 //                                                  3D: the shadow boundary {psi = 0} where phi > 0,
 //                                                  meshed on the display subgrid (every s-th node)
+//                                      3. contours (FrameRequest::contours, §3.1): the horizons
+//                                                  {phi = 0} n {hbar = 0} and the terminators
+//                                                  {phi = 0} n {psi~ = 0}, visible and hidden, by
+//                                                  ContourSolver (engine/contours.h), whose first
+//                                                  sweep is step 1's psi (no second solve of phi);
+//                                                  and the shadow surface {psi~ = 0} (3D, meshed
+//                                                  like step 2) / its lines (2D)
 //
 // The display subgrid. The shadow boundary is translucent, so every frame all of its triangles
 // are drawn; with a software rasteriser its triangle count, not the solve, bounds the frame
@@ -18,6 +25,7 @@
 // full-resolution one. psi itself (the tint, the slice, the numbers) is always the full grid's.
 #pragma once
 
+#include "engine/contours.h"
 #include "engine/grid.h"
 #include "engine/io/scene.h"
 #include "engine/meshing.h"
@@ -57,11 +65,15 @@ struct FrameRequest {
     bool shadowBoundary = true;  // 3D: mesh {psi = 0} in free space
     int shadowStride = 0;        // 3D: its node stride; 0: the model's displayStride, 1: the full grid
     int threads = 0;             // solver threads (0: hardware concurrency)
+    bool contours = false;       // horizons and terminators (§3.1; one more sweep, of phi~)
+    bool shadowTilde = false;    // with contours: {psi~ = 0} meshed (3D) / traced (2D)
+    double orthogonalizeCells = 0;  // with contours: the pseudo-time of §3.1.2 (cells; 0 off)
 };
 
 struct FrameTimings {
     double solveMs = 0, contoursMs = 0, meshingMs = 0;
-    double engineMs() const { return solveMs + contoursMs + meshingMs; }
+    double horizonsMs = 0;  // FrameRequest::contours: hbar, the sweep of phi~, extraction, {psi~ = 0}
+    double engineMs() const { return solveMs + contoursMs + meshingMs + horizonsMs; }
 };
 
 struct FrameResult {
@@ -72,6 +84,11 @@ struct FrameResult {
     MeshBuffers shadowBoundary;  // 3D: {psi = 0} where phi > 0 (free space), on the requested stride
     Polylines visibleContours;   // 2D: {psi = 0}
     double hiddenFraction = 0;   // fraction of nodes with psi < 0
+    bool haveContours = false;   // FrameRequest::contours was set
+    Contours2 contours2;         // 2D horizons and terminators (points)
+    Contours3 contours3;         // 3D horizons and terminators (curves on {phi = 0})
+    MeshBuffers shadowTilde;     // 3D, FrameRequest::shadowTilde: {psi~ = 0} (shadowSurfaceTilde), display stride
+    Polylines shadowTildeLines;  // 2D, FrameRequest::shadowTilde: {psi~ = 0} where phi~ > 0
     FrameTimings timings;
 };
 
@@ -91,7 +108,7 @@ public:
     FramePipeline& operator=(FramePipeline&&) noexcept;
 
     // Throws InputError for a bad observer (outside the domain or inside an occluder) or a bad
-    // request (method Exact, a negative stride).
+    // request (method Exact, a negative stride, a negative or non-finite orthogonalizeCells).
     FrameResult run(const SceneModel&, const glm::dvec3& observer, const FrameRequest&);
     // Same, writing into `out` and reusing its buffers' capacity (the app recycles results).
     // On an exception `out` is left unchanged.

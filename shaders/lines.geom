@@ -6,6 +6,7 @@ layout(triangle_strip, max_vertices = 4) out;
 
 uniform vec2 uViewport;  // pixels
 uniform float uWidth;    // pixels
+uniform float uDepthBias;  // NDC depth pulled toward the eye: lines drawn on a surface stay in front of it
 
 void main() {
     vec4 p0 = gl_in[0].gl_Position;
@@ -19,6 +20,8 @@ void main() {
     vec2 nrm = vec2(-d.y, d.x) * (0.5 * uWidth);
     vec2 cap = d * (0.5 * uWidth);
     vec2 toNdc = 2.0 / uViewport;
+    p0.z -= uDepthBias * p0.w;
+    p1.z -= uDepthBias * p1.w;
 
     gl_Position = vec4((s0 - cap + nrm) * toNdc * p0.w, p0.z, p0.w); EmitVertex();
     gl_Position = vec4((s0 - cap - nrm) * toNdc * p0.w, p0.z, p0.w); EmitVertex();

@@ -156,6 +156,8 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     if (!o.stateOut.empty()) checkOutputDirectory(o.stateOut);
     refuseTerrainOptions(o.scene, o.terrain);
     g.benchFrames = o.benchFrames;
+    g.show = o.show;
+    g.hide = o.hide;
     g.benchOut = o.benchOut;
     g.stateOut = o.stateOut;
     g.scene = o.scene;
@@ -174,6 +176,8 @@ RenderLaunch checkRenderOptions(const RenderOptions& o) {
     r.camera = o.camera;
     r.transparent = o.transparent;
     r.ui = o.ui;
+    r.show = o.show;
+    r.hide = o.hide;
     r.lowestVisible = o.terrain.lowestVisible;
     r.lowestVisibleMaxDepth = o.terrain.lowestVisibleMaxDepth;
     r.scene = o.scene;
@@ -195,6 +199,11 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
                     "drawn, frames, camera; for scripts and tests)")
         ->type_name("FILE.json");
     cmds.guiCommand = gui;
+    const char* showHelp = "Layers to show, by short name (lower case, '-' for spaces, e.g. shadow-surface, "
+                           "hidden-horizons, slice-through-psi; `render --show help` lists them)";
+    const char* hideHelp = "Layers to hide, by short name (e.g. visible-terminators, domain-box)";
+    gui->add_option("--show", cmds.gui.show, showHelp)->type_name("LAYER,...")->delimiter(',');
+    gui->add_option("--hide", cmds.gui.hide, hideHelp)->type_name("LAYER,...")->delimiter(',');
 
     CLI::App* render = app.add_subcommand("render", "Render one frame offscreen and write a PNG");
     addCommonViewerOptions(*render, cmds.render.scene, cmds.render.size, cmds.render.terrain);
@@ -203,6 +212,8 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
         ->type_name("EYE[,TARGET]");
     render->add_option("--screenshot", cmds.render.screenshot, "Output PNG")->type_name("OUT.png")->required();
     render->add_flag("--transparent", cmds.render.transparent, "Transparent background (alpha 0)");
+    render->add_option("--show", cmds.render.show, showHelp)->type_name("LAYER,...")->delimiter(',');
+    render->add_option("--hide", cmds.render.hide, hideHelp)->type_name("LAYER,...")->delimiter(',');
     render->add_flag("--ui", cmds.render.ui, "Draw the panel into the picture too");
     render->add_flag("--shadow-surface", cmds.render.terrain.lowestVisible,
                      "Terrain: draw the shadow surface (lowest visible altitude over hidden cells)")

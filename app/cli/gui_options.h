@@ -49,6 +49,7 @@ struct GuiOptions {
     SceneOptions scene;
     TerrainCliOptions terrain;
     std::string size = "1280x800";
+    std::vector<std::string> show, hide;  // layer keys (render::layerKey)
     int benchFrames = 0;
     std::string benchOut;
     std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
@@ -60,6 +61,7 @@ struct RenderOptions {
     std::string camera;      // 3D: EX,EY,EZ[,TX,TY,TZ]; 2D: CX,CY[,WIDTH]
     std::string screenshot;  // output PNG
     std::string size = "1280x800";
+    std::vector<std::string> show, hide;  // layer keys (render::layerKey)
     bool transparent = false;
     bool ui = false;
 };
@@ -94,6 +96,7 @@ struct GuiLaunch {
     glm::ivec2 size{1280, 800};
     int benchFrames = 0;  // > 0: the benchmark instead of the interactive loop
     std::string benchOut, stateOut;
+    std::vector<std::string> show, hide;  // layers to switch on / off (checked against the view's layers)
     std::optional<TerrainLaunch> terrain;  // terrain mode; otherwise a scene (loaded by the runner)
     SceneOptions scene;
     FrameRequest request;  // scene mode
@@ -103,6 +106,7 @@ struct RenderLaunch {
     glm::ivec2 size{1280, 800};
     std::string screenshot, camera;
     bool transparent = false, ui = false;
+    std::vector<std::string> show, hide;
     bool lowestVisible = false;  // terrain: --shadow-surface
     float lowestVisibleMaxDepth = 30.0f;
     std::optional<TerrainLaunch> terrain;

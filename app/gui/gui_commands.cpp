@@ -151,6 +151,26 @@ void writeState(const std::string& path, Viewer& viewer) {
     writeFileAtomic(path, j.dump(2) + "\n");
 }
 
+// --show / --hide: switch layers of the active mode on or off by their short names
+// (render::layerKey); an unknown name is an error that lists the view's layers.
+void applyLayerChoices(Viewer& viewer, const std::vector<std::string>& show, const std::vector<std::string>& hide) {
+    ViewMode* mode = viewer.mode();
+    if (!mode || (show.empty() && hide.empty())) return;
+    render::LayerStack& layers = mode->layers();
+    std::string names;
+    for (const auto& l : layers.all()) names += (names.empty() ? "" : ", ") + render::layerKey(l->name());
+    auto apply = [&](const char* option, const std::vector<std::string>& keys, bool on) {
+        for (const std::string& k : keys) {
+            if (k == "help") throw InputError(std::string(option) + ": the layers of this view are: " + names);
+            render::ViewLayer* l = layers.findKey(k);
+            if (!l) throw InputError(std::string(option) + ": no layer '" + k + "' in this view; its layers are: " + names);
+            l->visible = on;
+        }
+    };
+    apply("--show", show, true);
+    apply("--hide", hide, false);
+}
+
 int runGui(const GuiOptions& o, std::ostream& out) {
     cli::GuiLaunch g = cli::checkGuiOptions(o);  // a bad option or file fails here, before any window
     std::optional<cli::LoadedScene> ls;
@@ -164,6 +184,10 @@ int runGui(const GuiOptions& o, std::ostream& out) {
     std::unique_ptr<Viewer> owned = g.terrain ? std::make_unique<Viewer>(window, terrainSource(*g.terrain), g.request)
                                               : std::make_unique<Viewer>(window, std::move(ls->scene), g.request);
     Viewer& viewer = *owned;
+    if (!g.show.empty() || !g.hide.empty()) {
+        viewer.waitUntilReady();
+        applyLayerChoices(viewer, g.show, g.hide);
+    }
     int rc = 0;
     if (g.benchFrames > 0) {
         BenchOptions bo;
@@ -218,9 +242,12 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     } else {
         applyCameraOption(viewer, r.camera, r.size);
     }
+    applyLayerChoices(viewer, r.show, r.hide);
     // A few frames so the UI (--ui) is laid out; the picture itself is the offscreen render below.
+    // The first one also solves again when the layers shown need other results (contours).
     int frames = r.ui ? 3 : 1;
     for (int i = 0; i < frames; ++i) viewer.frame({}, true);
+    viewer.waitIdle();
     render::Image img = viewer.capture(r.size, 1.0f, r.transparent, r.ui);
     render::writePng(r.screenshot, img);
     out << "render: wrote " << r.screenshot << " (" << img.width << " x " << img.height << ")\n";

@@ -48,7 +48,15 @@ SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host
                                                              glm::vec3(0.1f, 0.8f, 0.2f));
         box_ = &layers_.add<SegmentsLayer>("domain box", "The grid's domain", LayerPass::Opaque,
                                            SegmentsLayer::Options{{0.25f, 0.28f, 0.33f, 0.55f}, 1.25f});
+        contourLayers_ = std::make_unique<render::ContourLayers>(layers_, false);
         shadow_ = &layers_.add<render::ShadowBoundaryLayer>();
+        // Blue as the paper's Figs. 9-10, deeper and more violet than the occluders' blue.
+        shadowTilde_ = &layers_.add<render::ShadowBoundaryLayer>(
+            "shadow surface {psi~ = 0}",
+            "The visibility boundary of the carved occluders phi~ = max(phi, -hbar) (§3.1.2): it leaves each "
+            "body at its horizon and cuts the occluders behind at the terminators",
+            render::ShadowBoundaryLayer::Options{0.4f, glm::vec3(0.30f, 0.22f, 0.95f), false});
+        shadowTilde_->visible = false;
     } else {
         field_ = &layers_.add<render::Field2DViewLayer>();
         outlines_ = &layers_.add<SegmentsLayer>("occluder outlines {phi = 0}", "The occluders' boundaries",
@@ -56,6 +64,13 @@ SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host
         contours_ = &layers_.add<SegmentsLayer>(
             "visibility contours {psi = 0}", "The boundary of the visible region: lit occluder sides and shadow edges",
             LayerPass::Opaque, SegmentsLayer::Options{{0.88f, 0.16f, 0.12f, 1.0f}, 2.5f});
+        shadowTildeLines_ = &layers_.add<SegmentsLayer>(
+            "shadow lines {psi~ = 0}",
+            "The visibility boundary of the carved occluders phi~ = max(phi, -hbar) (§3.1.2): from each horizon "
+            "through the occluders behind, which it cuts at the terminators",
+            LayerPass::Opaque, SegmentsLayer::Options{{0.30f, 0.22f, 0.95f, 0.9f}, 2.0f});
+        shadowTildeLines_->visible = false;
+        contourLayers_ = std::make_unique<render::ContourLayers>(layers_, true);
         marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Disc,
                                                              glm::vec3(0.1f, 0.8f, 0.2f));
     }
@@ -85,6 +100,9 @@ FrameRequest SceneMode::frameRequest() const {
     FrameRequest r = options_.request;
     r.shadowBoundary = !shadow_ || shadow_->visible;  // no meshing for a hidden layer
     r.shadowStride = options_.fullShadowDetail || (shadow_ && shadow_->options.fullGrid) ? 1 : 0;
+    // §3.1: the horizons and terminators (one more sweep) only while a layer shows them.
+    r.shadowTilde = shadowTilde_ ? shadowTilde_->visible : shadowTildeLines_->visible;
+    r.contours = contourLayers_->anyShown() || r.shadowTilde;
     return r;
 }
 
@@ -115,12 +133,23 @@ void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
         psi_.upload(f.psi3);
         psiMinMax_ = minMax(f.psi3);
         shadow_->upload(f.shadowBoundary);
+        shadowTilde_->upload(f.shadowTilde);
+        if (f.haveContours) contourLayers_->upload(f.contours3);
+        else contourLayers_->clear();
         occluders_->setHaveFrame(true);
         slice_->setHaveFrame(true);
     } else {
         psi_.upload(f.psi2);
         psiMinMax_ = minMax(f.psi2);
         contours_->upload(render::polylineSegments(f.visibleContours));
+        shadowTildeLines_->upload(render::polylineSegments(f.shadowTildeLines));
+        if (f.haveContours) {
+            const Scene& s = model_->scene;
+            const double diag = glm::length(glm::dvec2(s.domainMax - s.domainMin));
+            contourLayers_->upload(f.contours2, std::max(0.008 * diag, 1.5 * f.psi2.grid.minSpacing()));
+        } else {
+            contourLayers_->clear();
+        }
     }
     marker_->setPosition(f.observer);
     sample.uploadMs = msSince(t0);
@@ -129,7 +158,7 @@ void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
     sample.shadowTriangles = f.shadowBoundary.triangleCount();
     if (TimingHistory* h = host_.history) {
         h->push(Stage::Solve, f.timings.solveMs);
-        h->push(Stage::Contours, f.timings.contoursMs);
+        h->push(Stage::Contours, f.timings.contoursMs + f.timings.horizonsMs);
         h->push(Stage::Meshing, f.timings.meshingMs);
         h->push(Stage::Engine, f.timings.engineMs());
         h->push(Stage::Upload, sample.uploadMs);
@@ -163,9 +192,12 @@ void SceneMode::apply(const Outcome& o, FrameSample& sample) {
 void SceneMode::poll(FrameSample& sample) {
     WorkerMode::poll(sample);
     // The shadow boundary is meshed only while its layer is shown: solve again when that changes.
-    if (model_ && shadow_) {
+    // So are the horizons and terminators, and {psi~ = 0}.
+    if (model_) {
         const FrameRequest r = frameRequest();
-        if (r.shadowBoundary != posted_.shadowBoundary || r.shadowStride != posted_.shadowStride) post();
+        if (r.shadowBoundary != posted_.shadowBoundary || r.shadowStride != posted_.shadowStride ||
+            r.contours != posted_.contours || r.shadowTilde != posted_.shadowTilde)
+            post();
     }
 }
 
@@ -330,6 +362,31 @@ void SceneMode::drawPanel(ModeRequests& requests) {
             post();
         }
         if (result_) ImGui::Text("hidden: %.1f %% of the nodes (psi < 0)", 100.0 * result_->frame.hiddenFraction);
+        if (result_ && result_->frame.haveContours) {
+            const FrameResult& f = result_->frame;
+            auto visibleCount = [](const auto& list) {
+                std::size_t n = 0;
+                for (const auto& c : list) n += c.visible ? 1u : 0u;
+                return n;
+            };
+            const char* unit = dim == 3 ? "curves" : "points";
+            const std::size_t h = dim == 3 ? f.contours3.horizons.size() : f.contours2.horizons.size();
+            const std::size_t t = dim == 3 ? f.contours3.terminators.size() : f.contours2.terminators.size();
+            const std::size_t hv = dim == 3 ? visibleCount(f.contours3.horizons) : visibleCount(f.contours2.horizons);
+            const std::size_t tv = dim == 3 ? visibleCount(f.contours3.terminators) : visibleCount(f.contours2.terminators);
+            ImGui::Text("horizons: %zu %s (%zu visible)", h, unit, hv);
+            ImGui::Text("terminators: %zu %s (%zu visible)", t, unit, tv);
+            ImGui::Text("contours in %.1f ms (hbar, the sweep of phi~, extraction)", f.timings.horizonsMs);
+        }
+        float ortho = float(options_.request.orthogonalizeCells);
+        ImGui::SetNextItemWidth(120.0f);
+        if (ImGui::SliderFloat("orthogonalise", &ortho, 0.0f, 6.0f, ortho > 0.0f ? "%.1f cells" : "off")) {
+            options_.request.orthogonalizeCells = double(ortho);
+            post();
+        }
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("Pseudo-time of §3.1.2: evolve psi~ so that {psi~ = 0} meets the occluders at right\n"
+                              "angles within this many cells of the terminators (0: off)");
     }
 }
 

@@ -10,6 +10,7 @@
 #include "app/gui/scene_jobs.h"
 #include "app/gui/view_mode.h"
 #include "app/gui/worker_mode.h"
+#include "app/render/contour_layers.h"
 #include "app/render/field_texture.h"
 #include "app/render/marker_layer.h"
 #include "app/render/scene_layers.h"
@@ -68,6 +69,9 @@ public:
     void setFullShadowDetail(bool full);
     const render::OccludersLayer* occluders() const { return occluders_; }
     const render::ShadowBoundaryLayer* shadowBoundary() const { return shadow_; }
+    render::ContourLayers& contourLayers() { return *contourLayers_; }
+    render::ShadowBoundaryLayer* shadowTilde() { return shadowTilde_; }      // 3D
+    render::SegmentsLayer* shadowTildeLines() { return shadowTildeLines_; }  // 2D
     render::PsiSliceLayer* slice() { return slice_; }
 
 private:
@@ -101,6 +105,9 @@ private:
     render::SegmentsLayer* outlines_ = nullptr;
     render::SegmentsLayer* contours_ = nullptr;
     render::ObserverMarkerLayer* marker_ = nullptr;
+    std::unique_ptr<render::ContourLayers> contourLayers_;  // horizons, terminators (§3.1)
+    render::ShadowBoundaryLayer* shadowTilde_ = nullptr;    // 3D {psi~ = 0}
+    render::SegmentsLayer* shadowTildeLines_ = nullptr;     // 2D {psi~ = 0}
 };
 
 }  // namespace vantage::gui

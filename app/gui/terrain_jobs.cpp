@@ -25,12 +25,31 @@ namespace {
 
 struct TerrainJobs {
     ViewshedSolver solver;
+    TerrainContourSolver contourSolver;
+    TerrainContours contours;  // scratch: the frame's viewshed buffers pass through it
     std::shared_ptr<const TerrainModel> current;
 
-    void solve(const TerrainModel& m, glm::ivec2 cell, const ViewshedOptions& o, TerrainFrame& f) {
-        const auto t0 = SteadyClock::now();
-        solver.solve(m.dem.field, cell, o, f.viewshed);
-        f.solveMs = msSince(t0);
+    void solve(const TerrainModel& m, glm::ivec2 cell, const TerrainJob& job, TerrainFrame& f) {
+        const ViewshedOptions& o = job.options;
+        if (job.contours) {
+            TerrainContourOptions co;
+            co.viewshed = o;
+            co.hiddenHorizons = job.hiddenHorizons;
+            contours.viewshed = std::move(f.viewshed);  // reuse the recycled frame's buffers
+            contours.lines = std::move(f.lines);
+            contourSolver.solve(m.dem.field, cell, co, contours);
+            f.viewshed = std::move(contours.viewshed);
+            f.lines = std::move(contours.lines);
+            f.solveMs = contours.viewshedMs;
+            f.linesMs = contours.extractMs;
+        } else {
+            const auto t0 = SteadyClock::now();
+            solver.solve(m.dem.field, cell, o, f.viewshed);
+            f.solveMs = msSince(t0);
+            f.lines.clear();
+            f.linesMs = 0.0;
+        }
+        f.haveLines = job.contours;
         f.cell = cell;
         f.options = o;
     }
@@ -50,13 +69,13 @@ struct TerrainJobs {
             for (float z : f.z) m->validCells += std::isfinite(z) ? 1u : 0u;
             const glm::ivec2 cell = job.observerCell ? *job.observerCell : centralValidCell(f);
             m->buildMs = msSince(t0);
-            solve(*m, cell, job.options, out.frame);
+            solve(*m, cell, job, out.frame);
             out.model = m;
             current = m;
             return true;
         }
         if (!job.model || job.model != current) return false;  // made for a terrain since replaced
-        solve(*job.model, job.cell, job.options, out.frame);
+        solve(*job.model, job.cell, job, out.frame);
         out.model = job.model;
         return true;
     }

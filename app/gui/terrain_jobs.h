@@ -5,7 +5,9 @@
 //                       decimated to kTerrainMeshCells cells) and compute the first viewshed
 //   lane kTerrainFrame  the viewshed (engine/terrain.h) on the full raster for an observer cell
 //                       and options, on the model the UI shows; dropped when a newer terrain has
-//                       been loaded since. One ViewshedSolver is reused (its scratch), and so are
+//                       been loaded since. With `contours`, the horizon and terminator lines too
+//                       (engine/terrain_contours.h, from the same viewshed, which
+//                       TerrainContourSolver computes). One ViewshedSolver is reused (its scratch), and so are
 //                       the frames the UI has let go of (their per-cell buffers): no fresh
 //                       memory, no page faults, while the observer is dragged over a big raster.
 #pragma once
@@ -13,6 +15,7 @@
 #include "app/gui/latest_wins_worker.h"
 #include "engine/io/raster_io.h"
 #include "engine/terrain.h"
+#include "engine/terrain_contours.h"
 #include "engine/terrain_mesh.h"
 
 #include <glm/glm.hpp>
@@ -47,6 +50,9 @@ struct TerrainFrame {
     glm::ivec2 cell{0};
     ViewshedOptions options;
     double solveMs = 0.0;
+    bool haveLines = false;          // the job asked for contours
+    std::vector<TerrainLine> lines;  // horizons and terminators (raster coordinates)
+    double linesMs = 0.0;            // their extraction (solveMs: the viewshed)
 };
 
 struct TerrainJob {
@@ -56,6 +62,8 @@ struct TerrainJob {
     std::shared_ptr<const TerrainModel> model;  // kTerrainFrame: the terrain shown
     glm::ivec2 cell{0};                       // kTerrainFrame
     ViewshedOptions options;
+    bool contours = false;                    // also the horizon and terminator lines
+    bool hiddenHorizons = false;              // ... with the hidden horizons
 };
 
 struct TerrainJobResult {

@@ -51,13 +51,30 @@ TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> w
       requestedExaggeration_(t.exaggeration) {
     layers_.add<render::TerrainSurfaceLayer>(gpu_, style_);
     marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Mast, style_.observerColor);
+    contourLayers_ = std::make_unique<render::ContourLayers>(layers_, false);
     lowest_ = &layers_.add<render::LowestVisibleLayer>(gpu_, style_);
     TerrainJob job;
     job.load = std::move(t.load);
     job.source = t.source;
     job.observerCell = t.observerCell;
     job.options = t.options;
+    fillJob(job);
     postLoad(std::move(job));
+}
+
+void TerrainMode::fillJob(TerrainJob& job) {
+    // The lines only while a layer shows them (their extraction is extra work every frame).
+    job.contours = contourLayers_->anyShown();
+    job.hiddenHorizons = contourLayers_->hiddenHorizons->visible;
+    postedContours_ = job.contours;
+    postedHidden_ = job.hiddenHorizons;
+}
+
+void TerrainMode::poll(FrameSample& sample) {
+    WorkerMode::poll(sample);
+    if (model_ && (contourLayers_->anyShown() != postedContours_ ||
+                   contourLayers_->hiddenHorizons->visible != postedHidden_))
+        post();
 }
 
 TerrainMode::~TerrainMode() = default;
@@ -80,6 +97,7 @@ void TerrainMode::apply(const Outcome& o, FrameSample& sample) {
         model_ = o.result->model;
         const Heightfield& f = model_->dem.field;
         style_.exaggeration = requestedExaggeration_ > 0.0 ? requestedExaggeration_ : model_->suggestedExaggeration;
+        contourLayers_->setZScale(float(style_.exaggeration));
         marker_->setRadius(0.009 * std::hypot(f.nx * f.cellX, f.ny * f.cellY));
         advance(o);
     } else {
@@ -93,6 +111,8 @@ void TerrainMode::apply(const Outcome& o, FrameSample& sample) {
     const auto t0 = SteadyClock::now();
     frame_ = o.result;
     gpu_.setViewshed(frame_->frame.viewshed);
+    if (frame_->frame.haveLines) contourLayers_->upload(frame_->frame.lines, model_->dem.field);
+    else contourLayers_->clear();
     sample.uploadMs = msSince(t0);
     if (o.lane == kTerrainLoad) {
         cell_ = frame_->frame.cell;
@@ -102,9 +122,11 @@ void TerrainMode::apply(const Outcome& o, FrameSample& sample) {
     engineError_.clear();
     sample.newResult = true;
     sample.engine.solveMs = frame_->frame.solveMs;
+    sample.engine.horizonsMs = frame_->frame.linesMs;
     if (TimingHistory* h = host_.history) {
         h->push(Stage::Solve, frame_->frame.solveMs);
-        h->push(Stage::Engine, frame_->frame.solveMs);
+        h->push(Stage::Contours, frame_->frame.linesMs);
+        h->push(Stage::Engine, frame_->frame.solveMs + frame_->frame.linesMs);
         h->push(Stage::Upload, sample.uploadMs);
     }
 }
@@ -116,6 +138,7 @@ void TerrainMode::post() {
     job.model = model_;
     job.cell = cell_;
     job.options = options_;
+    fillJob(job);
     postFrame(std::move(job));
 }
 
@@ -134,6 +157,7 @@ void TerrainMode::updateEye() {
 void TerrainMode::setExaggeration(double e) {
     if (!(e > 0.0) || !std::isfinite(e)) return;
     style_.exaggeration = e;
+    contourLayers_->setZScale(float(e));
     updateEye();
 }
 
@@ -291,6 +315,13 @@ void TerrainMode::drawPanel(ModeRequests&) {
             ImGui::Text("visible: %zu cells (%.1f %% of the valid ones)", v.visibleCount,
                         100.0 * double(v.visibleCount) / double(std::max<std::size_t>(t.validCells, 1)));
             ImGui::Text("solved in %.1f ms", frame_->frame.solveMs);
+            if (frame_->frame.haveLines) {
+                std::size_t horizons = 0, terminators = 0;
+                for (const TerrainLine& l : frame_->frame.lines)
+                    (l.kind == TerrainLineKind::Horizon ? horizons : terminators) += 1;
+                ImGui::Text("%zu horizon, %zu terminator lines (%.1f ms)", horizons, terminators,
+                            frame_->frame.linesMs);
+            }
         }
         if (stale()) solvingProgress(solvingMs(), expectedMs());
         if (!observerStatus_.empty()) wrappedColored(kWarnColor, observerStatus_);

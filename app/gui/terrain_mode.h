@@ -11,6 +11,7 @@
 #include "app/gui/terrain_jobs.h"
 #include "app/gui/view_mode.h"
 #include "app/gui/worker_mode.h"
+#include "app/render/contour_layers.h"
 #include "app/render/marker_layer.h"
 #include "app/render/terrain_layers.h"
 
@@ -70,9 +71,12 @@ public:
     ViewshedOptions& viewshedOptions() { return options_; }  // post() after changing them
     render::LowestVisibleLayer& lowestVisibleLayer() { return *lowest_; }
     render::TerrainStyle& style() { return style_; }
+    render::ContourLayers& contourLayers() { return *contourLayers_; }
 
 private:
     void apply(const Outcome& o, FrameSample& sample) override;
+    void poll(FrameSample& sample) override;
+    void fillJob(TerrainJob& job);
     void updateEye();
     void box(glm::dvec3& lo, glm::dvec3& hi) const;
 
@@ -90,6 +94,8 @@ private:
     render::LayerStack layers_;
     render::LowestVisibleLayer* lowest_ = nullptr;
     render::ObserverMarkerLayer* marker_ = nullptr;
+    std::unique_ptr<render::ContourLayers> contourLayers_;  // horizon and terminator lines
+    bool postedContours_ = false, postedHidden_ = false;     // what the last job asked for
 };
 
 }  // namespace vantage::gui

@@ -25,6 +25,7 @@ void LinesLayer::draw(const ViewContext& ctx) const {
     p.set("uViewport", glm::vec2(ctx.viewport));
     p.set("uWidth", width_ * ctx.pixelScale);
     p.set("uColor", color_);
+    p.set("uDepthBias", depthBias_);
     glBindVertexArray(vao_.id());
     glDrawArrays(GL_LINES, 0, GLsizei(vertexCount_));
     glBindVertexArray(0);
@@ -36,6 +37,16 @@ std::vector<glm::vec3> polylineSegments(const Polylines& lines, float z) {
         for (std::size_t i = 1; i < line.size(); ++i) {
             out.emplace_back(float(line[i - 1].x), float(line[i - 1].y), z);
             out.emplace_back(float(line[i].x), float(line[i].y), z);
+        }
+    return out;
+}
+
+std::vector<glm::vec3> polylineSegments3(const std::vector<std::vector<glm::dvec3>>& lines) {
+    std::vector<glm::vec3> out;
+    for (const auto& line : lines)
+        for (std::size_t i = 1; i < line.size(); ++i) {
+            out.emplace_back(line[i - 1]);
+            out.emplace_back(line[i]);
         }
     return out;
 }

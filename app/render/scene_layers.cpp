@@ -1,5 +1,6 @@
 #include "app/render/scene_layers.h"
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <imgui.h>
 
 #include <algorithm>
@@ -88,10 +89,11 @@ void ShadowBoundaryLayer::draw(const ViewContext& ctx) {
 }
 
 void ShadowBoundaryLayer::drawOptions() {
-    ImGui::SliderFloat("opacity##shadow", &options.alpha, 0.05f, 1.0f, "%.2f");
+    const std::string id = "##" + name_;
+    ImGui::SliderFloat(("opacity" + id).c_str(), &options.alpha, 0.05f, 1.0f, "%.2f");
     ImGui::SameLine();
-    ImGui::ColorEdit3("##shadowcolour", &options.color.x, ImGuiColorEditFlags_NoInputs);
-    ImGui::Checkbox("full grid##shadow", &options.fullGrid);
+    ImGui::ColorEdit3((id + "colour").c_str(), &options.color.x, ImGuiColorEditFlags_NoInputs);
+    ImGui::Checkbox(("full grid" + id).c_str(), &options.fullGrid);
     if (ImGui::IsItemHovered())
         ImGui::SetTooltip("Mesh the shadow boundary on every grid node (default: a coarser subgrid on fine\n"
                           "grids, which keeps software-rendered frames fast; pictures from `vantage render`\n"
@@ -102,7 +104,14 @@ void ShadowBoundaryLayer::drawOptions() {
 
 void SegmentsLayer::draw(const ViewContext& ctx) {
     lines_.setStyle(options.color, options.width);
-    lines_.draw(ctx);
+    lines_.setDepthBias(options.depthBias);
+    if (options.zScale == 1.0f) {
+        lines_.draw(ctx);
+        return;
+    }
+    ViewContext scaled = ctx;
+    scaled.viewProj = ctx.viewProj * glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, 1.0f, options.zScale));
+    lines_.draw(scaled);
 }
 
 void SegmentsLayer::drawOptions() {

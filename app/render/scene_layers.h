@@ -83,6 +83,8 @@ private:
     bool haveFrame_ = false;
 };
 
+// A shadow surface, translucent: by default {psi = 0} in free space (FrameResult::shadowBoundary);
+// with other texts and colour, {psi~ = 0} (FrameResult::shadowTilde).
 class ShadowBoundaryLayer : public ViewLayer {
 public:
     struct Options {
@@ -92,13 +94,15 @@ public:
     };
     Options options;
 
+    ShadowBoundaryLayer() = default;
+    ShadowBoundaryLayer(std::string name, std::string description, Options o)
+        : options(o), name_(std::move(name)), description_(std::move(description)) {}
+
     void upload(const MeshBuffers& mesh) { mesh_.upload(mesh); }
     std::size_t triangleCount() const { return mesh_.triangleCount(); }
 
-    std::string_view name() const override { return "shadow boundary {psi = 0}"; }
-    std::string_view description() const override {
-        return "The boundary of the shadow volume in free space: the level set psi = 0 where phi > 0";
-    }
+    std::string_view name() const override { return name_; }
+    std::string_view description() const override { return description_; }
     LayerPass pass() const override { return LayerPass::Translucent; }
     bool hasData() const override { return !mesh_.empty(); }
     void draw(const ViewContext& ctx) override;
@@ -106,14 +110,19 @@ public:
 
 private:
     MeshLayer mesh_;
+    std::string name_ = "shadow boundary {psi = 0}";
+    std::string description_ = "The boundary of the shadow volume in free space: the level set psi = 0 where phi > 0";
 };
 
-// Line segments with a colour and a width: the domain box, 2D outlines and contours.
+// Line segments with a colour and a width: the domain box, 2D outlines and contours, the
+// horizons and terminators (3D: with a depth bias, on the occluders).
 class SegmentsLayer : public ViewLayer {
 public:
     struct Options {
         glm::vec4 color{0.0f, 0.0f, 0.0f, 1.0f};
         float width = 2.0f;  // window pixels
+        float depthBias = 0.0f;  // NDC depth toward the eye (curves on a surface: see LinesLayer)
+        float zScale = 1.0f;     // vertical scale applied when drawn (terrain: the exaggeration)
     };
     Options options;
 

@@ -12,7 +12,9 @@
 
 #include "app/render/layer.h"
 
+#include <cctype>
 #include <memory>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -44,6 +46,21 @@ public:
     bool visible = true;
 };
 
+// The short name of a layer on the command line (render/gui --show/--hide): its name before any
+// "{...}", lower case, words joined by '-' ("shadow surface {psi~ = 0}" -> "shadow-surface").
+inline std::string layerKey(std::string_view name) {
+    std::string key;
+    for (char c : name.substr(0, name.find('{'))) {
+        if (c == ' ') {
+            if (!key.empty() && key.back() != '-') key += '-';
+        } else {
+            key += char(std::tolower(static_cast<unsigned char>(c)));
+        }
+    }
+    while (!key.empty() && key.back() == '-') key.pop_back();
+    return key;
+}
+
 class LayerStack {
 public:
     template <class L, class... Args>
@@ -57,6 +74,12 @@ public:
     ViewLayer* find(std::string_view name) const {
         for (const auto& l : layers_)
             if (l->name() == name) return l.get();
+        return nullptr;
+    }
+    // By layerKey() (or the full name).
+    ViewLayer* findKey(std::string_view key) const {
+        for (const auto& l : layers_)
+            if (layerKey(l->name()) == key || l->name() == key) return l.get();
         return nullptr;
     }
 

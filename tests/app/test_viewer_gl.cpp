@@ -30,6 +30,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 using namespace vantage;
@@ -198,7 +199,15 @@ TEST_CASE("viewer: the scene mode's layers are registered, listed and switchable
     std::vector<std::string> names;
     for (const auto& l : mode.layers().all()) names.emplace_back(l->name());
     CHECK(names == std::vector<std::string>{"occluders {phi = 0}", "slice through psi", "observer", "domain box",
-                                            "shadow boundary {psi = 0}", "colour bar"});
+                                            "visible horizons", "visible terminators", "hidden horizons",
+                                            "hidden terminators", "shadow boundary {psi = 0}",
+                                            "shadow surface {psi~ = 0}", "colour bar"});
+    // Their short names (render/gui --show, --hide) are unique.
+    std::set<std::string> keys;
+    for (const auto& n : names) keys.insert(render::layerKey(n));
+    CHECK(keys.size() == names.size());
+    CHECK(render::layerKey("shadow surface {psi~ = 0}") == "shadow-surface");
+    CHECK(mode.layers().findKey("slice-through-psi") == mode.slice());
     REQUIRE(mode.shadowBoundary()->triangleCount() > 0);
     viewer.frame();
     const render::Image with = viewer.capture({240, 160}, 1.0f, false, false);
