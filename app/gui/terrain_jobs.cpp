@@ -35,6 +35,7 @@ struct TerrainJobs {
             TerrainContourOptions co;
             co.viewshed = o;
             co.hiddenHorizons = job.hiddenHorizons;
+            co.minLengthCells = job.minLineCells;
             contours.viewshed = std::move(f.viewshed);  // reuse the recycled frame's buffers
             contours.lines = std::move(f.lines);
             contourSolver.solve(m.dem.field, cell, co, contours);

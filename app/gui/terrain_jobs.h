@@ -64,6 +64,7 @@ struct TerrainJob {
     ViewshedOptions options;
     bool contours = false;                    // also the horizon and terminator lines
     bool hiddenHorizons = false;              // ... with the hidden horizons
+    double minLineCells = 0.0;                // ... without lines shorter than this (cells)
 };
 
 struct TerrainJobResult {

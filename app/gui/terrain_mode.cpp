@@ -51,7 +51,7 @@ TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> w
       requestedExaggeration_(t.exaggeration) {
     layers_.add<render::TerrainSurfaceLayer>(gpu_, style_);
     marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Mast, style_.observerColor);
-    contourLayers_ = std::make_unique<render::ContourLayers>(layers_, false);
+    contourLayers_ = std::make_unique<render::ContourLayers>(layers_, false, 2.25f);
     lowest_ = &layers_.add<render::LowestVisibleLayer>(gpu_, style_);
     TerrainJob job;
     job.load = std::move(t.load);
@@ -66,6 +66,7 @@ void TerrainMode::fillJob(TerrainJob& job) {
     // The lines only while a layer shows them (their extraction is extra work every frame).
     job.contours = contourLayers_->anyShown();
     job.hiddenHorizons = contourLayers_->hiddenHorizons->visible;
+    job.minLineCells = double(minLineCells_);
     postedContours_ = job.contours;
     postedHidden_ = job.hiddenHorizons;
 }
@@ -322,6 +323,10 @@ void TerrainMode::drawPanel(ModeRequests&) {
                 ImGui::Text("%zu horizon, %zu terminator lines (%.1f ms)", horizons, terminators,
                             frame_->frame.linesMs);
             }
+            ImGui::SetNextItemWidth(120.0f);
+            if (ImGui::SliderFloat("shortest line", &minLineCells_, 0.0f, 20.0f, "%.0f cells")) post();
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("Horizon and terminator lines shorter than this are left out (0: all)");
         }
         if (stale()) solvingProgress(solvingMs(), expectedMs());
         if (!observerStatus_.empty()) wrappedColored(kWarnColor, observerStatus_);

@@ -96,6 +96,9 @@ private:
     render::ObserverMarkerLayer* marker_ = nullptr;
     std::unique_ptr<render::ContourLayers> contourLayers_;  // horizon and terminator lines
     bool postedContours_ = false, postedHidden_ = false;     // what the last job asked for
+    // Lines shorter than this are not drawn: on a DEM, single cells seen through a gap make
+    // one-cell rings by the hundred (the panel's slider; 0 shows all).
+    float minLineCells_ = 3.0f;
 };
 
 }  // namespace vantage::gui

@@ -30,21 +30,21 @@ void appendPolyline(std::vector<glm::vec3>& out, const std::vector<glm::dvec3>& 
 
 }  // namespace
 
-ContourLayers::ContourLayers(LayerStack& stack, bool planar) {
+ContourLayers::ContourLayers(LayerStack& stack, bool planar, float width) {
     const LayerPass pass = LayerPass::Opaque;
     const float bias = planar ? 0.0f : kSurfaceDepthBias;
     visibleHorizons = &stack.add<SegmentsLayer>(
         "visible horizons", "{phi = 0} n {hbar = 0} n {psi >= 0} (paper §3.1.1): where the observer's rays graze the occluders",
-        pass, SegmentsLayer::Options{kCyan, 3.0f, bias});
+        pass, SegmentsLayer::Options{kCyan, width, bias});
     visibleTerminators = &stack.add<SegmentsLayer>(
         "visible terminators",
         "{phi = 0} n {psi~ = 0} on the visible surface (§3.1.2): where the grazing rays land on an occluder again",
-        pass, SegmentsLayer::Options{kYellow, 3.0f, bias});
+        pass, SegmentsLayer::Options{kYellow, width, bias});
     hiddenHorizons = &stack.add<SegmentsLayer>("hidden horizons", "Horizons the observer does not see (psi < 0 there)",
-                                               pass, SegmentsLayer::Options{kDimCyan, 1.75f, bias});
+                                               pass, SegmentsLayer::Options{kDimCyan, 0.6f * width, bias});
     hiddenTerminators = &stack.add<SegmentsLayer>(
         "hidden terminators", "Terminators on the hidden part of the surface", pass,
-        SegmentsLayer::Options{kDimYellow, 1.75f, bias});
+        SegmentsLayer::Options{kDimYellow, 0.6f * width, bias});
     hiddenHorizons->visible = false;
     hiddenTerminators->visible = false;
 }

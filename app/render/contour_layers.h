@@ -31,7 +31,8 @@ class ContourLayers {
 public:
     // Registers the four layers in `stack` (drawing order: where this is called). planar: the 2D
     // view (no depth bias, rings for points).
-    ContourLayers(LayerStack& stack, bool planar);
+    // width: of the visible curves in pixels (the hidden ones are thinner).
+    ContourLayers(LayerStack& stack, bool planar, float width = 3.0f);
 
     // True when any of the four is shown (the mode asks the engine for contours only then).
     bool anyShown() const;
