@@ -366,7 +366,7 @@ TEST_CASE("2D contours of one circle: the two tangent contacts, visible, and no 
 TEST_CASE("2D contours of two circles: the terminators are where the tangent rays enter the second") {
     const auto exact = exactTerminators2();
     const glm::dvec2 o(kO3.x, kO3.y);
-    double previous = 0.0;
+    double previous = 0.0, previousH = 0.0;
     for (int n : {129, 257, 513}) {
         const Field2 phi = circlesPhi(n);
         const double h = phi.grid.spacing.x;
@@ -384,7 +384,9 @@ TEST_CASE("2D contours of two circles: the terminators are where the tangent ray
         MESSAGE("N = " << n << ": terminators within " << worst / h << " h (" << worst << ")");
         CHECK(worst <= 1.0 * h);
         if (previous > 0.0) CHECK(worst < previous);
+        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
         previous = worst;
+        previousH = h;
     }
 }
 
@@ -421,7 +423,7 @@ TEST_CASE("2D contours of an L that shadows itself agree with a brute-force refe
     // held to 1 h at the casting corner, carried along the ray: 2.8 h on the face.
     const glm::dvec2 corner(0.4, 0.7), ray = glm::normalize(reference[0] - o);
     const double lever = glm::length(reference[0] - o) / glm::length(corner - o) / std::abs(ray.y);
-    double previous = 0.0;
+    double previous = 0.0, previousH = 0.0;
     for (int n : {129, 257, 513}) {
         const Field2 phi = sampleLevelSet(Grid2::fromDomain({0.0, 0.0}, {1.0, 1.0}, {n, n}), occ);
         const double h = phi.grid.spacing.x;
@@ -446,7 +448,9 @@ TEST_CASE("2D contours of an L that shadows itself agree with a brute-force refe
         CHECK(err <= lever * h);
         CHECK(hWorst <= 1.5 * h);
         if (previous > 0.0) CHECK(err < previous);
+        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / err) / std::log(previousH / h));
         previous = err;
+        previousH = h;
     }
 }
 
@@ -454,7 +458,7 @@ TEST_CASE("3D contours of one sphere: the horizon is one closed circle, ordered,
     const glm::dvec3 c(0.52, 0.47, 0.5), o(0.15, 0.6, 0.42);
     const double R = 0.22;
     const Circle3 exact = horizonCircle(c, R, o);
-    double previous = 0.0;
+    double previous = 0.0, previousH = 0.0;
     for (int n : {48, 96, 128}) {
         Occluders<3> occ;
         occ.primitives.push_back(Ball<3>{c, R});
@@ -478,14 +482,16 @@ TEST_CASE("3D contours of one sphere: the horizon is one closed circle, ordered,
         CHECK(gap <= 0.25 * h);
         CHECK(cs.terminators.empty());
         if (previous > 0.0) CHECK(worst < previous);
+        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
         previous = worst;
+        previousH = h;
     }
 }
 
 TEST_CASE("3D contours of two spheres: the terminator is where A's tangent cone enters B") {
     const std::vector<glm::dvec3> exactT = exactTerminator3(2000);
     const Circle3 hA = horizonCircle(kA3, kRA, kO3), hB = horizonCircle(kB3, kRB, kO3);
-    double previous = 0.0;
+    double previous = 0.0, previousH = 0.0;
     for (int n : {64, 96, 128}) {
         const Field3 phi = spheresPhi(n, true);
         const double h = phi.grid.spacing.x;
@@ -519,7 +525,9 @@ TEST_CASE("3D contours of two spheres: the terminator is where A's tangent cone 
         CHECK(worst <= 1.0 * h);
         CHECK(gap <= 1.0 * h);
         if (previous > 0.0) CHECK(worst < previous);
+        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
         previous = worst;
+        previousH = h;
     }
 }
 
@@ -813,5 +821,61 @@ TEST_CASE("3D contours: a horizon partly hidden by another body splits into visi
         CHECK_FALSE(c.terminators[0].closed);
         CHECK(c.terminators[0].visible);
         CHECK(tWorst <= 1.0 * h);
+    }
+}
+
+TEST_CASE("3D contours of an extruded L that shadows itself agree with a brute-force reference") {
+    // The 2D L extruded along z over [0.3, 0.7]; the observer above left, halfway in z. The
+    // vertical bar's top edge (x = 0.4, y = 0.7) casts a shadow edge across the horizontal bar's
+    // top face (y = 0.4), which ends at that face's side edges (horizons: the sides z = 0.3 and
+    // z = 0.7 face away from the observer).
+    Occluders<3> occ;
+    occ.primitives.push_back(Box<3>{{0.3, 0.3, 0.3}, {0.7, 0.4, 0.7}});
+    occ.primitives.push_back(Box<3>{{0.3, 0.3, 0.3}, {0.4, 0.7, 0.7}});
+    const glm::dvec3 o(0.2, 0.95, 0.5);
+    // Reference: exact visibility just above the top face, along lines of constant z, sampled every
+    // 1e-4 in x; the change from hidden to visible on each line (the face's ends excluded).
+    std::vector<glm::dvec3> reference;
+    double lever = 0.0;
+    for (int s = 0; s <= 80; ++s) {
+        const double z = 0.3 + 0.4 * s / 80.0;
+        int last = -1;
+        for (double x = 0.41; x < 0.69; x += 1e-4) {
+            const glm::dvec3 p(x, 0.4, z);
+            const int vis = occ.minOnSegment(o, p + glm::dvec3(0.0, 1e-7, 0.0)) > 0.0 ? 1 : 0;
+            if (last >= 0 && vis != last) {
+                reference.push_back(p);
+                // The casting edge point and the lever (see the 2D case).
+                const double t = (o.y - 0.7) / (o.y - 0.4);
+                const glm::dvec3 e = o + t * (p - o), dir = glm::normalize(p - o);
+                lever = std::max(lever, glm::length(p - o) / glm::length(e - o) / std::abs(dir.y));
+            }
+            last = vis;
+        }
+    }
+    REQUIRE(reference.size() == 81);  // one change per line, at x = 0.64
+    for (const glm::dvec3& r : reference) CHECK(std::abs(r.x - 0.64) < 1e-3);
+    double previous = 0.0, previousH = 0.0;
+    for (int n : {64, 96, 128}) {
+        const Field3 phi = sampleLevelSet(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {n, n, n}), occ);
+        const double h = phi.grid.spacing.x;
+        const Contours3 c = computeContours<3>(phi, o);
+        REQUIRE(c.terminators.size() == 1);
+        const ContourCurve3& t = c.terminators[0];
+        CHECK(t.visible);
+        CHECK_FALSE(t.closed);
+        double worst = 0.0;
+        for (const glm::dvec3& p : t.points) worst = std::max(worst, polylineDistance(p, reference));
+        // Covered from end to end, but for the gap kept to the horizons at the face's sides.
+        double gap = 0.0;
+        for (const glm::dvec3& r : reference)
+            if (r.z > 0.3 + 3.0 * h && r.z < 0.7 - 3.0 * h) gap = std::max(gap, polylineDistance(r, t.points));
+        MESSAGE("N = " << n << ": terminator " << t.points.size() << " points within " << worst / h
+                       << " h of the brute force (bound " << lever << " h), which it covers within " << gap / h << " h");
+        CHECK(worst <= lever * h);
+        CHECK(gap <= lever * h);
+        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
+        previous = worst;
+        previousH = h;
     }
 }
