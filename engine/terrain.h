@@ -70,7 +70,9 @@ struct Viewshed {
     // vertical frame), so that z + h_t - shadowAltitude is the signed visibility margin (>= 0
     // visible; its sign is the state's up to rounding, the state decides). -inf where no grid line
     // lies between the cell and the observer, NaN for nodata/out of range. Empty unless
-    // ViewshedOptions::shadowAltitude. Exact: from R3 on the re-checked cells, as lowestVisible.
+    // ViewshedOptions::shadowAltitude. Exact: from R3 on the re-checked cells when lowestVisible is
+    // computed too (that walk is made anyway), else the sweep's (its sign may then disagree with
+    // the re-checked state; engine/terrain_contours.h walks the cells next to its lines itself).
     SweepVector<float> shadowAltitude;
     std::size_t visibleCount = 0;
     std::size_t exactChecks = 0;  // Exact method: cells re-checked against R3 by line of sight

@@ -42,6 +42,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace vantage {
@@ -64,23 +65,19 @@ struct Vertex {
 // Grid edges of the square (c, r): E0 = H(c, r) p0 -> p1, E1 = V(c + 1, r) p1 -> p2,
 // E2 = H(c, r + 1) p2 -> p3, E3 = V(c, r) p3 -> p0; corners p0 = (c, r), p1 = (c + 1, r),
 // p2 = (c + 1, r + 1), p3 = (c, r + 1).
-//
-// side(i): 1 positive (visible / g >= 0), 0 negative, -1 not part of the field.
-// value(i): the signed field (margin or g), >= 0 on the positive side (clamped by the caller).
-// keep(c, r): whether square (c, r) is meshed at all.
+
 class Marcher {
 public:
     std::vector<Vertex> verts;
 
     // Whether some positive cell a and negative 8-neighbour b, b - a pointing away from the
     // observer, have their midpoint within one cell of p.
-    template <class Side>
-    static bool outwardStepNear(int nx, int ny, glm::dvec2 obs, const Side& side, glm::dvec2 p) {
+    static bool outwardStepNear(int nx, int ny, glm::dvec2 obs, const std::uint8_t* side, glm::dvec2 p) {
         const glm::dvec2 ray = p - obs;
         const int c0 = int(std::floor(p.x)) - 1, r0 = int(std::floor(p.y)) - 1;
         for (int r = std::max(r0, 0); r <= std::min(r0 + 3, ny - 1); ++r)
             for (int c = std::max(c0, 0); c <= std::min(c0 + 3, nx - 1); ++c) {
-                if (side(std::size_t(c) + std::size_t(nx) * std::size_t(r)) != 1) continue;
+                if (side[std::size_t(c) + std::size_t(nx) * std::size_t(r)] != 1) continue;
                 for (int dr = -1; dr <= 1; ++dr)
                     for (int dc = -1; dc <= 1; ++dc) {
                         const int c2 = c + dc, r2 = r + dr;
@@ -88,24 +85,64 @@ public:
                         if (dc * ray.x + dr * ray.y <= 0) continue;
                         const glm::dvec2 mid(c + 0.5 * dc, r + 0.5 * dr);
                         if (glm::length(mid - p) > 1.0) continue;
-                        if (side(std::size_t(c2) + std::size_t(nx) * std::size_t(r2)) == 0) return true;
+                        if (side[std::size_t(c2) + std::size_t(nx) * std::size_t(r2)] == 0) return true;
                     }
             }
         return false;
     }
 
-    template <class Side, class Value, class Height>
-    void run(int nx, int ny, glm::dvec2 obs, const Side& side, const Value& value, const Height& height) {
+    // side: per cell 0 (negative), 1 (positive), anything else: not part of the field (the
+    // squares touching it are not meshed). value(i): the signed field at cell i (>= 0 on the
+    // positive side; clamped here), height(i): the terrain height. Phase 1 finds the squares with
+    // both signs on `threads` threads (row bands; runs of 7 uniform squares skipped 8 bytes at a
+    // time), phase 2 makes their vertices and segments in row-major order.
+    template <class Value, class Height>
+    void run(int nx, int ny, glm::dvec2 obs, const std::uint8_t* side, int threads, const Value& value,
+             const Height& height) {
         verts.clear();
-        hA_.assign(std::size_t(std::max(nx, 1)), -1);
-        hB_.assign(std::size_t(std::max(nx, 1)), -1);
-        v_.assign(std::size_t(std::max(nx, 1)), -1);
+        const int T = std::max(1, std::min(threads, ny / 64 + 1));
+        active_.resize(std::size_t(T));
+        parallel::runThreads(T, [&](int tid) {
+            std::vector<std::size_t>& act = active_[std::size_t(tid)];
+            act.clear();
+            const int r0 = (ny - 1) * tid / T, r1 = (ny - 1) * (tid + 1) / T;
+            for (int r = r0; r < r1; ++r) {
+                const std::uint8_t* a = side + std::size_t(r) * std::size_t(nx);
+                const std::uint8_t* b = a + nx;
+                int c = 0;
+                while (c + 1 < nx) {
+                    if (c + 8 < nx) {  // squares c .. c + 6 read bytes c .. c + 7 of both rows
+                        std::uint64_t wa, wb;
+                        std::memcpy(&wa, a + c, 8);
+                        std::memcpy(&wb, b + c, 8);
+                        if (wa == wb && wa == 0x0101010101010101ull * a[c]) {
+                            c += 7;
+                            continue;
+                        }
+                    }
+                    const int s0 = a[c], s1 = a[c + 1], s2 = b[c + 1], s3 = b[c];
+                    if ((s0 | s1 | s2 | s3) <= 1) {
+                        const int code = s0 | (s1 << 1) | (s2 << 2) | (s3 << 3);
+                        if (code != 0 && code != 15) act.push_back(std::size_t(r) * std::size_t(nx) + std::size_t(c));
+                    }
+                    ++c;
+                }
+            }
+        });
+        for (auto* buf : {&hA_, &hB_, &v_}) buf->assign(std::size_t(std::max(nx, 1)), -1);
+        touchedTop_.clear();
+        touchedBot_.clear();
+        touchedV_.clear();
         std::vector<int>* hTop = &hA_;
         std::vector<int>* hBot = &hB_;
+        auto reset = [](std::vector<int>& buf, std::vector<int>& touched) {
+            for (int c : touched) buf[std::size_t(c)] = -1;
+            touched.clear();
+        };
         // Vertex on the edge between cells i (at ci) and j (at cj).
         auto makeVertex = [&](std::size_t i, glm::ivec2 ci, std::size_t j, glm::ivec2 cj) {
             // From the positive cell a toward the negative cell b.
-            const bool iPos = side(i) == 1;
+            const bool iPos = side[i] == 1;
             const std::size_t a = iPos ? i : j, b = iPos ? j : i;
             const glm::ivec2 ca = iPos ? ci : cj, cb = iPos ? cj : ci;
             const double ma = std::max(0.0, value(a));
@@ -119,31 +156,40 @@ public:
             verts.push_back(v);
             return int(verts.size()) - 1;
         };
-        for (int r = 0; r + 1 < ny; ++r) {
-            std::fill(hBot->begin(), hBot->end(), -1);
-            std::fill(v_.begin(), v_.end(), -1);
-            const std::size_t row0 = std::size_t(r) * std::size_t(nx), row1 = row0 + std::size_t(nx);
-            for (int c = 0; c + 1 < nx; ++c) {
-                const std::size_t i0 = row0 + std::size_t(c), i1 = i0 + 1, i2 = row1 + std::size_t(c) + 1,
-                                  i3 = row1 + std::size_t(c);
-                const int s0 = side(i0), s1 = side(i1), s2 = side(i2), s3 = side(i3);
-                if (s0 < 0 || s1 < 0 || s2 < 0 || s3 < 0) continue;
-                const int code = s0 | (s1 << 1) | (s2 << 2) | (s3 << 3);
-                if (code == 0 || code == 15) continue;
-                const int s[4] = {s0, s1, s2, s3};
+        int row = -2;
+        for (const auto& act : active_)
+            for (const std::size_t sq : act) {
+                const int r = int(sq / std::size_t(nx)), c = int(sq % std::size_t(nx));
+                if (r != row) {
+                    if (r == row + 1) {  // the bottom edges of the last row are this row's top edges
+                        std::swap(hTop, hBot);
+                        std::swap(touchedTop_, touchedBot_);
+                        reset(*hBot, touchedBot_);
+                    } else {
+                        reset(*hTop, touchedTop_);
+                        reset(*hBot, touchedBot_);
+                    }
+                    reset(v_, touchedV_);
+                    row = r;
+                }
+                const std::size_t i0 = sq, i1 = i0 + 1, i3 = i0 + std::size_t(nx), i2 = i3 + 1;
+                const int s[4] = {side[i0], side[i1], side[i2], side[i3]};
                 const std::size_t idx[4] = {i0, i1, i2, i3};
                 const glm::ivec2 cc[4] = {{c, r}, {c + 1, r}, {c + 1, r + 1}, {c, r + 1}};
                 auto edgeVertex = [&](int e) {
                     int* slot = nullptr;
+                    std::vector<int>* touched = nullptr;
+                    int col = c;
                     switch (e) {
-                        case 0: slot = &(*hTop)[std::size_t(c)]; break;
-                        case 1: slot = &v_[std::size_t(c) + 1]; break;
-                        case 2: slot = &(*hBot)[std::size_t(c)]; break;
-                        default: slot = &v_[std::size_t(c)]; break;
+                        case 0: slot = &(*hTop)[std::size_t(c)], touched = &touchedTop_; break;
+                        case 1: col = c + 1, slot = &v_[std::size_t(col)], touched = &touchedV_; break;
+                        case 2: slot = &(*hBot)[std::size_t(c)], touched = &touchedBot_; break;
+                        default: slot = &v_[std::size_t(c)], touched = &touchedV_; break;
                     }
                     if (*slot < 0) {
                         const int a = e, b = (e + 1) & 3;
                         *slot = makeVertex(idx[a], cc[a], idx[b], cc[b]);
+                        touched->push_back(col);
                     }
                     return *slot;
                 };
@@ -152,6 +198,7 @@ public:
                     verts[std::size_t(u)].next = w;
                     verts[std::size_t(w)].prev = u;
                 };
+                const int code = s[0] | (s[1] << 1) | (s[2] << 2) | (s[3] << 3);
                 if (code == 5 || code == 10) {  // saddle
                     double mean = 0;
                     for (int k = 0; k < 4; ++k) mean += value(idx[k]);
@@ -170,8 +217,6 @@ public:
                     link(eIn, eOut);
                 }
             }
-            std::swap(hTop, hBot);
-        }
     }
 
     // Directed chains: open ones from their first vertex, then the loops (closed: the first
@@ -197,7 +242,9 @@ public:
     }
 
 private:
-    std::vector<int> hA_, hB_, v_;
+    std::vector<std::vector<std::size_t>> active_;  // per thread: squares with both signs
+    std::vector<int> hA_, hB_, v_;                  // edge -> vertex: top and bottom row, verticals
+    std::vector<int> touchedTop_, touchedBot_, touchedV_;
     std::vector<std::uint8_t> seen_;
 };
 
@@ -305,6 +352,7 @@ struct TerrainContourSolver::Impl {
     std::vector<int> kind;
     std::vector<std::size_t> boundary;
     std::vector<float> slopeDeriv;
+    std::vector<std::uint8_t> gSide;
 
     void solve(const Heightfield& dem, glm::ivec2 obs, const TerrainContourOptions& options, TerrainContours& out);
 };
@@ -372,16 +420,15 @@ void TerrainContourSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, c
     }
 
     const glm::dvec2 o(obs);
-    auto side = [&](std::size_t i) {
-        const CellState s = st[i];
-        return s == CellState::Visible ? 1 : (s == CellState::Invisible ? 0 : -1);
-    };
+    // The state is the margin's sign: Invisible = 0, Visible = 1, the others (2, 3) no field.
+    static_assert(std::uint8_t(CellState::Invisible) == 0 && std::uint8_t(CellState::Visible) == 1);
+    const auto* side = reinterpret_cast<const std::uint8_t*>(st);
     auto margin = [&](std::size_t i) {
         const double m = double(Z[i]) + ht - double(shadow[i]);
         return st[i] == CellState::Visible ? std::max(m, 0.0) : std::min(m, -0.0);
     };
     auto height = [&](std::size_t i) { return double(Z[i]); };
-    marcher.run(nx, ny, o, side, margin, height);
+    marcher.run(nx, ny, o, side, T, margin, height);
     marcher.chains(chains);
     for (const auto& ch : chains) {
         segmentCosines(marcher.verts, ch, o, cosines);
@@ -393,6 +440,7 @@ void TerrainContourSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, c
     if (options.hiddenHorizons) {
         // g = d slope / d r at the hidden cells (NaN elsewhere), slope = (z - c(d) - z_o) / d.
         slopeDeriv.assign(N, std::numeric_limits<float>::quiet_NaN());
+        gSide.assign(N, 2);
         auto slopeAt = [&](double x, double y) {  // bilinear in the square of cell centres; NaN outside / nodata
             if (!(x >= 0 && y >= 0 && x <= nx - 1 && y <= ny - 1)) return std::numeric_limits<double>::quiet_NaN();
             const int x0 = std::min(int(x), std::max(nx - 2, 0)), y0 = std::min(int(y), std::max(ny - 2, 0));
@@ -414,15 +462,13 @@ void TerrainContourSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, c
                     if (len < 2) continue;
                     const glm::dvec2 u = dir / len;
                     const double a = slopeAt(c + u.x, r + u.y), b = slopeAt(c - u.x, r - u.y);
-                    slopeDeriv[i] = float(a - b);
+                    const float g = float(a - b);
+                    slopeDeriv[i] = g;
+                    gSide[i] = g != g ? 2 : (g >= 0 ? 1 : 0);
                 }
         });
-        auto gSide = [&](std::size_t i) {
-            const float g = slopeDeriv[i];
-            return g != g ? -1 : (g >= 0 ? 1 : 0);
-        };
         auto gValue = [&](std::size_t i) { return double(slopeDeriv[i]); };
-        marcher.run(nx, ny, o, gSide, gValue, height);
+        marcher.run(nx, ny, o, gSide.data(), T, gValue, height);
         marcher.chains(chains);
         for (const auto& ch : chains) {
             segmentCosines(marcher.verts, ch, o, cosines);

@@ -18,6 +18,18 @@
 // they are reported with visible = false. Terminators are on the boundary of the visible region,
 // hence all visible.
 //
+// How (engine/terrain_contours.cpp): marching squares on the cell centres, the sign from the
+// viewshed's state, the position on each grid edge from m (Viewshed::shadowAltitude, which the
+// solve asks the sweep for); oriented segments (visible side on the right) chained into directed
+// polylines, then cut into runs by the side the visible region lies on, seen along the ray
+// (averaged over a few segments). The shadow's lateral edges, which run along the rays from the
+// ends of a horizon, count as terminators (there the shadow surface cuts the terrain, as at a
+// terminator); a point is never called a horizon unless a visible cell and a hidden 8-neighbour
+// farther out along the ray lie within one cell of it. Squares with a nodata or out-of-range
+// corner are not meshed: lines stop at such cells and at the raster's edge (closed = false).
+// With ViewshedMethod::Exact, m on every cell next to a cell of the other state is R3's (the
+// max crossing slope walked exactly), so the lines are the exact viewshed's.
+//
 // Ties (exact R3 predicate): a crossing blocks only when the terrain there is strictly above the
 // sight line; with float heights and integer cell offsets that comparison is made exactly.
 #pragma once
@@ -50,7 +62,8 @@ struct TerrainContourOptions {
 };
 
 struct TerrainContours {
-    Viewshed viewshed;              // the viewshed the lines were taken from
+    Viewshed viewshed;              // the viewshed the lines were taken from (shadowAltitude filled;
+                                    // exact method: R3's on the cells next to the lines)
     std::vector<TerrainLine> lines;
     double viewshedMs = 0, extractMs = 0;
 };

@@ -9,8 +9,10 @@
 //     P = (n - k) z0 + k z1 - n c - n zo - a zt + a zo > 0
 // (c the curvature drop at the crossing, zt the target's altitude less its own drop): a sum of
 // six products of an integer and a double. On integer-height DEMs many sight lines touch a
-// crossing exactly (P = 0), where the old slope comparison in double let rounding decide. P is
-// evaluated in double with an error bound (recursive summation: |error| <= 6 u sum |terms|,
+// crossing exactly (P = 0), where the old slope comparison in double let rounding decide. First
+// the height of the terrain above the sight line, P / n, is computed in double (a handful of
+// operations, error below 10 u (|z0| + |z1| + |c| + |zo| + |zt|)) and decides when it is outside
+// 1e-12 times that sum; otherwise P is evaluated in double with an error bound (recursive summation: |error| <= 6 u sum |terms|,
 // u = 2^-53; the bound used is 1e-15 sum |terms|); only when |P| is inside the bound is its sign
 // taken exactly, from the products split by fma (TwoProduct) and summed as a floating-point
 // expansion (Shewchuk's Grow-Expansion: the sign of a non-overlapping expansion is the sign of
@@ -49,7 +51,11 @@ int exactSignOfProducts(const double (&a)[6], const double (&b)[6]) {
         m = k;
     };
     for (int i = 0; i < 6; ++i) {
-        const double p = a[i] * b[i];
+        // The rounded product must stay a rounded product: the barrier keeps the compiler from
+        // contracting it into the additions below (an fma there would break TwoSum's exactness;
+        // GNU mode contracts by default).
+        double p = a[i] * b[i];
+        asm volatile("" : "+m"(p));
         const double err = std::fma(a[i], b[i], -p);  // TwoProduct: a b = p + err exactly
         grow(p);
         grow(err);
@@ -85,6 +91,7 @@ struct WalkResult {
 // (double: magnitudes, the lowest visible altitude) and whether a crossing lies strictly above
 // the sight line to the target altitude zt (exact). Stops at the first blocking crossing when
 // stopWhenBlocked, or as soon as the max slope exceeds stopAbove.
+template <bool kSlope>
 WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t, double ccOverD, double zt,
                   bool decide, bool stopWhenBlocked, double stopAbove) {
     WalkResult r;
@@ -93,6 +100,8 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
     const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
     const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
     const double D = std::sqrt(D2);
+    const double invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0, invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
+    const double rise = zt - zo;
     // Vertical line a (a = 1 .. nxl - 1): x = o.x + sx a, row offset a nyl / nxl = qa + ra / nxl.
     // Horizontal line b (b = 1 .. nyl - 1): y = o.y + sy b, column offset b nxl / nyl = qb + rb / nyl.
     long long a = 1, b = 1;
@@ -105,9 +114,11 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
         // Fraction a/nxl vs b/nyl: vertical first on a tie (both lines through one node).
         const bool vertical = haveA && (!haveB || a * nyl <= b * nxl);
         long long n, num, k;
+        double invN;
         float z0, z1 = 0.0f;
         if (vertical) {
             n = nxl;
+            invN = invNx;
             num = a;
             // Row: o.y + sy (qa + ra/nxl); the lower row of the pair and the weight k/n of the upper.
             long long y0;
@@ -130,6 +141,7 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
             }
         } else {
             n = nyl;
+            invN = invNy;
             num = b;
             long long x0;
             if (sx > 0 || rb == 0) {
@@ -151,18 +163,31 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
             }
         }
         if (z0 != z0 || z1 != z1) continue;  // nodata never blocks
-        const double nd = double(n), numd = double(num), kd = double(k);
-        const double frac = numd / nd;
-        const double zc = k == 0 ? double(z0) : ((nd - kd) * double(z0) + kd * double(z1)) / nd;
+        const double numd = double(num), kd = double(k);
+        const double frac = numd * invN;
+        const double zc = k == 0 ? double(z0) : double(z0) + (kd * invN) * (double(z1) - double(z0));
         const double d = frac * D;
-        const double curv = ccOverD * d * d;
-        const double slope = (zc - curv - zo) / d;
-        if (slope > r.maxSlope) r.maxSlope = slope;
-        if (decide && !r.blocked && crossingAboveSign(nd, numd, kd, double(z0), double(z1), curv, zo, zt) > 0) {
-            r.blocked = true;
-            if (stopWhenBlocked) break;
+        const double curv = ccOverD * d * d;  // the crossing's curvature drop: an input of the predicate
+        if (decide && !r.blocked) {
+            // The terrain's height above the sight line, in double: decided here unless it is
+            // within a bound far above its rounding error (a few units in the last place of the
+            // heights involved), then by the exact predicate.
+            const double above = zc - curv - (zo + frac * rise);
+            const double tol =
+                1e-12 * (std::abs(double(z0)) + std::abs(double(z1)) + std::abs(curv) + std::abs(zo) + std::abs(zt));
+            const bool blocks = above > tol ||
+                                (above >= -tol && crossingAboveSign(double(n), numd, kd, double(z0), double(z1), curv,
+                                                                    zo, zt) > 0);
+            if (blocks) {
+                r.blocked = true;
+                if (stopWhenBlocked) break;
+            }
         }
-        if (r.maxSlope > stopAbove) break;
+        if constexpr (kSlope) {
+            const double slope = (zc - curv - zo) / d;
+            if (slope > r.maxSlope) r.maxSlope = slope;
+            if (r.maxSlope > stopAbove) break;
+        }
     }
     return r;
 }
@@ -175,7 +200,7 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
 // are); the walk stops early, returning a slope > stopAbove, as soon as one exceeds stopAbove.
 double terrain_sweep::maxCrossingSlopeR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
                                          double ccOverD, double stopAbove) {
-    return walkR3(dem, o, zo, t, ccOverD, 0.0, false, false, stopAbove).maxSlope;
+    return walkR3<true>(dem, o, zo, t, ccOverD, 0.0, false, false, stopAbove).maxSlope;
 }
 
 bool lineOfSightR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
@@ -186,7 +211,7 @@ bool lineOfSightR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t
     const double D2 = dx * dx + dy * dy;
     const double target = double(dem.z[dem.index(t.x, t.y)]) + targetHeight - ccOverD * D2;
     // Hidden iff some crossing's terrain rises strictly above the sight line (exact).
-    return !walkR3(dem, o, zo, t, ccOverD, target, true, true, std::numeric_limits<double>::infinity()).blocked;
+    return !walkR3<false>(dem, o, zo, t, ccOverD, target, true, true, std::numeric_limits<double>::infinity()).blocked;
 }
 
 long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, double zo, double ccOverD,
@@ -206,11 +231,14 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
             double curv = ccOverD * d2;
             double zc = dem.z[c];
             // Visibility alone: stop at the first crossing above the sight line (then
-            // hidden). With the lowest visible (or shadow) altitude wanted every crossing is
-            // walked, so the max slope, and the altitude, are exact on every re-checked cell.
-            const bool full = wantAlt || wantShadow;
-            const WalkResult w = walkR3(dem, obs, zo, t, ccOverD, zc + targetHeight - curv, true, !full,
-                                        std::numeric_limits<double>::infinity());
+            // hidden). With the lowest visible altitude wanted every crossing is walked, so the
+            // max slope, and the altitudes, are exact on every re-checked cell. (The shadow
+            // altitude alone does not ask for the full walk: its user, the terrain contours,
+            // walks the cells next to its lines itself, far fewer.)
+            const bool full = wantAlt;
+            const double inf = std::numeric_limits<double>::infinity();
+            const WalkResult w = full ? walkR3<true>(dem, obs, zo, t, ccOverD, zc + targetHeight - curv, true, false, inf)
+                                      : walkR3<false>(dem, obs, zo, t, ccOverD, zc + targetHeight - curv, true, true, inf);
             const double s = w.maxSlope;
             bool vis = !w.blocked;
             bool was = out.state[c] == CellState::Visible;
@@ -218,7 +246,7 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
             out.state[c] = vis ? CellState::Visible : CellState::Invisible;
             if (wantAlt)
                 out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
-            if (wantShadow)
+            if (wantShadow && full)
                 out.shadowAltitude[c] = std::isfinite(s) ? float(zo + s * d + curv)
                                                          : -std::numeric_limits<float>::infinity();
         }
