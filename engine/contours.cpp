@@ -84,7 +84,18 @@ void horizonRows(const Field<D>& phi, const typename Grid<D>::Vec& obs, float* h
             return float((x0 + hx * i) * dx + ry * dy + rz * dz);
         };
         H[0] = node(0, (-3.0 * c[0] + 4.0 * c[1] - c[2]) * ihx);
-        for (int i = 1; i < nx - 1; ++i) H[i] = node(i, (double(c[i + 1]) - double(c[i - 1])) * ihx);
+        if (sy.coef[2] == 0.0 && sz.coef[2] == 0.0) {
+            // Interior rows (all but the faces in y and z): central differences only, two loads
+            // per axis.
+            for (int i = 1; i < nx - 1; ++i) {
+                const double dx = (double(c[i + 1]) - double(c[i - 1])) * ihx;
+                const double dy = (double(y0[i]) - double(y1[i])) * ihy;
+                const double dz = D == 3 ? (double(z0[i]) - double(z1[i])) * ihz : 0.0;
+                H[i] = float((x0 + hx * i) * dx + ry * dy + rz * dz);
+            }
+        } else {
+            for (int i = 1; i < nx - 1; ++i) H[i] = node(i, (double(c[i + 1]) - double(c[i - 1])) * ihx);
+        }
         H[nx - 1] = node(nx - 1, (3.0 * c[nx - 1] - 4.0 * c[nx - 2] + c[nx - 3]) * ihx);
         if (pt) {
             float* __restrict T = pt + base;
@@ -570,12 +581,15 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
     auto visibleLabel = [&](const glm::dvec3& p) { return psi.sample(p) >= -tol ? 1 : 0; };
     auto visibleLevel = [&](const glm::dvec3& p) { return psi.sample(p) + tol; };
 
-    rawH = meshLevelCurves(*surface, vertexHbar);
+    // The two level curves on the surface, {hbar = 0} and {psi~ = 0}, side by side.
+    parallel::runThreads(tilde ? std::min(threads, 2) : 1, [&](int tid) {
+        if (tid == 0) rawH = meshLevelCurves(*surface, vertexHbar);
+        if (tilde && (tid == 1 || threads < 2)) rawT = meshLevelCurves(*surface, vertexTilde);
+    });
     contours.horizons.clear();
     splitRuns(rawH, visibleLabel, visibleLevel, contours.horizons);
     contours.terminators.clear();
     if (!tilde) return;
-    rawT = meshLevelCurves(*surface, vertexTilde);
     // The psi~ crossings that are horizons, not terminators (see kTerminatorHorizonCells): on a
     // face turned away from the observer (hbar >= 0) or within the gap of a horizon curve.
     const NearCurves nearHorizon(rawH, kTerminatorHorizonCells * h);
