@@ -534,7 +534,7 @@ CLI::App* addContoursCommand(CLI::App& parent, ContoursCommandOptions& opts) {
     CLI::App* cmd = parent.add_subcommand(
         "contours", "Horizons and terminators (paper §3.1): of a scene as JSON, of a DEM as GeoJSON lines");
     addSceneOptions(*cmd, opts.scene, /*sceneRequired=*/true);
-    cmd->get_option("scene")->description(
+    cmd->get_option("scene")->type_name("SCENE|DEM")->description(
         "Scene file (.json; see assets/scenes/) or elevation raster (anything else: GeoTIFF, .hgt, .asc, .png ...)");
     cmd->get_option("--observer")
         ->description("Scene: vantage point X,Y[,Z] (default: the scene's). Raster: X,Y in its georeferenced "
