@@ -9,6 +9,8 @@
 // asks for it: lowest visible altitude on; and visibility only), the contours with the same
 // viewshed options, the contours with hidden horizons, and the exact method for both. Counters:
 // lines and the contour solve's own split (viewshed_ms, extract_ms) of the last iteration.
+// Ratio/...: the two alternated in one loop (best and median of each, and their ratios), the
+// figure to read on a shared machine.
 #include "engine/io/raster_io.h"
 #include "engine/terrain.h"
 #include "engine/terrain_contours.h"
@@ -16,11 +18,13 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 using namespace vantage;
 
@@ -110,8 +114,49 @@ void Contours(benchmark::State& state) {
     state.counters["extract_ms"] = tc.extractMs;
 }
 
+// Args: case, exact, lowest visible. Each iteration times the viewshed alone and then the
+// contours with the same options, alternating, so that both see the same load on a shared
+// machine; counters: the best and the median of each, and the ratios.
+void Ratio(benchmark::State& state) {
+    const Input* in = input();
+    if (!in) {
+        state.SkipWithError("N48W125_south_utm10n_30m.tif not found");
+        return;
+    }
+    const int which = int(state.range(0));
+    TerrainContourOptions o;
+    o.viewshed = viewshedOptions(which, state.range(1) != 0, state.range(2) != 0);
+    ViewshedSolver vs;
+    Viewshed v;
+    TerrainContourSolver cs;
+    TerrainContours tc;
+    std::vector<double> a, b;
+    for (auto _ : state) {
+        auto t0 = std::chrono::steady_clock::now();
+        vs.solve(in->dem.field, in->obs[which], o.viewshed, v);
+        auto t1 = std::chrono::steady_clock::now();
+        cs.solve(in->dem.field, in->obs[which], o, tc);
+        auto t2 = std::chrono::steady_clock::now();
+        a.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        b.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+    }
+    auto median = [](std::vector<double> x) {
+        std::sort(x.begin(), x.end());
+        return x.empty() ? 0.0 : x[x.size() / 2];
+    };
+    const double aMin = *std::min_element(a.begin(), a.end()), bMin = *std::min_element(b.begin(), b.end());
+    state.counters["viewshed_best_ms"] = aMin;
+    state.counters["contours_best_ms"] = bMin;
+    state.counters["ratio_best"] = bMin / aMin;
+    state.counters["viewshed_median_ms"] = median(a);
+    state.counters["contours_median_ms"] = median(b);
+    state.counters["ratio_median"] = median(b) / median(a);
+}
+
 }  // namespace
 
+BENCHMARK(Ratio)->ArgsProduct({{0, 1}, {0}, {0, 1}})->Iterations(40)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(Ratio)->ArgsProduct({{0}, {1}, {0}})->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(ViewshedAlone)->ArgsProduct({{0, 1}, {0, 1}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(Contours)->ArgsProduct({{0, 1}, {0, 1}, {0, 1}, {0}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(Contours)->ArgsProduct({{0, 1}, {0}, {1}, {1}})->Unit(benchmark::kMillisecond)->UseRealTime();

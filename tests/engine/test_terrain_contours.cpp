@@ -360,6 +360,24 @@ TEST_CASE("terrain contours: on the shipped default terrain every horizon is on 
     CHECK(p.transitionsMissed == 0);
 }
 
+TEST_CASE("terrain contours: on the shipped default city (walls, streets) the same holds, both methods") {
+    const Dem dem = defaultCity();
+    for (ViewshedMethod m : {ViewshedMethod::Exact, ViewshedMethod::Sweep}) {
+        CAPTURE(viewshedMethodName(m));
+        TerrainContourOptions o;
+        o.viewshed.method = m;
+        const TerrainContours tc = computeTerrainContours(dem.field, defaultCityObserver(), o);
+        const PropertyResult p = checkProperty(tc);
+        MESSAGE("default city, " << viewshedMethodName(m) << ": " << tc.lines.size() << " lines, " << p.horizonPoints
+                                 << " horizon points (" << p.horizonOff << " off), " << p.transitions << " transitions ("
+                                 << p.transitionsMissed << " missed)" << describe(p));
+        CHECK(p.horizonPoints > 100);
+        CHECK(p.transitions > 50);
+        CHECK(p.horizonOff == 0);
+        CHECK(p.transitionsMissed == 0);
+    }
+}
+
 TEST_CASE("terrain contours: on real DEMs every horizon is on a visible-to-hidden transition and every transition has a line") {
     struct Case {
         std::string file;
