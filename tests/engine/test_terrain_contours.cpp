@@ -284,6 +284,41 @@ TEST_CASE("terrain contours: a wall on a plain, its top the horizon and the shad
     CHECK(farHi <= 73.0);
 }
 
+TEST_CASE("terrain contours: a ring wall around the observer gives two closed lines, the crest and the shadow's far edge") {
+    // Ground 0, a ring wall of height 5 where the distance to (50, 50) is within 0.75 of 20
+    // (4-connected, so no ray slips through), the observer at its centre with the eye at 10. Every
+    // sight line over the wall (top at radius 19.25 .. 20.75) lands at twice the radius of its
+    // last blocking crossing: 38.5 .. 41.5.
+    auto h = rasterOf(100, 100, 1.0, [](int c, int r) {
+        const double d = std::hypot(c - 50.0, r - 50.0);
+        return std::abs(d - 20.0) <= 0.75 ? 5.0 : 0.0;
+    });
+    TerrainContourOptions o;
+    o.viewshed.observerHeight = 10.0;
+    o.viewshed.curvatureCoefficient = 0.0;
+    for (ViewshedMethod m : {ViewshedMethod::Exact, ViewshedMethod::Sweep}) {
+        CAPTURE(viewshedMethodName(m));
+        o.viewshed.method = m;
+        const TerrainContours tc = computeTerrainContours(h, {50, 50}, o);
+        REQUIRE(tc.lines.size() == 2);
+        for (const auto& l : tc.lines) {
+            CHECK(l.closed);
+            CHECK(l.visible);
+            CHECK(l.points.front() == l.points.back());
+            const bool horizon = l.kind == TerrainLineKind::Horizon;
+            // The sweep interpolates the swept slope between rays (App. A.1): its shadow's far
+            // edge wanders by a few cells (that is the viewshed's error, not the lines').
+            const bool exact = m == ViewshedMethod::Exact;
+            for (const auto& p : l.points) {
+                const double rad = std::hypot(p.x - 50.0, p.y - 50.0);
+                CHECK(rad >= (horizon ? 19.0 : (exact ? 37.5 : 33.0)));
+                CHECK(rad <= (horizon ? 22.0 : (exact ? 42.5 : 43.0)));
+            }
+        }
+        CHECK(countKind(tc, TerrainLineKind::Horizon) == 1);
+    }
+}
+
 TEST_CASE("terrain contours: the sweep's shadow altitude is the un-clamped sight line, empty unless asked") {
     auto h = rasterOf(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
     ViewshedOptions o;
