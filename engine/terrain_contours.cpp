@@ -4,8 +4,8 @@
 // 1. The viewshed, with the shadow altitude a(p) = z_o + S(p) d + c(d) kept (the sweep's swept
 //    slope S, un-clamped; engine/terrain.h): the margin m(p) = z(p) + h_t - a(p). Its sign is the
 //    cell's state (the state decides where rounding would disagree); its magnitude places the
-//    line between two cells. With the exact method the margin of every cell next to a cell of the
-//    other state is taken from R3 (every crossing walked), so the lines are R3's.
+//    line between two cells. With the exact method the margin of every corner of a square the
+//    lines cross (step 2) is taken from R3 (every crossing walked), so the lines are R3's.
 // 2. Marching squares on the cell centres (squares with four valid corners): one vertex on every
 //    grid edge whose two cells differ, at t = m_a / (m_a - m_b) from the visible cell a (linear
 //    along the grid edge, as the R3 terrain), with z the terrain height there. Each square gives
@@ -92,14 +92,12 @@ public:
     }
 
     // side: per cell 0 (negative), 1 (positive), anything else: not part of the field (the
-    // squares touching it are not meshed). value(i): the signed field at cell i (>= 0 on the
-    // positive side; clamped here), height(i): the terrain height. Phase 1 finds the squares with
-    // both signs on `threads` threads (row bands; runs of 7 uniform squares skipped 8 bytes at a
-    // time), phase 2 makes their vertices and segments in row-major order.
-    template <class Value, class Height>
-    void run(int nx, int ny, glm::dvec2 obs, const std::uint8_t* side, int threads, const Value& value,
-             const Height& height) {
-        verts.clear();
+    // squares touching it are not meshed). Phase 1, scan(): the squares with both signs, on
+    // `threads` threads (row bands; runs of 7 uniform squares skipped 8 bytes at a time).
+    // Phase 2, build(): their vertices and segments in row-major order; value(i): the signed
+    // field at cell i (>= 0 on the positive side; clamped here), read on the corners of those
+    // squares only; height(i): the terrain height.
+    void scan(int nx, int ny, const std::uint8_t* side, int threads) {
         const int T = std::max(1, std::min(threads, ny / 64 + 1));
         active_.resize(std::size_t(T));
         parallel::runThreads(T, [&](int tid) {
@@ -129,6 +127,21 @@ public:
                 }
             }
         });
+    }
+
+    // The corner cells of the squares scan() found (each once, ascending).
+    void activeCorners(int nx, std::vector<std::size_t>& out) const {
+        out.clear();
+        for (const auto& act : active_)
+            for (const std::size_t sq : act)
+                for (const std::size_t i : {sq, sq + 1, sq + std::size_t(nx), sq + std::size_t(nx) + 1}) out.push_back(i);
+        std::sort(out.begin(), out.end());
+        out.erase(std::unique(out.begin(), out.end()), out.end());
+    }
+
+    template <class Value, class Height>
+    void build(int nx, int ny, glm::dvec2 obs, const std::uint8_t* side, const Value& value, const Height& height) {
+        verts.clear();
         for (auto* buf : {&hA_, &hB_, &v_}) buf->assign(std::size_t(std::max(nx, 1)), -1);
         touchedTop_.clear();
         touchedBot_.clear();
@@ -388,23 +401,20 @@ void TerrainContourSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, c
     const double ccOverD = vo.curvatureCoefficient / terrain_sweep::kEarthDiameter;
     const int T = parallel::resolveThreads(vo.threads);
 
-    // Exact: the margin from R3 on every cell with a 4-neighbour of the other state.
+    const glm::dvec2 o(obs);
+    // The state is the margin's sign: Invisible = 0, Visible = 1, the others (2, 3) no field.
+    static_assert(std::uint8_t(CellState::Invisible) == 0 && std::uint8_t(CellState::Visible) == 1);
+    const auto* side = reinterpret_cast<const std::uint8_t*>(st);
+    auto margin = [&](std::size_t i) {
+        const double m = double(Z[i]) + ht - double(shadow[i]);
+        return st[i] == CellState::Visible ? std::max(m, 0.0) : std::min(m, -0.0);
+    };
+    auto height = [&](std::size_t i) { return double(Z[i]); };
+    marcher.scan(nx, ny, side, T);
+    // Exact: the margin from R3 (every crossing walked) on the corners of the squares the lines
+    // cross, the only cells whose margin they read.
     if (vo.method == ViewshedMethod::Exact) {
-        boundary.clear();
-        auto isVis = [&](std::size_t i) { return st[i] == CellState::Visible; };
-        auto isField = [&](std::size_t i) { return st[i] == CellState::Visible || st[i] == CellState::Invisible; };
-        for (int r = 0; r < ny; ++r)
-            for (int c = 0; c < nx; ++c) {
-                const std::size_t i = dem.index(c, r);
-                if (!isField(i)) continue;
-                const bool vi = isVis(i);
-                bool b = false;
-                if (c > 0 && isField(i - 1) && isVis(i - 1) != vi) b = true;
-                else if (c + 1 < nx && isField(i + 1) && isVis(i + 1) != vi) b = true;
-                else if (r > 0 && isField(i - std::size_t(nx)) && isVis(i - std::size_t(nx)) != vi) b = true;
-                else if (r + 1 < ny && isField(i + std::size_t(nx)) && isVis(i + std::size_t(nx)) != vi) b = true;
-                if (b) boundary.push_back(i);
-            }
+        marcher.activeCorners(nx, boundary);
         parallel::runThreads(T, [&](int tid) {
             const std::size_t k0 = boundary.size() * std::size_t(tid) / std::size_t(T);
             const std::size_t k1 = boundary.size() * std::size_t(tid + 1) / std::size_t(T);
@@ -418,17 +428,7 @@ void TerrainContourSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, c
             }
         });
     }
-
-    const glm::dvec2 o(obs);
-    // The state is the margin's sign: Invisible = 0, Visible = 1, the others (2, 3) no field.
-    static_assert(std::uint8_t(CellState::Invisible) == 0 && std::uint8_t(CellState::Visible) == 1);
-    const auto* side = reinterpret_cast<const std::uint8_t*>(st);
-    auto margin = [&](std::size_t i) {
-        const double m = double(Z[i]) + ht - double(shadow[i]);
-        return st[i] == CellState::Visible ? std::max(m, 0.0) : std::min(m, -0.0);
-    };
-    auto height = [&](std::size_t i) { return double(Z[i]); };
-    marcher.run(nx, ny, o, side, T, margin, height);
+    marcher.build(nx, ny, o, side, margin, height);
     marcher.chains(chains);
     for (const auto& ch : chains) {
         segmentCosines(marcher.verts, ch, o, cosines);
@@ -468,7 +468,8 @@ void TerrainContourSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, c
                 }
         });
         auto gValue = [&](std::size_t i) { return double(slopeDeriv[i]); };
-        marcher.run(nx, ny, o, gSide.data(), T, gValue, height);
+        marcher.scan(nx, ny, gSide.data(), T);
+        marcher.build(nx, ny, o, gSide.data(), gValue, height);
         marcher.chains(chains);
         for (const auto& ch : chains) {
             segmentCosines(marcher.verts, ch, o, cosines);

@@ -27,8 +27,8 @@
 // terminator); a point is never called a horizon unless a visible cell and a hidden 8-neighbour
 // farther out along the ray lie within one cell of it. Squares with a nodata or out-of-range
 // corner are not meshed: lines stop at such cells and at the raster's edge (closed = false).
-// With ViewshedMethod::Exact, m on every cell next to a cell of the other state is R3's (the
-// max crossing slope walked exactly), so the lines are the exact viewshed's.
+// With ViewshedMethod::Exact, m on every corner of a square a line crosses is R3's (the max
+// crossing slope walked exactly), so the lines are the exact viewshed's.
 //
 // Ties (exact R3 predicate): a crossing blocks only when the terrain there is strictly above the
 // sight line; with float heights and integer cell offsets that comparison is made exactly.
@@ -63,7 +63,7 @@ struct TerrainContourOptions {
 
 struct TerrainContours {
     Viewshed viewshed;              // the viewshed the lines were taken from (shadowAltitude filled;
-                                    // exact method: R3's on the cells next to the lines)
+                                    // exact method: R3's on the corners of the squares the lines cross)
     std::vector<TerrainLine> lines;
     double viewshedMs = 0, extractMs = 0;
 };
