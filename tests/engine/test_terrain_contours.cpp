@@ -455,6 +455,28 @@ TEST_CASE("terrain contours: on real DEMs every horizon is on a visible-to-hidde
     if (ran == 0) MESSAGE("skipped: no shared DEMs");
 }
 
+TEST_CASE("terrain contours: the lines do not depend on the thread count") {
+    const Dem dem = defaultTerrain();
+    for (ViewshedMethod m : {ViewshedMethod::Sweep, ViewshedMethod::Exact}) {
+        CAPTURE(viewshedMethodName(m));
+        TerrainContourOptions o;
+        o.viewshed.method = m;
+        o.hiddenHorizons = true;
+        o.viewshed.threads = 1;
+        const TerrainContours one = computeTerrainContours(dem.field, defaultTerrainObserver(), o);
+        for (int t : {2, 3, 7}) {
+            o.viewshed.threads = t;
+            const TerrainContours many = computeTerrainContours(dem.field, defaultTerrainObserver(), o);
+            REQUIRE(many.lines.size() == one.lines.size());
+            std::size_t same = 0;
+            for (std::size_t i = 0; i < one.lines.size(); ++i)
+                same += many.lines[i].points == one.lines[i].points && many.lines[i].kind == one.lines[i].kind &&
+                        many.lines[i].visible == one.lines[i].visible;
+            CHECK(same == one.lines.size());
+        }
+    }
+}
+
 TEST_CASE("terrain contours: bad options are InputErrors naming the field") {
     auto h = rasterOf(10, 10, 1.0, [](int, int) { return 0.0; });
     TerrainContourOptions o;
