@@ -2,6 +2,7 @@
 
 #include "engine/error.h"
 #include "engine/format.h"
+#include "engine/mesh_curves.h"
 #include "engine/parallel.h"
 #include "engine/timing.h"
 
@@ -98,6 +99,7 @@ void horizonRows(const Field<D>& phi, const typename Grid<D>::Vec& obs, float* h
         }
         H[nx - 1] = node(nx - 1, (3.0 * c[nx - 1] - 4.0 * c[nx - 2] + c[nx - 3]) * ihx);
         if (pt) {
+            // (A second pass over the row, still in L1.)
             float* __restrict T = pt + base;
             for (int i = 0; i < nx; ++i) T[i] = std::max(c[i], -H[i]);
         }
@@ -417,12 +419,17 @@ MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, c
     forRowBlocks(parallel::resolveThreads(0), rows, [&](std::size_t r0, std::size_t r1) {
         for (std::size_t r = r0; r < r1; ++r) {
             const int j = int(r % std::size_t(g.n[1])), k = int(r / std::size_t(g.n[1]));
+            float* __restrict out = keep.values.data() + r * nx;
+            const float* __restrict in = ph + r * nx;
+            bool carved = false;
+            for (std::size_t i = 0; i < nx; ++i) {
+                out[i] = in[i];
+                carved |= in[i] < 0.0f && pt[r * nx + i] > in[i];
+            }
+            if (!carved) continue;
             for (std::size_t i = 0; i < nx; ++i) {
                 const std::size_t p = r * nx + i;
-                if (ph[p] >= 0.0f || !(pt[p] > ph[p])) {
-                    keep.values[p] = ph[p];
-                    continue;
-                }
+                if (ph[p] >= 0.0f || !(pt[p] > ph[p])) continue;
                 const int c[3] = {int(i), j, k};
                 double len2 = 0.0;
                 for (int a = 0; a < 3; ++a) {
@@ -466,6 +473,8 @@ struct ContourSolver<D>::Impl {
     std::vector<VertexStencil> stencils;
     bool stencilsOfMesh3 = false;
     std::vector<float> vertexHbar, vertexTilde;
+    std::vector<std::uint8_t> vertexSigns;        // bit 0: hbar >= 0, bit 1: psi~ >= 0
+    std::vector<std::uint32_t> cutH, cutT;        // triangles where hbar / psi~ change sign
     std::vector<ContourCurve3> rawH, rawT;
 
     bool surfaceCached(const Field<D>& phi) const {
@@ -556,6 +565,7 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
     // hbar and psi~ at the vertices (trilinear, as Field::sample), in one pass.
     vertexHbar.resize(nv);
     vertexTilde.resize(tilde ? nv : 0);
+    vertexSigns.resize(nv);
     {
         const float* H = hbar.values.data();
         const float* T = tilde ? psiTilde().values.data() : nullptr;
@@ -575,16 +585,33 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
                     for (int c = 0; c < 8; ++c) b += w[c] * T[st.base + off[c]];
                     vertexTilde[v] = b;
                 }
+                vertexSigns[v] = std::uint8_t((a >= 0.0f ? 1 : 0) | (b >= 0.0f ? 2 : 0));
             }
         });
     }
     auto visibleLabel = [&](const glm::dvec3& p) { return psi.sample(p) >= -tol ? 1 : 0; };
     auto visibleLevel = [&](const glm::dvec3& p) { return psi.sample(p) + tol; };
 
-    // The two level curves on the surface, {hbar = 0} and {psi~ = 0}, side by side.
+    // The triangles that either level set cuts, in one pass over the mesh (most are cut by
+    // neither), then the two level curves, {hbar = 0} and {psi~ = 0}, side by side.
+    cutH.clear();
+    cutT.clear();
+    {
+        const std::uint32_t* I = surface->indices.data();
+        const std::uint8_t* S = vertexSigns.data();
+        const std::size_t nt = surface->triangleCount();
+        for (std::size_t t = 0; t < nt; ++t) {
+            const std::uint32_t a = I[3 * t], b = I[3 * t + 1], c = I[3 * t + 2];
+            if (a >= nv || b >= nv || c >= nv) continue;
+            const unsigned differ = unsigned(S[a] ^ S[b]) | unsigned(S[a] ^ S[c]);
+            if (differ & 1u) cutH.push_back(std::uint32_t(t));
+            if (differ & 2u) cutT.push_back(std::uint32_t(t));
+        }
+    }
     parallel::runThreads(tilde ? std::min(threads, 2) : 1, [&](int tid) {
-        if (tid == 0) rawH = meshLevelCurves(*surface, vertexHbar);
-        if (tilde && (tid == 1 || threads < 2)) rawT = meshLevelCurves(*surface, vertexTilde);
+        if (tid == 0) rawH = detail::levelCurvesOnTriangles(*surface, vertexHbar.data(), cutH.data(), cutH.size());
+        if (tilde && (tid == 1 || threads < 2))
+            rawT = detail::levelCurvesOnTriangles(*surface, vertexTilde.data(), cutT.data(), cutT.size());
     });
     contours.horizons.clear();
     splitRuns(rawH, visibleLabel, visibleLevel, contours.horizons);

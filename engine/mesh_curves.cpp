@@ -1,5 +1,6 @@
 // meshLevelCurves (engine/contours.h): {g = 0} on a triangle mesh as ordered polylines.
 #include "engine/contours.h"
+#include "engine/mesh_curves.h"
 
 #include "engine/error.h"
 
@@ -11,20 +12,18 @@
 
 namespace vantage {
 
-std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std::vector<float>& g) {
+namespace detail {
+
+std::vector<ContourCurve3> levelCurvesOnTriangles(const MeshBuffers& surface, const float* g,
+                                                  const std::uint32_t* triangles, std::size_t count) {
     const std::size_t nv = surface.vertexCount();
-    if (g.size() != nv)
-        throw InputError("mesh level curves: " + std::to_string(g.size()) + " values for a mesh of " +
-                             std::to_string(nv) + " vertices",
-                         "g");
     // Crossings, one per cut mesh edge (key: the vertex pair, smaller index first).
     std::unordered_map<std::uint64_t, std::int32_t> crossingOf;
-    crossingOf.reserve(4096);
+    crossingOf.reserve(2 * count + 16);
     std::vector<glm::dvec3> points;
     std::vector<std::array<std::int32_t, 2>> links;  // up to two neighbours per crossing
     const float* P = surface.positions.data();
-    std::vector<std::uint8_t> sign(nv);
-    for (std::size_t v = 0; v < nv; ++v) sign[v] = g[v] >= 0.0f ? 1 : 0;  // NaN: negative
+    auto positive = [&](std::uint32_t v) { return g[v] >= 0.0f; };  // NaN: negative
     auto crossing = [&](std::uint32_t a, std::uint32_t b) -> std::int32_t {
         if (a > b) std::swap(a, b);
         const std::uint64_t key = std::uint64_t(a) << 32 | b;
@@ -48,11 +47,11 @@ std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std
         (lu[0] < 0 ? lu[0] : lu[1]) = w;
         (lw[0] < 0 ? lw[0] : lw[1]) = u;
     };
-    const std::size_t nt = surface.triangleCount();
-    for (std::size_t t = 0; t < nt; ++t) {
+    for (std::size_t k = 0; k < count; ++k) {
+        const std::size_t t = triangles ? triangles[k] : k;
         const std::uint32_t v[3] = {surface.indices[3 * t], surface.indices[3 * t + 1], surface.indices[3 * t + 2]};
         if (v[0] >= nv || v[1] >= nv || v[2] >= nv) continue;
-        const bool s[3] = {sign[v[0]] != 0, sign[v[1]] != 0, sign[v[2]] != 0};
+        const bool s[3] = {positive(v[0]), positive(v[1]), positive(v[2])};
         if (s[0] == s[1] && s[1] == s[2]) continue;
         // Exactly two of the three edges change sign.
         std::int32_t c[2];
@@ -87,6 +86,17 @@ std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std
     for (std::size_t k = 0; k < points.size(); ++k)
         if (!used[k]) walk(std::int32_t(k));
     return out;
+}
+
+}  // namespace detail
+
+std::vector<ContourCurve3> meshLevelCurves(const MeshBuffers& surface, const std::vector<float>& g) {
+    const std::size_t nv = surface.vertexCount();
+    if (g.size() != nv)
+        throw InputError("mesh level curves: " + std::to_string(g.size()) + " values for a mesh of " +
+                             std::to_string(nv) + " vertices",
+                         "g");
+    return detail::levelCurvesOnTriangles(surface, g.data(), nullptr, surface.triangleCount());
 }
 
 }  // namespace vantage

@@ -65,6 +65,7 @@ void contoursBench(benchmark::State& state) {
     if constexpr (D == 3) {
         state.counters["horizon_curves"] = double(solver.contours().horizons.size());
         state.counters["terminator_curves"] = double(solver.contours().terminators.size());
+        state.counters["surface_triangles"] = double(solver.surface().triangleCount());
     } else {
         state.counters["horizons"] = double(solver.contours().horizons.size());
         state.counters["terminators"] = double(solver.contours().terminators.size());
