@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <string>
 #include <unordered_map>
@@ -654,20 +655,43 @@ const ContoursOf<D>& ContourSolver<D>::solve(const Field<D>& phi, const Vec& obs
     checkObserver(phi, observer);  // before any work (the sweeps check it again)
     const int threads = parallel::resolveThreads(m.options.sweep.threads);
     m.timings = {};
+    const auto start = SteadyClock::now();
 
     auto t0 = SteadyClock::now();
     horizonInto<D>(phi, observer, m.hbar, m.options.terminators ? &m.phiTilde : nullptr, threads);
     m.timings.hbarMs = msSince(t0);
 
-    t0 = SteadyClock::now();
-    const Field<D>& psi = m.solver.solve(phi, observer);
-    m.timings.solveMs = msSince(t0);
+    // The sweeps of phi and phi~ are independent: with two threads or more they run side by side,
+    // each on half of the threads (a sweep's result does not depend on its thread count; two
+    // sweeps of one thread each scale better on two cores than one sweep of two after another).
+    const bool together = m.options.terminators && threads >= 2;
+    SweepOptions half = m.options.sweep;
+    half.threads = together ? std::max(1, threads / 2) : threads;
+    m.solver.setOptions(half);
+    m.solverTilde.setOptions(half);
+    std::exception_ptr failed[2];
+    parallel::runThreads(together ? 2 : 1, [&](int tid) {
+        try {
+            if (tid == 0) {
+                const auto s0 = SteadyClock::now();
+                m.solver.solve(phi, observer);
+                m.timings.solveMs = msSince(s0);
+            }
+            if (m.options.terminators && (tid == 1 || !together)) {
+                const auto s0 = SteadyClock::now();
+                m.solverTilde.solve(m.phiTilde, observer);
+                m.timings.solveTildeMs = msSince(s0);
+            }
+        } catch (...) {
+            failed[tid] = std::current_exception();
+        }
+    });
+    for (const std::exception_ptr& e : failed)
+        if (e) std::rethrow_exception(e);
+    const Field<D>& psi = m.solver.psi();
 
     m.ownTilde = false;
     if (m.options.terminators) {
-        t0 = SteadyClock::now();
-        m.solverTilde.solve(m.phiTilde, observer);
-        m.timings.solveTildeMs = msSince(t0);
         if (m.options.orthogonalizeCells > 0.0) {
             t0 = SteadyClock::now();
             m.psiTildeOwn.grid = phi.grid;
@@ -686,6 +710,7 @@ const ContoursOf<D>& ContourSolver<D>::solve(const Field<D>& phi, const Vec& obs
         m.extract3(phi, psi, surface);
     }
     m.timings.extractMs = msSince(t0);
+    m.timings.wallMs = msSince(start);
     return m.contours;
 }
 

@@ -84,7 +84,9 @@ inline constexpr double kTerminatorHorizonCells = 2.0;
 inline constexpr double kShadowTildeMinCells = 2.0;
 
 struct ContourOptions {
-    SweepOptions sweep;            // the two visibility solves (method Sweep or Pde, threads)
+    SweepOptions sweep;            // the two visibility solves (method Sweep or Pde) and the
+                                   // threads of the whole solve (the sweeps split them: see
+                                   // ContourTimings)
     bool terminators = true;       // false: skip psi~ (one sweep): horizons only
     double orthogonalizeCells = 0; // pseudo-time tau_1 of §3.1.2 in cells (0: off); e.g. 3
     double visibleToleranceCells = 0.5;  // visible: psi >= -tol h (h the smallest spacing)
@@ -115,9 +117,12 @@ struct Contours3 {
 template <int D>
 using ContoursOf = std::conditional_t<D == 2, Contours2, Contours3>;
 
+// Per stage, wall clock. With two threads or more the sweeps of phi and phi~ run side by side,
+// so solveMs and solveTildeMs overlap; totalMs() is the whole solve's wall-clock time.
 struct ContourTimings {
     double hbarMs = 0, solveMs = 0, solveTildeMs = 0, orthogonalizeMs = 0, extractMs = 0;
-    double totalMs() const { return hbarMs + solveMs + solveTildeMs + orthogonalizeMs + extractMs; }
+    double wallMs = 0;  // the whole solve (checks included)
+    double totalMs() const { return wallMs; }
 };
 
 // Repeated solves (the viewer, every frame while the observer is dragged): keeps two
