@@ -662,6 +662,19 @@ TEST_CASE("contour solver: reused across observers, identical to the one-off cal
         for (std::size_t k = 0; k < one2.horizons.size(); ++k) CHECK(re2.horizons[k].point == one2.horizons[k].point);
         for (std::size_t k = 0; k < one2.terminators.size(); ++k) CHECK(re2.terminators[k].point == one2.terminators[k].point);
     }
+    // One thread (the sweeps one after the other) and three (side by side): the same contours.
+    for (int threads : {1, 3}) {
+        ContourOptions to;
+        to.sweep.threads = threads;
+        ContourSolver<3> st(to);
+        const Contours3& a = st.solve(phi, o1);
+        const Contours3 b = computeContours<3>(phi, o1);
+        REQUIRE(a.terminators.size() == b.terminators.size());
+        REQUIRE(a.horizons.size() == b.horizons.size());
+        for (std::size_t k = 0; k < b.terminators.size(); ++k) CHECK(a.terminators[k].points == b.terminators[k].points);
+        for (std::size_t k = 0; k < b.horizons.size(); ++k) CHECK(a.horizons[k].points == b.horizons[k].points);
+        CHECK(st.psiTilde().values == computeVisibility(st.phiTilde(), o1).values);
+    }
     // The caller's surface mesh gives the same curves as the one meshed and cached here.
     const MeshBuffers surface = marchingCubes(phi);
     ContourSolver<3> given;
