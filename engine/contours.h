@@ -148,7 +148,8 @@ public:
     const Field<D>& psi() const;       // visibility of phi
     const Field<D>& psiTilde() const;  // visibility of phi~ (after the pseudo-time evolution, if any)
     // (phiTilde and psiTilde are empty fields when options.terminators is false.)
-    // 3D: the mesh of {phi = 0} made and cached here (empty while the caller passes `surface`).
+    // 3D: the mesh of {phi = 0} made and cached here by the solves without `surface` (empty
+    // until one ran; a solve with `surface` uses the caller's mesh and leaves this one alone).
     const MeshBuffers& surface() const requires(D == 3);
     const ContourTimings& timings() const;
     const ContourOptions& options() const;
