@@ -465,14 +465,18 @@ struct ContourSolver<D>::Impl {
     Polylines lines2;
     MeshBuffers mesh3;
     MarchingCubes mesher;
-    // Trilinear stencils of the surface's vertices on phi's grid (cached with mesh3; recomputed
-    // per solve for a caller's surface), and hbar / psi~ sampled there.
+    // Trilinear stencils of the surface's vertices on phi's grid, and hbar / psi~ sampled there.
+    // Cached for one surface: mesh3 until it is meshed again, or a caller's mesh, known by its
+    // vertex array's address and size (as the mesh of phi is cached by phi's address: the viewer
+    // passes the scene's mesh, which does not change while the scene is shown).
     struct VertexStencil {
         std::uint32_t base;  // linear index of the cell's corner 0
         float t[3];          // position in the cell
     };
     std::vector<VertexStencil> stencils;
-    bool stencilsOfMesh3 = false;
+    const float* stencilsOf = nullptr;  // the surface's positions.data() the stencils were made for
+    std::size_t stencilsCount = 0;
+    Grid<D> stencilsGrid;
     std::vector<float> vertexHbar, vertexTilde;
     std::vector<std::uint8_t> vertexSigns;        // bit 0: hbar >= 0, bit 1: psi~ >= 0
     std::vector<std::uint32_t> cutH, cutT;        // triangles where hbar / psi~ change sign
@@ -537,7 +541,7 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
         if (!surfaceCached(phi)) {
             mesher.run(phi, 0.0f, mesh3);
             remember(phi);
-            stencilsOfMesh3 = false;
+            stencilsOf = nullptr;  // the new mesh may reuse the old vertex array
         }
         surface = &mesh3;
     }
@@ -545,7 +549,7 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
     const std::size_t nv = surface->vertexCount();
     const int threads = parallel::resolveThreads(options.sweep.threads);
     const bool tilde = options.terminators;
-    if (!own || !stencilsOfMesh3) {
+    if (stencilsOf != surface->positions.data() || stencilsCount != nv || !sameGrid<D>(stencilsGrid, g)) {
         stencils.resize(nv);
         const float* P = surface->positions.data();
         forRowBlocks(threads, nv, [&](std::size_t v0, std::size_t v1) {
@@ -561,7 +565,9 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
                 st.base = std::uint32_t(g.index(b[0], b[1], b[2]));
             }
         });
-        stencilsOfMesh3 = own;
+        stencilsOf = surface->positions.data();
+        stencilsCount = nv;
+        stencilsGrid = g;
     }
     // hbar and psi~ at the vertices (trilinear, as Field::sample), in one pass.
     vertexHbar.resize(nv);

@@ -128,7 +128,9 @@ struct ContourTimings {
 // Repeated solves (the viewer, every frame while the observer is dragged): keeps two
 // VisibilitySolvers, hbar, phi~ and the extraction scratch. In 3D the surface {phi = 0} is given
 // by the caller (the scene's occluder mesh: it does not change with the observer) or meshed here
-// once and cached for the same phi (by address and grid) when `surface` is null.
+// once and cached for the same phi (by address and grid) when `surface` is null. The per-vertex
+// interpolation stencils are cached for one surface, a caller's known by its vertex array's
+// address and size: a caller that edits a mesh in place must pass a fresh one.
 // Throws InputError for a bad observer (checkObserver) or bad options.
 template <int D>
 class ContourSolver {

@@ -59,6 +59,21 @@ bool sameOptions(const ContourOptions& a, const ContourOptions& b) {
            a.orthogonalizeCells == b.orthogonalizeCells && a.visibleToleranceCells == b.visibleToleranceCells;
 }
 
+// §3.1 by the frame's ContourSolver (options set only when they change); its first sweep is the
+// frame's psi. timings: solveMs that sweep, horizonsMs the rest of the solver's wall time (hbar,
+// phi~, the sweep of phi~ beside the first, the extraction).
+template <int D>
+const ContoursOf<D>& solveContours(ContourSolver<D>& cs, const ContourOptions& co, const Field<D>& phi,
+                                   const typename Grid<D>::Vec& observer, const MeshBuffers* surface,
+                                   FrameTimings& timings) {
+    if (!sameOptions(cs.options(), co)) cs.setOptions(co);
+    const ContoursOf<D>& c = cs.solve(phi, observer, surface);
+    const ContourTimings& ct = cs.timings();
+    timings.solveMs = ct.solveMs;
+    timings.horizonsMs = ct.totalMs() - ct.solveMs;
+    return c;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------ scene model
@@ -203,12 +218,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         const Field2* psiOut = nullptr;
         if (request.contours) {
             ContourSolver<2>& cs = impl_->contours2;
-            const ContourOptions co = contourOptions(options, request);
-            if (!sameOptions(cs.options(), co)) cs.setOptions(co);
-            out.contours2 = cs.solve(model.phi2, glm::dvec2(observer));
-            const ContourTimings& ct = cs.timings();
-            timings.solveMs = ct.solveMs;
-            timings.horizonsMs = ct.totalMs() - ct.solveMs;
+            out.contours2 = solveContours(cs, contourOptions(options, request), model.phi2, glm::dvec2(observer),
+                                          nullptr, timings);
             psiOut = &cs.psi();
             if (request.shadowTilde) {
                 t0 = Clock::now();
@@ -251,12 +262,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         const Field3* psiOut = nullptr;
         if (request.contours) {
             ContourSolver<3>& cs = impl_->contours3;
-            const ContourOptions co = contourOptions(options, request);
-            if (!sameOptions(cs.options(), co)) cs.setOptions(co);
-            out.contours3 = cs.solve(model.phi3, observer, &model.occluderMesh);
-            const ContourTimings& ct = cs.timings();
-            timings.solveMs = ct.solveMs;
-            timings.horizonsMs = ct.totalMs() - ct.solveMs;
+            out.contours3 = solveContours(cs, contourOptions(options, request), model.phi3, observer,
+                                          &model.occluderMesh, timings);
             psiOut = &cs.psi();
             if (request.shadowTilde) {
                 t0 = Clock::now();

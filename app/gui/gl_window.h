@@ -16,6 +16,14 @@ struct WindowOptions {
     bool visible = true;
     bool vsync = true;
     std::string title = "Vantage";
+    // An invisible window without vsync (offscreen pictures, tests).
+    static WindowOptions hidden(glm::ivec2 size) {
+        WindowOptions o;
+        o.size = size;
+        o.visible = false;
+        o.vsync = false;
+        return o;
+    }
 };
 
 class GlWindow {

@@ -26,13 +26,7 @@ namespace {
 const std::string kTwoSpheres = std::string(VANTAGE_SOURCE_DIR) + "/assets/scenes/two_spheres.json";
 const std::string kTwoCircles = std::string(VANTAGE_SOURCE_DIR) + "/assets/scenes/two_circles_2d.json";
 
-WindowOptions hiddenWindow() {
-    WindowOptions o;
-    o.size = {480, 320};
-    o.visible = false;
-    o.vsync = false;
-    return o;
-}
+WindowOptions hiddenWindow() { return WindowOptions::hidden({480, 320}); }
 
 Scene twoSpheres(int n) {
     Scene s = loadScene(kTwoSpheres);

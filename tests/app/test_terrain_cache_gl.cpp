@@ -25,13 +25,7 @@ using namespace vantage::render;
 
 namespace {
 
-gui::WindowOptions hiddenWindow() {
-    gui::WindowOptions o;
-    o.size = {320, 200};
-    o.visible = false;
-    o.vsync = false;
-    return o;
-}
+gui::WindowOptions hiddenWindow() { return gui::WindowOptions::hidden({320, 200}); }
 
 // Pixels whose colour differs at all.
 std::size_t differingPixels(const Image& a, const Image& b) {

@@ -71,13 +71,7 @@ struct TempDir {
     }
 };
 
-WindowOptions hiddenWindow() {
-    WindowOptions o;
-    o.size = {480, 320};
-    o.visible = false;
-    o.vsync = false;
-    return o;
-}
+WindowOptions hiddenWindow() { return WindowOptions::hidden({480, 320}); }
 
 Scene boxScene() { return parseScene(kBoxScene, "box.json"); }
 
