@@ -78,7 +78,8 @@ namespace {
 // script(k, in, ctx), which returns false when the move was refused), then a short camera orbit.
 struct DragRun {
     int frames = 0, rejected = 0, withResult = 0;
-    std::vector<double> frameMs, waitMs, renderMs, engineMs, solveMs, meshMs, contourMs, uploadMs, shadowTris;
+    std::vector<double> frameMs, waitMs, renderMs, engineMs, solveMs, meshMs, contourMs, horizonMs, uploadMs,
+        shadowTris;
     std::vector<double> orbitMs;
     double totalMs = 0.0, cpuMs = 0.0;
 };
@@ -108,6 +109,7 @@ DragRun runDrag(Viewer& viewer, int n, Script&& script) {
             r.solveMs.push_back(s.engine.solveMs);
             r.meshMs.push_back(s.engine.meshingMs);
             r.contourMs.push_back(s.engine.contoursMs);
+            r.horizonMs.push_back(s.engine.horizonsMs);
             r.uploadMs.push_back(s.uploadMs);
             r.shadowTris.push_back(double(s.shadowTriangles));
         }
@@ -273,6 +275,9 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     timingJson(j, r, window);
     j["meshing_ms_p50"] = percentile(r.meshMs, 50);
     j["contours_ms_p50"] = percentile(r.contourMs, 50);
+    // Horizons and terminators (§3.1; 0 while no layer shows them): scenes, hbar, the sweep of
+    // phi~ and the extraction; terrains, the lines' extraction from the viewshed.
+    j["horizons_ms_p50"] = percentile(r.horizonMs, 50);
     j["shadow_triangles_p50"] = percentile(r.shadowTris, 50);
     j["occluder_triangles"] = mode.occluders() ? mode.occluders()->triangleCount() : 0;
     j["scene"] = model.scene.source;
