@@ -376,7 +376,9 @@ void SceneMode::drawPanel(ModeRequests& requests) {
             const std::size_t tv = dim == 3 ? visibleCount(f.contours3.terminators) : visibleCount(f.contours2.terminators);
             ImGui::Text("horizons: %zu %s (%zu visible)", h, unit, hv);
             ImGui::Text("terminators: %zu %s (%zu visible)", t, unit, tv);
-            ImGui::Text("contours in %.1f ms (hbar, the sweep of phi~, extraction)", f.timings.horizonsMs);
+            ImGui::Text("contours: %.1f ms", f.timings.horizonsMs);
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("hbar (eq. 3.1), phi~, the sweep of phi~ and the extraction, beyond the solve of psi");
         }
         float ortho = float(options_.request.orthogonalizeCells);
         ImGui::SetNextItemWidth(120.0f);
