@@ -409,7 +409,7 @@ MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, c
     // parts (phi < 0 < phi~ = -hbar) hbar is no distance (its gradient is about |x - x_o| over the
     // radius of curvature), so phi~ is divided by |grad phi~| (central differences) when that
     // exceeds 1. Cells are meshed only when some corner lies at least kShadowTildeMinCells h from
-    // {phi~ <= 0}: the lit surface {psi~ = phi~ = 0} (the visible cut {hbar = 0} inside the bodies,
+    // {phi~ <= 0}, and the mesh is clipped there (a smooth edge): the lit surface {psi~ = phi~ = 0} (the visible cut {hbar = 0} inside the bodies,
     // lit faces of non-convex bodies) is left out as the pipeline leaves out the lit surface of
     // {psi = 0}.
     const Grid3& g = phi.grid;
@@ -443,7 +443,10 @@ MeshBuffers shadowSurfaceTilde(const Field3& psiTilde, const Field3& phiTilde, c
             }
         }
     });
-    return marchingCubesMasked(psiTilde, keep, float(kShadowTildeMinCells * g.minSpacing()), 0.0f);
+    const float keepMin = float(kShadowTildeMinCells * g.minSpacing());
+    MeshBuffers mesh = marchingCubesMasked(psiTilde, keep, keepMin, 0.0f);
+    clipMesh(mesh, keep, keepMin);  // a smooth edge 2 h from {phi~ <= 0}, not the cells' staircase
+    return mesh;
 }
 
 // ---------------------------------------------------------------------------------------------

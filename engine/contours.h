@@ -77,11 +77,11 @@ std::vector<HorizonPoint2> horizonPoints(const Field2& phi, const Field2& hbar, 
 // than that to a horizon is dropped (a shadow edge that grazes a body loses 2 h at its ends).
 inline constexpr double kTerminatorHorizonCells = 2.0;
 
-// The shadow surface {psi~ = 0} is meshed only in cells with a corner at least this many cells
-// from {phi~ <= 0} (a first-order distance: see shadowSurfaceTilde), so that the lit surface,
-// where psi~ = phi~ = 0, is left out; the same rule and value as kShadowPhiMinCells for {psi = 0}
-// in engine/pipeline.h.
-inline constexpr double kShadowTildeMinCells = 2.0;
+// The shadow surface {psi~ = 0} is meshed where it lies at least this many cells from {phi~ <= 0}
+// (a first-order distance: see shadowSurfaceTilde; cells with a corner that far, then the mesh
+// clipped there, clipMesh), so that the lit surface, where psi~ = phi~ = 0, is left out; the same
+// rule and value as kShadowPhiMinCells for {psi = 0} in engine/pipeline.h.
+inline constexpr double kShadowTildeMinCells = 1.0;
 
 struct ContourOptions {
     SweepOptions sweep;            // the two visibility solves (method Sweep or Pde) and the

@@ -1,7 +1,10 @@
 #include "engine/meshing.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <unordered_map>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -254,6 +257,76 @@ MeshBuffers marchingCubesMasked(const Field3& f, const Field3& keep, float keepM
     MeshBuffers out;
     MarchingCubes().run(f, iso, out, &keep, keepMin);
     return out;
+}
+
+void clipMesh(MeshBuffers& mesh, const Field3& keep, float keepMin) {
+    if (keep.values.empty()) throw std::invalid_argument("clipMesh: empty keep field");
+    const std::size_t nv = mesh.vertexCount();
+    std::vector<float> k(nv);
+    bool allIn = true;
+    for (std::size_t v = 0; v < nv; ++v) {
+        const glm::dvec3 p(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
+        k[v] = float(keep.sample(p) - double(keepMin));
+        allIn &= k[v] >= 0.0f;
+    }
+    if (allIn) return;
+    MeshBuffers out;
+    std::vector<std::uint32_t> remap(nv, UINT32_MAX);
+    auto keepVertex = [&](std::uint32_t v) {
+        if (remap[v] == UINT32_MAX) {
+            remap[v] = std::uint32_t(out.vertexCount());
+            for (int c = 0; c < 3; ++c) {
+                out.positions.push_back(mesh.positions[3 * v + c]);
+                out.normals.push_back(mesh.normals[3 * v + c]);
+            }
+        }
+        return remap[v];
+    };
+    std::unordered_map<std::uint64_t, std::uint32_t> cuts;  // edge (a < b) -> new vertex
+    auto cutVertex = [&](std::uint32_t a, std::uint32_t b) {
+        if (a > b) std::swap(a, b);
+        const std::uint64_t key = std::uint64_t(a) << 32 | b;
+        auto [it, fresh] = cuts.try_emplace(key, std::uint32_t(out.vertexCount()));
+        if (fresh) {
+            const float t = std::clamp(k[a] / (k[a] - k[b]), 0.0f, 1.0f);
+            glm::vec3 n(0.0f);
+            for (int c = 0; c < 3; ++c) {
+                out.positions.push_back(mesh.positions[3 * a + c] + t * (mesh.positions[3 * b + c] - mesh.positions[3 * a + c]));
+                n[c] = mesh.normals[3 * a + c] + t * (mesh.normals[3 * b + c] - mesh.normals[3 * a + c]);
+            }
+            const float len = glm::length(n);
+            if (len > 0.0f) n /= len;
+            out.normals.insert(out.normals.end(), {n.x, n.y, n.z});
+        }
+        return it->second;
+    };
+    auto triangle = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+        out.indices.insert(out.indices.end(), {a, b, c});
+    };
+    for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+        const std::uint32_t v[3] = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
+        const bool in[3] = {k[v[0]] >= 0.0f, k[v[1]] >= 0.0f, k[v[2]] >= 0.0f};
+        const int count = int(in[0]) + int(in[1]) + int(in[2]);
+        if (count == 0) continue;
+        if (count == 3) {
+            triangle(keepVertex(v[0]), keepVertex(v[1]), keepVertex(v[2]));
+            continue;
+        }
+        // Rotate so that v[r] is the odd one out (the lone inside vertex, or the lone outside one),
+        // keeping the cyclic order (and with it the winding).
+        int r = 0;
+        for (int i = 0; i < 3; ++i)
+            if (in[i] == (count == 1)) r = i;
+        const std::uint32_t a = v[r], b = v[(r + 1) % 3], c = v[(r + 2) % 3];
+        if (count == 1) {  // a inside: the corner triangle at a
+            triangle(keepVertex(a), cutVertex(a, b), cutVertex(a, c));
+        } else {  // a outside: the quad b, c, cut(c, a), cut(a, b)
+            const std::uint32_t ib = keepVertex(b), ic = keepVertex(c), ca = cutVertex(c, a), ab = cutVertex(a, b);
+            triangle(ib, ic, ca);
+            triangle(ib, ca, ab);
+        }
+    }
+    mesh = std::move(out);
 }
 
 TriMesh toOpenMesh(const MeshBuffers& m) {

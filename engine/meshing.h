@@ -54,6 +54,14 @@ MeshBuffers marchingCubes(const Field3& f, float iso = 0.0f);
 // Throws std::invalid_argument when the grids differ.
 MeshBuffers marchingCubesMasked(const Field3& f, const Field3& keep, float keepMin, float iso = 0.0f);
 
+// Cuts a mesh back to where keep >= keepMin (keep sampled trilinearly at the vertices, linear along
+// each edge): triangles wholly below are dropped, triangles across are clipped along the line
+// keep = keepMin (new vertices on the cut edges, shared between the two triangles of an edge,
+// normals interpolated), so the mesh ends on a smooth curve instead of along the cells that the
+// masked marching cubes keeps or drops whole. Winding is kept; unused vertices are removed.
+// Throws std::invalid_argument when keep is empty.
+void clipMesh(MeshBuffers& mesh, const Field3& keep, float keepMin);
+
 // Reusable extractor for per-frame meshing: keeps its scratch buffers (edge -> vertex maps) and
 // writes into a caller-owned MeshBuffers whose capacity is reused, so steady-state frames do not
 // allocate. The free functions above are one-off wrappers around it.

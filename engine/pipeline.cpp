@@ -104,6 +104,13 @@ SceneModel buildSceneModel(const Scene& scene) {
     return m;
 }
 
+MeshBuffers shadowBoundaryMesh(const Field3& psi, const Field3& phi) {
+    const float keepMin = kShadowPhiMinCells * float(phi.grid.minSpacing());
+    MeshBuffers out = marchingCubesMasked(psi, phi, keepMin);
+    clipMesh(out, phi, keepMin);
+    return out;
+}
+
 // ------------------------------------------------------------------------------ display subgrid
 
 int displayStrideFor(const Grid3& g) {
@@ -160,6 +167,7 @@ struct FramePipeline::Impl {
         }
         const float keepMin = kShadowPhiMinCells * float(f->grid.minSpacing());
         mesher.run(*f, 0.0f, out, keep, keepMin);
+        clipMesh(out, *keep, keepMin);  // a smooth edge at phi = 2 h, not the cells' staircase
     }
 
     // {psi~ = 0} (shadowSurfaceTilde) on every `stride`-th node.

@@ -92,13 +92,18 @@ struct FrameResult {
     FrameTimings timings;
 };
 
-// Free-space threshold for the shadow boundary mask, in cells (of the grid it is meshed on): only
-// cells with phi >= 2 h at some corner are meshed. {psi = 0} is the lit occluder surface (psi =
-// phi there) plus the shadow boundary; a cell cut by {phi = 0} has all corners below sqrt(3) h <
-// 2 h (phi is 1-Lipschitz), so the lit surface is left out, and every vertex kept has phi >=
-// (2 - sqrt 3) h > 0. The cost: the shadow boundary stops about 2 cells short of the occluder
-// (the occluder mesh covers that).
-inline constexpr float kShadowPhiMinCells = 2.0f;
+// Free-space threshold for the shadow boundary, in cells (of the grid it is meshed on): {psi = 0}
+// is meshed in the cells with phi >= 1 h at some corner, then clipped to phi >= 1 h (clipMesh:
+// phi sampled at the vertices, the cut linear along the edges). {psi = 0} is the lit occluder
+// surface (psi = phi there) plus the shadow boundary: the lit surface's vertices have phi = 0 (up
+// to interpolation), so they are all clipped away, while the shadow boundary ends on the smooth
+// curve phi = 1 h, one cell short of the occluder (the occluder mesh covers that), instead of the
+// staircase of whole cells kept or dropped.
+inline constexpr float kShadowPhiMinCells = 1.0f;
+
+// {psi = 0} where phi >= kShadowPhiMinCells h (masked marching cubes, then clipMesh): the shadow
+// boundary as the viewer draws it on the full grid and `vantage contours --mesh-out` writes it.
+MeshBuffers shadowBoundaryMesh(const Field3& psi, const Field3& phi);
 
 class FramePipeline {  // stateful: keeps a VisibilitySolver and meshing buffers between frames
 public:

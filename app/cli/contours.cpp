@@ -8,7 +8,7 @@
 #include "engine/level_set.h"
 #include "engine/meshing.h"
 #include "engine/parallel.h"
-#include "engine/pipeline.h"  // kShadowPhiMinCells
+#include "engine/pipeline.h"  // shadowBoundaryMesh
 #include "engine/terrain_contours.h"
 
 #include <CLI/CLI.hpp>
@@ -151,7 +151,7 @@ int sceneContoursD(const ContoursCommandOptions& opts, const LoadedScene& ls, co
         if (!opts.meshOut.empty()) {
             auto t1 = SteadyClock::now();
             tildeMesh = shadowSurfaceTilde(solver.psiTilde(), solver.phiTilde(), phi);
-            psiMesh = marchingCubesMasked(solver.psi(), phi, kShadowPhiMinCells * float(grid.minSpacing()));
+            psiMesh = shadowBoundaryMesh(solver.psi(), phi);
             meshMs = msSince(t1);
         }
     }

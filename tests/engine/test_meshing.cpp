@@ -309,6 +309,53 @@ TEST_CASE("marching cubes: masked extraction and reuse of the extractor") {
     }
 }
 
+TEST_CASE("clipMesh: a sphere cut at a plane ends on the circle, keeps its winding, area as exact") {
+    const Grid3 g = cube(-1.0, 1.0, 41);
+    const double r = 0.6;
+    const Field3 sphere = sample3(g, [&](glm::dvec3 p) { return glm::length(p) - r; });
+    const Field3 xField = sample3(g, [](glm::dvec3 p) { return p.x; });
+    auto area = [](const MeshBuffers& m) {
+        double a = 0.0;
+        for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3)
+            a += 0.5 * glm::length(glm::cross(vertex(m, m.indices[t + 1]) - vertex(m, m.indices[t]),
+                                              vertex(m, m.indices[t + 2]) - vertex(m, m.indices[t])));
+        return a;
+    };
+    const MeshBuffers full = marchingCubes(sphere);
+    for (double x0 : {0.0, 0.23, -0.31}) {
+        CAPTURE(x0);
+        MeshBuffers m = marchingCubesMasked(sphere, xField, float(x0));
+        clipMesh(m, xField, float(x0));
+        REQUIRE(m.triangleCount() > 0);
+        const Topology t = topology(m);
+        CHECK(t.facesRejected == 0);     // the winding stayed consistent (OpenMesh takes every face)
+        CHECK(t.isolatedVertices == 0);  // unused vertices removed
+        double maxOff = 0.0;
+        for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+            const glm::dvec3 p = vertex(m, v);
+            CHECK(p.x >= x0 - 1e-6);  // nothing below the plane (keep is linear: the cut is exact)
+            maxOff = std::max(maxOff, std::abs(glm::length(p) - r));
+            // Normals still point out of the sphere.
+            CHECK(glm::dot(normal(m, v), p) > 0.0);
+        }
+        CHECK(maxOff < 0.05 * g.spacing[0] + 0.01);
+        // The cut edge lies on the plane: boundary vertices at x = x0, on the circle of radius
+        // sqrt(r^2 - x0^2).
+        CHECK(t.boundaryHalfedges > 0);
+        // Area of the spherical cap x >= x0: 2 pi r (r - x0); the mesh's within 1 %.
+        const double exact = 2.0 * 3.14159265358979323846 * r * (r - x0);
+        CHECK(std::abs(area(m) - exact) < 0.01 * exact);
+    }
+    // Everything kept: the mesh is unchanged; nothing kept: empty.
+    MeshBuffers all = full;
+    clipMesh(all, xField, -10.0f);
+    CHECK(all.indices == full.indices);
+    MeshBuffers none = full;
+    clipMesh(none, xField, 10.0f);
+    CHECK(none.triangleCount() == 0);
+    CHECK(none.vertexCount() == 0);
+}
+
 TEST_CASE("marching squares of a circle: one closed loop on the circle, length 2 pi r, inside on the left") {
     const Grid2 g = Grid2::fromDomain(glm::dvec2(0.0), glm::dvec2(1.0), glm::ivec2(101));
     const double h = g.spacing[0];
