@@ -264,52 +264,61 @@ void clipMesh(MeshBuffers& mesh, const Field3& keep, float keepMin) {
     const std::size_t nv = mesh.vertexCount();
     std::vector<float> k(nv);
     bool allIn = true;
+    // keep - keepMin at the vertices: trilinear as Field::sample (clamped to the grid), inlined.
+    const Grid3& g = keep.grid;
+    const glm::dvec3 inv = 1.0 / g.spacing;
+    const std::size_t sy = std::size_t(g.n[0]), sz = std::size_t(g.n[0]) * std::size_t(g.n[1]);
+    const float* K = keep.values.data();
     for (std::size_t v = 0; v < nv; ++v) {
-        const glm::dvec3 p(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
-        k[v] = float(keep.sample(p) - double(keepMin));
+        int b[3];
+        float t[3];
+        for (int a = 0; a < 3; ++a) {
+            const double q = std::clamp((double(mesh.positions[3 * v + std::size_t(a)]) - g.origin[a]) * inv[a], 0.0,
+                                        double(g.n[a] - 1));
+            b[a] = std::min(int(q), g.n[a] - 2);
+            t[a] = float(q - b[a]);
+        }
+        const float* c = K + std::size_t(b[0]) + sy * std::size_t(b[1]) + sz * std::size_t(b[2]);
+        const float x00 = c[0] + t[0] * (c[1] - c[0]), x10 = c[sy] + t[0] * (c[sy + 1] - c[sy]);
+        const float x01 = c[sz] + t[0] * (c[sz + 1] - c[sz]), x11 = c[sz + sy] + t[0] * (c[sz + sy + 1] - c[sz + sy]);
+        const float y0 = x00 + t[1] * (x10 - x00), y1 = x01 + t[1] * (x11 - x01);
+        k[v] = y0 + t[2] * (y1 - y0) - keepMin;
         allIn &= k[v] >= 0.0f;
     }
     if (allIn) return;
-    MeshBuffers out;
-    std::vector<std::uint32_t> remap(nv, UINT32_MAX);
-    auto keepVertex = [&](std::uint32_t v) {
-        if (remap[v] == UINT32_MAX) {
-            remap[v] = std::uint32_t(out.vertexCount());
-            for (int c = 0; c < 3; ++c) {
-                out.positions.push_back(mesh.positions[3 * v + c]);
-                out.normals.push_back(mesh.normals[3 * v + c]);
-            }
-        }
-        return remap[v];
-    };
+
+    // Triangles rewritten in place (most are kept whole, with their vertices); cut vertices are
+    // appended to the vertex arrays, one per cut edge; then the vertices no triangle uses are
+    // removed.
     std::unordered_map<std::uint64_t, std::uint32_t> cuts;  // edge (a < b) -> new vertex
     auto cutVertex = [&](std::uint32_t a, std::uint32_t b) {
         if (a > b) std::swap(a, b);
-        const std::uint64_t key = std::uint64_t(a) << 32 | b;
-        auto [it, fresh] = cuts.try_emplace(key, std::uint32_t(out.vertexCount()));
+        auto [it, fresh] = cuts.try_emplace(std::uint64_t(a) << 32 | b, std::uint32_t(mesh.vertexCount()));
         if (fresh) {
             const float t = std::clamp(k[a] / (k[a] - k[b]), 0.0f, 1.0f);
-            glm::vec3 n(0.0f);
+            glm::vec3 p, n;
             for (int c = 0; c < 3; ++c) {
-                out.positions.push_back(mesh.positions[3 * a + c] + t * (mesh.positions[3 * b + c] - mesh.positions[3 * a + c]));
-                n[c] = mesh.normals[3 * a + c] + t * (mesh.normals[3 * b + c] - mesh.normals[3 * a + c]);
+                const float* P = mesh.positions.data();
+                const float* N = mesh.normals.data();
+                p[c] = P[3 * a + c] + t * (P[3 * b + c] - P[3 * a + c]);
+                n[c] = N[3 * a + c] + t * (N[3 * b + c] - N[3 * a + c]);
             }
             const float len = glm::length(n);
             if (len > 0.0f) n /= len;
-            out.normals.insert(out.normals.end(), {n.x, n.y, n.z});
+            mesh.positions.insert(mesh.positions.end(), {p.x, p.y, p.z});
+            mesh.normals.insert(mesh.normals.end(), {n.x, n.y, n.z});
         }
         return it->second;
     };
-    auto triangle = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
-        out.indices.insert(out.indices.end(), {a, b, c});
-    };
+    std::vector<std::uint32_t> idx;
+    idx.reserve(mesh.indices.size());
     for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
         const std::uint32_t v[3] = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
         const bool in[3] = {k[v[0]] >= 0.0f, k[v[1]] >= 0.0f, k[v[2]] >= 0.0f};
         const int count = int(in[0]) + int(in[1]) + int(in[2]);
         if (count == 0) continue;
         if (count == 3) {
-            triangle(keepVertex(v[0]), keepVertex(v[1]), keepVertex(v[2]));
+            idx.insert(idx.end(), {v[0], v[1], v[2]});
             continue;
         }
         // Rotate so that v[r] is the odd one out (the lone inside vertex, or the lone outside one),
@@ -319,14 +328,31 @@ void clipMesh(MeshBuffers& mesh, const Field3& keep, float keepMin) {
             if (in[i] == (count == 1)) r = i;
         const std::uint32_t a = v[r], b = v[(r + 1) % 3], c = v[(r + 2) % 3];
         if (count == 1) {  // a inside: the corner triangle at a
-            triangle(keepVertex(a), cutVertex(a, b), cutVertex(a, c));
+            const std::uint32_t ab = cutVertex(a, b), ac = cutVertex(a, c);
+            idx.insert(idx.end(), {a, ab, ac});
         } else {  // a outside: the quad b, c, cut(c, a), cut(a, b)
-            const std::uint32_t ib = keepVertex(b), ic = keepVertex(c), ca = cutVertex(c, a), ab = cutVertex(a, b);
-            triangle(ib, ic, ca);
-            triangle(ib, ca, ab);
+            const std::uint32_t ca = cutVertex(c, a), ab = cutVertex(a, b);
+            idx.insert(idx.end(), {b, c, ca, b, ca, ab});
         }
     }
-    mesh = std::move(out);
+    // Compact: drop the unused vertices (those below keepMin, and any no kept triangle uses).
+    const std::size_t total = mesh.vertexCount();
+    std::vector<std::uint32_t> remap(total, UINT32_MAX);
+    for (std::uint32_t i : idx) remap[i] = 0;
+    std::uint32_t next = 0;
+    for (std::size_t v = 0; v < total; ++v) {
+        if (remap[v] == UINT32_MAX) continue;
+        if (next != v)
+            for (int c = 0; c < 3; ++c) {
+                mesh.positions[3 * next + std::uint32_t(c)] = mesh.positions[3 * v + std::size_t(c)];
+                mesh.normals[3 * next + std::uint32_t(c)] = mesh.normals[3 * v + std::size_t(c)];
+            }
+        remap[v] = next++;
+    }
+    mesh.positions.resize(3 * std::size_t(next));
+    mesh.normals.resize(3 * std::size_t(next));
+    for (std::uint32_t& i : idx) i = remap[i];
+    mesh.indices = std::move(idx);
 }
 
 TriMesh toOpenMesh(const MeshBuffers& m) {
