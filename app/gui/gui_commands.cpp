@@ -152,16 +152,22 @@ void writeState(const std::string& path, Viewer& viewer) {
 }
 
 // --show / --hide: switch layers of the active mode on or off by their short names
-// (render::layerKey); an unknown name is an error that lists the view's layers.
-void applyLayerChoices(Viewer& viewer, const std::vector<std::string>& show, const std::vector<std::string>& hide) {
+// (render::layerKey); an unknown name is an error that lists the view's layers. The name "help"
+// prints that list on `out` and returns false (the caller then stops without a picture).
+bool applyLayerChoices(Viewer& viewer, const std::vector<std::string>& show, const std::vector<std::string>& hide,
+                       std::ostream& out) {
     ViewMode* mode = viewer.mode();
-    if (!mode || (show.empty() && hide.empty())) return;
+    if (!mode || (show.empty() && hide.empty())) return true;
     render::LayerStack& layers = mode->layers();
     std::string names;
     for (const auto& l : layers.all()) names += (names.empty() ? "" : ", ") + render::layerKey(l->name());
+    for (const auto* keys : {&show, &hide})
+        if (std::find(keys->begin(), keys->end(), "help") != keys->end()) {
+            out << "layers of this view (--show / --hide): " << names << "\n";
+            return false;
+        }
     auto apply = [&](const char* option, const std::vector<std::string>& keys, bool on) {
         for (const std::string& k : keys) {
-            if (k == "help") throw InputError(std::string(option) + ": the layers of this view are: " + names);
             render::ViewLayer* l = layers.findKey(k);
             if (!l) throw InputError(std::string(option) + ": no layer '" + k + "' in this view; its layers are: " + names);
             l->visible = on;
@@ -169,6 +175,7 @@ void applyLayerChoices(Viewer& viewer, const std::vector<std::string>& show, con
     };
     apply("--show", show, true);
     apply("--hide", hide, false);
+    return true;
 }
 
 int runGui(const GuiOptions& o, std::ostream& out) {
@@ -186,7 +193,7 @@ int runGui(const GuiOptions& o, std::ostream& out) {
     Viewer& viewer = *owned;
     if (!g.show.empty() || !g.hide.empty()) {
         viewer.waitUntilReady();
-        applyLayerChoices(viewer, g.show, g.hide);
+        if (!applyLayerChoices(viewer, g.show, g.hide, out)) return 0;
     }
     int rc = 0;
     if (g.benchFrames > 0) {
@@ -242,7 +249,7 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     } else {
         applyCameraOption(viewer, r.camera, r.size);
     }
-    applyLayerChoices(viewer, r.show, r.hide);
+    if (!applyLayerChoices(viewer, r.show, r.hide, out)) return 0;
     // A few frames so the UI (--ui) is laid out; the picture itself is the offscreen render below.
     // The first one also solves again when the layers shown need other results (contours).
     int frames = r.ui ? 3 : 1;

@@ -194,6 +194,12 @@ TEST_CASE("render --show / --hide: layers by short name, an unknown one fails an
     CHECK(r.err.find("--show: no layer 'horizons-please'") != std::string::npos);
     CHECK(r.err.find("visible-horizons") != std::string::npos);  // the list of layers
     CHECK_FALSE(std::filesystem::exists(box / "c.png"));
+    // "help" lists the layers on stdout and stops without a picture.
+    r = box.run("render '" + kTwoSpheres + "' --resolution 33 --screenshot d.png --show help");
+    CHECK(r.code == 0);
+    CHECK(r.out.find("shadow-surface") != std::string::npos);
+    CHECK(r.out.find("visible-terminators") != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(box / "d.png"));
 }
 
 #endif  // VANTAGE_HAVE_GUI
