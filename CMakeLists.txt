@@ -35,6 +35,11 @@ if(VANTAGE_SANITIZE)
   # Global on purpose: everything in the process (glad, tests, app) is instrumented alike.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12's -Wmaybe-uninitialized misfires under ASan inside OpenMesh's PropertyT<T>::push_back
+  # (data_.push_back(T()), VectorT's default constructor deliberately leaves its components
+  # uninitialised): a middle-end warning located in libstdc++'s construct_at, so no pragma around
+  # the include reaches it. Off for the sanitizer build only; the Release build keeps it.
+  target_compile_options(vantage_warnings INTERFACE -Wno-maybe-uninitialized)
 endif()
 
 include(GNUInstallDirs)   # bin/, lib/, include/ for `cmake --install` and the .deb (see the end)
