@@ -264,25 +264,9 @@ void clipMesh(MeshBuffers& mesh, const Field3& keep, float keepMin) {
     const std::size_t nv = mesh.vertexCount();
     std::vector<float> k(nv);
     bool allIn = true;
-    // keep - keepMin at the vertices: trilinear as Field::sample (clamped to the grid), inlined.
-    const Grid3& g = keep.grid;
-    const glm::dvec3 inv = 1.0 / g.spacing;
-    const std::size_t sy = std::size_t(g.n[0]), sz = std::size_t(g.n[0]) * std::size_t(g.n[1]);
-    const float* K = keep.values.data();
     for (std::size_t v = 0; v < nv; ++v) {
-        int b[3];
-        float t[3];
-        for (int a = 0; a < 3; ++a) {
-            const double q = std::clamp((double(mesh.positions[3 * v + std::size_t(a)]) - g.origin[a]) * inv[a], 0.0,
-                                        double(g.n[a] - 1));
-            b[a] = std::min(int(q), g.n[a] - 2);
-            t[a] = float(q - b[a]);
-        }
-        const float* c = K + std::size_t(b[0]) + sy * std::size_t(b[1]) + sz * std::size_t(b[2]);
-        const float x00 = c[0] + t[0] * (c[1] - c[0]), x10 = c[sy] + t[0] * (c[sy + 1] - c[sy]);
-        const float x01 = c[sz] + t[0] * (c[sz + 1] - c[sz]), x11 = c[sz + sy] + t[0] * (c[sz + sy + 1] - c[sz + sy]);
-        const float y0 = x00 + t[1] * (x10 - x00), y1 = x01 + t[1] * (x11 - x01);
-        k[v] = y0 + t[2] * (y1 - y0) - keepMin;
+        const glm::dvec3 p(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
+        k[v] = float(keep.sample(p) - double(keepMin));
         allIn &= k[v] >= 0.0f;
     }
     if (allIn) return;

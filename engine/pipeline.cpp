@@ -150,39 +150,39 @@ struct FramePipeline::Impl {
     const float* coarseOf = nullptr;
     Field3 phiCoarse, psiCoarse;
 
-    // Meshes {psi = 0} in free space on every `stride`-th node (see kShadowPhiMinCells).
-    void meshShadowBoundary(const Field3& psi, const Field3& phi, int stride, MeshBuffers& out) {
-        const Field3* f = &psi;
-        const Field3* keep = &phi;
-        if (stride > 1) {
-            if (coarseStride != stride || coarseOf != phi.values.data() || phiCoarse.grid.origin != phi.grid.origin ||
-                phiCoarse.grid.spacing != phi.grid.spacing * double(stride)) {
-                subsampleField(phi, stride, phiCoarse);
-                coarseStride = stride;
-                coarseOf = phi.values.data();
-            }
-            subsampleField(psi, stride, psiCoarse);
-            f = &psiCoarse;
-            keep = &phiCoarse;
-        }
-        const float keepMin = kShadowPhiMinCells * float(f->grid.minSpacing());
-        mesher.run(*f, 0.0f, out, keep, keepMin);
-        clipMesh(out, *keep, keepMin);  // a smooth edge at phi = 2 h, not the cells' staircase
-    }
-
-    // {psi~ = 0} (shadowSurfaceTilde) on every `stride`-th node.
-    Field3 psiTildeCoarse, phiTildeCoarse;
-    MeshBuffers meshShadowTilde(const ContourSolver<3>& cs, const Field3& phi, int stride) {
-        if (stride <= 1) return shadowSurfaceTilde(cs.psiTilde(), cs.phiTilde(), phi);
+    // phi on every `stride`-th node, subsampled again only when phi or the stride changed.
+    const Field3& coarsePhi(const Field3& phi, int stride) {
         if (coarseStride != stride || coarseOf != phi.values.data() || phiCoarse.grid.origin != phi.grid.origin ||
             phiCoarse.grid.spacing != phi.grid.spacing * double(stride)) {
             subsampleField(phi, stride, phiCoarse);
             coarseStride = stride;
             coarseOf = phi.values.data();
         }
+        return phiCoarse;
+    }
+
+    // Meshes {psi = 0} in free space on every `stride`-th node (see kShadowPhiMinCells).
+    void meshShadowBoundary(const Field3& psi, const Field3& phi, int stride, MeshBuffers& out) {
+        const Field3* f = &psi;
+        const Field3* keep = &phi;
+        if (stride > 1) {
+            keep = &coarsePhi(phi, stride);
+            subsampleField(psi, stride, psiCoarse);
+            f = &psiCoarse;
+        }
+        const float keepMin = kShadowPhiMinCells * float(f->grid.minSpacing());
+        mesher.run(*f, 0.0f, out, keep, keepMin);
+        clipMesh(out, *keep, keepMin);  // a smooth edge at phi = 1 h, not the cells' staircase
+    }
+
+    // {psi~ = 0} (shadowSurfaceTilde) on every `stride`-th node.
+    Field3 psiTildeCoarse, phiTildeCoarse;
+    MeshBuffers meshShadowTilde(const ContourSolver<3>& cs, const Field3& phi, int stride) {
+        if (stride <= 1) return shadowSurfaceTilde(cs.psiTilde(), cs.phiTilde(), phi);
+        const Field3& phiC = coarsePhi(phi, stride);
         subsampleField(cs.psiTilde(), stride, psiTildeCoarse);
         subsampleField(cs.phiTilde(), stride, phiTildeCoarse);
-        return shadowSurfaceTilde(psiTildeCoarse, phiTildeCoarse, phiCoarse);
+        return shadowSurfaceTilde(psiTildeCoarse, phiTildeCoarse, phiC);
     }
 };
 

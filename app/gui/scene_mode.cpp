@@ -364,18 +364,19 @@ void SceneMode::drawPanel(ModeRequests& requests) {
         if (result_) ImGui::Text("hidden: %.1f %% of the nodes (psi < 0)", 100.0 * result_->frame.hiddenFraction);
         if (result_ && result_->frame.haveContours) {
             const FrameResult& f = result_->frame;
-            auto visibleCount = [](const auto& list) {
-                std::size_t n = 0;
-                for (const auto& c : list) n += c.visible ? 1u : 0u;
-                return n;
-            };
             const char* unit = dim == 3 ? "curves" : "points";
-            const std::size_t h = dim == 3 ? f.contours3.horizons.size() : f.contours2.horizons.size();
-            const std::size_t t = dim == 3 ? f.contours3.terminators.size() : f.contours2.terminators.size();
-            const std::size_t hv = dim == 3 ? visibleCount(f.contours3.horizons) : visibleCount(f.contours2.horizons);
-            const std::size_t tv = dim == 3 ? visibleCount(f.contours3.terminators) : visibleCount(f.contours2.terminators);
-            ImGui::Text("horizons: %zu %s (%zu visible)", h, unit, hv);
-            ImGui::Text("terminators: %zu %s (%zu visible)", t, unit, tv);
+            auto counts = [unit](const char* what, const auto& list) {
+                std::size_t visible = 0;
+                for (const auto& c : list) visible += c.visible ? 1u : 0u;
+                ImGui::Text("%s: %zu %s (%zu visible)", what, list.size(), unit, visible);
+            };
+            if (dim == 3) {
+                counts("horizons", f.contours3.horizons);
+                counts("terminators", f.contours3.terminators);
+            } else {
+                counts("horizons", f.contours2.horizons);
+                counts("terminators", f.contours2.terminators);
+            }
             ImGui::Text("contours: %.1f ms", f.timings.horizonsMs);
             if (ImGui::IsItemHovered())
                 ImGui::SetTooltip("hbar (eq. 3.1), phi~, the sweep of phi~ and the extraction, beyond the solve of psi");

@@ -60,22 +60,14 @@ void ContourLayers::upload(const Contours3& c) {
     std::vector<glm::vec3> vh, vt, hh, ht;
     for (const ContourCurve3& k : c.horizons) appendPolyline(k.visible ? vh : hh, k.points);
     for (const ContourCurve3& k : c.terminators) appendPolyline(k.visible ? vt : ht, k.points);
-    visibleHorizons->upload(vh);
-    visibleTerminators->upload(vt);
-    hiddenHorizons->upload(hh);
-    hiddenTerminators->upload(ht);
-    count_ = c.horizons.size() + c.terminators.size();
+    set(vh, vt, hh, ht, c.horizons.size() + c.terminators.size());
 }
 
 void ContourLayers::upload(const Contours2& c, double radius) {
     std::vector<glm::vec3> vh, vt, hh, ht;
     for (const ContourPoint2& p : c.horizons) appendRing(p.visible ? vh : hh, p.point, radius);
     for (const ContourPoint2& p : c.terminators) appendRing(p.visible ? vt : ht, p.point, radius);
-    visibleHorizons->upload(vh);
-    visibleTerminators->upload(vt);
-    hiddenHorizons->upload(hh);
-    hiddenTerminators->upload(ht);
-    count_ = c.horizons.size() + c.terminators.size();
+    set(vh, vt, hh, ht, c.horizons.size() + c.terminators.size());
 }
 
 void ContourLayers::upload(const std::vector<TerrainLine>& lines, const Heightfield& f) {
@@ -89,11 +81,16 @@ void ContourLayers::upload(const std::vector<TerrainLine>& lines, const Heightfi
         const bool horizon = l.kind == TerrainLineKind::Horizon;
         appendPolyline(horizon ? (l.visible ? vh : hh) : (l.visible ? vt : ht), world);
     }
+    set(vh, vt, hh, ht, lines.size());
+}
+
+void ContourLayers::set(const Segments& vh, const Segments& vt, const Segments& hh, const Segments& ht,
+                        std::size_t count) {
     visibleHorizons->upload(vh);
     visibleTerminators->upload(vt);
     hiddenHorizons->upload(hh);
     hiddenTerminators->upload(ht);
-    count_ = lines.size();
+    count_ = count;
 }
 
 void ContourLayers::setZScale(float s) {
@@ -101,9 +98,6 @@ void ContourLayers::setZScale(float s) {
         l->options.zScale = s;
 }
 
-void ContourLayers::clear() {
-    for (SegmentsLayer* l : {visibleHorizons, visibleTerminators, hiddenHorizons, hiddenTerminators}) l->upload({});
-    count_ = 0;
-}
+void ContourLayers::clear() { set({}, {}, {}, {}, 0); }
 
 }  // namespace vantage::render

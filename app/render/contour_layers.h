@@ -53,6 +53,9 @@ public:
     SegmentsLayer* hiddenTerminators = nullptr;
 
 private:
+    using Segments = std::vector<glm::vec3>;
+    // The four layers' segment ends (visible / hidden horizons and terminators) and the count.
+    void set(const Segments& vh, const Segments& vt, const Segments& hh, const Segments& ht, std::size_t count);
     std::size_t count_ = 0;
 };
 

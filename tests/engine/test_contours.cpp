@@ -34,6 +34,19 @@ std::array<glm::dvec2, 2> tangentPoints() {
             kCentre + kRadius * glm::dvec2(std::cos(base - a), std::sin(base - a))};
 }
 
+// Errors under refinement: next(err, h) prints the observed order against the previous grid
+// and returns false when err did not fall below the previous grid's (true on the first grid).
+struct Refinement {
+    double previous = 0.0, previousH = 0.0;
+    bool next(double err, double h) {
+        const bool first = previous <= 0.0, shrank = first || err < previous;
+        if (!first) MESSAGE("  observed order " << std::log(previous / err) / std::log(previousH / h));
+        previous = err;
+        previousH = h;
+        return shrank;
+    }
+};
+
 }  // namespace
 
 TEST_CASE("horizon function: exact for a quadratic phi at every node, faces included") {
@@ -366,7 +379,7 @@ TEST_CASE("2D contours of one circle: the two tangent contacts, visible, and no 
 TEST_CASE("2D contours of two circles: the terminators are where the tangent rays enter the second") {
     const auto exact = exactTerminators2();
     const glm::dvec2 o(kO3.x, kO3.y);
-    double previous = 0.0, previousH = 0.0;
+    Refinement refinement;
     for (int n : {129, 257, 513}) {
         const Field2 phi = circlesPhi(n);
         const double h = phi.grid.spacing.x;
@@ -383,10 +396,7 @@ TEST_CASE("2D contours of two circles: the terminators are where the tangent ray
         CHECK(glm::length(c.terminators[0].point - c.terminators[1].point) > 0.05);  // one on each edge
         MESSAGE("N = " << n << ": terminators within " << worst / h << " h (" << worst << ")");
         CHECK(worst <= 1.0 * h);
-        if (previous > 0.0) CHECK(worst < previous);
-        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
-        previous = worst;
-        previousH = h;
+        CHECK(refinement.next(worst, h));
     }
 }
 
@@ -423,7 +433,7 @@ TEST_CASE("2D contours of an L that shadows itself agree with a brute-force refe
     // held to 1 h at the casting corner, carried along the ray: 2.8 h on the face.
     const glm::dvec2 corner(0.4, 0.7), ray = glm::normalize(reference[0] - o);
     const double lever = glm::length(reference[0] - o) / glm::length(corner - o) / std::abs(ray.y);
-    double previous = 0.0, previousH = 0.0;
+    Refinement refinement;
     for (int n : {129, 257, 513}) {
         const Field2 phi = sampleLevelSet(Grid2::fromDomain({0.0, 0.0}, {1.0, 1.0}, {n, n}), occ);
         const double h = phi.grid.spacing.x;
@@ -447,10 +457,7 @@ TEST_CASE("2D contours of an L that shadows itself agree with a brute-force refe
                        << " h); horizons within " << hWorst / h << " h of a corner");
         CHECK(err <= lever * h);
         CHECK(hWorst <= 1.5 * h);
-        if (previous > 0.0) CHECK(err < previous);
-        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / err) / std::log(previousH / h));
-        previous = err;
-        previousH = h;
+        CHECK(refinement.next(err, h));
     }
 }
 
@@ -458,7 +465,7 @@ TEST_CASE("3D contours of one sphere: the horizon is one closed circle, ordered,
     const glm::dvec3 c(0.52, 0.47, 0.5), o(0.15, 0.6, 0.42);
     const double R = 0.22;
     const Circle3 exact = horizonCircle(c, R, o);
-    double previous = 0.0, previousH = 0.0;
+    Refinement refinement;
     for (int n : {48, 96, 128}) {
         Occluders<3> occ;
         occ.primitives.push_back(Ball<3>{c, R});
@@ -481,17 +488,14 @@ TEST_CASE("3D contours of one sphere: the horizon is one closed circle, ordered,
         CHECK(worst <= 0.25 * h);
         CHECK(gap <= 0.25 * h);
         CHECK(cs.terminators.empty());
-        if (previous > 0.0) CHECK(worst < previous);
-        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
-        previous = worst;
-        previousH = h;
+        CHECK(refinement.next(worst, h));
     }
 }
 
 TEST_CASE("3D contours of two spheres: the terminator is where A's tangent cone enters B") {
     const std::vector<glm::dvec3> exactT = exactTerminator3(2000);
     const Circle3 hA = horizonCircle(kA3, kRA, kO3), hB = horizonCircle(kB3, kRB, kO3);
-    double previous = 0.0, previousH = 0.0;
+    Refinement refinement;
     for (int n : {64, 96, 128}) {
         const Field3 phi = spheresPhi(n, true);
         const double h = phi.grid.spacing.x;
@@ -524,10 +528,7 @@ TEST_CASE("3D contours of two spheres: the terminator is where A's tangent cone 
         CHECK(hWorst <= 0.25 * h);
         CHECK(worst <= 1.0 * h);
         CHECK(gap <= 1.0 * h);
-        if (previous > 0.0) CHECK(worst < previous);
-        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
-        previous = worst;
-        previousH = h;
+        CHECK(refinement.next(worst, h));
     }
 }
 
@@ -868,7 +869,7 @@ TEST_CASE("3D contours of an extruded L that shadows itself agree with a brute-f
     }
     REQUIRE(reference.size() == 81);  // one change per line, at x = 0.64
     for (const glm::dvec3& r : reference) CHECK(std::abs(r.x - 0.64) < 1e-3);
-    double previous = 0.0, previousH = 0.0;
+    Refinement refinement;
     for (int n : {64, 96, 128}) {
         const Field3 phi = sampleLevelSet(Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {n, n, n}), occ);
         const double h = phi.grid.spacing.x;
@@ -887,8 +888,6 @@ TEST_CASE("3D contours of an extruded L that shadows itself agree with a brute-f
                        << " h of the brute force (bound " << lever << " h), which it covers within " << gap / h << " h");
         CHECK(worst <= lever * h);
         CHECK(gap <= lever * h);
-        if (previous > 0.0) MESSAGE("  observed order " << std::log(previous / worst) / std::log(previousH / h));
-        previous = worst;
-        previousH = h;
+        refinement.next(worst, h);  // reported, not required: the error stalls at 128
     }
 }

@@ -10,6 +10,7 @@
 #include "engine/terrain_contours.h"
 
 #include "input_error_of.h"
+#include "raster_fixtures.h"
 
 #include <doctest/doctest.h>
 
@@ -23,16 +24,7 @@ using namespace vantage;
 
 namespace {
 
-Heightfield rasterOf(int nx, int ny, double cell, auto&& f) {
-    Heightfield h;
-    h.nx = nx;
-    h.ny = ny;
-    h.cellX = h.cellY = cell;
-    h.z.resize(h.count());
-    for (int r = 0; r < ny; ++r)
-        for (int c = 0; c < nx; ++c) h.z[h.index(c, r)] = float(f(c, r));
-    return h;
-}
+using testing::makeRasterCells;
 
 std::size_t countKind(const TerrainContours& tc, TerrainLineKind k) {
     return std::size_t(std::count_if(tc.lines.begin(), tc.lines.end(), [&](const TerrainLine& l) { return l.kind == k; }));
@@ -191,7 +183,7 @@ TEST_CASE("terrain contours: a ridge seen from above its crest, horizon on the c
     // the back face falls faster than that plane (1/3 per cell), so the hidden region is
     // 40 < x < 100: the horizon is the crest (x in [40, 41]: the hidden cells start at 41) and
     // the terminator is x = 100, which the sight line meets exactly (a tie: visible by the rule).
-    auto h = rasterOf(120, 80, 1.0, [](int c, int) {
+    auto h = makeRasterCells(120, 80, 1.0, [](int c, int) {
         if (c <= 40) return std::max(0.0, 20.0 - (40 - c));
         return std::max(0.0, 20.0 - 2.0 * (c - 40));
     });
@@ -242,7 +234,7 @@ TEST_CASE("terrain contours: a wall on a plain, its top the horizon and the shad
     // Plain z = 0, a wall of height 5 on column 40, rows 40 .. 60; observer at (20, 50), eye at
     // 10. The sight line over the wall's top lands at x = 20 + 20 * 10 / (10 - 5) = 60 (exactly:
     // visible by the tie rule), on the rows the wall shadows there, 30 .. 70.
-    auto h = rasterOf(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
+    auto h = makeRasterCells(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
     TerrainContourOptions o;
     o.viewshed.observerHeight = 10.0;
     o.viewshed.curvatureCoefficient = 0.0;
@@ -289,7 +281,7 @@ TEST_CASE("terrain contours: a ring wall around the observer gives two closed li
     // (4-connected, so no ray slips through), the observer at its centre with the eye at 10. Every
     // sight line over the wall (top at radius 19.25 .. 20.75) lands at twice the radius of its
     // last blocking crossing: 38.5 .. 41.5.
-    auto h = rasterOf(100, 100, 1.0, [](int c, int r) {
+    auto h = makeRasterCells(100, 100, 1.0, [](int c, int r) {
         const double d = std::hypot(c - 50.0, r - 50.0);
         return std::abs(d - 20.0) <= 0.75 ? 5.0 : 0.0;
     });
@@ -320,7 +312,7 @@ TEST_CASE("terrain contours: a ring wall around the observer gives two closed li
 }
 
 TEST_CASE("terrain contours: the sweep's shadow altitude is the un-clamped sight line, empty unless asked") {
-    auto h = rasterOf(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
+    auto h = makeRasterCells(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
     ViewshedOptions o;
     o.observerHeight = 10.0;
     o.curvatureCoefficient = 0.0;
@@ -355,7 +347,7 @@ TEST_CASE("terrain contours: the sweep's shadow altitude is the un-clamped sight
 TEST_CASE("terrain contours: hidden horizons are local maxima of the elevation angle in the hidden region") {
     // Two ridges across the rays: the first (column 30, height 20) hides the second (column 60,
     // height 15, seen from the observer's altitude 10 its elevation angle peaks there).
-    auto h = rasterOf(100, 60, 1.0, [](int c, int) {
+    auto h = makeRasterCells(100, 60, 1.0, [](int c, int) {
         return std::max({0.0, 20.0 - 3.0 * std::abs(c - 30), 15.0 - 3.0 * std::abs(c - 60)});
     });
     TerrainContourOptions o;
@@ -478,7 +470,7 @@ TEST_CASE("terrain contours: the lines do not depend on the thread count") {
 }
 
 TEST_CASE("terrain contours: bad options are InputErrors naming the field") {
-    auto h = rasterOf(10, 10, 1.0, [](int, int) { return 0.0; });
+    auto h = makeRasterCells(10, 10, 1.0, [](int, int) { return 0.0; });
     TerrainContourOptions o;
     o.minLengthCells = -1.0;
     CHECK(testing::inputErrorOf([&] { checkOptions(o); }).field == "minLengthCells");
@@ -494,7 +486,7 @@ TEST_CASE("terrain contours: bad options are InputErrors naming the field") {
     o.viewshed.sweepLines = 1;
     CHECK(testing::inputErrorOf([&] { computeTerrainContours(h, {10, 5}, o); }).field == "observer");
     // minLengthCells drops the short lines only.
-    auto wall = rasterOf(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
+    auto wall = makeRasterCells(100, 100, 1.0, [](int c, int r) { return c == 40 && r >= 40 && r <= 60 ? 5.0 : 0.0; });
     o.viewshed.observerHeight = 10.0;
     o.viewshed.curvatureCoefficient = 0.0;
     const TerrainContours all = computeTerrainContours(wall, {20, 50}, o);
