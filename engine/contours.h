@@ -143,6 +143,13 @@ public:
 
     const ContoursOf<D>& solve(const Field<D>& phi, const Vec& observer,
                                const MeshBuffers* surface = nullptr);
+    // The contours of given fields, cut and classified exactly as solve() does (horizons from
+    // hbar, terminators from psiTilde unless it is null or options.terminators is false, visible
+    // by psi): the tracker's (engine/tracking.h) advected hbar and psi~. The fields must share
+    // phi's grid (InputError "phi"). Leaves hbar(), psi(), psiTilde() alone; timings().extractMs
+    // is set.
+    const ContoursOf<D>& extract(const Field<D>& phi, const Field<D>& hbar, const Field<D>* psiTilde,
+                                 const Field<D>& psi, const MeshBuffers* surface = nullptr);
 
     const ContoursOf<D>& contours() const;
     const Field<D>& hbar() const;      // eq. 3.1

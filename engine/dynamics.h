@@ -54,4 +54,28 @@ HorizonVelocity<D> horizonVelocity(const Field<D>& phi, const typename Grid<D>::
                                    const typename Grid<D>::Vec& xo, const typename Grid<D>::Vec& xoDot,
                                    double kappaMin = 0.0);
 
+// The dynamics of the terminator (paper §3.3, eq. 3.6, App. A.5). A terminator point x lies on
+// {phi = 0} on the ray from x_o through its generator x* (the horizon point the ray grazes):
+// phi(x) = 0 and r(x) = r(x*), r the unit ray direction. With s = x - x_o, s* = x* - x_o,
+// differentiating gives (A.5)
+//     grad phi . x' = 0,    P_r x' = q := P_r ( x_o' + |s| / |s*| (x*' - x_o') ),   P_r = I - r r^T
+// whose solution in the tangent plane is
+//     x' = q - (n . q) / (n . r) r
+// (in 2D this is eq. 3.6: x' = (q . r_perp) / (r . n) n_perp, since q is along r_perp). x*' is the
+// generator's own velocity (horizonVelocity at x*). Singular where the terminator meets its horizon,
+// r . n -> 0: when |r . n| <= rDotNMin the point is flagged and its velocity set to 0; so is a point
+// with grad phi = 0, x = x_o or x* = x_o.
+template <int D>
+struct TerminatorVelocity {
+    typename Grid<D>::Vec velocity{0.0};
+    double rDotN = 0.0;  // r . n at x (< 0 on a face toward the observer)
+    bool singular = false;
+};
+template <int D>
+TerminatorVelocity<D> terminatorVelocity(const Field<D>& phi, const typename Grid<D>::Vec& x,
+                                         const typename Grid<D>::Vec& generator,
+                                         const typename Grid<D>::Vec& generatorVelocity,
+                                         const typename Grid<D>::Vec& xo, const typename Grid<D>::Vec& xoDot,
+                                         double rDotNMin = 0.0);
+
 }  // namespace vantage

@@ -1,0 +1,156 @@
+// Horizons and terminators advected as the observer moves (paper §3.2-3.6).
+//
+// ContourTracker keeps the two level set functions of §3.4 and moves them by their motion laws
+// instead of recomputing them:
+//     hbar_t + v  . grad hbar = 0     v  the horizon law (eq. 3.3 / 3.4, engine/dynamics.h)
+//     psi~_t + v~ . grad psi~ = 0     v~ the terminator law (eq. 3.6, App. A.5)
+// on narrow bands (engine/advection.h: WENO5, TVD RK3, the velocity at each stage from the
+// observer's position at that stage's time, CFL sub-steps). The contours are then cut from the
+// advected fields exactly as the static ones are (ContourSolver::extract: {phi = 0} n {hbar = 0}
+// and {phi = 0} n {psi~ = 0}), and flagged visible by psi, the one sweep of phi each frame still
+// runs (the viewer draws the shadows from it anyway).
+//
+// Velocities off the contours (§3.4, "extended to the other level sets"): v at a band node x is
+// eq. 3.4 at x itself, with grad phi and D^2 phi there: the velocity of the horizon of the level
+// set {phi = phi(x)} through x. v~ at x is eq. 3.6 at x, with the generator x* of x from the P field
+// below and the generator's own velocity v(x*).
+//
+// The generator field P (§3.5): grad P . r = 0 (P constant along the rays from the observer),
+// P(z) = z on the horizon tube dH_a = {|phi| <= a, 0 <= hbar <= a |grad hbar|} (a = tubeCells h) and
+// P(x_o) = x_o, solved by the sweep: nodes in order of distance from the observer (the star-shaped
+// order of App. A.2), each taking P from the point where its ray back toward the observer leaves
+// its cell (linear / bilinear interpolation on the upwind face, as Alg. 2.1 does for psi). P
+// carries the seed point of the last horizon tube a ray passed; the generator x* of a band node is
+// then P(x) moved onto the ray (the point of the segment [x_o, x] nearest P(x)) and refined to the
+// minimum of phi along the ray within a cells of it (golden section on the interpolated phi).
+//
+// Singularities (flagged, counted, zero velocity; nothing is infinite or NaN):
+//   horizon     |II r| <= kappaMin, kappaMin = 1 / (flatRadiusCells h): the surface is flat along
+//               the ray (an inflection, a face of a box): the horizon point jumps, eq. 3.3 blows up;
+//   terminator  |r . n| <= rDotNMin: the terminator meets its horizon (eq. 3.6's 1 / (r . n)).
+// What the advection cannot do, re-seeding does (the static solve from the current observer):
+//   Drift       the advected contours are farther than driftToleranceCells h from the static ones
+//               (measured every frame for the horizons, whose static field hbar costs one pass over
+//               the surface, and every driftCheckEvery frames for the terminators, which need a
+//               sweep of phi~);
+//   Speed       a frame would need more than maxSubsteps CFL sub-steps (a jump: the observer
+//               crossing the plane of a face);
+//   Emergence   requested by the caller (requestReseed) when a hidden occluder emerges (§3.6:
+//               the advection cannot create the contours of a body that had none);
+//   Request     any other caller's request.
+// Each re-seed is recorded with its frame, time, cause and the drift that caused it.
+#pragma once
+
+#include "engine/advection.h"
+#include "engine/contours.h"
+#include "engine/grid.h"
+#include "engine/meshing.h"
+
+#include <memory>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+namespace vantage {
+
+enum class ReseedCause { Start, Drift, Speed, Emergence, Request };
+std::string_view reseedCauseName(ReseedCause c);  // "start", "drift", "speed", "emergence", "request"
+
+struct TrackOptions {
+    ContourOptions contours;          // the static solves (seeds, drift checks) and the visibility tolerance
+    AdvectionOptions advection;       // cfl, maxSubsteps (more: re-seed, cause Speed), threads
+    double bandCells = 5.0;           // narrow band half-width around {hbar = 0} / {psi~ = 0} on {|phi| <= bandCells h}
+    double tubeCells = 1.5;           // a of §3.5: the horizon tube where P = z
+    double flatRadiusCells = 400.0;   // horizon singular where the radius of curvature along the ray exceeds this (cells)
+    double rDotNMin = 0.05;           // terminator singular where |r . n| <= this
+    double driftToleranceCells = 1.5; // re-seed when the drift exceeds this (cells); <= 0: never for drift
+    int driftCheckEvery = 1;          // terminators' static check every N frames (0: never; horizons: every frame)
+    bool advectTerminators = true;    // false: horizons only (no psi~, no P)
+};
+
+// InputError naming the field for a bad option (and the checks of ContourOptions, AdvectionOptions).
+void checkOptions(const TrackOptions& options);
+
+// One velocity vector per contour point, in the same shapes as the contours.
+struct ContourVelocities2 {
+    std::vector<glm::dvec2> horizons, terminators;  // one per ContourPoint2
+};
+struct ContourVelocities3 {
+    std::vector<std::vector<glm::dvec3>> horizons, terminators;  // one per point of each ContourCurve3
+};
+template <int D>
+using ContourVelocitiesOf = std::conditional_t<D == 2, ContourVelocities2, ContourVelocities3>;
+
+struct Reseed {
+    int frame = 0;
+    double t = 0.0;
+    ReseedCause cause = ReseedCause::Start;
+    double driftCells = 0.0;  // the drift that caused it (Drift), else the last measured
+};
+
+// Per advance(), wall clock in ms, drift in cells (-1: not measured this frame).
+struct TrackStats {
+    int frame = 0;                 // 0 = the start
+    double t = 0.0;
+    bool reseeded = false;         // this frame's contours are the static ones
+    ReseedCause cause = ReseedCause::Start;
+    double driftHorizonCells = -1, driftTerminatorCells = -1;
+    int substeps = 0;              // CFL sub-steps of this frame (max of the two fields)
+    std::size_t bandNodes = 0, tildeBandNodes = 0;
+    std::size_t singularHorizon = 0, singularTerminator = 0;  // band nodes flagged (last stage)
+    double advectMs = 0, generatorMs = 0, psiMs = 0, extractMs = 0, checkMs = 0, staticMs = 0;
+    double totalMs = 0;
+};
+
+// The distance between two sets of contours, in length units: the largest distance from a point
+// of either to the nearest point (2D) / polyline (3D) of the other (Hausdorff), over the curves
+// given (all of them, visible and hidden). 0 when both are empty, +inf when only one is.
+double contourDistance(const std::vector<ContourPoint2>& a, const std::vector<ContourPoint2>& b);
+double contourDistance(const std::vector<ContourCurve3>& a, const std::vector<ContourCurve3>& b);
+
+template <int D>
+class ContourTracker {
+public:
+    using Vec = typename Grid<D>::Vec;
+    explicit ContourTracker(TrackOptions options = {});
+    ~ContourTracker();
+    ContourTracker(ContourTracker&&) noexcept;
+    ContourTracker& operator=(ContourTracker&&) noexcept;
+
+    // Seeds from the static solve at (observer, t). phi and surface (3D: the meshed {phi = 0}, or
+    // null to mesh it here) must outlive the tracker's use of them (until the next start()).
+    // Throws InputError for a bad observer / options (checkObserver).
+    const ContoursOf<D>& start(const Field<D>& phi, const Vec& observer, double t,
+                               const MeshBuffers* surface = nullptr);
+    // Moves the observer to `observer` at time t > time(), along the straight segment from the
+    // previous position at constant speed; returns the advected contours (or the static ones when
+    // this frame re-seeded). InputError ("t") when t <= time() or no start(); ("observer") for a
+    // bad observer (the tracker is then unchanged).
+    const ContoursOf<D>& advance(const Vec& observer, double t);
+    // The next advance() re-seeds (its stats name the cause) instead of advecting.
+    void requestReseed(ReseedCause cause = ReseedCause::Request);
+
+    const ContoursOf<D>& contours() const;
+    const ContourVelocitiesOf<D>& velocities() const;  // at the end of the last step (the horizon / terminator laws at each point)
+    const ContoursOf<D>& staticContours() const;       // the last static solve (the seed or a check)
+    const TrackStats& stats() const;
+    const std::vector<Reseed>& reseeds() const;        // every re-seed since start(), the start first
+    const Field<D>& hbar() const;                      // advected
+    const Field<D>& psiTilde() const;                  // advected (empty when !advectTerminators)
+    const Field<D>& psi() const;                       // the sweep of phi at the current observer
+    // The generator field P of §3.5 (D components per node, node-major: P[D * node + a]); NaN where
+    // no horizon seeded the ray. Computed at the start of each step.
+    const std::vector<float>& generators() const;
+    Vec observer() const;
+    Vec observerVelocity() const;  // of the last step
+    double time() const;
+    int frame() const;
+    const TrackOptions& options() const;
+    void setOptions(const TrackOptions& options);  // takes effect at the next advance()
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vantage
