@@ -185,18 +185,18 @@ double Occluders<D>::phi(const typename Grid<D>::Vec& p) const {
 }
 
 template <int D>
+double primitiveMinOnSegment(const Primitive<D>& prim, const typename Grid<D>::Vec& a,
+                             const typename Grid<D>::Vec& b) {
+    if (const auto* ball = std::get_if<Ball<D>>(&prim))
+        return pointSegmentDistance<D>(ball->center, a, b) - ball->radius;
+    return convexMin01([&](double t) { return signedDistance<D>(prim, a + t * (b - a)); });
+}
+
+template <int D>
 double Occluders<D>::minOnSegment(const typename Grid<D>::Vec& a,
                                   const typename Grid<D>::Vec& b) const {
     double m = std::numeric_limits<double>::infinity();
-    for (const auto& prim : primitives) {
-        if (const auto* ball = std::get_if<Ball<D>>(&prim)) {
-            m = std::min(m, pointSegmentDistance<D>(ball->center, a, b) - ball->radius);
-        } else {
-            m = std::min(m, convexMin01([&](double t) {
-                             return signedDistance<D>(prim, a + t * (b - a));
-                         }));
-        }
-    }
+    for (const auto& prim : primitives) m = std::min(m, primitiveMinOnSegment<D>(prim, a, b));
     if constexpr (D == 3)
         for (const auto& hf : heightfields) m = std::min(m, hf.minGapOnSegment(a, b));
     return m;
@@ -258,6 +258,8 @@ Field<D> sampleLevelSet(const Grid<D>& grid, const Occluders<D>& occ) {
     return phi;
 }
 
+template double primitiveMinOnSegment<2>(const Primitive<2>&, const Grid<2>::Vec&, const Grid<2>::Vec&);
+template double primitiveMinOnSegment<3>(const Primitive<3>&, const Grid<3>::Vec&, const Grid<3>::Vec&);
 template struct Occluders<2>;
 template struct Occluders<3>;
 template Field<2> sampleLevelSet(const Grid<2>&, const Occluders<2>&);

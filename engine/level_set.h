@@ -53,6 +53,13 @@ double signedDistance(const Primitive<D>& prim, const typename Grid<D>::Vec& p) 
     return std::visit([&](const auto& s) { return signedDistance<D>(s, p); }, prim);
 }
 
+// Exact minimum of one primitive's signed distance over the segment [a, b]: closed form for a
+// ball, golden-section search on a box's (convex along a line) distance. The per-primitive part of
+// Occluders::minOnSegment (engine/emergence.cpp takes the min over all primitives but one).
+template <int D>
+double primitiveMinOnSegment(const Primitive<D>& prim, const typename Grid<D>::Vec& a,
+                             const typename Grid<D>::Vec& b);
+
 // A terrain occluder (3D): everything below the surface z = H(x, y) of a heightfield.
 //
 // Surface model: the one of engine/terrain.h (heights at cell centres, linear along the grid
