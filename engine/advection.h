@@ -89,4 +89,42 @@ AdvectionStats advect(Field<D>& u, const NarrowBand<D>& band, const BandVelocity
 template <int D>
 void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a, double& minus, double& plus);
 
+// Notes on the contract above:
+// - A refused step (ok = false) reports in substeps the count it would have needed (clamped to
+//   INT_MAX); velocityCalls is 1 (the CFL estimate). dt = 0 calls the velocity once (maxRate is
+//   reported) and does nothing else. nonFinite counts over all velocity calls of the step.
+// - buildNarrowBand also throws InputError ("u") when u does not fit its grid; advect() ("u")
+//   when the band's nodes do not fit u.
+// - Nodes outside the band keep their values, so a node that enters a rebuilt band brings the
+//   value it had when it last was in one (or its initial value). The band test
+//   |u| <= bandCells h |grad u| uses those values: ahead of a front that moves, nodes that never
+//   were in the band keep their (too large) initial distance and do not enter, so a front can
+//   move at most about bandCells - 3 cells from where u was last a distance function (the 3 of
+//   the WENO5 stencil) before the caller must re-seed or redistance u (tracking.h re-seeds).
+
+// advect() with its scratch (stage arrays, velocities) kept between calls: the viewer advects
+// every frame, and after the first call on a band of a given size this allocates nothing (but
+// the threads of parallel::runThreads when threads > 1). Same results as the free advect(), which
+// builds one of these per call.
+template <int D>
+class Advector {
+public:
+    explicit Advector(const AdvectionOptions& options = {});  // checkOptions
+    const AdvectionOptions& options() const { return options_; }
+    void setOptions(const AdvectionOptions& options);  // checkOptions
+    AdvectionStats advect(Field<D>& u, const NarrowBand<D>& band, const BandVelocity<D>& velocity, double dt);
+
+private:
+    // Per thread partial results (max rate, non-finite count), one cache line each.
+    struct alignas(64) Partial {
+        double rate = 0;
+        std::size_t nonFinite = 0;
+    };
+    AdvectionOptions options_;
+    std::vector<typename Grid<D>::Vec> velocity_;
+    std::vector<float> u0_, next_;        // band values at the sub-step's start; the stage's result
+    std::vector<std::uint8_t> interior_;  // 1: the stencil (3 nodes each side) is inside the grid on every axis
+    std::vector<Partial> partial_;
+};
+
 }  // namespace vantage

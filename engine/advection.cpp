@@ -1,0 +1,365 @@
+#include "engine/advection.h"
+
+#include "engine/error.h"
+#include "engine/format.h"
+#include "engine/parallel.h"
+#include "engine/timing.h"
+
+#include <algorithm>
+#include <barrier>
+#include <climits>
+#include <cmath>
+#include <string>
+
+namespace vantage {
+
+namespace {
+
+template <int D>
+bool sameGrid(const Grid<D>& a, const Grid<D>& b) {
+    return a.n == b.n && a.origin == b.origin && a.spacing == b.spacing;
+}
+
+// The WENO5 approximation from five divided differences v1..v5 ordered toward the node from the
+// upwind side (Osher & Fedkiw eq. 3.25-3.33): the three ENO candidates phi_k (eq. 3.25-3.27),
+// their smoothness S_k (eq. 3.28-3.30), the weights alpha_k = c_k / (S_k + eps)^2 with
+// c = (0.1, 0.6, 0.3) and eps = 1e-6 max v_k^2 + 1e-99 (eq. 3.31-3.33). The weights only depend on
+// the ratios S_k / max v^2 and eps / max v^2, so they are computed from those (one division
+// instead of three; no overflow for any float data).
+inline double weno5(double v1, double v2, double v3, double v4, double v5) {
+    const double vmax2 = std::max({v1 * v1, v2 * v2, v3 * v3, v4 * v4, v5 * v5});
+    if (!(vmax2 > 0.0)) return 0.0;  // all differences zero (the candidates are then 0 too)
+    const double phi1 = v1 * (1.0 / 3.0) - v2 * (7.0 / 6.0) + v3 * (11.0 / 6.0);
+    const double phi2 = -v2 * (1.0 / 6.0) + v3 * (5.0 / 6.0) + v4 * (1.0 / 3.0);
+    const double phi3 = v3 * (1.0 / 3.0) + v4 * (5.0 / 6.0) - v5 * (1.0 / 6.0);
+    const double a1 = v1 - 2.0 * v2 + v3, b1 = v1 - 4.0 * v2 + 3.0 * v3;
+    const double a2 = v2 - 2.0 * v3 + v4, b2 = v2 - v4;
+    const double a3 = v3 - 2.0 * v4 + v5, b3 = 3.0 * v3 - 4.0 * v4 + v5;
+    const double inv = 1.0 / vmax2;
+    const double epsN = 1e-6 + 1e-99 * inv;
+    const double q1 = ((13.0 / 12.0) * a1 * a1 + 0.25 * b1 * b1) * inv + epsN;
+    const double q2 = ((13.0 / 12.0) * a2 * a2 + 0.25 * b2 * b2) * inv + epsN;
+    const double q3 = ((13.0 / 12.0) * a3 * a3 + 0.25 * b3 * b3) * inv + epsN;
+    // alpha_k times (q1 q2 q3)^2: q_k in [1e-6, ~40], so the products stay in range.
+    const double s1 = q1 * q1, s2 = q2 * q2, s3 = q3 * q3;
+    const double w1 = 0.1 * s2 * s3, w2 = 0.6 * s1 * s3, w3 = 0.3 * s1 * s2;
+    return (w1 * phi1 + w2 * phi2 + w3 * phi3) / (w1 + w2 + w3);
+}
+
+// The upwind WENO5 derivative of u at node p along one axis from six values a0..a5 at
+// p + dir*3, p + dir*2, ..., p - dir*2 (dir = -1: u^- from nodes p-3..p+2; dir = +1: u^+ from
+// p+3..p-2). u^- = weno5(v) with v_j = (a_j - a_{j-1}) / h; u^+ = weno5 of the differences in the
+// order of Osher & Fedkiw, (a_{j-1} - a_j) / h, which is -weno5(v) (weno5 is odd).
+inline double upwind(double a0, double a1, double a2, double a3, double a4, double a5, double ih, int dir) {
+    const double w = weno5((a1 - a0) * ih, (a2 - a1) * ih, (a3 - a2) * ih, (a4 - a3) * ih, (a5 - a4) * ih);
+    return dir < 0 ? w : -w;
+}
+
+// The six stencil values along axis `a` (stride s) at node p, coordinate c of n: inside the grid
+// by offsets, at the faces the missing nodes repeat the face node.
+inline double upwindAt(const float* u, std::size_t p, std::ptrdiff_t s, int c, int n, double ih, int dir,
+                       bool inside) {
+    if (inside) {
+        const float* q = u + p;
+        const std::ptrdiff_t t = dir * s;
+        return upwind(q[3 * t], q[2 * t], q[t], q[0], q[-t], q[-2 * t], ih, dir);
+    }
+    double v[6];
+    for (int k = 0; k < 6; ++k) {
+        const int off = dir * (3 - k);
+        const int cc = std::clamp(c + off, 0, n - 1);
+        v[k] = u[std::ptrdiff_t(p) + std::ptrdiff_t(cc - c) * s];
+    }
+    return upwind(v[0], v[1], v[2], v[3], v[4], v[5], ih, dir);
+}
+
+// Splits [0, n) into `threads` contiguous blocks: block t is [n t / T, n (t + 1) / T).
+inline std::size_t blockBegin(std::size_t n, int t, int threads) {
+    return n * std::size_t(t) / std::size_t(threads);
+}
+
+// Threads worth using for n items (a block of fewer than ~2048 nodes costs less than a thread).
+inline int threadsFor(int requested, std::size_t n) {
+    const int t = parallel::resolveThreads(requested);
+    return std::max(1, std::min<int>(t, int(std::min<std::size_t>(n / 2048, 1024))));
+}
+
+// Runs compute(tid, k0, k1) on every block, then (after all have finished) write(k0, k1).
+template <class Compute, class Write>
+void twoPhase(int threads, std::size_t n, Compute&& compute, Write&& write) {
+    if (threads <= 1) {
+        compute(0, std::size_t(0), n);
+        write(std::size_t(0), n);
+        return;
+    }
+    std::barrier sync(threads);
+    parallel::runThreads(threads, [&](int tid) {
+        const std::size_t k0 = blockBegin(n, tid, threads), k1 = blockBegin(n, tid + 1, threads);
+        compute(tid, k0, k1);
+        sync.arrive_and_wait();
+        write(k0, k1);
+    });
+}
+
+template <int D>
+bool stencilInside(const typename Grid<D>::IVec& c, const Grid<D>& g) {
+    for (int a = 0; a < D; ++a)
+        if (c[a] < 3 || c[a] > g.n[a] - 4) return false;
+    return true;
+}
+
+}  // namespace
+
+void checkOptions(const AdvectionOptions& options) {
+    if (!(std::isfinite(options.cfl) && options.cfl > 0.0 && options.cfl <= 1.0))
+        throw InputError("cfl", "cfl", "expected a number in (0, 1], got " + formatNumber(options.cfl));
+    if (options.maxSubsteps < 1)
+        throw InputError("maxSubsteps", "maxSubsteps", "expected an integer >= 1, got " + std::to_string(options.maxSubsteps));
+    if (options.threads < 0)
+        throw InputError("threads", "threads", "expected an integer >= 0 (0: all hardware threads), got " +
+                                                   std::to_string(options.threads));
+}
+
+template <int D>
+void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a, double& minus, double& plus) {
+    const Grid<D>& g = u.grid;
+    const std::size_t p = g.index(c);
+    const double ih = 1.0 / g.spacing[a];
+    const std::ptrdiff_t s = g.stride(a);
+    const bool inside = c[a] >= 3 && c[a] <= g.n[a] - 4;
+    minus = upwindAt(u.values.data(), p, s, c[a], g.n[a], ih, -1, inside);
+    plus = upwindAt(u.values.data(), p, s, c[a], g.n[a], ih, +1, inside);
+}
+
+template <int D>
+void buildNarrowBand(const Field<D>& u, const Field<D>* phi, double bandCells, NarrowBand<D>& band, int threads) {
+    const Grid<D>& g = u.grid;
+    if (u.values.size() != g.count()) throw InputError("narrow band: u does not fit its grid", "u");
+    if (phi && (!sameGrid(phi->grid, g) || phi->values.size() != g.count()))
+        throw InputError("narrow band: phi's grid differs from u's", "phi");
+    if (!(std::isfinite(bandCells) && bandCells > 0.0))
+        throw InputError("bandCells", "bandCells", "expected a finite number > 0, got " + formatNumber(bandCells));
+    const double w = bandCells * g.minSpacing();
+    const std::size_t nx = std::size_t(g.n[0]), rows = g.count() / nx;
+    const float* U = u.values.data();
+    const float* P = phi ? phi->values.data() : nullptr;
+
+    // Rows [r0, r1) into out, in index order.
+    auto scan = [&](std::size_t r0, std::size_t r1, std::vector<std::uint32_t>& out) {
+        for (std::size_t r = r0; r < r1; ++r) {
+            typename Grid<D>::IVec c = g.coord(r * nx);
+            for (int i = 0; i < g.n[0]; ++i) {
+                const std::size_t p = r * nx + std::size_t(i);
+                if (P && !(std::abs(double(P[p])) <= w)) continue;
+                const double up = U[p];
+                if (!std::isfinite(up)) continue;
+                c[0] = i;
+                // |grad u| by central differences, one-sided at the faces.
+                double len2 = 0.0;
+                for (int a = 0; a < D; ++a) {
+                    const std::size_t s = std::size_t(g.stride(a));
+                    const std::size_t lo = c[a] > 0 ? p - s : p;
+                    const std::size_t hi = c[a] < g.n[a] - 1 ? p + s : p;
+                    const double d = (double(U[hi]) - double(U[lo])) / (double((hi - lo) / s) * g.spacing[a]);
+                    len2 += d * d;
+                }
+                if (std::abs(up) <= w * std::sqrt(len2)) out.push_back(std::uint32_t(p));
+            }
+        }
+    };
+
+    band.grid = g;
+    band.nodes.clear();
+    threads = std::max(1, std::min<int>(parallel::resolveThreads(threads), int(std::max<std::size_t>(rows / 16, 1))));
+    if (threads == 1) {
+        scan(0, rows, band.nodes);
+        return;
+    }
+    std::vector<std::vector<std::uint32_t>> parts(std::size_t(threads - 1));
+    std::vector<std::uint32_t>& first = band.nodes;
+    parallel::runThreads(threads, [&](int tid) {
+        scan(blockBegin(rows, tid, threads), blockBegin(rows, tid + 1, threads), tid == 0 ? first : parts[std::size_t(tid - 1)]);
+    });
+    std::size_t total = first.size();
+    for (const auto& q : parts) total += q.size();
+    band.nodes.reserve(total);
+    for (const auto& q : parts) band.nodes.insert(band.nodes.end(), q.begin(), q.end());
+}
+
+template <int D>
+Advector<D>::Advector(const AdvectionOptions& options) : options_(options) {
+    checkOptions(options_);
+}
+
+template <int D>
+void Advector<D>::setOptions(const AdvectionOptions& options) {
+    checkOptions(options);
+    options_ = options;
+}
+
+template <int D>
+AdvectionStats Advector<D>::advect(Field<D>& u, const NarrowBand<D>& band, const BandVelocity<D>& velocity, double dt) {
+    const auto t0 = SteadyClock::now();
+    const Grid<D>& g = u.grid;
+    if (!sameGrid(band.grid, g) || u.values.size() != g.count())
+        throw InputError("advection: the band's grid differs from u's (or u does not fit its grid)", "u");
+    if (!band.nodes.empty() && band.nodes.back() >= g.count())
+        throw InputError("advection: the band's nodes do not fit u's grid", "u");
+    if (!(std::isfinite(dt) && dt >= 0.0))
+        throw InputError("dt", "dt", "expected a finite number >= 0, got " + formatNumber(dt));
+
+    AdvectionStats st;
+    const std::size_t N = band.size();
+    st.bandNodes = N;
+    if (N == 0) {
+        st.ms = msSince(t0);
+        return st;
+    }
+    const int threads = threadsFor(options_.threads, N);
+    if (partial_.size() < std::size_t(threads)) partial_.resize(std::size_t(threads));
+    for (int t = 0; t < threads; ++t) partial_[std::size_t(t)] = Partial{};
+    velocity_.resize(N);
+    u0_.resize(N);
+    next_.resize(N);
+    interior_.resize(N);
+
+    using Vec = typename Grid<D>::Vec;
+    const std::uint32_t* nodes = band.nodes.data();
+    Vec* V = velocity_.data();
+    float* U = u.values.data();
+    float* U0 = u0_.data();
+    float* NX = next_.data();
+    std::uint8_t* IN = interior_.data();
+    double ih[D];
+    std::ptrdiff_t stride[D];
+    for (int a = 0; a < D; ++a) {
+        ih[a] = 1.0 / g.spacing[a];
+        stride[a] = g.stride(a);
+    }
+
+    // Non-finite components to 0, counted into the thread's partial.
+    auto sanitize = [&](Vec& v, Partial& part) {
+        for (int a = 0; a < D; ++a)
+            if (!std::isfinite(v[a])) {
+                v[a] = 0.0;
+                ++part.nonFinite;
+            }
+    };
+
+    // The velocity at s = 0: sanitised, the CFL rate, and which nodes have their whole stencil
+    // inside the grid (the band is fixed for the call).
+    velocity(0.0, band, velocity_);
+    st.velocityCalls = 1;
+    if (velocity_.size() != N) throw InputError("advection: the velocity callback resized v", "velocity");
+    twoPhase(
+        threads, N,
+        [&](int tid, std::size_t k0, std::size_t k1) {
+            Partial& part = partial_[std::size_t(tid)];
+            for (std::size_t k = k0; k < k1; ++k) {
+                sanitize(V[k], part);
+                double r = 0.0;
+                for (int a = 0; a < D; ++a) r += std::abs(V[k][a]) * ih[a];
+                part.rate = std::max(part.rate, r);
+                IN[k] = stencilInside<D>(g.coord(nodes[k]), g) ? 1 : 0;
+            }
+        },
+        [](std::size_t, std::size_t) {});
+    for (int t = 0; t < threads; ++t) st.maxRate = std::max(st.maxRate, partial_[std::size_t(t)].rate);
+
+    auto finish = [&] {
+        for (int t = 0; t < threads; ++t) st.nonFinite += partial_[std::size_t(t)].nonFinite;
+        st.ms = msSince(t0);
+        return st;
+    };
+
+    // Sub-steps: the smallest n with dt / n * maxRate <= cfl.
+    const double cfl = options_.cfl, need = dt * st.maxRate / cfl;
+    if (!(need > 0.0)) return finish();  // dt = 0 or a zero velocity: nothing moves
+    if (!(need <= double(options_.maxSubsteps) + 1.0)) {
+        st.ok = false;
+        st.substeps = need < double(INT_MAX) ? int(std::ceil(need)) : INT_MAX;
+        return finish();
+    }
+    int n = std::max(1, int(std::ceil(need)));
+    while (dt / n * st.maxRate > cfl) ++n;
+    st.substeps = n;
+    if (n > options_.maxSubsteps) {
+        st.ok = false;
+        return finish();
+    }
+    const double h = dt / n;
+
+    // One stage: L(u) = -sum_a v_a u_a (u_a the upwind WENO5 derivative; v_a = 0 contributes
+    // nothing) at every band node from the current u, combined with u0 into NX; then, once every
+    // node's L is done (the stencils read the band's neighbours), NX into u.
+    //   stage 1: u1 = u0 + h L(u0)
+    //   stage 2: u2 = 3/4 u0 + 1/4 (u1 + h L(u1))
+    //   stage 3: u3 = 1/3 u0 + 2/3 (u2 + h L(u2))
+    auto stage = [&](int which, bool sanitizeV) {
+        twoPhase(
+            threads, N,
+            [&](int tid, std::size_t k0, std::size_t k1) {
+                Partial& part = partial_[std::size_t(tid)];
+                for (std::size_t k = k0; k < k1; ++k) {
+                    const std::size_t p = nodes[k];
+                    Vec& v = V[k];
+                    if (sanitizeV) sanitize(v, part);
+                    const bool inside = IN[k] != 0;
+                    typename Grid<D>::IVec c(0);
+                    if (!inside) c = g.coord(p);
+                    double L = 0.0;
+                    for (int a = 0; a < D; ++a) {
+                        const double va = v[a];
+                        if (va == 0.0) continue;
+                        const int dir = va > 0.0 ? -1 : 1;
+                        L -= va * upwindAt(U, p, stride[a], c[a], g.n[a], ih[a], dir, inside);
+                    }
+                    const double uc = U[p];
+                    if (which == 1) {
+                        U0[k] = U[p];
+                        NX[k] = float(uc + h * L);
+                    } else if (which == 2) {
+                        NX[k] = float(0.75 * double(U0[k]) + 0.25 * (uc + h * L));
+                    } else {
+                        NX[k] = float((1.0 / 3.0) * double(U0[k]) + (2.0 / 3.0) * (uc + h * L));
+                    }
+                }
+            },
+            [&](std::size_t k0, std::size_t k1) {
+                for (std::size_t k = k0; k < k1; ++k) U[nodes[k]] = NX[k];
+            });
+    };
+
+    for (int m = 0; m < n; ++m) {
+        if (m > 0) {
+            velocity(double(m) / n, band, velocity_);
+            ++st.velocityCalls;
+        }
+        stage(1, m > 0);
+        velocity(double(m + 1) / n, band, velocity_);
+        ++st.velocityCalls;
+        stage(2, true);
+        velocity((double(m) + 0.5) / n, band, velocity_);
+        ++st.velocityCalls;
+        stage(3, true);
+    }
+    return finish();
+}
+
+template <int D>
+AdvectionStats advect(Field<D>& u, const NarrowBand<D>& band, const BandVelocity<D>& velocity, double dt,
+                      const AdvectionOptions& options) {
+    Advector<D> advector(options);
+    return advector.advect(u, band, velocity, dt);
+}
+
+template class Advector<2>;
+template class Advector<3>;
+template void buildNarrowBand<2>(const Field2&, const Field2*, double, NarrowBand<2>&, int);
+template void buildNarrowBand<3>(const Field3&, const Field3*, double, NarrowBand<3>&, int);
+template AdvectionStats advect<2>(Field2&, const NarrowBand<2>&, const BandVelocity<2>&, double, const AdvectionOptions&);
+template AdvectionStats advect<3>(Field3&, const NarrowBand<3>&, const BandVelocity<3>&, double, const AdvectionOptions&);
+template void weno5Derivatives<2>(const Field2&, const Grid2::IVec&, int, double&, double&);
+template void weno5Derivatives<3>(const Field3&, const Grid3::IVec&, int, double&, double&);
+
+}  // namespace vantage
