@@ -65,6 +65,10 @@ template <int D>
 std::string formatTrajectory(const Trajectory<D>& trajectory);
 template <int D>
 void writeTrajectory(const Trajectory<D>& trajectory, const std::string& path);
+// The terrain format: "t x y" per line, "t x y height" for the samples that have a height; the
+// first comment line "# t x y [height]"; same checks and atomic write.
+std::string formatTerrainTrajectory(const std::vector<TerrainTrajectorySample>& trajectory);
+void writeTerrainTrajectory(const std::vector<TerrainTrajectorySample>& trajectory, const std::string& path);
 
 // The position at time t: linear between the samples around t, the end samples outside
 // [front.t, back.t]. Needs a non-empty trajectory (InputError "trajectory").
