@@ -165,54 +165,7 @@ std::vector<glm::dvec2> crossingsAlong(const Polylines& lines, const Field2& f) 
     return out;
 }
 
-double pointSegmentDistance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
-    const glm::dvec3 ab = b - a;
-    const double len2 = glm::dot(ab, ab);
-    const double t = len2 > 0.0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
-    return glm::length(p - (a + t * ab));
-}
-
-// Distances to a set of polylines within a radius: segments hashed into cubes of that size.
-class NearCurves {
-public:
-    NearCurves(const std::vector<ContourCurve3>& curves, double radius) : radius_(radius), curves_(&curves) {
-        if (!(radius > 0.0)) return;
-        for (std::uint32_t c = 0; c < curves.size(); ++c)
-            for (std::uint32_t k = 0; k + 1 < curves[c].points.size(); ++k) {
-                const glm::dvec3 &a = curves[c].points[k], &b = curves[c].points[k + 1];
-                const glm::ivec3 lo = cell(glm::min(a, b)), hi = cell(glm::max(a, b));
-                for (int z = lo.z; z <= hi.z; ++z)
-                    for (int y = lo.y; y <= hi.y; ++y)
-                        for (int x = lo.x; x <= hi.x; ++x) cells_[key({x, y, z})].push_back({c, k});
-            }
-    }
-    // True when p is within the radius of a segment.
-    bool near(const glm::dvec3& p) const {
-        if (cells_.empty()) return false;
-        const glm::ivec3 c = cell(p);
-        for (int z = c.z - 1; z <= c.z + 1; ++z)
-            for (int y = c.y - 1; y <= c.y + 1; ++y)
-                for (int x = c.x - 1; x <= c.x + 1; ++x) {
-                    auto it = cells_.find(key({x, y, z}));
-                    if (it == cells_.end()) continue;
-                    for (const auto& [cu, k] : it->second) {
-                        const auto& pts = (*curves_)[cu].points;
-                        if (pointSegmentDistance(p, pts[k], pts[k + 1]) <= radius_) return true;
-                    }
-                }
-        return false;
-    }
-
-private:
-    glm::ivec3 cell(const glm::dvec3& p) const { return glm::ivec3(glm::floor(p / radius_)); }
-    static std::uint64_t key(const glm::ivec3& c) {
-        auto u = [](int v) { return std::uint64_t(std::uint32_t(v + (1 << 20)) & 0x1fffffu); };
-        return u(c.x) | u(c.y) << 21 | u(c.z) << 42;
-    }
-    double radius_;
-    const std::vector<ContourCurve3>* curves_;
-    std::unordered_map<std::uint64_t, std::vector<std::pair<std::uint32_t, std::uint32_t>>> cells_;
-};
+using detail::NearCurves;
 
 // Splits curves into runs by a per-point label: -1 drops the point (and the segments touching
 // it), 0 / 1 are hidden / visible runs. Between two kept points with different labels the run
@@ -496,12 +449,17 @@ struct ContourSolver<D>::Impl {
 
     const Field<D>& psiTilde() const { return ownTilde ? psiTildeOwn : (options.terminators ? solverTilde.psi() : empty); }
 
-    void extract2(const Field2& phi, const Field2& psi) requires(D == 2);
-    void extract3(const Field3& phi, const Field3& psi, const MeshBuffers* surface) requires(D == 3);
+    // The contours of hbar and (non-null) psiTilde, visible by psi: solve() passes its own fields,
+    // extract() the caller's.
+    void extract2(const Field2& phi, const Field2& hbar, const Field2* psiTilde, const Field2& psi) requires(D == 2);
+    void extract3(const Field3& phi, const Field3& hbar, const Field3* psiTilde, const Field3& psi,
+                  const MeshBuffers* surface) requires(D == 3);
 };
 
 template <int D>
-void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& psi) requires(D == 2) {
+void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& hbar, const Field2* psiTilde, const Field2& psi)
+    requires(D == 2)
+{
     if (!surfaceCached(phi)) {
         lines2 = marchingSquares(phi, 0.0f);
         remember(phi);
@@ -516,9 +474,9 @@ void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& psi) requ
         p.visible = p.psi >= -tol;
         contours.horizons.push_back(p);
     }
-    if (!options.terminators) return;
+    if (!psiTilde) return;
     const double gap = kTerminatorHorizonCells * h;
-    for (const glm::dvec2& q : crossingsAlong(lines2, psiTilde())) {
+    for (const glm::dvec2& q : crossingsAlong(lines2, *psiTilde)) {
         // A terminator lies on a face toward the observer (hbar < 0) and away from the horizons,
         // where psi~ also crosses zero (see kTerminatorHorizonCells).
         if (!(hbar.sample(q) < 0.0)) continue;
@@ -535,8 +493,8 @@ void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& psi) requ
 }
 
 template <int D>
-void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, const MeshBuffers* surface)
-    requires(D == 3)
+void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& hbar, const Field3* psiTilde, const Field3& psi,
+                                      const MeshBuffers* surface) requires(D == 3)
 {
     const Grid3& g = phi.grid;
     const bool own = surface == nullptr;
@@ -551,7 +509,7 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
     const double h = g.minSpacing(), tol = options.visibleToleranceCells * h;
     const std::size_t nv = surface->vertexCount();
     const int threads = parallel::resolveThreads(options.sweep.threads);
-    const bool tilde = options.terminators;
+    const bool tilde = psiTilde != nullptr;
     if (stencilsOf != surface->positions.data() || stencilsCount != nv || !sameGrid<D>(stencilsGrid, g)) {
         stencils.resize(nv);
         const float* P = surface->positions.data();
@@ -578,7 +536,7 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& psi, cons
     vertexSigns.resize(nv);
     {
         const float* H = hbar.values.data();
-        const float* T = tilde ? psiTilde().values.data() : nullptr;
+        const float* T = tilde ? psiTilde->values.data() : nullptr;
         const std::size_t sy = std::size_t(g.stride(1)), sz = std::size_t(g.stride(2));
         const std::size_t off[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
         forRowBlocks(threads, nv, [&](std::size_t v0, std::size_t v1) {
@@ -714,12 +672,36 @@ const ContoursOf<D>& ContourSolver<D>::solve(const Field<D>& phi, const Vec& obs
     t0 = SteadyClock::now();
     if constexpr (D == 2) {
         (void)surface;
-        m.extract2(phi, psi);
+        m.extract2(phi, m.hbar, m.options.terminators ? &m.psiTilde() : nullptr, psi);
     } else {
-        m.extract3(phi, psi, surface);
+        m.extract3(phi, m.hbar, m.options.terminators ? &m.psiTilde() : nullptr, psi, surface);
     }
     m.timings.extractMs = msSince(t0);
     m.timings.wallMs = msSince(start);
+    return m.contours;
+}
+
+template <int D>
+const ContoursOf<D>& ContourSolver<D>::extract(const Field<D>& phi, const Field<D>& hbar, const Field<D>* psiTilde,
+                                               const Field<D>& psi, const MeshBuffers* surface) {
+    Impl& m = *impl_;
+    checkHorizonInput(phi);
+    auto fits = [&](const Field<D>& f, const char* what) {
+        if (!sameGrid<D>(f.grid, phi.grid) || f.values.size() != phi.values.size())
+            throw InputError(std::string("contours: ") + what + " is not on phi's grid", "phi");
+    };
+    fits(hbar, "hbar");
+    fits(psi, "psi");
+    if (!m.options.terminators) psiTilde = nullptr;
+    if (psiTilde) fits(*psiTilde, "psi~");
+    const auto t0 = SteadyClock::now();
+    if constexpr (D == 2) {
+        (void)surface;
+        m.extract2(phi, hbar, psiTilde, psi);
+    } else {
+        m.extract3(phi, hbar, psiTilde, psi, surface);
+    }
+    m.timings.extractMs = msSince(t0);
     return m.contours;
 }
 

@@ -104,27 +104,38 @@ glm::mat<D, D, double> hessianAt(const Field<D>& phi, const typename Grid<D>::Ve
 }
 
 template <int D>
-HorizonVelocity<D> horizonVelocity(const Field<D>& phi, const typename Grid<D>::Vec& x,
-                                   const typename Grid<D>::Vec& xo, const typename Grid<D>::Vec& xoDot,
-                                   double kappaMin) {
-    using Vec = typename Grid<D>::Vec;
+typename Grid<D>::Vec gradientAtNode(const Field<D>& phi, const typename Grid<D>::IVec& c) {
+    return nodeGradient(phi, c);
+}
+
+template <int D>
+glm::mat<D, D, double> hessianAtNode(const Field<D>& phi, const typename Grid<D>::IVec& c) {
+    return nodeHessian(phi, c);
+}
+
+template <int D>
+glm::mat<D, D, double> projectedHessian(const typename Grid<D>::Vec& grad, const glm::mat<D, D, double>& hessian) {
     using Mat = glm::mat<D, D, double>;
-    if (!(kappaMin >= 0.0) || !std::isfinite(kappaMin))
-        throw InputError("horizon velocity: kappaMin must be finite and >= 0", "kappaMin");
-    const Vec g = gradientAt(phi, x);
-    const Mat H = hessianAt(phi, x);
+    const double gl = glm::length(grad);
+    if (!(gl > 0.0)) return Mat(0.0);
+    const typename Grid<D>::Vec n = grad / gl;
+    const Mat P = Mat(1.0) - glm::outerProduct(n, n);
+    return P * hessian * P;
+}
+
+template <int D>
+HorizonVelocity<D> horizonLaw(const typename Grid<D>::Vec& g, const glm::mat<D, D, double>& M,
+                              const typename Grid<D>::Vec& s, const typename Grid<D>::Vec& xoDot, double kappaMin) {
+    using Vec = typename Grid<D>::Vec;
     HorizonVelocity<D> out;
     const double gl = glm::length(g);
-    const Vec s = x - xo;
     const double sl = glm::length(s);
     if (!(gl > 0.0) || !(sl > 0.0)) {
         out.singular = true;  // no normal, or the observer on the surface: no horizon to move
         return out;
     }
-    const Vec n = g / gl;
-    const Mat P = Mat(1.0) - glm::outerProduct(n, n);
     // w = P D^2 phi P (x - x_o): |grad phi| II (x - x_o)  (eq. 3.4, App. A.4)
-    const Vec w = P * (H * (P * s));
+    const Vec w = M * s;
     const double wl = glm::length(w);
     const double kappaRay = wl / (gl * sl);  // |II r|, r = s / |s|
     out.normalCurvature = glm::dot(w, s) / (gl * sl * sl);  // r . II r
@@ -136,10 +147,72 @@ HorizonVelocity<D> horizonVelocity(const Field<D>& phi, const typename Grid<D>::
     return out;
 }
 
+template <int D>
+HorizonVelocity<D> horizonVelocity(const Field<D>& phi, const typename Grid<D>::Vec& x,
+                                   const typename Grid<D>::Vec& xo, const typename Grid<D>::Vec& xoDot,
+                                   double kappaMin) {
+    if (!(kappaMin >= 0.0) || !std::isfinite(kappaMin))
+        throw InputError("horizon velocity: kappaMin must be finite and >= 0", "kappaMin");
+    const typename Grid<D>::Vec g = gradientAt(phi, x);
+    return horizonLaw<D>(g, projectedHessian<D>(g, hessianAt(phi, x)), x - xo, xoDot, kappaMin);
+}
+
+template <int D>
+TerminatorVelocity<D> terminatorLaw(const typename Grid<D>::Vec& g, const typename Grid<D>::Vec& s,
+                                    const typename Grid<D>::Vec& sGen, const typename Grid<D>::Vec& genVelocity,
+                                    const typename Grid<D>::Vec& xoDot, double rDotNMin) {
+    using Vec = typename Grid<D>::Vec;
+    using Mat = glm::mat<D, D, double>;
+    TerminatorVelocity<D> out;
+    const double gl = glm::length(g), sl = glm::length(s), sgl = glm::length(sGen);
+    if (!(gl > 0.0) || !(sl > 0.0) || !(sgl > 0.0)) {
+        out.singular = true;
+        return out;
+    }
+    const Vec n = g / gl, r = s / sl;
+    out.rDotN = glm::dot(r, n);
+    if (!(std::abs(out.rDotN) > rDotNMin)) {
+        out.singular = true;  // the terminator meets its horizon: 1 / (r . n) blows up (eq. 3.6)
+        return out;
+    }
+    // A.5: P_r x' = q = P_r (x_o' + |s| / |s*| (x*' - x_o')), grad phi . x' = 0.
+    const Mat Pr = Mat(1.0) - glm::outerProduct(r, r);
+    const Vec q = Pr * (xoDot + (sl / sgl) * (genVelocity - xoDot));
+    out.velocity = q - (glm::dot(n, q) / out.rDotN) * r;
+    return out;
+}
+
+template <int D>
+TerminatorVelocity<D> terminatorVelocity(const Field<D>& phi, const typename Grid<D>::Vec& x,
+                                         const typename Grid<D>::Vec& generator,
+                                         const typename Grid<D>::Vec& generatorVelocity,
+                                         const typename Grid<D>::Vec& xo, const typename Grid<D>::Vec& xoDot,
+                                         double rDotNMin) {
+    if (!(rDotNMin >= 0.0) || !std::isfinite(rDotNMin))
+        throw InputError("terminator velocity: rDotNMin must be finite and >= 0", "rDotNMin");
+    return terminatorLaw<D>(gradientAt(phi, x), x - xo, generator - xo, generatorVelocity, xoDot, rDotNMin);
+}
+
 template glm::dvec2 gradientAt<2>(const Field<2>&, const glm::dvec2&);
 template glm::dvec3 gradientAt<3>(const Field<3>&, const glm::dvec3&);
 template glm::dmat2 hessianAt<2>(const Field<2>&, const glm::dvec2&);
 template glm::dmat3 hessianAt<3>(const Field<3>&, const glm::dvec3&);
+template glm::dvec2 gradientAtNode<2>(const Field<2>&, const glm::ivec2&);
+template glm::dvec3 gradientAtNode<3>(const Field<3>&, const glm::ivec3&);
+template glm::dmat2 hessianAtNode<2>(const Field<2>&, const glm::ivec2&);
+template glm::dmat3 hessianAtNode<3>(const Field<3>&, const glm::ivec3&);
+template glm::dmat2 projectedHessian<2>(const glm::dvec2&, const glm::dmat2&);
+template glm::dmat3 projectedHessian<3>(const glm::dvec3&, const glm::dmat3&);
+template HorizonVelocity<2> horizonLaw<2>(const glm::dvec2&, const glm::dmat2&, const glm::dvec2&, const glm::dvec2&, double);
+template HorizonVelocity<3> horizonLaw<3>(const glm::dvec3&, const glm::dmat3&, const glm::dvec3&, const glm::dvec3&, double);
+template TerminatorVelocity<2> terminatorLaw<2>(const glm::dvec2&, const glm::dvec2&, const glm::dvec2&, const glm::dvec2&,
+                                                const glm::dvec2&, double);
+template TerminatorVelocity<3> terminatorLaw<3>(const glm::dvec3&, const glm::dvec3&, const glm::dvec3&, const glm::dvec3&,
+                                                const glm::dvec3&, double);
+template TerminatorVelocity<2> terminatorVelocity<2>(const Field<2>&, const glm::dvec2&, const glm::dvec2&, const glm::dvec2&,
+                                                     const glm::dvec2&, const glm::dvec2&, double);
+template TerminatorVelocity<3> terminatorVelocity<3>(const Field<3>&, const glm::dvec3&, const glm::dvec3&, const glm::dvec3&,
+                                                     const glm::dvec3&, const glm::dvec3&, double);
 template HorizonVelocity<2> horizonVelocity<2>(const Field<2>&, const glm::dvec2&, const glm::dvec2&, const glm::dvec2&,
                                                double);
 template HorizonVelocity<3> horizonVelocity<3>(const Field<3>&, const glm::dvec3&, const glm::dvec3&, const glm::dvec3&,

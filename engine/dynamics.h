@@ -47,6 +47,22 @@ typename Grid<D>::Vec gradientAt(const Field<D>& phi, const typename Grid<D>::Ve
 template <int D>
 glm::mat<D, D, double> hessianAt(const Field<D>& phi, const typename Grid<D>::Vec& x);
 
+// The same at a node (no interpolation): what the tracker's bands use (engine/tracking.h).
+template <int D>
+typename Grid<D>::Vec gradientAtNode(const Field<D>& phi, const typename Grid<D>::IVec& c);
+template <int D>
+glm::mat<D, D, double> hessianAtNode(const Field<D>& phi, const typename Grid<D>::IVec& c);
+
+// P D^2 phi P, P = I - n n^T (n = grad / |grad|): |grad phi| times the second fundamental form II.
+template <int D>
+glm::mat<D, D, double> projectedHessian(const typename Grid<D>::Vec& grad, const glm::mat<D, D, double>& hessian);
+
+// The horizon law (eq. 3.4) from the derivatives at a point: grad phi, projHessian = P D^2 phi P,
+// s = x - x_o; what horizonVelocity evaluates after sampling the derivatives at x.
+template <int D>
+HorizonVelocity<D> horizonLaw(const typename Grid<D>::Vec& grad, const glm::mat<D, D, double>& projHessian,
+                              const typename Grid<D>::Vec& s, const typename Grid<D>::Vec& xoDot, double kappaMin);
+
 // The velocity of the horizon point x (eq. 3.3 / 3.4) for an observer at xo moving at xoDot.
 // kappaMin: the singularity threshold (1 / length units); 0 flags only an exactly zero w.
 template <int D>
@@ -71,6 +87,11 @@ struct TerminatorVelocity {
     double rDotN = 0.0;  // r . n at x (< 0 on a face toward the observer)
     bool singular = false;
 };
+// The terminator law (eq. 3.6 / A.5) from grad phi at x, s = x - x_o, sGen = x* - x_o, x*' and x_o'.
+template <int D>
+TerminatorVelocity<D> terminatorLaw(const typename Grid<D>::Vec& grad, const typename Grid<D>::Vec& s,
+                                    const typename Grid<D>::Vec& sGen, const typename Grid<D>::Vec& generatorVelocity,
+                                    const typename Grid<D>::Vec& xoDot, double rDotNMin);
 template <int D>
 TerminatorVelocity<D> terminatorVelocity(const Field<D>& phi, const typename Grid<D>::Vec& x,
                                          const typename Grid<D>::Vec& generator,

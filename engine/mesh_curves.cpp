@@ -7,12 +7,49 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <unordered_map>
 
 namespace vantage {
 
 namespace detail {
+
+double pointSegmentDistance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 ab = b - a;
+    const double len2 = glm::dot(ab, ab);
+    const double t = len2 > 0.0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + t * ab));
+}
+
+NearCurves::NearCurves(const std::vector<ContourCurve3>& curves, double radius) : radius_(radius), curves_(&curves) {
+    if (!(radius > 0.0)) return;
+    for (std::uint32_t c = 0; c < curves.size(); ++c)
+        for (std::uint32_t k = 0; k + 1 < curves[c].points.size(); ++k) {
+            const glm::dvec3 &a = curves[c].points[k], &b = curves[c].points[k + 1];
+            const glm::ivec3 lo = cell(glm::min(a, b)), hi = cell(glm::max(a, b));
+            for (int z = lo.z; z <= hi.z; ++z)
+                for (int y = lo.y; y <= hi.y; ++y)
+                    for (int x = lo.x; x <= hi.x; ++x) cells_[key({x, y, z})].push_back({c, k});
+        }
+}
+
+double NearCurves::distance(const glm::dvec3& p) const {
+    double best = std::numeric_limits<double>::infinity();
+    if (cells_.empty()) return best;
+    const glm::ivec3 c = cell(p);
+    for (int z = c.z - 1; z <= c.z + 1; ++z)
+        for (int y = c.y - 1; y <= c.y + 1; ++y)
+            for (int x = c.x - 1; x <= c.x + 1; ++x) {
+                auto it = cells_.find(key({x, y, z}));
+                if (it == cells_.end()) continue;
+                for (const auto& [cu, k] : it->second) {
+                    const auto& pts = (*curves_)[cu].points;
+                    best = std::min(best, pointSegmentDistance(p, pts[k], pts[k + 1]));
+                }
+            }
+    return best <= radius_ ? best : std::numeric_limits<double>::infinity();
+}
 
 std::vector<ContourCurve3> levelCurvesOnTriangles(const MeshBuffers& surface, const float* g,
                                                   const std::uint32_t* triangles, std::size_t count) {

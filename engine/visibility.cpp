@@ -36,6 +36,7 @@
 #include "engine/error.h"
 #include "engine/format.h"
 #include "engine/parallel.h"
+#include "engine/star_order.h"
 
 #include <algorithm>
 #include <atomic>
@@ -98,42 +99,9 @@ void checkObserverWith(const Grid<D>& g, const typename Grid<D>::Vec& observer, 
     }
 }
 
-// One axis of the star-shaped ordering: the near pair (c, c+1) and the outward far ranges.
-struct AxisSplit {
-    int c = 0;  // observer in [c, c+1]
-    int n = 0;
-    // Far nodes on side s (+1 / -1): first index and count, walking outward with step s.
-    int farFirst(int s) const { return s > 0 ? c + 2 : c - 1; }
-    int farCount(int s) const { return s > 0 ? std::max(0, n - (c + 2)) : std::max(0, c); }
-};
-
-// A region: per axis, 0 = near pair, +1 / -1 = far side.
-template <int D>
-struct Region {
-    int side[D];
-    int farAxes() const {
-        int f = 0;
-        for (int a = 0; a < D; ++a) f += side[a] != 0;
-        return f;
-    }
-};
-
-template <int D>
-std::vector<Region<D>> allRegions() {
-    std::vector<Region<D>> out;
-    int total = 1;
-    for (int a = 0; a < D; ++a) total *= 3;
-    for (int code = 0; code < total; ++code) {
-        Region<D> r;
-        int c = code;
-        for (int a = 0; a < D; ++a) {
-            r.side[a] = (c % 3) - 1;
-            c /= 3;
-        }
-        out.push_back(r);
-    }
-    return out;
-}
+using star::AxisSplit;
+using star::Region;
+using star::allRegions;
 
 // The whole solve, for one call: inputs, the axis splits and the kernels.
 template <int D>
@@ -206,36 +174,7 @@ struct Sweeper {
 
     // Sweep one region with the generic update: far axes outward, near axes over {c, c+1}.
     void sweepRegionGeneric(const Region<D>& r) {
-        int first[D], count[D], step[D];
-        for (int a = 0; a < D; ++a) {
-            if (r.side[a] == 0) {
-                first[a] = ax[a].c;
-                count[a] = 2;
-                step[a] = 1;
-            } else {
-                first[a] = ax[a].farFirst(r.side[a]);
-                count[a] = ax[a].farCount(r.side[a]);
-                step[a] = r.side[a];
-            }
-            if (count[a] == 0) return;
-        }
-        // Odometer: the near axes innermost (a node may read the other near node one far level
-        // back, so both near values of a far level are done before the next level), then the
-        // far axes outward, x fastest.
-        int order[D], no = 0;
-        for (int a = 0; a < D; ++a)
-            if (r.side[a] == 0) order[no++] = a;
-        for (int a = 0; a < D; ++a)
-            if (r.side[a] != 0) order[no++] = a;
-        int t[D] = {};
-        int c[D];
-        while (true) {
-            for (int a = 0; a < D; ++a) c[a] = first[a] + step[a] * t[a];
-            updateGeneric(c);
-            int q = 0;
-            while (q < D && ++t[order[q]] == count[order[q]]) t[order[q++]] = 0;
-            if (q == D) break;
-        }
+        star::forEachInRegion<D>(ax, r, [&](const int* c) { updateGeneric(c); });
     }
 
     // ---- Fast kernels for the quadrants / octants (all axes far). --------------------------

@@ -1,0 +1,752 @@
+// ContourTracker: horizons and terminators advected by their motion laws (paper §3.2-3.6). See
+// tracking.h for the method; the steps of one advance() are:
+//   1. the horizon band around {hbar = 0} on {|phi| <= band}, grad phi and P D^2 phi P at its
+//      nodes (they do not change during the step: phi is fixed, only x_o moves);
+//   2. the generator field P (§3.5) by the star-shaped sweep, the terminator band around
+//      {psi~ = 0}, and per node its generator x* (P moved onto the ray and refined), or the rule
+//      that the node follows its own horizon;
+//   3. hbar and psi~ advected over [t0, t1] (engine/advection.h), the velocity at each RK stage from
+//      the observer's position x_o(s) = x_o0 + s (x_o1 - x_o0);
+//   4. psi by the sweep at x_o1, the contours cut from the advected fields (ContourSolver::extract),
+//      the velocities at the contour points;
+//   5. the drift against the static answer, and a re-seed when it is too large.
+#include "engine/tracking.h"
+
+#include "engine/dynamics.h"
+#include "engine/error.h"
+#include "engine/mesh_curves.h"
+#include "engine/parallel.h"
+#include "engine/star_order.h"
+#include "engine/timing.h"
+#include "engine/visibility.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace vantage {
+
+std::string_view reseedCauseName(ReseedCause c) {
+    switch (c) {
+        case ReseedCause::Start: return "start";
+        case ReseedCause::Drift: return "drift";
+        case ReseedCause::Speed: return "speed";
+        case ReseedCause::Emergence: return "emergence";
+        case ReseedCause::Request: return "request";
+    }
+    return "unknown";
+}
+
+void checkOptions(const TrackOptions& o) {
+    checkOptions(o.contours);
+    checkOptions(o.advection);
+    auto positive = [](double v, const char* name, const char* what) {
+        if (!(v > 0.0) || !std::isfinite(v))
+            throw InputError(name, name, std::string("expected ") + what + ", got " + std::to_string(v));
+    };
+    positive(o.bandCells, "bandCells", "a positive number of cells");
+    if (o.bandCells < 3.0)
+        throw InputError("bandCells", "bandCells",
+                         "expected at least 3 cells (the WENO5 stencil reaches 3 nodes), got " + std::to_string(o.bandCells));
+    positive(o.tubeCells, "tubeCells", "a positive number of cells");
+    positive(o.flatRadiusCells, "flatRadiusCells", "a positive number of cells");
+    if (!(o.rDotNMin >= 0.0 && o.rDotNMin < 1.0))
+        throw InputError("rDotNMin", "rDotNMin", "expected a number in [0, 1), got " + std::to_string(o.rDotNMin));
+    if (!std::isfinite(o.driftToleranceCells))
+        throw InputError("driftToleranceCells", "driftToleranceCells", "expected a finite number of cells");
+    if (o.driftCheckEvery < 0)
+        throw InputError("driftCheckEvery", "driftCheckEvery",
+                         "expected 0 (never) or a positive frame count, got " + std::to_string(o.driftCheckEvery));
+}
+
+// ---- distances between contours -----------------------------------------------------------
+
+namespace {
+
+template <class Dist>
+double directed(std::size_t n, Dist&& distanceOf) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) worst = std::max(worst, distanceOf(i));
+    return worst;
+}
+
+std::size_t pointCount(const std::vector<ContourCurve3>& c) {
+    std::size_t n = 0;
+    for (const ContourCurve3& curve : c) n += curve.points.size();
+    return n;
+}
+
+}  // namespace
+
+double contourDistance(const std::vector<ContourPoint2>& a, const std::vector<ContourPoint2>& b) {
+    if (a.empty() && b.empty()) return 0.0;
+    if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
+    auto nearest = [](const glm::dvec2& p, const std::vector<ContourPoint2>& set) {
+        double best = std::numeric_limits<double>::infinity();
+        for (const ContourPoint2& q : set) best = std::min(best, glm::length(p - q.point));
+        return best;
+    };
+    return std::max(directed(a.size(), [&](std::size_t i) { return nearest(a[i].point, b); }),
+                    directed(b.size(), [&](std::size_t i) { return nearest(b[i].point, a); }));
+}
+
+double contourDistance(const std::vector<ContourCurve3>& a, const std::vector<ContourCurve3>& b) {
+    const std::size_t na = pointCount(a), nb = pointCount(b);
+    if (na == 0 && nb == 0) return 0.0;
+    if (na == 0 || nb == 0) return std::numeric_limits<double>::infinity();
+    // Segments hashed in cubes of a radius that grows until every point finds a neighbour (the
+    // curves are usually within a cell or two of each other: one pass).
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const auto* set : {&a, &b})
+        for (const ContourCurve3& c : *set)
+            for (const glm::dvec3& p : c.points) {
+                lo = glm::min(lo, p);
+                hi = glm::max(hi, p);
+            }
+    const double extent = std::max(glm::length(hi - lo), 1e-300);
+    double seg = 0.0;
+    std::size_t segs = 0;
+    for (const auto* set : {&a, &b})
+        for (const ContourCurve3& c : *set)
+            for (std::size_t k = 0; k + 1 < c.points.size(); ++k, ++segs) seg += glm::length(c.points[k + 1] - c.points[k]);
+    double radius = std::max(segs ? 4.0 * seg / double(segs) : extent, extent * 1e-6);
+    while (true) {
+        const detail::NearCurves nearA(a, radius), nearB(b, radius);
+        double worst = 0.0;
+        auto side = [&](const std::vector<ContourCurve3>& from, const detail::NearCurves& to) {
+            for (const ContourCurve3& c : from)
+                for (const glm::dvec3& p : c.points) {
+                    // A lone point (a curve of one point) has no segment: its distance is to the point.
+                    worst = std::max(worst, to.distance(p));
+                }
+        };
+        side(a, nearB);
+        side(b, nearA);
+        if (std::isfinite(worst) || radius >= 2.0 * extent) {
+            if (!std::isfinite(worst)) {
+                // Curves of single points only on one side: brute force.
+                auto nearestPoint = [](const glm::dvec3& p, const std::vector<ContourCurve3>& set) {
+                    double best = std::numeric_limits<double>::infinity();
+                    for (const ContourCurve3& c : set)
+                        for (std::size_t k = 0; k < c.points.size(); ++k) {
+                            best = std::min(best, glm::length(p - c.points[k]));
+                            if (k + 1 < c.points.size())
+                                best = std::min(best, detail::pointSegmentDistance(p, c.points[k], c.points[k + 1]));
+                        }
+                    return best;
+                };
+                worst = 0.0;
+                for (const ContourCurve3& c : a)
+                    for (const glm::dvec3& p : c.points) worst = std::max(worst, nearestPoint(p, b));
+                for (const ContourCurve3& c : b)
+                    for (const glm::dvec3& p : c.points) worst = std::max(worst, nearestPoint(p, a));
+            }
+            return worst;
+        }
+        radius *= 4.0;
+    }
+}
+
+// ---- the tracker -----------------------------------------------------------------------------
+
+namespace {
+
+template <int D>
+using VecOf = typename Grid<D>::Vec;
+template <int D>
+using MatOf = glm::mat<D, D, double>;
+
+// Per terminator-band node: how it moves.
+enum class TildeMode : std::uint8_t { Terminator, OwnHorizon, None };
+
+}  // namespace
+
+template <int D>
+struct ContourTracker<D>::Impl {
+    TrackOptions options;
+    ContourSolver<D> solver;       // static solves and the extraction of the advected fields
+    VisibilitySolver<D> psiSolver; // psi of the advected frames
+    const Field<D>* phi = nullptr;
+    const MeshBuffers* surface = nullptr;
+    bool started = false;
+    bool staticPsi = true;  // psi() is solver.psi() (a static frame), else psiSolver.psi()
+
+    Field<D> hbar, psiTilde, hbarStatic;
+    ContoursOf<D> contours, staticContours;
+    ContourVelocitiesOf<D> velocities;
+    TrackStats stats;
+    std::vector<Reseed> reseeds;
+    Vec observer{0.0}, observerVelocity{0.0};
+    double time = 0.0;
+    int frame = 0;
+    bool reseedPending = false;
+    ReseedCause pendingCause = ReseedCause::Request;
+    double lastDrift = 0.0;
+
+    // Bands and their per-node data.
+    NarrowBand<D> bandH, bandT;
+    std::vector<Vec> gradH;
+    std::vector<MatOf<D>> projH;
+    std::vector<Vec> gradT, genPos, genGrad;
+    std::vector<MatOf<D>> genProj;
+    std::vector<TildeMode> modeT;
+    std::vector<float> generators;  // P, D per node
+
+    double h() const { return phi->grid.minSpacing(); }
+    double kappaMin() const { return 1.0 / (options.flatRadiusCells * h()); }
+    int threads() const { return parallel::resolveThreads(options.advection.threads); }
+    const Field<D>& psi() const { return staticPsi ? solver.psi() : psiSolver.psi(); }
+
+    void reseed(const Vec& x, ReseedCause cause, double drift);
+    void generatorSweep(const Vec& xo);
+    bool generatorOf(const Vec& x, const Vec& xo, const float* P, Vec& out) const;
+    void prepareHorizonBand();
+    void prepareTildeBand(const Vec& xo);
+    void contourVelocities(const Vec& xo, const Vec& xoDot);
+    Vec horizonVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot) const;
+    Vec terminatorVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot) const;
+};
+
+template <int D>
+void ContourTracker<D>::Impl::reseed(const Vec& x, ReseedCause cause, double drift) {
+    const auto t0 = SteadyClock::now();
+    solver.solve(*phi, x, surface);
+    hbar = solver.hbar();
+    if (options.advectTerminators && options.contours.terminators) psiTilde = solver.psiTilde();
+    else psiTilde = Field<D>();
+    contours = solver.contours();
+    staticContours = contours;
+    staticPsi = true;
+    stats.reseeded = true;
+    stats.cause = cause;
+    stats.staticMs += msSince(t0);
+    reseeds.push_back({frame, time, cause, drift});
+}
+
+// The generator field P (§3.5) by the star-shaped sweep: P(z) = z on the horizon tube, otherwise
+// P at the point where the node's ray back to the observer leaves its cell (the upwind face, as
+// Algorithm 2.1 interpolates psi), the face nodes without a generator left out of the average;
+// NaN next to the observer (no horizon between).
+template <int D>
+void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
+    const Field<D>& f = *phi;
+    const Grid<D>& g = f.grid;
+    const std::size_t n = g.count();
+    generators.assign(std::size_t(D) * n, std::numeric_limits<float>::quiet_NaN());
+    float* P = generators.data();
+    const float* ph = f.values.data();
+    const float* hb = hbar.values.data();
+    const double a = options.tubeCells * h();
+    const Vec o = g.toIndex(xo);
+    star::AxisSplit ax[D];
+    std::ptrdiff_t stride[D];
+    for (int k = 0; k < D; ++k) {
+        const double ok = std::clamp(o[k], 0.0, double(g.n[k] - 1));
+        ax[k].n = g.n[k];
+        ax[k].c = std::min(int(std::floor(ok)), g.n[k] - 2);
+        stride[k] = g.stride(k);
+    }
+    // |grad hbar| at a node by central differences (one-sided at the faces).
+    auto gradHbar = [&](const int* c, std::size_t idx) {
+        double s2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+            const bool lo = c[k] > 0, hi = c[k] < g.n[k] - 1;
+            const double up = hi ? hb[idx + stride[k]] : hb[idx], dn = lo ? hb[idx - stride[k]] : hb[idx];
+            const double d = (up - dn) / (double(int(lo) + int(hi)) * g.spacing[k]);
+            s2 += d * d;
+        }
+        return std::sqrt(s2);
+    };
+    auto update = [&](const int* c) {
+        std::size_t idx = 0;
+        double d[D], ad[D];
+        for (int k = 0; k < D; ++k) {
+            idx += std::size_t(c[k]) * std::size_t(stride[k]);
+            d[k] = c[k] - o[k];
+            ad[k] = std::abs(d[k]);
+        }
+        float* out = P + std::size_t(D) * idx;
+        const double hv = hb[idx];
+        if (std::abs(double(ph[idx])) <= a && hv >= 0.0 && hv <= a * gradHbar(c, idx)) {
+            typename Grid<D>::IVec ci;
+            for (int k = 0; k < D; ++k) ci[k] = c[k];
+            const Vec z = g.node(ci);
+            for (int k = 0; k < D; ++k) out[k] = float(z[k]);
+            return;
+        }
+        int A = 0;
+        for (int k = 1; k < D; ++k)
+            if (ad[k] > ad[A]) A = k;
+        if (ad[A] <= 1.0) return;  // the observer's cell: no horizon between (NaN)
+        // The upwind face (as updateGeneric in visibility.cpp): axis A one step toward the observer,
+        // the other axes b at c_b (weight 1 - w_b) and c_b - sign(d_b) (weight w_b).
+        const double s = 1.0 / ad[A];
+        const std::ptrdiff_t base = std::ptrdiff_t(idx) - (d[A] > 0 ? stride[A] : -stride[A]);
+        int others[D - 1], no = 0;
+        for (int k = 0; k < D; ++k)
+            if (k != A) others[no++] = k;
+        double acc[D] = {};
+        double wsum = 0.0;
+        for (int corner = 0; corner < (1 << (D - 1)); ++corner) {
+            double w = 1.0;
+            std::ptrdiff_t at = base;
+            for (int q = 0; q < D - 1; ++q) {
+                const int b = others[q];
+                const double wb = std::min(1.0, s * ad[b]);
+                if ((corner >> q) & 1) {
+                    w *= wb;
+                    at += d[b] > 0 ? -stride[b] : stride[b];
+                } else {
+                    w *= 1.0 - wb;
+                }
+            }
+            if (w == 0.0) continue;
+            const float* src = P + std::size_t(D) * std::size_t(at);
+            if (std::isnan(src[0])) continue;
+            for (int k = 0; k < D; ++k) acc[k] += w * src[k];
+            wsum += w;
+        }
+        if (wsum > 0.0)
+            for (int k = 0; k < D; ++k) out[k] = float(acc[k] / wsum);
+    };
+    // Regions by their number of far axes; those of one level are independent (two threads split them).
+    std::vector<star::Region<D>> byLevel[D + 1];
+    for (const auto& r : star::allRegions<D>()) byLevel[r.farAxes()].push_back(r);
+    const int th = std::min(threads(), 2);
+    for (int level = 0; level <= D; ++level) {
+        const auto& regions = byLevel[level];
+        parallel::runThreads(std::min<int>(th, int(regions.size())), [&](int tid) {
+            for (std::size_t r = std::size_t(tid); r < regions.size(); r += std::size_t(th))
+                star::forEachInRegion<D>(ax, regions[r], update);
+        });
+    }
+}
+
+// The generator of x as seen from xo: P(x) (multilinear over the corners that have one) moved
+// onto the segment [xo, x] and refined to the minimum of phi along it within (a + 2) h (golden
+// section, 16 steps), never closer to x than 2 h. False when there is none.
+template <int D>
+bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, const float* P, Vec& out) const {
+    const Grid<D>& g = phi->grid;
+    Vec p;
+    if (P) {
+        for (int k = 0; k < D; ++k) p[k] = P[k];
+    } else {
+        // Interpolate the field at x.
+        const Vec q = g.toIndex(x);
+        typename Grid<D>::IVec base;
+        double t[D];
+        for (int k = 0; k < D; ++k) {
+            const double qk = std::clamp(q[k], 0.0, double(g.n[k] - 1));
+            base[k] = std::min(int(std::floor(qk)), g.n[k] - 2);
+            t[k] = qk - base[k];
+        }
+        Vec acc(0.0);
+        double wsum = 0.0;
+        for (int corner = 0; corner < (1 << D); ++corner) {
+            typename Grid<D>::IVec c = base;
+            double w = 1.0;
+            for (int k = 0; k < D; ++k) {
+                const int bit = (corner >> k) & 1;
+                c[k] += bit;
+                w *= bit ? t[k] : 1.0 - t[k];
+            }
+            const float* src = generators.data() + std::size_t(D) * g.index(c);
+            if (w == 0.0 || std::isnan(src[0])) continue;
+            for (int k = 0; k < D; ++k) acc[k] += w * src[k];
+            wsum += w;
+        }
+        if (!(wsum > 0.0)) return false;
+        p = acc / wsum;
+    }
+    if (std::isnan(p[0])) return false;
+    const Vec seg = x - xo;
+    const double L2 = glm::dot(seg, seg);
+    if (!(L2 > 0.0)) return false;
+    const double L = std::sqrt(L2), hh = h();
+    const double tStar = std::clamp(glm::dot(p - xo, seg) / L2, 0.0, 1.0);
+    const double delta = (options.tubeCells + 2.0) * hh / L;
+    double lo = std::max(0.0, tStar - delta), hi = std::min(1.0 - 2.0 * hh / L, tStar + delta);
+    if (!(hi > lo)) return false;
+    auto f = [&](double t) { return phi->sample(xo + t * seg); };
+    constexpr double kGolden = 0.6180339887498949;
+    double c1 = hi - kGolden * (hi - lo), c2 = lo + kGolden * (hi - lo);
+    double f1 = f(c1), f2 = f(c2);
+    for (int it = 0; it < 16; ++it) {
+        if (f1 <= f2) {
+            hi = c2;
+            c2 = c1;
+            f2 = f1;
+            c1 = hi - kGolden * (hi - lo);
+            f1 = f(c1);
+        } else {
+            lo = c1;
+            c1 = c2;
+            f1 = f2;
+            c2 = lo + kGolden * (hi - lo);
+            f2 = f(c2);
+        }
+    }
+    out = xo + (0.5 * (lo + hi)) * seg;
+    return true;
+}
+
+template <int D>
+void ContourTracker<D>::Impl::prepareHorizonBand() {
+    const Field<D>& f = *phi;
+    buildNarrowBand<D>(hbar, &f, options.bandCells, bandH, options.advection.threads);
+    const std::size_t nb = bandH.size();
+    gradH.resize(nb);
+    projH.resize(nb);
+    const int th = threads();
+    parallel::runThreads(th, [&](int tid) {
+        const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
+        for (std::size_t b = b0; b < b1; ++b) {
+            const auto c = f.grid.coord(bandH.nodes[b]);
+            gradH[b] = gradientAtNode<D>(f, c);
+            projH[b] = projectedHessian<D>(gradH[b], hessianAtNode<D>(f, c));
+        }
+    });
+}
+
+template <int D>
+void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
+    const Field<D>& f = *phi;
+    const Grid<D>& g = f.grid;
+    buildNarrowBand<D>(psiTilde, &f, options.bandCells, bandT, options.advection.threads);
+    const std::size_t nb = bandT.size();
+    gradT.resize(nb);
+    genPos.resize(nb);
+    genGrad.resize(nb);
+    genProj.resize(nb);
+    modeT.resize(nb);
+    const double own = (options.tubeCells + 1.0) * h();
+    const int th = threads();
+    parallel::runThreads(th, [&](int tid) {
+        const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
+        for (std::size_t b = b0; b < b1; ++b) {
+            const std::size_t idx = bandT.nodes[b];
+            const auto c = g.coord(idx);
+            const Vec x = g.node(c);
+            gradT[b] = gradientAtNode<D>(f, c);
+            Vec gen;
+            const float* P = generators.data() + std::size_t(D) * idx;
+            if (!generatorOf(x, xo, P, gen)) {
+                // No generator: the ray passed no horizon tube (a crossing of psi~ at the node's own
+                // horizon next to the observer, or none): the node follows the horizon law.
+                modeT[b] = TildeMode::OwnHorizon;
+                genProj[b] = projectedHessian<D>(gradT[b], hessianAtNode<D>(f, c));
+                continue;
+            }
+            if (glm::length(gen - x) <= own) {
+                // The crossing of psi~ at the node's own horizon: it moves with that horizon.
+                modeT[b] = TildeMode::OwnHorizon;
+                genProj[b] = projectedHessian<D>(gradT[b], hessianAtNode<D>(f, c));
+                continue;
+            }
+            modeT[b] = TildeMode::Terminator;
+            genPos[b] = gen;
+            genGrad[b] = gradientAt<D>(f, gen);
+            // D^2 phi at the generator's nearest node (first order in its position: it is within
+            // the tube of a cell or two around the horizon).
+            typename Grid<D>::IVec cn;
+            const Vec qn = g.toIndex(gen);
+            for (int k = 0; k < D; ++k) cn[k] = std::clamp(int(std::lround(qn[k])), 0, g.n[k] - 1);
+            genProj[b] = projectedHessian<D>(genGrad[b], hessianAtNode<D>(f, cn));
+        }
+    });
+}
+
+template <int D>
+typename ContourTracker<D>::Vec ContourTracker<D>::Impl::horizonVelocityAt(const Vec& p, const Vec& xo,
+                                                                           const Vec& xoDot) const {
+    const HorizonVelocity<D> v = horizonVelocity<D>(*phi, p, xo, xoDot, kappaMin());
+    return v.singular ? Vec(0.0) : v.velocity;
+}
+
+template <int D>
+typename ContourTracker<D>::Vec ContourTracker<D>::Impl::terminatorVelocityAt(const Vec& p, const Vec& xo,
+                                                                              const Vec& xoDot) const {
+    Vec gen;
+    if (generators.empty() || !generatorOf(p, xo, nullptr, gen)) return Vec(0.0);
+    const HorizonVelocity<D> gv = horizonVelocity<D>(*phi, gen, xo, xoDot, kappaMin());
+    const TerminatorVelocity<D> tv =
+        terminatorVelocity<D>(*phi, p, gen, gv.singular ? Vec(0.0) : gv.velocity, xo, xoDot, options.rDotNMin);
+    return tv.singular ? Vec(0.0) : tv.velocity;
+}
+
+template <int D>
+void ContourTracker<D>::Impl::contourVelocities(const Vec& xo, const Vec& xoDot) {
+    const bool moving = glm::length(xoDot) > 0.0;
+    if constexpr (D == 2) {
+        velocities.horizons.assign(contours.horizons.size(), glm::dvec2(0.0));
+        velocities.terminators.assign(contours.terminators.size(), glm::dvec2(0.0));
+        if (!moving) return;
+        for (std::size_t i = 0; i < contours.horizons.size(); ++i)
+            velocities.horizons[i] = horizonVelocityAt(contours.horizons[i].point, xo, xoDot);
+        for (std::size_t i = 0; i < contours.terminators.size(); ++i)
+            velocities.terminators[i] = terminatorVelocityAt(contours.terminators[i].point, xo, xoDot);
+    } else {
+        auto fill = [&](const std::vector<ContourCurve3>& curves, std::vector<std::vector<glm::dvec3>>& out, bool horizon) {
+            out.resize(curves.size());
+            for (std::size_t c = 0; c < curves.size(); ++c) {
+                out[c].assign(curves[c].points.size(), glm::dvec3(0.0));
+                if (!moving) continue;
+                for (std::size_t k = 0; k < curves[c].points.size(); ++k)
+                    out[c][k] = horizon ? horizonVelocityAt(curves[c].points[k], xo, xoDot)
+                                        : terminatorVelocityAt(curves[c].points[k], xo, xoDot);
+            }
+        };
+        fill(contours.horizons, velocities.horizons, true);
+        fill(contours.terminators, velocities.terminators, false);
+    }
+}
+
+template <int D>
+ContourTracker<D>::ContourTracker(TrackOptions options) : impl_(std::make_unique<Impl>()) {
+    setOptions(options);
+}
+template <int D>
+ContourTracker<D>::~ContourTracker() = default;
+template <int D>
+ContourTracker<D>::ContourTracker(ContourTracker&&) noexcept = default;
+template <int D>
+ContourTracker<D>& ContourTracker<D>::operator=(ContourTracker&&) noexcept = default;
+
+template <int D>
+void ContourTracker<D>::setOptions(const TrackOptions& options) {
+    checkOptions(options);
+    impl_->options = options;
+    ContourOptions co = options.contours;
+    co.terminators = options.contours.terminators && options.advectTerminators;
+    impl_->solver.setOptions(co);
+    impl_->psiSolver.setOptions(co.sweep);
+}
+
+template <int D>
+const ContoursOf<D>& ContourTracker<D>::start(const Field<D>& phi, const Vec& observer, double t,
+                                              const MeshBuffers* surface) {
+    Impl& m = *impl_;
+    checkOptions(m.options);
+    if (!std::isfinite(t)) throw InputError("t", "t", "expected a finite time");
+    checkObserver(phi, observer);
+    const auto t0 = SteadyClock::now();
+    m.phi = &phi;
+    m.surface = surface;
+    m.started = true;
+    m.frame = 0;
+    m.time = t;
+    m.observer = observer;
+    m.observerVelocity = Vec(0.0);
+    m.reseeds.clear();
+    m.reseedPending = false;
+    m.lastDrift = 0.0;
+    m.generators.clear();
+    m.stats = {};
+    m.reseed(observer, ReseedCause::Start, 0.0);
+    m.stats.t = t;
+    m.contourVelocities(observer, Vec(0.0));
+    m.stats.totalMs = msSince(t0);
+    return m.contours;
+}
+
+template <int D>
+void ContourTracker<D>::requestReseed(ReseedCause cause) {
+    impl_->reseedPending = true;
+    impl_->pendingCause = cause;
+}
+
+template <int D>
+const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
+    Impl& m = *impl_;
+    if (!m.started) throw InputError("t", "advance", "the tracker has not been started (call start() first)");
+    if (!std::isfinite(t1) || !(t1 > m.time))
+        throw InputError("t", "t", "expected a time after " + std::to_string(m.time) + ", got " + std::to_string(t1));
+    checkObserver(*m.phi, x1);
+    const auto start = SteadyClock::now();
+    const Field<D>& phi = *m.phi;
+    const Vec x0 = m.observer;
+    const double dt = t1 - m.time;
+    const Vec xoDot = (x1 - x0) / dt;
+    const bool tilde = m.options.advectTerminators && m.options.contours.terminators;
+    const int th = m.threads();
+    m.stats = {};
+    m.stats.frame = ++m.frame;
+    m.stats.t = t1;
+    m.time = t1;
+    m.observer = x1;
+    m.observerVelocity = xoDot;
+
+    bool done = false;
+    if (m.reseedPending) {
+        m.reseedPending = false;
+        m.reseed(x1, m.pendingCause, m.lastDrift);
+        done = true;
+    }
+
+    if (!done) {
+        // 1-2. Bands, derivatives, generators.
+        auto t0 = SteadyClock::now();
+        m.prepareHorizonBand();
+        if (tilde) {
+            const auto g0 = SteadyClock::now();
+            m.generatorSweep(x0);
+            m.prepareTildeBand(x0);
+            m.stats.generatorMs = msSince(g0);
+        }
+        m.stats.bandNodes = m.bandH.size();
+        m.stats.tildeBandNodes = tilde ? m.bandT.size() : 0;
+
+        // 3. Advection, the velocity at each stage from x_o(s).
+        const double kMin = m.kappaMin(), rnMin = m.options.rDotNMin;
+        std::atomic<std::size_t> singularH{0}, singularT{0};
+        BandVelocity<D> vH = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
+            const Vec xo = x0 + s * (x1 - x0);
+            const std::size_t nb = band.size();
+            std::atomic<std::size_t> count{0};
+            parallel::runThreads(th, [&](int tid) {
+                std::size_t local = 0;
+                const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
+                for (std::size_t b = b0; b < b1; ++b) {
+                    const Vec x = phi.grid.node(phi.grid.coord(band.nodes[b]));
+                    const HorizonVelocity<D> hv = horizonLaw<D>(m.gradH[b], m.projH[b], x - xo, xoDot, kMin);
+                    local += hv.singular;
+                    v[b] = hv.velocity;
+                }
+                count += local;
+            });
+            singularH = count.load();
+        };
+        BandVelocity<D> vT = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
+            const Vec xo = x0 + s * (x1 - x0);
+            const std::size_t nb = band.size();
+            std::atomic<std::size_t> count{0};
+            parallel::runThreads(th, [&](int tid) {
+                std::size_t local = 0;
+                const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
+                for (std::size_t b = b0; b < b1; ++b) {
+                    const Vec x = phi.grid.node(phi.grid.coord(band.nodes[b]));
+                    switch (m.modeT[b]) {
+                        case TildeMode::OwnHorizon: {
+                            const HorizonVelocity<D> hv = horizonLaw<D>(m.gradT[b], m.genProj[b], x - xo, xoDot, kMin);
+                            local += hv.singular;
+                            v[b] = hv.velocity;
+                            break;
+                        }
+                        case TildeMode::Terminator: {
+                            const Vec sGen = m.genPos[b] - xo;
+                            const HorizonVelocity<D> gv = horizonLaw<D>(m.genGrad[b], m.genProj[b], sGen, xoDot, kMin);
+                            const TerminatorVelocity<D> tv =
+                                terminatorLaw<D>(m.gradT[b], x - xo, sGen, gv.singular ? Vec(0.0) : gv.velocity, xoDot, rnMin);
+                            local += tv.singular;
+                            v[b] = tv.velocity;
+                            break;
+                        }
+                        case TildeMode::None: v[b] = Vec(0.0); break;
+                    }
+                }
+                count += local;
+            });
+            singularT = count.load();
+        };
+        t0 = SteadyClock::now();
+        AdvectionOptions ao = m.options.advection;
+        const AdvectionStats sh = advect<D>(m.hbar, m.bandH, vH, dt, ao);
+        AdvectionStats st;
+        if (tilde && sh.ok) st = advect<D>(m.psiTilde, m.bandT, vT, dt, ao);
+        m.stats.advectMs = msSince(t0);
+        m.stats.substeps = std::max(sh.substeps, st.substeps);
+        m.stats.singularHorizon = singularH.load();
+        m.stats.singularTerminator = singularT.load();
+        if (!sh.ok || !st.ok) {
+            m.reseed(x1, ReseedCause::Speed, m.lastDrift);
+            done = true;
+        }
+    }
+
+    if (!done) {
+        // 4. psi at the new observer, the contours of the advected fields.
+        auto t0 = SteadyClock::now();
+        m.psiSolver.solve(phi, x1);
+        m.staticPsi = false;
+        m.stats.psiMs = msSince(t0);
+        t0 = SteadyClock::now();
+        m.contours = m.solver.extract(phi, m.hbar, tilde ? &m.psiTilde : nullptr, m.psiSolver.psi(), m.surface);
+        m.stats.extractMs = msSince(t0);
+
+        // 5. Drift against the static answer.
+        t0 = SteadyClock::now();
+        const double hh = m.h();
+        const bool fullCheck = m.options.driftCheckEvery > 0 && m.frame % m.options.driftCheckEvery == 0;
+        if (fullCheck) {
+            const auto s0 = SteadyClock::now();
+            m.solver.solve(phi, x1, m.surface);
+            m.staticContours = m.solver.contours();
+            m.stats.staticMs += msSince(s0);
+            m.stats.driftHorizonCells = contourDistance(m.contours.horizons, m.staticContours.horizons) / hh;
+            if (tilde)
+                m.stats.driftTerminatorCells = contourDistance(m.contours.terminators, m.staticContours.terminators) / hh;
+        } else {
+            // The static horizons only: hbar is one pass (eq. 3.1), then the same extraction.
+            m.hbarStatic = horizonFunction<D>(phi, x1);
+            const ContoursOf<D>& st = m.solver.extract(phi, m.hbarStatic, nullptr, m.psiSolver.psi(), m.surface);
+            m.stats.driftHorizonCells = contourDistance(m.contours.horizons, st.horizons) / hh;
+        }
+        m.stats.checkMs = msSince(t0);
+        const double drift = std::max(m.stats.driftHorizonCells, m.stats.driftTerminatorCells);
+        m.lastDrift = drift;
+        if (m.options.driftToleranceCells > 0.0 && drift > m.options.driftToleranceCells) {
+            if (fullCheck) {
+                // The static solve of this frame is the seed.
+                m.hbar = m.solver.hbar();
+                if (tilde) m.psiTilde = m.solver.psiTilde();
+                m.contours = m.staticContours;
+                m.staticPsi = true;
+                m.stats.reseeded = true;
+                m.stats.cause = ReseedCause::Drift;
+                m.reseeds.push_back({m.frame, t1, ReseedCause::Drift, drift});
+            } else {
+                m.reseed(x1, ReseedCause::Drift, drift);
+            }
+        }
+    }
+    m.contourVelocities(x1, xoDot);
+    m.stats.totalMs = msSince(start);
+    return m.contours;
+}
+
+template <int D>
+const ContoursOf<D>& ContourTracker<D>::contours() const { return impl_->contours; }
+template <int D>
+const ContourVelocitiesOf<D>& ContourTracker<D>::velocities() const { return impl_->velocities; }
+template <int D>
+const ContoursOf<D>& ContourTracker<D>::staticContours() const { return impl_->staticContours; }
+template <int D>
+const TrackStats& ContourTracker<D>::stats() const { return impl_->stats; }
+template <int D>
+const std::vector<Reseed>& ContourTracker<D>::reseeds() const { return impl_->reseeds; }
+template <int D>
+const Field<D>& ContourTracker<D>::hbar() const { return impl_->hbar; }
+template <int D>
+const Field<D>& ContourTracker<D>::psiTilde() const { return impl_->psiTilde; }
+template <int D>
+const Field<D>& ContourTracker<D>::psi() const { return impl_->psi(); }
+template <int D>
+const std::vector<float>& ContourTracker<D>::generators() const { return impl_->generators; }
+template <int D>
+typename ContourTracker<D>::Vec ContourTracker<D>::observer() const { return impl_->observer; }
+template <int D>
+typename ContourTracker<D>::Vec ContourTracker<D>::observerVelocity() const { return impl_->observerVelocity; }
+template <int D>
+double ContourTracker<D>::time() const { return impl_->time; }
+template <int D>
+int ContourTracker<D>::frame() const { return impl_->frame; }
+template <int D>
+const TrackOptions& ContourTracker<D>::options() const { return impl_->options; }
+
+template class ContourTracker<2>;
+template class ContourTracker<3>;
+
+}  // namespace vantage
