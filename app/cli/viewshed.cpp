@@ -5,6 +5,7 @@
 #include "engine/io/raster_io.h"
 #include "engine/parallel.h"
 #include "engine/terrain.h"
+#include "engine/trajectory.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -113,8 +114,13 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
                                 "Cumulative viewshed: file of observers, one \"X Y [height]\" per line; each cell "
                                 "counts the observers that see it")
                     ->type_name("FILE");
-    ob->excludes(oc)->excludes(obs);
-    oc->excludes(obs);
+    auto* traj = cmd->add_option("--trajectory", opts.trajectory,
+                                 "Cumulative viewshed of a moving observer: file of samples, one \"t x y [height]\" "
+                                 "per line (time increasing); each cell counts the samples that see it")
+                     ->type_name("FILE");
+    ob->excludes(oc)->excludes(obs)->excludes(traj);
+    oc->excludes(obs)->excludes(traj);
+    obs->excludes(traj);
     cmd->add_option("--observer-height", opts.observerHeight, "Eye height above the ground at the observer (gdal -oz)")
         ->type_name("H")
         ->capture_default_str();
@@ -172,7 +178,7 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
     cmd->add_option("--stats", opts.stats, "Write timings and counts as JSON (compute_ms, cells, visible_cells, ...)")
         ->type_name("FILE.json");
     cmd->footer(
-        "Exactly one of --observer, --observer-cell, --observers. Heights in metres above the ground; distances "
+        "Exactly one of --observer, --observer-cell, --observers, --trajectory. Heights in metres above the ground; distances "
         "in metres (geographic DEMs: cell sizes from the latitude). Nodata cells never block and are never "
         "visible.");
     return cmd;
@@ -182,15 +188,21 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     const auto start = SteadyClock::now();
 
     // ---- options (all checked before any reading) ----
-    const int observerSources = int(!opts.observer.empty()) + int(!opts.observerCell.empty()) + int(!opts.observers.empty());
+    const int observerSources = int(!opts.observer.empty()) + int(!opts.observerCell.empty()) +
+                                int(!opts.observers.empty()) + int(!opts.trajectory.empty());
     if (observerSources == 0)
-        throw InputError("an observer is required: --observer X,Y, --observer-cell COL,ROW or --observers FILE");
+        throw InputError("an observer is required: --observer X,Y, --observer-cell COL,ROW, --observers FILE or "
+                         "--trajectory FILE");
     if (observerSources > 1)
-        throw InputError("give only one of --observer, --observer-cell and --observers");
+        throw InputError("give only one of --observer, --observer-cell, --observers and --trajectory");
     const OutputMode mode = parseMode(opts.mode);
-    const bool cumulative = !opts.observers.empty();
+    const bool trajectory = !opts.trajectory.empty();
+    const bool cumulative = !opts.observers.empty() || trajectory;
+    // The file the observers come from (and its lines name in the messages).
+    const std::string& observersFile = trajectory ? opts.trajectory : opts.observers;
     if (cumulative && mode != OutputMode::Visibility)
-        throw InputError("--observers (cumulative viewshed) writes observer counts; --mode " + opts.mode +
+        throw InputError(std::string(trajectory ? "--trajectory" : "--observers") +
+                         " (cumulative viewshed) writes observer counts; --mode " + opts.mode +
                          " is only for a single observer");
     ViewshedOptions vo;
     vo.method = parseViewshedMethod(opts.method);
@@ -221,7 +233,18 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             throw InputError("--stats: " + opts.stats + " is the same file as --out");
     }
     std::vector<ObserverLine> observerLines;
-    if (cumulative) observerLines = readObserversFile(opts.observers);
+    double trajectoryStart = 0.0, trajectoryEnd = 0.0;
+    if (trajectory) {
+        // The samples of the moving observer are observers of a cumulative viewshed (their
+        // times only order them: the count per cell is the number of samples that see it).
+        const std::vector<TerrainTrajectorySample> samples = readTerrainTrajectory(opts.trajectory);
+        for (const TerrainTrajectorySample& s : samples)
+            observerLines.push_back({s.x, s.y, s.height, std::size_t(s.line)});
+        trajectoryStart = samples.front().t;
+        trajectoryEnd = samples.back().t;
+    } else if (cumulative) {
+        observerLines = readObserversFile(opts.observers);
+    }
 
     // ---- read ----
     auto t0 = SteadyClock::now();
@@ -247,7 +270,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         std::vector<ObserverSpec> specs;
         specs.reserve(observerLines.size());
         for (const ObserverLine& ol : observerLines) {
-            const std::string where = opts.observers + ":" + std::to_string(ol.line);
+            const std::string where = observersFile + ":" + std::to_string(ol.line);
             glm::ivec2 c = observerFromXY(dem, ol.x, ol.y, where);
             double h = ol.height ? *ol.height : vo.observerHeight;
             specs.push_back({c, h});
@@ -270,12 +293,32 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         writeMs = msSince(t2);
         stats["observers"] = specs.size();
         stats["max_count"] = maxCount;
-        text += format("observers  %zu from %s\n", specs.size(), opts.observers.c_str());
+        if (trajectory) {
+            stats["trajectory"] = {{"file", opts.trajectory},
+                                   {"samples", specs.size()},
+                                   {"t_start", trajectoryStart},
+                                   {"t_end", trajectoryEnd}};
+            text += format("trajectory %zu samples from %s, t = %.9g .. %.9g\n", specs.size(), opts.trajectory.c_str(),
+                           trajectoryStart, trajectoryEnd);
+        } else {
+            text += format("observers  %zu from %s\n", specs.size(), opts.observers.c_str());
+        }
         text += format("method     %s, %d thread%s\n", std::string(viewshedMethodName(vo.method)).c_str(), threads,
                        threads == 1 ? "" : "s");
-        text += format("seen       %zu of %zu valid cells seen by at least one observer (%.2f %%); most: %u observers\n",
-                       visibleCells, validCells, validCells ? 100.0 * double(visibleCells) / double(validCells) : 0.0,
-                       maxCount);
+        text += format("seen       %zu of %zu valid cells seen by at least one %s (%.2f %%); most: %u %ss\n",
+                       visibleCells, validCells, trajectory ? "sample" : "observer",
+                       validCells ? 100.0 * double(visibleCells) / double(validCells) : 0.0, maxCount,
+                       trajectory ? "sample" : "observer");
+        if (trajectory) {
+            // The three classes of Fig. 13: seen by no sample, by some, by every one.
+            std::size_t always = 0;
+            for (std::size_t i = 0; i < cells; ++i)
+                always += f.z[i] == f.z[i] && counts[i] == std::uint32_t(specs.size());
+            stats["visible_always_cells"] = always;
+            stats["visible_sometimes_cells"] = visibleCells - always;
+            text += format("classes    visible always %zu, visible sometimes %zu, hidden always %zu valid cells\n",
+                           always, visibleCells - always, validCells - visibleCells);
+        }
     } else {
         std::string where;
         if (!opts.observer.empty()) {

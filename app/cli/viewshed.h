@@ -1,4 +1,5 @@
-// `vantage viewshed DEM (--observer X,Y | --observer-cell COL,ROW | --observers FILE)
+// `vantage viewshed DEM (--observer X,Y | --observer-cell COL,ROW | --observers FILE |
+//                       --trajectory FILE)
 //                   [--observer-height 2] [--target-height 0] [--max-distance D]
 //                   [--curvature-coefficient 0.85714] [--mode visibility|height|ground|psi]
 //                   [--method sweep|exact] [--visible-value 255] [--invisible-value 0]
@@ -28,6 +29,14 @@
 //               no nodata declared). FILE has one observer per line, `X Y [height]`
 //               (georeferenced; height above ground, default --observer-height), separated by
 //               spaces, tabs or commas; blank lines and # comments are skipped.
+//   --trajectory FILE: the cumulative viewshed of a moving observer (paper Fig. 13 on a
+//               terrain): each cell holds the number of trajectory samples that see it, exactly as
+//               --observers with the samples' positions and heights (0: hidden for all time; the
+//               sample count: visible for all time; in between: visible at some time). FILE has
+//               one sample per line, `t x y [height]` (engine/trajectory.h: times strictly
+//               increasing, x y georeferenced, height above the ground, default
+//               --observer-height); errors name FILE:LINE. The stats add trajectory (file,
+//               samples, t_start, t_end), visible_always_cells and visible_sometimes_cells.
 //
 // --stats FILE.json keys: command, dem, out, mode, method, threads, nx, ny, cell_size_m,
 //   geographic, observer (x, y, col, row, ground, height, altitude) or observers (count), options
@@ -36,7 +45,7 @@
 //   engine alone), write_ms, total_ms, peak_rss_mb. A human summary goes to stdout.
 //
 // Errors (observer outside the raster or on nodata, bad numbers, unreadable DEM, unknown output
-// extension, bad observers file line): InputError, nothing written (outputs are atomic, and
+// extension, bad observers or trajectory file line): InputError, nothing written (outputs are atomic, and
 // output paths are checked before the DEM is read).
 #pragma once
 
@@ -52,6 +61,7 @@ struct ViewshedCommandOptions {
     std::string observer;      // "X,Y" georeferenced
     std::string observerCell;  // "COL,ROW"
     std::string observers;     // cumulative: observers file
+    std::string trajectory;    // cumulative: trajectory file (a moving observer)
     std::string observerHeight = "2";
     std::string targetHeight = "0";
     std::string maxDistance = "0";
