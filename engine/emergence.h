@@ -11,10 +11,15 @@
 //
 // Two estimates, both reported:
 //   firstOrderTime   the paper's kind of estimate: the shadow boundary moves at its current
-//                    speed. -g_k / (dg_k/dt) at t0 (one Newton step from t0; dg/dt by a central
-//                    difference in t), the linearisation of Fig. 19's construction (the distance
-//                    d_E from the hidden body to the shadow boundary, divided by the boundary's
-//                    speed); +inf when the boundary is not approaching (dg/dt <= 0).
+//                    speed. -g_k / (dg_k/dt) at t0 (one Newton step from t0; dg/dt the right
+//                    derivative by a one-sided second-order difference in t, 1e-4 lookAhead: g is
+//                    a max over samples and often has a kink at t0, where a central difference
+//                    reads 0), the linearisation of Fig. 19's construction (the distance d_E from
+//                    the hidden body to the shadow boundary, divided by the boundary's speed);
+//                    +inf when the boundary is not approaching (dg/dt <= 0). Its known flaws,
+//                    measured in tests/engine/test_emergence.cpp: the best ray at t0 may leave
+//                    through the other side of the shadow (+inf for a body that emerges), and a
+//                    clearance that creeps up without reaching 0 gives a finite time.
 //   time             integrating the shadow boundary's motion: g_k is followed along the path
 //                    in steps (lookAhead / steps), then its first root bracketed and refined by
 //                    bisection to timeTolerance; +inf when k stays hidden up to t0 + lookAhead.
@@ -55,14 +60,18 @@ struct Emergence {
 };
 
 // One entry per primitive hidden at t0 (g_k(t0) < 0), in primitive order. InputError ("observer")
-// for an observer inside an occluder or non-finite input, bad options.
+// for an observer inside an occluder or not finite, ("velocity") / ("t0") when those are not
+// finite, bad options (checkOptions). An observer whose path enters an occluder later is no
+// error: from inside, every ray is blocked (nothing emerges while it is there).
 template <int D>
 std::vector<Emergence<D>> estimateEmergence(const Occluders<D>& occluders, const typename Grid<D>::Vec& observer,
                                             const typename Grid<D>::Vec& velocity, double t0,
                                             const EmergenceOptions& options);
 
 // g_k(t) itself for the observer at `observer` (public for tests): the clearance of the best ray
-// from the observer to primitive k (see above).
+// from the observer to primitive k (see above); +inf when nothing else occludes (a lone body),
+// -inf when no sample faces the observer. InputError ("k") for a bad index, ("samplesPerOccluder")
+// below 4, ("observer") not finite.
 template <int D>
 double emergenceClearance(const Occluders<D>& occluders, int k, const typename Grid<D>::Vec& observer,
                           int samplesPerOccluder = 512);
