@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <barrier>
+#include <bit>
 #include <climits>
 #include <cmath>
 #include <string>
@@ -23,59 +24,76 @@ bool sameGrid(const Grid<D>& a, const Grid<D>& b) {
 // The WENO5 approximation from five divided differences v1..v5 ordered toward the node from the
 // upwind side (Osher & Fedkiw eq. 3.25-3.33): the three ENO candidates phi_k (eq. 3.25-3.27),
 // their smoothness S_k (eq. 3.28-3.30), the weights alpha_k = c_k / (S_k + eps)^2 with
-// c = (0.1, 0.6, 0.3) and eps = 1e-6 max v_k^2 + 1e-99 (eq. 3.31-3.33). The weights only depend on
-// the ratios S_k / max v^2 and eps / max v^2, so they are computed from those (one division
-// instead of three; no overflow for any float data).
+// c = (0.1, 0.6, 0.3) and eps = 1e-6 max v_k^2 + 1e-99 (eq. 3.31-3.33). The normalised weights do
+// not change when every S_k and eps are scaled alike, so they are computed from S_k and eps times
+// a power of two near 1 / max v^2 (no overflow for any float data, and one division in all
+// instead of four), and without branches, so that the batched loop of the advection vectorises:
+// all v_k = 0 gives candidates 0 and equal weights, 0; the scaled eps is capped at 1e3 (reached
+// only for max |v| < 1e-51, where the weights are within 15 % of the linear ones c_k either way)
+// so that the products below stay finite.
 inline double weno5(double v1, double v2, double v3, double v4, double v5) {
-    const double vmax2 = std::max({v1 * v1, v2 * v2, v3 * v3, v4 * v4, v5 * v5});
-    if (!(vmax2 > 0.0)) return 0.0;  // all differences zero (the candidates are then 0 too)
+    const double vmax2 = std::max(std::max(std::max(v1 * v1, v2 * v2), std::max(v3 * v3, v4 * v4)), v5 * v5);
     const double phi1 = v1 * (1.0 / 3.0) - v2 * (7.0 / 6.0) + v3 * (11.0 / 6.0);
     const double phi2 = -v2 * (1.0 / 6.0) + v3 * (5.0 / 6.0) + v4 * (1.0 / 3.0);
     const double phi3 = v3 * (1.0 / 3.0) + v4 * (5.0 / 6.0) - v5 * (1.0 / 6.0);
     const double a1 = v1 - 2.0 * v2 + v3, b1 = v1 - 4.0 * v2 + 3.0 * v3;
     const double a2 = v2 - 2.0 * v3 + v4, b2 = v2 - v4;
     const double a3 = v3 - 2.0 * v4 + v5, b3 = 3.0 * v3 - 4.0 * v4 + v5;
-    const double inv = 1.0 / vmax2;
-    const double epsN = 1e-6 + 1e-99 * inv;
+    // inv: a power of two near 1 / vmax2 (any positive factor scales S_k and eps alike and leaves
+    // the weights unchanged; a power of two from the exponent bits costs no division). vmax2 = 0
+    // or subnormal: 2^1023, then the cap on epsN.
+    const std::uint64_t e = (std::bit_cast<std::uint64_t>(vmax2) >> 52) & 0x7ff;
+    const double inv = std::bit_cast<double>((std::uint64_t(2046) - std::min<std::uint64_t>(e, 2045)) << 52);
+    const double epsN = std::min(1e-6 * (vmax2 * inv) + 1e-99 * inv, 1e3);
     const double q1 = ((13.0 / 12.0) * a1 * a1 + 0.25 * b1 * b1) * inv + epsN;
     const double q2 = ((13.0 / 12.0) * a2 * a2 + 0.25 * b2 * b2) * inv + epsN;
     const double q3 = ((13.0 / 12.0) * a3 * a3 + 0.25 * b3 * b3) * inv + epsN;
-    // alpha_k times (q1 q2 q3)^2: q_k in [1e-6, ~40], so the products stay in range.
+    // alpha_k times (q1 q2 q3)^2: q_k in [1e-6, 1e3 + 67], so the products stay in range.
     const double s1 = q1 * q1, s2 = q2 * q2, s3 = q3 * q3;
     const double w1 = 0.1 * s2 * s3, w2 = 0.6 * s1 * s3, w3 = 0.3 * s1 * s2;
     return (w1 * phi1 + w2 * phi2 + w3 * phi3) / (w1 + w2 + w3);
 }
 
-// The upwind WENO5 derivative of u at node p along one axis from six values a0..a5 at
-// p + dir*3, p + dir*2, ..., p - dir*2 (dir = -1: u^- from nodes p-3..p+2; dir = +1: u^+ from
-// p+3..p-2). u^- = weno5(v) with v_j = (a_j - a_{j-1}) / h; u^+ = weno5 of the differences in the
-// order of Osher & Fedkiw, (a_{j-1} - a_j) / h, which is -weno5(v) (weno5 is odd).
-inline double upwind(double a0, double a1, double a2, double a3, double a4, double a5, double ih, int dir) {
-    const double w = weno5((a1 - a0) * ih, (a2 - a1) * ih, (a3 - a2) * ih, (a4 - a3) * ih, (a5 - a4) * ih);
-    return dir < 0 ? w : -w;
-}
-
-// The six stencil values along axis `a` (stride s) at node p, coordinate c of n: inside the grid
-// by offsets, at the faces the missing nodes repeat the face node.
-inline double upwindAt(const float* u, std::size_t p, std::ptrdiff_t s, int c, int n, double ih, int dir,
-                       bool inside) {
+// The six stencil values of the upwind WENO5 derivative along one axis (stride s) at node p,
+// coordinate c of n, a0..a5 at p + dir*3, p + dir*2, ..., p - dir*2 (dir = -1: u^- from nodes
+// p-3..p+2; dir = +1: u^+ from p+3..p-2), into out[0], out[step], ..., out[5 step]: inside the
+// grid by offsets, at the faces the missing nodes repeat the face node. Then u^- = weno5(v) with
+// v_j = (a_j - a_{j-1}) / h, and u^+ = weno5 of the differences in the order of Osher & Fedkiw,
+// (a_{j-1} - a_j) / h, which is -weno5(v) (weno5 is odd): upwindSign.
+template <class T>
+inline void gatherStencil(const float* u, std::size_t p, std::ptrdiff_t s, int c, int n, int dir, bool inside,
+                          T* out, std::size_t step) {
     if (inside) {
         const float* q = u + p;
         const std::ptrdiff_t t = dir * s;
-        return upwind(q[3 * t], q[2 * t], q[t], q[0], q[-t], q[-2 * t], ih, dir);
+        out[0] = q[3 * t], out[step] = q[2 * t], out[2 * step] = q[t];
+        out[3 * step] = q[0], out[4 * step] = q[-t], out[5 * step] = q[-2 * t];
+        return;
     }
-    double v[6];
     for (int k = 0; k < 6; ++k) {
-        const int off = dir * (3 - k);
-        const int cc = std::clamp(c + off, 0, n - 1);
-        v[k] = u[std::ptrdiff_t(p) + std::ptrdiff_t(cc - c) * s];
+        const int cc = std::clamp(c + dir * (3 - k), 0, n - 1);
+        out[std::size_t(k) * step] = u[std::ptrdiff_t(p) + std::ptrdiff_t(cc - c) * s];
     }
-    return upwind(v[0], v[1], v[2], v[3], v[4], v[5], ih, dir);
 }
 
-// Splits [0, n) into `threads` contiguous blocks: block t is [n t / T, n (t + 1) / T).
+template <class T>
+inline double wenoOfStencil(const T* a, std::size_t step, double ih) {
+    const double a0 = a[0], a1 = a[step], a2 = a[2 * step], a3 = a[3 * step], a4 = a[4 * step], a5 = a[5 * step];
+    return weno5((a1 - a0) * ih, (a2 - a1) * ih, (a3 - a2) * ih, (a4 - a3) * ih, (a5 - a4) * ih);
+}
+
+inline double upwindSign(int dir) { return dir < 0 ? 1.0 : -1.0; }
+
+// Nodes per batch of the advection kernel: the stencils of a batch are gathered, then WENO5 runs
+// over them in one branch-free loop (vectorised). Thread blocks start at multiples of it, so a
+// node is computed the same way whatever the thread count.
+constexpr std::size_t kBatch = 64;
+
+// Splits [0, n) into `threads` contiguous blocks of whole batches: block t starts at batch
+// nb t / T (nb the number of batches).
 inline std::size_t blockBegin(std::size_t n, int t, int threads) {
-    return n * std::size_t(t) / std::size_t(threads);
+    const std::size_t nb = (n + kBatch - 1) / kBatch;
+    return std::min(n, nb * std::size_t(t) / std::size_t(threads) * kBatch);
 }
 
 // Threads worth using for n items (a block of fewer than ~2048 nodes costs less than a thread).
@@ -127,8 +145,11 @@ void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a,
     const double ih = 1.0 / g.spacing[a];
     const std::ptrdiff_t s = g.stride(a);
     const bool inside = c[a] >= 3 && c[a] <= g.n[a] - 4;
-    minus = upwindAt(u.values.data(), p, s, c[a], g.n[a], ih, -1, inside);
-    plus = upwindAt(u.values.data(), p, s, c[a], g.n[a], ih, +1, inside);
+    double st[6];
+    gatherStencil(u.values.data(), p, s, c[a], g.n[a], -1, inside, st, 1);
+    minus = upwindSign(-1) * wenoOfStencil(st, 1, ih);
+    gatherStencil(u.values.data(), p, s, c[a], g.n[a], +1, inside, st, 1);
+    plus = upwindSign(+1) * wenoOfStencil(st, 1, ih);
 }
 
 template <int D>
@@ -248,19 +269,33 @@ AdvectionStats Advector<D>::advect(Field<D>& u, const NarrowBand<D>& band, const
 
     // The velocity at s = 0: sanitised, the CFL rate, and which nodes have their whole stencil
     // inside the grid (the band is fixed for the call).
-    velocity(0.0, band, velocity_);
-    st.velocityCalls = 1;
-    if (velocity_.size() != N) throw InputError("advection: the velocity callback resized v", "velocity");
+    auto callVelocity = [&](double s) {
+        velocity(s, band, velocity_);
+        ++st.velocityCalls;
+        if (velocity_.size() != N) throw InputError("advection: the velocity callback resized v", "velocity");
+    };
+    callVelocity(0.0);
     twoPhase(
         threads, N,
         [&](int tid, std::size_t k0, std::size_t k1) {
             Partial& part = partial_[std::size_t(tid)];
+            // Coordinates by divisions only where the row changes (nodes are sorted).
+            const std::size_t nx = std::size_t(g.n[0]);
+            std::size_t rowStart = 0;
+            typename Grid<D>::IVec c(0);
             for (std::size_t k = k0; k < k1; ++k) {
                 sanitize(V[k], part);
                 double r = 0.0;
                 for (int a = 0; a < D; ++a) r += std::abs(V[k][a]) * ih[a];
                 part.rate = std::max(part.rate, r);
-                IN[k] = stencilInside<D>(g.coord(nodes[k]), g) ? 1 : 0;
+                const std::size_t p = nodes[k];
+                if (k > k0 && p - rowStart < nx) {
+                    c[0] = int(p - rowStart);
+                } else {
+                    c = g.coord(p);
+                    rowStart = p - std::size_t(c[0]);
+                }
+                IN[k] = stencilInside<D>(c, g) ? 1 : 0;
             }
         },
         [](std::size_t, std::size_t) {});
@@ -300,28 +335,50 @@ AdvectionStats Advector<D>::advect(Field<D>& u, const NarrowBand<D>& band, const
             threads, N,
             [&](int tid, std::size_t k0, std::size_t k1) {
                 Partial& part = partial_[std::size_t(tid)];
-                for (std::size_t k = k0; k < k1; ++k) {
-                    const std::size_t p = nodes[k];
-                    Vec& v = V[k];
-                    if (sanitizeV) sanitize(v, part);
-                    const bool inside = IN[k] != 0;
-                    typename Grid<D>::IVec c(0);
-                    if (!inside) c = g.coord(p);
-                    double L = 0.0;
-                    for (int a = 0; a < D; ++a) {
-                        const double va = v[a];
-                        if (va == 0.0) continue;
-                        const int dir = va > 0.0 ? -1 : 1;
-                        L -= va * upwindAt(U, p, stride[a], c[a], g.n[a], ih[a], dir, inside);
+                // Per batch: the stencils (A[j][e], e = node * D + axis, j = 0..5), |v_a| and
+                // 1 / h_a per entry; then WENO5 over the entries; then L and the stage.
+                constexpr std::size_t E = kBatch * D;
+                alignas(64) double A[6 * E];
+                alignas(64) double W[E], IH[E], R[E];
+                for (std::size_t kb = k0; kb < k1; kb += kBatch) {
+                    const std::size_t m = std::min(kBatch, k1 - kb);
+                    for (std::size_t j = 0; j < m; ++j) {
+                        const std::size_t k = kb + j, p = nodes[k];
+                        Vec& v = V[k];
+                        if (sanitizeV) sanitize(v, part);
+                        const bool inside = IN[k] != 0;
+                        typename Grid<D>::IVec c(0);
+                        if (!inside) c = g.coord(p);
+                        for (int a = 0; a < D; ++a) {
+                            const std::size_t e = j * D + std::size_t(a);
+                            const double va = v[a];
+                            // v_a > 0: u^- (dir -1), and -v_a u^- = -|v_a| weno5; v_a < 0: u^+
+                            // (dir +1), -v_a u^+ = -|v_a| weno5 too.
+                            const int dir = va > 0.0 ? -1 : 1;
+                            W[e] = std::abs(va);
+                            IH[e] = ih[a];
+                            gatherStencil(U, p, stride[a], c[a], g.n[a], dir, inside, A + e, E);
+                        }
                     }
-                    const double uc = U[p];
-                    if (which == 1) {
-                        U0[k] = U[p];
-                        NX[k] = float(uc + h * L);
-                    } else if (which == 2) {
-                        NX[k] = float(0.75 * double(U0[k]) + 0.25 * (uc + h * L));
-                    } else {
-                        NX[k] = float((1.0 / 3.0) * double(U0[k]) + (2.0 / 3.0) * (uc + h * L));
+                    const std::size_t me = m * D;
+                    for (std::size_t e = 0; e < me; ++e) {
+                        const double w = wenoOfStencil(A + e, E, IH[e]);
+                        const double prod = W[e] * w;
+                        R[e] = W[e] > 0.0 ? prod : 0.0;  // v_a = 0 contributes nothing
+                    }
+                    for (std::size_t j = 0; j < m; ++j) {
+                        const std::size_t k = kb + j, p = nodes[k];
+                        double L = -R[j * D];
+                        for (int a = 1; a < D; ++a) L -= R[j * D + std::size_t(a)];
+                        const double uc = U[p];
+                        if (which == 1) {
+                            U0[k] = U[p];
+                            NX[k] = float(uc + h * L);
+                        } else if (which == 2) {
+                            NX[k] = float(0.75 * double(U0[k]) + 0.25 * (uc + h * L));
+                        } else {
+                            NX[k] = float((1.0 / 3.0) * double(U0[k]) + (2.0 / 3.0) * (uc + h * L));
+                        }
                     }
                 }
             },
@@ -331,16 +388,11 @@ AdvectionStats Advector<D>::advect(Field<D>& u, const NarrowBand<D>& band, const
     };
 
     for (int m = 0; m < n; ++m) {
-        if (m > 0) {
-            velocity(double(m) / n, band, velocity_);
-            ++st.velocityCalls;
-        }
+        if (m > 0) callVelocity(double(m) / n);
         stage(1, m > 0);
-        velocity(double(m + 1) / n, band, velocity_);
-        ++st.velocityCalls;
+        callVelocity(double(m + 1) / n);
         stage(2, true);
-        velocity((double(m) + 0.5) / n, band, velocity_);
-        ++st.velocityCalls;
+        callVelocity((double(m) + 0.5) / n);
         stage(3, true);
     }
     return finish();

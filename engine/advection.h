@@ -95,12 +95,17 @@ void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a,
 //   reported) and does nothing else. nonFinite counts over all velocity calls of the step.
 // - buildNarrowBand also throws InputError ("u") when u does not fit its grid; advect() ("u")
 //   when the band's nodes do not fit u.
+// - The velocity callback must leave v's size alone: InputError ("velocity") otherwise (after the
+//   first call u is then partly advanced).
 // - Nodes outside the band keep their values, so a node that enters a rebuilt band brings the
-//   value it had when it last was in one (or its initial value). The band test
-//   |u| <= bandCells h |grad u| uses those values: ahead of a front that moves, nodes that never
-//   were in the band keep their (too large) initial distance and do not enter, so a front can
-//   move at most about bandCells - 3 cells from where u was last a distance function (the 3 of
-//   the WENO5 stencil) before the caller must re-seed or redistance u (tracking.h re-seeds).
+//   value it had when it last was in one (or its initial value): ahead of a moving front that is
+//   too large by about the distance the front has moved since. The error then travels with the
+//   front, bandCells cells ahead of it, and leaks into it through the stencils. Measured (a plane
+//   and a circle of radius 0.4 translated on a 129^2 grid over [-1, 1]^2, bandCells 5, the band
+//   rebuilt every half cell of motion): the zero set within 0.007 h / 0.03 h of the exact after
+//   5 cells of motion, 0.07 h / 0.2 h after 10, 0.3 h / 0.6 h after 20. So u must be re-seeded
+//   or redistanced every few cells of motion (tracking.h re-seeds on drift), or the band taken
+//   wider than the motion between re-seeds.
 
 // advect() with its scratch (stage arrays, velocities) kept between calls: the viewer advects
 // every frame, and after the first call on a band of a given size this allocates nothing (but

@@ -518,6 +518,12 @@ TEST_CASE("advection: InputErrors name the field") {
     // u on another grid than the band.
     Field2 other(Grid2::fromDomain({0.0, 0.0}, {1.0, 1.0}, {17, 16}), 1.0f);
     CHECK(inputErrorOf([&] { advect<2>(other, band, v, 0.1); }).field == "u");
+    NarrowBand<2> outside = band;
+    outside.nodes.push_back(std::uint32_t(g.count()));
+    CHECK(inputErrorOf([&] { advect<2>(u, outside, v, 0.1); }).field == "u");
+    // A velocity callback that resizes v.
+    const BandVelocity<2> shrink = [](double, const NarrowBand<2>&, std::vector<glm::dvec2>& out) { out.pop_back(); };
+    CHECK(inputErrorOf([&] { advect<2>(u, band, shrink, 0.1); }).field == "velocity");
     // buildNarrowBand: bandCells, phi on another grid.
     for (double cells : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()})
         CHECK(inputErrorOf([&] { buildNarrowBand<2>(u, nullptr, cells, band); }).field == "bandCells");
