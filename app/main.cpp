@@ -4,6 +4,7 @@
 //   vantage solve [SCENE] ...               psi on the grid, volume + stats output
 //   vantage viewshed DEM --observer X,Y ... viewshed of a heightfield DEM (GeoTIFF, .hgt, .asc, ...)
 //   vantage contours SCENE|DEM --out ...    horizons and terminators (JSON; GeoJSON for a DEM)
+//   vantage track SCENE --trajectory FILE --out ...  contours advected along a trajectory (JSON)
 //   vantage gui [SCENE] ...                 the interactive viewer (also: no command at all)
 //   vantage render [SCENE] --screenshot OUT.png ...  one frame offscreen to a PNG
 //
@@ -15,6 +16,7 @@
 #include "app/cli/contours.h"
 #include "app/cli/query.h"
 #include "app/cli/solve.h"
+#include "app/cli/track.h"
 #include "app/cli/viewshed.h"
 #include "app/gui/gui_commands.h"  // gui, render
 
@@ -57,6 +59,8 @@ int main(int argc, char** argv) {
     CLI::App* viewshed = addViewshedCommand(app, viewshedOpts);
     ContoursCommandOptions contoursOpts;
     CLI::App* contours = addContoursCommand(app, contoursOpts);
+    TrackCommandOptions trackOpts;
+    CLI::App* track = addTrackCommand(app, trackOpts);
     vantage::gui::GuiCommands guiCmds;  // `gui`, `render`; no command: the GUI
     vantage::gui::addGuiCommands(app, guiCmds);
 
@@ -71,6 +75,7 @@ int main(int argc, char** argv) {
         if (solve->parsed()) return runSolve(solveOpts, std::cout, std::cerr);
         if (viewshed->parsed()) return runViewshed(viewshedOpts, std::cout, std::cerr);
         if (contours->parsed()) return runContours(contoursOpts, std::cout, std::cerr);
+        if (track->parsed()) return runTrack(trackOpts, std::cin, std::cout, std::cerr);
         if (auto rc = vantage::gui::runGuiCommands(app, guiCmds, std::cout, std::cerr)) return *rc;
         std::cout << app.help();
         return kExitOk;

@@ -18,10 +18,7 @@ namespace vantage::cli {
 
 namespace {
 
-struct Point {
-    glm::dvec3 p{0.0};
-    std::size_t line = 0;
-};
+using Point = PointLine;
 
 // Parses every point first, so that a bad line fails before any work or output.
 std::vector<Point> readPoints(std::istream& in, const std::string& name, int dim) {
@@ -91,6 +88,18 @@ std::string answer(const LoadedScene& ls, VisibilityMethod method, const std::ve
 
 }  // namespace
 
+std::vector<PointLine> readPointsFile(const std::string& path, std::istream& in, int dim) {
+    if (path == "-") return readPoints(in, "<stdin>", dim);
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, expected a points file");
+    std::ifstream file(path);
+    if (!file) {
+        int e = errno;
+        throw InputError(path + ": cannot open points file: " + std::strerror(e));
+    }
+    return readPoints(file, path, dim);
+}
+
 CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts) {
     CLI::App* cmd = parent.add_subcommand(
         "query", "Visibility of given points: prints \"psi visible\" per point (visible = 1 when psi >= 0)");
@@ -112,20 +121,7 @@ int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std:
     const int D = ls.scene.dimension;
     if (method != VisibilityMethod::Exact) warnIfHuge(ls.scene.nodeCount(), err);
 
-    std::vector<Point> points;
-    if (opts.points == "-") {
-        points = readPoints(in, "<stdin>", D);
-    } else {
-        std::error_code ec;
-        if (std::filesystem::is_directory(opts.points, ec))
-            throw InputError(opts.points + ": is a directory, expected a points file");
-        std::ifstream file(opts.points);
-        if (!file) {
-            int e = errno;
-            throw InputError(opts.points + ": cannot open points file: " + std::strerror(e));
-        }
-        points = readPoints(file, opts.points, D);
-    }
+    const std::vector<Point> points = readPointsFile(opts.points, in, D);
     const std::string pointsName = opts.points == "-" ? "<stdin>" : opts.points;
     std::string text = D == 2 ? answer<2>(ls, method, points, pointsName) : answer<3>(ls, method, points, pointsName);
     out << text;

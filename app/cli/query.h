@@ -14,6 +14,7 @@
 
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 namespace vantage::cli {
 
@@ -23,6 +24,17 @@ struct QueryOptions {
 };
 
 CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts);
+
+// One point of a points file and its 1-based line.
+struct PointLine {
+    glm::dvec3 p{0.0};
+    std::size_t line = 0;
+};
+// The points of a points file as this command reads them (the format above; the first `dim`
+// components of p are set): "-" reads `in` (named <stdin> in messages). Every line is parsed
+// first: InputError "FILE:LINE: ..." for a malformed one, naming FILE when it cannot be opened or
+// is a directory. `vantage track --points` reads its points with it.
+std::vector<PointLine> readPointsFile(const std::string& path, std::istream& in, int dim);
 
 // Runs the command; throws InputError on bad input (nothing written to `out` then).
 int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std::ostream& err);
