@@ -166,26 +166,53 @@ void buildNarrowBand(const Field<D>& u, const Field<D>* phi, double bandCells, N
     const float* P = phi ? phi->values.data() : nullptr;
 
     // Rows [r0, r1) into out, in index order.
+    // Rows [r0, r1) into out, in index order. Per row the y (and z) neighbours' rows and the
+    // factors 1 / (steps h) are fixed (one-sided at the faces), so the flags of a row come from a
+    // branch-free loop (it vectorises); the x faces are done apart; then the flagged nodes are
+    // appended.
     auto scan = [&](std::size_t r0, std::size_t r1, std::vector<std::uint32_t>& out) {
+        std::vector<std::uint8_t> flags(nx);
+        const double fx = 1.0 / g.spacing[0], fx2 = 0.5 / g.spacing[0];
         for (std::size_t r = r0; r < r1; ++r) {
-            typename Grid<D>::IVec c = g.coord(r * nx);
-            for (int i = 0; i < g.n[0]; ++i) {
-                const std::size_t p = r * nx + std::size_t(i);
-                if (P && !(std::abs(double(P[p])) <= w)) continue;
-                const double up = U[p];
-                if (!std::isfinite(up)) continue;
-                c[0] = i;
-                // |grad u| by central differences, one-sided at the faces.
-                double len2 = 0.0;
-                for (int a = 0; a < D; ++a) {
-                    const std::size_t s = std::size_t(g.stride(a));
-                    const std::size_t lo = c[a] > 0 ? p - s : p;
-                    const std::size_t hi = c[a] < g.n[a] - 1 ? p + s : p;
-                    const double d = (double(U[hi]) - double(U[lo])) / (double((hi - lo) / s) * g.spacing[a]);
+            const typename Grid<D>::IVec c = g.coord(r * nx);
+            const float* row = U + r * nx;
+            const float* lo[D];
+            const float* hi[D];
+            double f[D];
+            lo[0] = hi[0] = row;
+            f[0] = 0.0;
+            for (int a = 1; a < D; ++a) {
+                const std::ptrdiff_t s = g.stride(a);
+                lo[a] = c[a] > 0 ? row - s : row;
+                hi[a] = c[a] < g.n[a] - 1 ? row + s : row;
+                f[a] = 1.0 / (double((hi[a] - lo[a]) / s) * g.spacing[a]);
+            }
+            const float* prow = P ? P + r * nx : nullptr;
+            auto flag = [&]<bool Tube>(int i, double dx) {
+                double len2 = dx * dx;
+                for (int a = 1; a < D; ++a) {
+                    const double d = (double(hi[a][i]) - double(lo[a][i])) * f[a];
                     len2 += d * d;
                 }
-                if (std::abs(up) <= w * std::sqrt(len2)) out.push_back(std::uint32_t(p));
-            }
+                const double up = std::abs(double(row[i]));
+                // |u| finite (NaN fails the comparisons), within the tube when there is one.
+                bool in = (up <= 3.5e38) & (up <= w * std::sqrt(len2));
+                if constexpr (Tube) in = in & (std::abs(double(prow[i])) <= w);
+                return std::uint8_t(in);
+            };
+            auto flagRow = [&]<bool Tube>() {
+                const int n0 = g.n[0];
+                flags[0] = flag.template operator()<Tube>(0, (double(row[1]) - double(row[0])) * fx);
+                for (int i = 1; i < n0 - 1; ++i)
+                    flags[std::size_t(i)] = flag.template operator()<Tube>(i, (double(row[i + 1]) - double(row[i - 1])) * fx2);
+                flags[std::size_t(n0 - 1)] = flag.template operator()<Tube>(n0 - 1, (double(row[n0 - 1]) - double(row[n0 - 2])) * fx);
+            };
+            if (prow) flagRow.template operator()<true>();
+            else flagRow.template operator()<false>();
+            const int n0 = g.n[0];
+            const std::uint32_t base = std::uint32_t(r * nx);
+            for (int i = 0; i < n0; ++i)
+                if (flags[std::size_t(i)]) out.push_back(base + std::uint32_t(i));
         }
     };
 

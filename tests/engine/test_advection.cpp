@@ -324,9 +324,9 @@ TEST_CASE("advect: a circle translated over several steps converges to the exact
 
 TEST_CASE("advect: a sphere in a rigid rotation keeps its radius and volume and its centre turns") {
     // Rotation about the z axis, omega = 1, a quarter turn; the sphere's centre off the axis by
-    // 0.12 (a displacement of 4 cells, inside the band's margin).
+    // 0.12 (a displacement of 4 cells, inside the band's margin: see advection.h).
     const Grid3 g = Grid3::fromDomain(glm::dvec3(-1.0), glm::dvec3(1.0), glm::ivec3(49));
-    const double h = g.spacing.x, R = 0.4, T = kPi / 2.0, bandCells = 10.0;
+    const double h = g.spacing.x, R = 0.3, T = kPi / 2.0, bandCells = 8.0;
     const glm::dvec3 c0(0.12, 0.0, 0.05), c1(0.0, 0.12, 0.05);
     Field3 u = sampled<3>(g, [&](glm::dvec3 x) { return glm::length(x - c0) - R; });
     // Volume of {u < 0} by a smoothed Heaviside (width 1.5 h) summed over the nodes.
@@ -380,14 +380,14 @@ TEST_CASE("advect: refusal leaves u bitwise unchanged, nodes off the band never 
         Field3 u = start;
         AdvectionOptions opt;
         opt.maxSubsteps = 2;
-        const AdvectionStats st = advect<3>(u, band, swirl, 0.5, opt);
+        const AdvectionStats st = advect<3>(u, band, swirl, 0.2, opt);
         CHECK_FALSE(st.ok);
         CHECK(st.substeps > 2);
         CHECK(st.velocityCalls == 1);
         CHECK(bitwiseEqual(u.values, start.values));
         // The same step with room enough runs and changes the band.
         opt.maxSubsteps = st.substeps;
-        const AdvectionStats ok = advect<3>(u, band, swirl, 0.5, opt);
+        const AdvectionStats ok = advect<3>(u, band, swirl, 0.2, opt);
         CHECK(ok.ok);
         CHECK(ok.substeps == st.substeps);
         CHECK_FALSE(bitwiseEqual(u.values, start.values));
@@ -489,6 +489,45 @@ TEST_CASE("buildNarrowBand: the nodes within bandCells of the zero set, inside t
     CHECK(flat.size() == g.count());
     buildNarrowBand<2>(Field2(g, 1.0f), nullptr, cells, flat);
     CHECK(flat.size() == 0);
+}
+
+TEST_CASE("buildNarrowBand: agrees with the definition on a field that is not a distance, faces included") {
+    // u = 2 |x|^2 - y - 0.3 (|grad u| far from 1), the tube phi = z: a node must be in the band
+    // when |u| <= w |grad u| with a margin of 1e-9 relative, out when it fails by that margin
+    // (grad u by the central differences of the float samples, one-sided at the faces).
+    const Grid3 g = Grid3::fromDomain(glm::dvec3(-1.0), glm::dvec3(1.0), {23, 19, 21});
+    const Field3 u = sampled<3>(g, [](glm::dvec3 x) { return 2.0 * glm::dot(x, x) - x.y - 0.3; });
+    const Field3 phi = sampled<3>(g, [](glm::dvec3 x) { return x.z; });
+    const double cells = 2.5, w = cells * g.minSpacing();
+    for (const Field3* tube : {static_cast<const Field3*>(nullptr), &phi}) {
+        NarrowBand<3> band;
+        buildNarrowBand<3>(u, tube, cells, band, 2);
+        std::vector<char> in(g.count(), 0);
+        for (std::uint32_t p : band.nodes) in[p] = 1;
+        std::size_t inside = 0, outside = 0;
+        for (std::size_t p = 0; p < g.count(); ++p) {
+            const glm::ivec3 c = g.coord(p);
+            double len2 = 0.0;
+            for (int a = 0; a < 3; ++a) {
+                glm::ivec3 lo = c, hi = c;
+                lo[a] = std::max(c[a] - 1, 0);
+                hi[a] = std::min(c[a] + 1, g.n[a] - 1);
+                const double d = (double(u.at(hi)) - double(u.at(lo))) / ((hi[a] - lo[a]) * g.spacing[a]);
+                len2 += d * d;
+            }
+            const double lhs = std::abs(double(u.values[p])), rhs = w * std::sqrt(len2);
+            const bool tubeOk = !tube || std::abs(double(phi.values[p])) <= w;
+            if (tubeOk && lhs <= rhs * (1.0 - 1e-9)) {
+                CHECK(in[p]);
+                ++inside;
+            } else if (!tubeOk || lhs > rhs * (1.0 + 1e-9)) {
+                CHECK_FALSE(in[p]);
+                ++outside;
+            }
+        }
+        CHECK(inside > 100);
+        CHECK(outside > 100);
+    }
 }
 
 TEST_CASE("advection: InputErrors name the field") {
