@@ -109,7 +109,8 @@ void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a,
 
 // advect() with its scratch (stage arrays, velocities) kept between calls: the viewer advects
 // every frame, and after the first call on a band of a given size this allocates nothing (but
-// the threads of parallel::runThreads when threads > 1). Same results as the free advect(), which
+// the threads of parallel::runThreads and their barrier when more than one thread runs: bands of
+// fewer than 4096 nodes run on one). Same results as the free advect(), which
 // builds one of these per call.
 template <int D>
 class Advector {

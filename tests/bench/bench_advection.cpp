@@ -5,8 +5,9 @@
 //
 //   build-bench/bin/bench_advection
 //
-// Counters: band_nodes, substeps, ns_per_node_stage (wall time / (band nodes * 3 * substeps)).
-// BuildNarrowBand: the band's construction over the whole grid (ns_per_grid_node).
+// Counters: band_nodes, substeps, ns_per_node_stage (advect()'s own wall time, AdvectionStats::ms,
+// over band nodes * 3 * substeps). Advect2D: a circle's band on 1025^2 likewise.
+// BuildNarrowBand3D: the band's construction over the whole grid.
 #include "engine/advection.h"
 
 #include <benchmark/benchmark.h>
@@ -17,44 +18,56 @@ using namespace vantage;
 
 namespace {
 
-Field3 sphere(int n) {
-    const Grid3 g = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(n));
-    Field3 u(g);
-    for (std::size_t p = 0; p < g.count(); ++p) u.values[p] = float(glm::length(g.node(g.coord(p)) - glm::dvec3(0.5)) - 0.3);
+template <int D>
+Field<D> sphere(int n) {
+    using Vec = typename Grid<D>::Vec;
+    const Grid<D> g = Grid<D>::fromDomain(Vec(0.0), Vec(1.0), typename Grid<D>::IVec(n));
+    Field<D> u(g);
+    for (std::size_t p = 0; p < g.count(); ++p) u.values[p] = float(glm::length(g.node(g.coord(p)) - Vec(0.5)) - 0.3);
     return u;
 }
 
-void Advect3D(benchmark::State& state) {
-    Field3 u = sphere(int(state.range(0)));
-    NarrowBand<3> band;
-    buildNarrowBand<3>(u, nullptr, 5.0, band);
+template <int D>
+void advectBench(benchmark::State& state) {
+    using Vec = typename Grid<D>::Vec;
+    Field<D> u = sphere<D>(int(state.range(0)));
+    NarrowBand<D> band;
+    buildNarrowBand<D>(u, nullptr, 5.0, band);
     AdvectionOptions options;
     options.threads = int(state.range(1));
-    Advector<3> advector(options);
-    const glm::dvec3 v(0.6, -0.3, 0.2);
+    Advector<D> advector(options);
+    Vec v;
+    if constexpr (D == 3) v = Vec(0.6, -0.3, 0.2);
+    else v = Vec(0.6, -0.3);
     const double h = u.grid.spacing.x;
-    const double dt = options.cfl * h / (std::abs(v.x) + std::abs(v.y) + std::abs(v.z));
+    double rate = 0.0;
+    for (int a = 0; a < D; ++a) rate += std::abs(v[a]) / h;
+    const double dt = options.cfl / rate;
     double sign = 1.0;
-    const BandVelocity<3> velocity = [&](double, const NarrowBand<3>&, std::vector<glm::dvec3>& out) {
+    const BandVelocity<D> velocity = [&](double, const NarrowBand<D>&, std::vector<Vec>& out) {
         std::fill(out.begin(), out.end(), sign * v);
     };
     advector.advect(u, band, velocity, dt);  // warm: scratch allocated
-    double stages = 0.0;
+    double stages = 0.0, ms = 0.0;
     for (auto _ : state) {
         sign = -sign;
         const AdvectionStats st = advector.advect(u, band, velocity, dt);
         stages += 3.0 * st.substeps;
+        ms += st.ms;
         benchmark::DoNotOptimize(u.values.data());
         benchmark::ClobberMemory();
     }
     state.counters["band_nodes"] = double(band.size());
     state.counters["substeps"] = stages / 3.0 / double(state.iterations());
-    state.counters["ns_per_node_stage"] = benchmark::Counter(
-        double(band.size()) * stages * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    // From AdvectionStats::ms (the whole advect() call, velocity callbacks included).
+    state.counters["ns_per_node_stage"] = ms * 1e6 / (double(band.size()) * stages);
 }
 
+void Advect3D(benchmark::State& s) { advectBench<3>(s); }
+void Advect2D(benchmark::State& s) { advectBench<2>(s); }
+
 void BuildNarrowBand3D(benchmark::State& state) {
-    const Field3 u = sphere(int(state.range(0)));
+    const Field3 u = sphere<3>(int(state.range(0)));
     NarrowBand<3> band;
     const int threads = int(state.range(1));
     buildNarrowBand<3>(u, nullptr, 5.0, band, threads);
@@ -63,13 +76,12 @@ void BuildNarrowBand3D(benchmark::State& state) {
         benchmark::DoNotOptimize(band.nodes.data());
     }
     state.counters["band_nodes"] = double(band.size());
-    state.counters["ns_per_grid_node"] = benchmark::Counter(double(u.grid.count()) * double(state.iterations()) * 1e-9,
-                                                            benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 }  // namespace
 
 BENCHMARK(Advect3D)->ArgsProduct({{97, 193}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(Advect2D)->ArgsProduct({{1025}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BuildNarrowBand3D)->ArgsProduct({{97, 193}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();
