@@ -322,6 +322,36 @@ TEST_CASE("advect: a circle translated over several steps converges to the exact
     }
 }
 
+TEST_CASE("advect: with the band rebuilt as the front moves, the stale nodes off it stay harmless for bandCells cells") {
+    // advection.h's note on the band's margin: a circle of radius 0.4 on 129^2 over [-1, 1]^2,
+    // bandCells 5, the band rebuilt every half cell of motion. Nodes that enter the band ahead
+    // of the front carry their initial values; within 5 cells of motion the zero set stays
+    // within a small fraction of h, and the error grows beyond (measured, reported).
+    const Grid2 g = Grid2::fromDomain({-1.0, -1.0}, {1.0, 1.0}, {129, 129});
+    const double h = g.spacing.x, R = 0.4;
+    const glm::dvec2 c0(-0.3, 0.0), v(1.0, 0.0);
+    auto zeroSetError = [&](double cells) {
+        Field2 u = sampled<2>(g, [&](glm::dvec2 x) { return glm::length(x - c0) - R; });
+        NarrowBand<2> band;
+        Advector<2> advector;
+        const int steps = int(2 * cells);
+        for (int s = 0; s < steps; ++s) {
+            buildNarrowBand<2>(u, nullptr, 5.0, band);
+            REQUIRE(advector.advect(u, band, uniformVelocity<2>([&](double) { return v; }), cells * h / steps).ok);
+        }
+        const glm::dvec2 c1 = c0 + v * (cells * h);
+        double worst = 0.0;
+        for (std::size_t p = 0; p < g.count(); ++p) {
+            const double exact = glm::length(g.node(g.coord(p)) - c1) - R;
+            if (std::abs(exact) <= 1.5 * h) worst = std::max(worst, std::abs(u.values[p] - exact));
+        }
+        return worst / h;
+    };
+    const double e5 = zeroSetError(5.0), e10 = zeroSetError(10.0), e20 = zeroSetError(20.0);
+    MESSAGE("zero set error after 5 / 10 / 20 cells of motion: " << e5 << " h / " << e10 << " h / " << e20 << " h");
+    CHECK(e5 <= 0.05);
+}
+
 TEST_CASE("advect: a sphere in a rigid rotation keeps its radius and volume and its centre turns") {
     // Rotation about the z axis, omega = 1, a quarter turn; the sphere's centre off the axis by
     // 0.12 (a displacement of 4 cells, inside the band's margin: see advection.h).
