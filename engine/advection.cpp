@@ -60,9 +60,8 @@ inline double weno5(double v1, double v2, double v3, double v4, double v5) {
 // grid by offsets, at the faces the missing nodes repeat the face node. Then u^- = weno5(v) with
 // v_j = (a_j - a_{j-1}) / h, and u^+ = weno5 of the differences in the order of Osher & Fedkiw,
 // (a_{j-1} - a_j) / h, which is -weno5(v) (weno5 is odd): upwindSign.
-template <class T>
 inline void gatherStencil(const float* u, std::size_t p, std::ptrdiff_t s, int c, int n, int dir, bool inside,
-                          T* out, std::size_t step) {
+                          double* out, std::size_t step) {
     if (inside) {
         const float* q = u + p;
         const std::ptrdiff_t t = dir * s;
@@ -76,8 +75,7 @@ inline void gatherStencil(const float* u, std::size_t p, std::ptrdiff_t s, int c
     }
 }
 
-template <class T>
-inline double wenoOfStencil(const T* a, std::size_t step, double ih) {
+inline double wenoOfStencil(const double* a, std::size_t step, double ih) {
     const double a0 = a[0], a1 = a[step], a2 = a[2 * step], a3 = a[3 * step], a4 = a[4 * step], a5 = a[5 * step];
     return weno5((a1 - a0) * ih, (a2 - a1) * ih, (a3 - a2) * ih, (a4 - a3) * ih, (a5 - a4) * ih);
 }
