@@ -74,6 +74,50 @@ const ContoursOf<D>& solveContours(ContourSolver<D>& cs, const ContourOptions& c
     return c;
 }
 
+// The tracker's options for a request: its own (FrameRequest::track) with the sweep, the
+// pseudo-time and the threads of the request.
+TrackOptions trackOptions(const SweepOptions& sweep, const FrameRequest& r) {
+    TrackOptions o = r.track;
+    o.contours.sweep = sweep;
+    o.contours.orthogonalizeCells = r.orthogonalizeCells;
+    o.advection.threads = r.threads;
+    return o;
+}
+
+bool sameOptions(const TrackOptions& a, const TrackOptions& b) {
+    return sameOptions(a.contours, b.contours) && a.advection.cfl == b.advection.cfl &&
+           a.advection.maxSubsteps == b.advection.maxSubsteps && a.advection.threads == b.advection.threads &&
+           a.bandCells == b.bandCells && a.tubeCells == b.tubeCells && a.flatRadiusCells == b.flatRadiusCells &&
+           a.rDotNMin == b.rDotNMin && a.driftToleranceCells == b.driftToleranceCells &&
+           a.driftCheckEvery == b.driftCheckEvery && a.advectTerminators == b.advectTerminators;
+}
+
+// The contours' distance from the static ones in cells (contourDistance over the horizons and
+// the terminators; +inf when one side has curves the other lacks).
+double driftCells(const Contours2& a, const Contours2& b, double h) {
+    return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
+}
+double driftCells(const Contours3& a, const Contours3& b, double h) {
+    return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
+}
+
+// A frame without advection: none of its results.
+void clearAdvection(FrameResult& out) {
+    out.advected = false;
+    out.velocities2 = {};
+    out.velocities3 = {};
+    out.track = {};
+    out.reseedCause.clear();
+    out.reseedCount = 0;
+    out.haveLastReseed = false;
+    out.lastReseed = {};
+    out.lastReseedCause.clear();
+    out.haveStatic = false;
+    out.staticContours2 = {};
+    out.staticContours3 = {};
+    out.staticDriftCells = -1.0;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------ scene model
@@ -177,14 +221,147 @@ struct FramePipeline::Impl {
 
     // {psi~ = 0} (shadowSurfaceTilde) on every `stride`-th node.
     Field3 psiTildeCoarse, phiTildeCoarse;
-    MeshBuffers meshShadowTilde(const ContourSolver<3>& cs, const Field3& phi, int stride) {
-        if (stride <= 1) return shadowSurfaceTilde(cs.psiTilde(), cs.phiTilde(), phi);
+    MeshBuffers meshShadowTilde(const Field3& psiTilde, const Field3& phiTilde, const Field3& phi, int stride) {
+        if (stride <= 1) return shadowSurfaceTilde(psiTilde, phiTilde, phi);
         const Field3& phiC = coarsePhi(phi, stride);
-        subsampleField(cs.psiTilde(), stride, psiTildeCoarse);
-        subsampleField(cs.phiTilde(), stride, phiTildeCoarse);
+        subsampleField(psiTilde, stride, psiTildeCoarse);
+        subsampleField(phiTilde, stride, phiTildeCoarse);
         return shadowSurfaceTilde(psiTildeCoarse, phiTildeCoarse, phiC);
     }
+
+    // ---- advection (FrameRequest::advect) ----
+    ContourTracker<2> tracker2;
+    ContourTracker<3> tracker3;
+    // The tracker's state is this frame's predecessor only while `tracking`: the previous frame
+    // was advected, of this dimension, on this phi (its address and grid).
+    bool tracking = false;
+    int trackDimension = 0;
+    const float* trackPhi = nullptr;
+    glm::dvec3 trackOrigin{0.0}, trackSpacing{0.0};
+    glm::ivec3 trackNodes{0};
+    std::vector<int> jumpFrames;  // the tracker's frames re-seeded for a jump (cause Request)
+    Field2 phiTilde2;             // max(phi, -hbar) of the advected hbar ({psi~ = 0}'s mask)
+    Field3 phiTilde3;
+
+    template <int D>
+    ContourTracker<D>& tracker() {
+        if constexpr (D == 2) return tracker2;
+        else return tracker3;
+    }
+    template <int D>
+    ContourSolver<D>& contourSolver() {
+        if constexpr (D == 2) return contours2;
+        else return contours3;
+    }
+    template <int D>
+    bool samePhi(const Field<D>& phi) const {
+        for (int a = 0; a < D; ++a)
+            if (trackOrigin[a] != phi.grid.origin[a] || trackSpacing[a] != phi.grid.spacing[a] ||
+                trackNodes[a] != phi.grid.n[a])
+                return false;
+        return trackDimension == D && trackPhi == phi.values.data();
+    }
+    template <int D>
+    void rememberPhi(const Field<D>& phi) {
+        trackDimension = D;
+        trackPhi = phi.values.data();
+        for (int a = 0; a < D; ++a) {
+            trackOrigin[a] = phi.grid.origin[a];
+            trackSpacing[a] = phi.grid.spacing[a];
+            trackNodes[a] = phi.grid.n[a];
+        }
+    }
+
+    // §3.2-3.6: the frame's contours by the tracker, started or advanced (see pipeline.h), and
+    // everything FrameResult reports of it but {psi~ = 0}. Throws InputError for a bad observer
+    // before anything changes (checkObserver).
+    template <int D>
+    void advect(const Field<D>& phi, const typename Grid<D>::Vec& observer, const MeshBuffers* surface,
+                const FrameRequest& request, const SweepOptions& sweep, FrameResult& out, FrameTimings& timings);
 };
+
+template <int D>
+void FramePipeline::Impl::advect(const Field<D>& phi, const typename Grid<D>::Vec& observer, const MeshBuffers* surface,
+                                 const FrameRequest& request, const SweepOptions& sweep, FrameResult& out,
+                                 FrameTimings& timings) {
+    checkObserver<D>(phi, observer);  // before the tracker is touched (a jump's re-seed request)
+    ContourTracker<D>& tr = tracker<D>();
+    const TrackOptions to = trackOptions(sweep, request);
+    const double h = phi.grid.minSpacing();
+    const bool restart = !tracking || !samePhi(phi) || !sameOptions(tr.options(), to) || !(request.time > tr.time());
+    bool jumped = false;
+    const auto t0 = Clock::now();
+    if (restart) {
+        tracking = false;
+        jumpFrames.clear();
+        if (!sameOptions(tr.options(), to)) tr.setOptions(to);
+        tr.start(phi, observer, request.time, surface);
+        rememberPhi(phi);
+        tracking = true;
+    } else {
+        jumped = request.jumpCells > 0.0 && glm::length(observer - tr.observer()) > request.jumpCells * h;
+        if (jumped) {
+            tr.requestReseed(ReseedCause::Request);
+            jumpFrames.push_back(tr.frame() + 1);
+        }
+        tr.advance(observer, request.time);
+    }
+    const double trackerMs = msSince(t0);
+
+    TrackStats st = tr.stats();
+    if (restart) {  // the start's own record
+        st.frame = tr.frame();
+        st.t = request.time;
+        st.reseeded = true;
+        st.cause = ReseedCause::Start;
+    }
+    timings.solveMs = st.psiMs;
+    timings.advectMs = restart ? 0.0 : st.advectMs + st.generatorMs;
+    timings.horizonsMs = std::max(0.0, trackerMs - timings.solveMs - timings.advectMs);
+
+    auto causeName = [this](const Reseed& r) {
+        if (r.cause == ReseedCause::Request &&
+            std::find(jumpFrames.begin(), jumpFrames.end(), r.frame) != jumpFrames.end())
+            return std::string("jump");
+        return std::string(reseedCauseName(r.cause));
+    };
+    out.advected = true;
+    out.track = st;
+    out.reseedCause = st.reseeded ? causeName(Reseed{st.frame, st.t, st.cause, 0.0}) : std::string();
+    const std::vector<Reseed>& rs = tr.reseeds();
+    out.reseedCount = rs.empty() ? 0 : int(rs.size()) - 1;
+    out.haveLastReseed = rs.size() >= 2;
+    out.lastReseed = out.haveLastReseed ? rs.back() : Reseed{};
+    out.lastReseedCause = out.haveLastReseed ? causeName(rs.back()) : std::string();
+
+    const ContoursOf<D>& c = tr.contours();
+    out.haveStatic = false;
+    out.staticDriftCells = -1.0;
+    out.staticContours2 = {};
+    out.staticContours3 = {};
+    if constexpr (D == 2) {
+        out.contours2 = c;
+        out.velocities2 = tr.velocities();
+        out.velocities3 = {};
+    } else {
+        out.contours3 = c;
+        out.velocities3 = tr.velocities();
+        out.velocities2 = {};
+    }
+    if (request.staticOverlay) {
+        // The static answer at the same observer, for comparison: ContourSolver::solve as the
+        // frames without advection compute it.
+        ContourSolver<D>& cs = contourSolver<D>();
+        if (!sameOptions(cs.options(), to.contours)) cs.setOptions(to.contours);
+        const auto ts = Clock::now();
+        const ContoursOf<D>& sc = cs.solve(phi, observer, surface);
+        timings.staticMs = msSince(ts);
+        out.haveStatic = true;
+        out.staticDriftCells = driftCells(c, sc, h);
+        if constexpr (D == 2) out.staticContours2 = sc;
+        else out.staticContours3 = sc;
+    }
+}
 
 FramePipeline::FramePipeline() : impl_(std::make_unique<Impl>()) {}
 FramePipeline::~FramePipeline() = default;
@@ -210,6 +387,13 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
                          std::to_string(request.shadowStride));
     const SweepOptions options{request.method, request.threads};
     if (request.contours) checkOptions(contourOptions(options, request));
+    const bool advect = request.contours && request.advect;
+    if (advect) {
+        checkOptions(trackOptions(options, request));
+        if (!std::isfinite(request.time)) throw InputError("frame: time must be finite", "time");
+        if (!std::isfinite(request.jumpCells))
+            throw InputError("frame: jumpCells must be finite (<= 0: never)", "jumpCells");
+    }
     FrameTimings timings;
     out.haveContours = request.contours;
 
@@ -224,7 +408,22 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         //    3.1), phi~ = max(phi, -hbar) and its sweep psi~, and the points (§3.1).
         auto t0 = Clock::now();
         const Field2* psiOut = nullptr;
-        if (request.contours) {
+        if (advect) {
+            // §3.2-3.6: the tracker's psi is the frame's (its one sweep of phi); the contours,
+            // their velocities and {psi~ = 0} from its advected hbar and psi~.
+            impl_->advect<2>(model.phi2, glm::dvec2(observer), nullptr, request, options, out, timings);
+            const ContourTracker<2>& tr = impl_->tracker2;
+            psiOut = &tr.psi();
+            if (request.shadowTilde && !tr.psiTilde().values.empty()) {
+                t0 = Clock::now();
+                impl_->phiTilde2 = carvedLevelSet(model.phi2, tr.hbar());
+                const float keepMin = kShadowPhiMinCells * float(model.phi2.grid.minSpacing());
+                out.shadowTildeLines = keepWhere(marchingSquares(tr.psiTilde(), 0.0f), impl_->phiTilde2, keepMin);
+                timings.horizonsMs += msSince(t0);
+            } else {
+                out.shadowTildeLines.lines.clear();
+            }
+        } else if (request.contours) {
             ContourSolver<2>& cs = impl_->contours2;
             out.contours2 = solveContours(cs, contourOptions(options, request), model.phi2, glm::dvec2(observer),
                                           nullptr, timings);
@@ -268,7 +467,21 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         //    the curves are traced on is the model's occluder mesh (meshed once per scene).
         auto t0 = Clock::now();
         const Field3* psiOut = nullptr;
-        if (request.contours) {
+        if (advect) {
+            // As in 2D; the curves on the model's occluder mesh.
+            impl_->advect<3>(model.phi3, observer, &model.occluderMesh, request, options, out, timings);
+            const ContourTracker<3>& tr = impl_->tracker3;
+            psiOut = &tr.psi();
+            if (request.shadowTilde && !tr.psiTilde().values.empty()) {
+                t0 = Clock::now();
+                impl_->phiTilde3 = carvedLevelSet(model.phi3, tr.hbar());
+                const int stride = request.shadowStride > 0 ? request.shadowStride : model.displayStride;
+                out.shadowTilde = impl_->meshShadowTilde(tr.psiTilde(), impl_->phiTilde3, model.phi3, std::max(stride, 1));
+                timings.horizonsMs += msSince(t0);
+            } else {
+                out.shadowTilde.clear();
+            }
+        } else if (request.contours) {
             ContourSolver<3>& cs = impl_->contours3;
             out.contours3 = solveContours(cs, contourOptions(options, request), model.phi3, observer,
                                           &model.occluderMesh, timings);
@@ -276,7 +489,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
             if (request.shadowTilde) {
                 t0 = Clock::now();
                 const int stride = request.shadowStride > 0 ? request.shadowStride : model.displayStride;
-                out.shadowTilde = impl_->meshShadowTilde(cs, model.phi3, std::max(stride, 1));
+                out.shadowTilde = impl_->meshShadowTilde(cs.psiTilde(), cs.phiTilde(), model.phi3, std::max(stride, 1));
                 timings.horizonsMs += msSince(t0);
             } else {
                 out.shadowTilde.clear();
@@ -308,6 +521,10 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         out.shadowTildeLines.lines.clear();
         out.hiddenFraction = hiddenFraction(psi);
         out.observer = observer;
+    }
+    if (!advect) {
+        impl_->tracking = false;  // the next advected frame starts the tracker again
+        clearAdvection(out);
     }
     out.dimension = model.dimension;
     out.timings = timings;

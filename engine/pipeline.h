@@ -16,6 +16,18 @@
 //                                                  sweep is step 1's psi (no second solve of phi);
 //                                                  and the shadow surface {psi~ = 0} (3D, meshed
 //                                                  like step 2) / its lines (2D)
+//                                      3'. advect  (FrameRequest::advect, with contours, §3.2-3.6):
+//                                                  instead of 1 and 3, ContourTracker
+//                                                  (engine/tracking.h) moves hbar and psi~ by the
+//                                                  horizon and terminator laws from the previous
+//                                                  frame's observer to this one and cuts the
+//                                                  contours from them; its one sweep of phi per
+//                                                  frame is the frame's psi. It is started (the
+//                                                  static solve) on the first frame, after the
+//                                                  scene, the options or the dimension change,
+//                                                  when the frame's time does not increase, and
+//                                                  after a frame without advection; a jump of the
+//                                                  observer (more than jumpCells) re-seeds
 //
 // The display subgrid. The shadow boundary is translucent, so every frame all of its triangles
 // are drawn; with a software rasteriser its triangle count, not the solve, bounds the frame
@@ -29,11 +41,13 @@
 #include "engine/grid.h"
 #include "engine/io/scene.h"
 #include "engine/meshing.h"
+#include "engine/tracking.h"
 #include "engine/visibility.h"
 
 #include <glm/glm.hpp>
 
 #include <memory>
+#include <string>
 
 namespace vantage {
 
@@ -68,12 +82,26 @@ struct FrameRequest {
     bool contours = false;       // horizons and terminators (§3.1; one more sweep, of phi~)
     bool shadowTilde = false;    // with contours: {psi~ = 0} meshed (3D) / traced (2D)
     double orthogonalizeCells = 0;  // with contours: the pseudo-time of §3.1.2 (cells; 0 off)
+    // With contours: advect them from the previous frame (ContourTracker, §3.2-3.6) instead of
+    // recomputing them. Off by default here; the viewer's scene mode turns it on.
+    bool advect = false;
+    double time = 0.0;            // advect: the frame's time (the observer moved at constant speed
+                                  // since the previous frame's); not later than that: start again
+    bool staticOverlay = false;   // advect: also the static contours (ContourSolver), to compare
+    double jumpCells = 8.0;       // advect: an observer moved farther than this many cells since
+                                  // the previous frame re-seeds (cause "jump"); <= 0: never
+    TrackOptions track;           // advect: the tracker's options; its contours.sweep, contours.
+                                  // orthogonalizeCells and advection.threads are the request's
 };
 
 struct FrameTimings {
     double solveMs = 0, contoursMs = 0, meshingMs = 0;
     double horizonsMs = 0;  // FrameRequest::contours: hbar, the sweep of phi~, extraction, {psi~ = 0}
-    double engineMs() const { return solveMs + contoursMs + meshingMs + horizonsMs; }
+                            // (advect: the tracker's time beyond the sweep of phi and the advection:
+                            // extraction, drift checks, re-seeds; and {psi~ = 0})
+    double advectMs = 0;    // advect: the advection of hbar and psi~ and the generator field P
+    double staticMs = 0;    // advect with staticOverlay: the static contours (ContourSolver::solve)
+    double engineMs() const { return solveMs + contoursMs + meshingMs + horizonsMs + advectMs + staticMs; }
 };
 
 struct FrameResult {
@@ -90,6 +118,21 @@ struct FrameResult {
     MeshBuffers shadowTilde;     // 3D, FrameRequest::shadowTilde: {psi~ = 0} (shadowSurfaceTilde), display stride
     Polylines shadowTildeLines;  // 2D, FrameRequest::shadowTilde: {psi~ = 0} where phi~ > 0
     FrameTimings timings;
+
+    // FrameRequest::advect (with contours): the contours above came from the tracker.
+    bool advected = false;
+    ContourVelocities2 velocities2;  // one per point of contours2 (the horizon / terminator laws)
+    ContourVelocities3 velocities3;  // one per point of each curve of contours3
+    TrackStats track;                // this frame's (drift in cells, re-seeded and why, sub-steps, times)
+    std::string reseedCause;         // this frame's re-seed: reseedCauseName, or "jump"; empty when advected
+    int reseedCount = 0;             // re-seeds since the tracker last started (the start not counted)
+    bool haveLastReseed = false;     // ... and the last of them
+    Reseed lastReseed;
+    std::string lastReseedCause;     // its cause as reseedCause names it
+    bool haveStatic = false;         // FrameRequest::staticOverlay: the static contours, and the
+    Contours2 staticContours2;       // distance of the advected ones from them (contourDistance,
+    Contours3 staticContours3;       // horizons and terminators together, in cells; -1 without)
+    double staticDriftCells = -1.0;
 };
 
 // Free-space threshold for the shadow boundary, in cells (of the grid it is meshed on): {psi = 0}

@@ -237,3 +237,240 @@ TEST_CASE("frames: bad observers and requests throw InputError and leave the out
     CHECK(out.psi3.values == before);
     CHECK(out.shadowBoundary.triangleCount() == tris);
 }
+
+// ---- advection (FrameRequest::advect, engine/tracking.h) ------------------------------------
+
+namespace {
+
+bool sameContours(const Contours2& a, const Contours2& b) {
+    auto same = [](const std::vector<ContourPoint2>& x, const std::vector<ContourPoint2>& y) {
+        if (x.size() != y.size()) return false;
+        for (std::size_t i = 0; i < x.size(); ++i)
+            if (x[i].point != y[i].point || x[i].visible != y[i].visible) return false;
+        return true;
+    };
+    return same(a.horizons, b.horizons) && same(a.terminators, b.terminators);
+}
+bool sameContours(const Contours3& a, const Contours3& b) {
+    auto same = [](const std::vector<ContourCurve3>& x, const std::vector<ContourCurve3>& y) {
+        if (x.size() != y.size()) return false;
+        for (std::size_t i = 0; i < x.size(); ++i)
+            if (x[i].points != y[i].points || x[i].visible != y[i].visible || x[i].closed != y[i].closed) return false;
+        return true;
+    };
+    return same(a.horizons, b.horizons) && same(a.terminators, b.terminators);
+}
+
+template <class C>
+double distanceCells(const C& a, const C& b, double h) {
+    return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
+}
+
+// One velocity per contour point, all finite; the largest speed.
+double checkVelocities(const FrameResult& f) {
+    double top = 0.0;
+    auto finite = [&](const auto& v) {
+        for (int a = 0; a < int(v.length()); ++a) CHECK(std::isfinite(v[a]));
+        top = std::max(top, glm::length(v));
+    };
+    if (f.dimension == 2) {
+        REQUIRE(f.velocities2.horizons.size() == f.contours2.horizons.size());
+        REQUIRE(f.velocities2.terminators.size() == f.contours2.terminators.size());
+        for (const auto& v : f.velocities2.horizons) finite(v);
+        for (const auto& v : f.velocities2.terminators) finite(v);
+    } else {
+        REQUIRE(f.velocities3.horizons.size() == f.contours3.horizons.size());
+        REQUIRE(f.velocities3.terminators.size() == f.contours3.terminators.size());
+        for (std::size_t i = 0; i < f.contours3.horizons.size(); ++i) {
+            REQUIRE(f.velocities3.horizons[i].size() == f.contours3.horizons[i].points.size());
+            for (const auto& v : f.velocities3.horizons[i]) finite(v);
+        }
+        for (std::size_t i = 0; i < f.contours3.terminators.size(); ++i) {
+            REQUIRE(f.velocities3.terminators[i].size() == f.contours3.terminators[i].points.size());
+            for (const auto& v : f.velocities3.terminators[i]) finite(v);
+        }
+    }
+    return top;
+}
+
+// Advected contours, the drift measured every frame (the tracker's static check), so that every
+// frame is either within the tolerance of the static answer or re-seeded from it.
+FrameRequest advectRequest(double t) {
+    FrameRequest r;
+    r.contours = true;
+    r.advect = true;
+    r.time = t;
+    r.track.driftCheckEvery = 1;
+    return r;
+}
+
+}  // namespace
+
+TEST_CASE("advect 2D: a smooth path stays within the drift tolerance of the static contours, psi is one sweep") {
+    // Two circles (paper Fig. 8: the near one's tangent rays land on the far one),
+    // the observer moving half a cell per frame at 60 frames per unit time.
+    Scene s = loadScene(std::string(VANTAGE_SOURCE_DIR) + "/assets/scenes/two_circles_2d.json");
+    s.resolution = {129, 129, 1};
+    const SceneModel model = buildSceneModel(s);
+    const double h = model.phi2.grid.minSpacing();
+    FramePipeline pipeline;
+    ContourSolver<2> reference;
+    const int frames = 30;
+    double tolerance = FrameRequest{}.track.driftToleranceCells;
+    double worst = 0.0, fastest = 0.0;
+    for (int k = 0; k < frames; ++k) {
+        const glm::dvec2 o = glm::dvec2(s.observer) + glm::dvec2(0.0, 0.5 * h * k);
+        const FrameResult f = pipeline.run(model, glm::dvec3(o, 0.0), advectRequest(k / 60.0));
+        INFO("frame " << k);
+        REQUIRE(f.haveContours);
+        REQUIRE(f.advected);
+        CHECK(f.psi2.values == computeVisibility(model.phi2, o).values);  // the frame's one sweep of phi
+        const Contours2& ref = reference.solve(model.phi2, o);
+        REQUIRE_FALSE(ref.horizons.empty());
+        REQUIRE_FALSE(ref.terminators.empty());
+        const double d = distanceCells(f.contours2, ref, h);
+        CHECK(d <= tolerance + 1e-9);
+        worst = std::max(worst, d);
+        fastest = std::max(fastest, checkVelocities(f));
+        if (k == 0) {
+            CHECK(f.track.reseeded);
+            CHECK(f.reseedCause == "start");
+            CHECK(sameContours(f.contours2, ref));  // the seed is the static answer
+            CHECK(f.timings.advectMs == 0.0);
+        } else {
+            CHECK_FALSE(f.track.reseeded);  // a smooth path: advected, never re-seeded
+            CHECK(f.reseedCause.empty());
+            CHECK(f.track.frame == k);
+            CHECK(f.timings.advectMs > 0.0);
+        }
+        CHECK(f.reseedCount == 0);
+        CHECK(f.timings.engineMs() == doctest::Approx(f.timings.solveMs + f.timings.contoursMs + f.timings.meshingMs +
+                                                      f.timings.horizonsMs + f.timings.advectMs));
+    }
+    CHECK(fastest > 0.0);  // the observer moves: so do the horizons
+    MESSAGE("2D advected contours: worst distance from the static ones " << worst << " cells over " << frames
+                                                                         << " frames");
+}
+
+TEST_CASE("advect 3D: a smooth path, a jump re-seeds, time going back starts again, contours off stops") {
+    Scene s = loadScene(std::string(VANTAGE_SOURCE_DIR) + "/assets/scenes/two_spheres.json");
+    s.resolution = {49, 49, 49};
+    const SceneModel model = buildSceneModel(s);
+    const double h = model.phi3.grid.minSpacing();
+    FramePipeline pipeline;
+    ContourSolver<3> reference;
+    const double tolerance = FrameRequest{}.track.driftToleranceCells;
+    glm::dvec3 o = s.observer;
+    double t = 0.0;
+    int drifts = 0;
+    for (int k = 0; k < 8; ++k) {
+        o = s.observer + glm::dvec3(0.0, 0.5 * h * k, 0.0);
+        t = k / 60.0;
+        const FrameResult f = pipeline.run(model, o, advectRequest(t));
+        INFO("frame " << k);
+        REQUIRE(f.advected);
+        CHECK(f.psi3.values == computeVisibility(model.phi3, o).values);
+        const Contours3& ref = reference.solve(model.phi3, o, &model.occluderMesh);
+        REQUIRE_FALSE(ref.horizons.empty());
+        CHECK(distanceCells(f.contours3, ref, h) <= tolerance + 1e-9);
+        checkVelocities(f);
+        // Re-seeded at the start, and otherwise only when the drift exceeded the tolerance.
+        if (k == 0) CHECK(f.reseedCause == "start");
+        else if (f.track.reseeded) CHECK(f.reseedCause == "drift");
+        drifts += f.track.reseeded && k > 0;
+        CHECK(f.reseedCount == drifts);
+        CHECK(f.shadowBoundary.triangleCount() > 50);  // the rest of the frame as without advection
+    }
+    MESSAGE("3D, 8 frames at half a cell: " << drifts << " re-seeds for drift");
+
+    // A jump of 15 cells (more than jumpCells = 8): re-seeded from the static answer, cause "jump".
+    o += glm::dvec3(0.0, 15 * h, 0.0);
+    t += 1.0 / 60.0;
+    FrameResult f = pipeline.run(model, o, advectRequest(t));
+    CHECK(f.track.reseeded);
+    CHECK(f.reseedCause == "jump");
+    CHECK(f.reseedCount == drifts + 1);
+    REQUIRE(f.haveLastReseed);
+    CHECK(f.lastReseedCause == "jump");
+    CHECK(f.lastReseed.frame == f.track.frame);
+    CHECK(sameContours(f.contours3, reference.solve(model.phi3, o, &model.occluderMesh)));
+    // ... and advected again from there.
+    o += glm::dvec3(0.0, 0.5 * h, 0.0);
+    t += 1.0 / 60.0;
+    f = pipeline.run(model, o, advectRequest(t));
+    CHECK((!f.track.reseeded || f.reseedCause == "drift"));
+    if (!f.track.reseeded) {
+        CHECK(f.reseedCount == drifts + 1);
+        CHECK(f.lastReseedCause == "jump");
+    }
+
+    // Time not after the previous frame's (a new path): started again, nothing re-seeded since.
+    f = pipeline.run(model, o, advectRequest(0.0));
+    CHECK(f.track.reseeded);
+    CHECK(f.reseedCause == "start");
+    CHECK(f.reseedCount == 0);
+    CHECK_FALSE(f.haveLastReseed);
+
+    // Contours off: no tracker, the frame as before; back on, it starts again.
+    FrameRequest off = advectRequest(1.0);
+    off.contours = false;
+    f = pipeline.run(model, o, off);
+    CHECK_FALSE(f.haveContours);
+    CHECK_FALSE(f.advected);
+    CHECK(f.contours3.horizons.empty());
+    CHECK(f.velocities3.horizons.empty());
+    CHECK(f.psi3.values == computeVisibility(model.phi3, o).values);
+    f = pipeline.run(model, o, advectRequest(2.0));
+    CHECK(f.advected);
+    CHECK(f.reseedCause == "start");
+
+    // Advect without contours is no advection; a bad observer throws and leaves the result alone.
+    const std::vector<float> before = f.psi3.values;
+    CHECK_THROWS_AS(pipeline.run(model, glm::dvec3(0.45, 0.5, 0.5), advectRequest(3.0), f), InputError);
+    CHECK(f.psi3.values == before);
+    CHECK(f.advected);
+    FrameRequest nan = advectRequest(NAN);
+    CHECK_THROWS_AS(pipeline.run(model, o, nan, f), InputError);
+    // The tracker was not disturbed: the next frame advances.
+    f = pipeline.run(model, o + glm::dvec3(0.0, 0.5 * h, 0.0), advectRequest(3.0));
+    CHECK(f.reseedCause != "start");
+    CHECK(f.reseedCause != "jump");
+}
+
+TEST_CASE("advect: the static overlay equals ContourSolver's answer, and its drift figure is theirs") {
+    const SceneModel m3 = buildSceneModel(parseScene(kSphereScene, "sphere.json"));
+    const SceneModel m2 = buildSceneModel(parseScene(kCircleScene, "circle.json"));
+    for (const SceneModel* m : {&m2, &m3}) {
+        const int dim = m->dimension;
+        INFO("dimension " << dim);
+        const double h = dim == 3 ? m->phi3.grid.minSpacing() : m->phi2.grid.minSpacing();
+        FramePipeline pipeline;
+        ContourSolver<2> ref2;
+        ContourSolver<3> ref3;
+        for (int k = 0; k < 5; ++k) {
+            const glm::dvec3 o = m->scene.observer + glm::dvec3(0.0, 0.5 * h * k, 0.0);
+            FrameRequest r = advectRequest(k / 60.0);
+            r.staticOverlay = k % 2 == 0;  // on and off: the advection goes on regardless
+            const FrameResult f = pipeline.run(*m, o, r);
+            REQUIRE(f.advected);
+            CHECK(f.haveStatic == r.staticOverlay);
+            CHECK(f.track.reseeded == (k == 0));
+            if (!r.staticOverlay) {
+                CHECK(f.staticDriftCells == -1.0);
+                CHECK(f.timings.staticMs == 0.0);
+                continue;
+            }
+            CHECK(f.timings.staticMs > 0.0);
+            if (dim == 3) {
+                const Contours3& ref = ref3.solve(m->phi3, o, &m->occluderMesh);
+                CHECK(sameContours(f.staticContours3, ref));
+                CHECK(f.staticDriftCells == doctest::Approx(distanceCells(f.contours3, ref, h)));
+            } else {
+                const Contours2& ref = ref2.solve(m->phi2, glm::dvec2(o));
+                CHECK(sameContours(f.staticContours2, ref));
+                CHECK(f.staticDriftCells == doctest::Approx(distanceCells(f.contours2, ref, h)));
+            }
+            if (k == 0) CHECK(f.staticDriftCells == 0.0);  // the seed is the static answer
+        }
+    }
+}
