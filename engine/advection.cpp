@@ -6,10 +6,11 @@
 #include "engine/timing.h"
 
 #include <algorithm>
-#include <barrier>
+#include <atomic>
 #include <bit>
 #include <climits>
 #include <cmath>
+#include <exception>
 #include <string>
 
 namespace vantage {
@@ -94,28 +95,44 @@ inline std::size_t blockBegin(std::size_t n, int t, int threads) {
     return std::min(n, nb * std::size_t(t) / std::size_t(threads) * kBatch);
 }
 
-// Threads worth using for n items (a block of fewer than ~2048 nodes costs less than a thread).
+// Threads worth using for n items (a block of fewer than ~4096 nodes costs less than a thread).
 inline int threadsFor(int requested, std::size_t n) {
     const int t = parallel::resolveThreads(requested);
-    return std::max(1, std::min<int>(t, int(std::min<std::size_t>(n / 2048, 1024))));
+    return std::max(1, std::min<int>(t, int(std::min<std::size_t>(n / 4096, 1024))));
 }
 
-// Runs compute(tid, k0, k1) on every block, then (after all have finished) write(k0, k1).
-template <class Compute, class Write>
-void twoPhase(int threads, std::size_t n, Compute&& compute, Write&& write) {
-    if (threads <= 1) {
-        compute(0, std::size_t(0), n);
-        write(std::size_t(0), n);
-        return;
+// A barrier for a fixed set of threads that reuses itself phase after phase, allocation free:
+// the last to arrive resets the count and bumps the phase; the others spin briefly, then sleep
+// on the phase (futex), so that a waiter does not burn the time slice of the thread it waits
+// for when the cores are shared. The arrivals' RMWs form a release sequence that the last
+// arrival acquires, and the waiters acquire the phase it releases: everything written before
+// arriving is visible after the barrier.
+class SpinBarrier {
+public:
+    explicit SpinBarrier(int threads) : threads_(threads) {}
+    void arriveAndWait() {
+        if (threads_ <= 1) return;
+        const int phase = phase_.load(std::memory_order_acquire);
+        if (count_.fetch_add(1, std::memory_order_acq_rel) + 1 == threads_) {
+            count_.store(0, std::memory_order_relaxed);
+            phase_.fetch_add(1, std::memory_order_acq_rel);
+            phase_.notify_all();
+            return;
+        }
+        for (int spins = 0; spins < 2000; ++spins) {
+            if (phase_.load(std::memory_order_acquire) != phase) return;
+#if defined(__x86_64__) || defined(__i386__)
+            _mm_pause();
+#endif
+        }
+        while (phase_.load(std::memory_order_acquire) == phase) phase_.wait(phase, std::memory_order_acquire);
     }
-    std::barrier sync(threads);
-    parallel::runThreads(threads, [&](int tid) {
-        const std::size_t k0 = blockBegin(n, tid, threads), k1 = blockBegin(n, tid + 1, threads);
-        compute(tid, k0, k1);
-        sync.arrive_and_wait();
-        write(k0, k1);
-    });
-}
+
+private:
+    const int threads_;
+    alignas(64) std::atomic<int> count_{0};
+    alignas(64) std::atomic<int> phase_{0};
+};
 
 template <int D>
 bool stencilInside(const typename Grid<D>::IVec& c, const Grid<D>& g) {
@@ -292,135 +309,156 @@ AdvectionStats Advector<D>::advect(Field<D>& u, const NarrowBand<D>& band, const
             }
     };
 
-    // The velocity at s = 0: sanitised, the CFL rate, and which nodes have their whole stencil
-    // inside the grid (the band is fixed for the call).
     auto callVelocity = [&](double s) {
         velocity(s, band, velocity_);
         ++st.velocityCalls;
         if (velocity_.size() != N) throw InputError("advection: the velocity callback resized v", "velocity");
     };
-    callVelocity(0.0);
-    twoPhase(
-        threads, N,
-        [&](int tid, std::size_t k0, std::size_t k1) {
-            Partial& part = partial_[std::size_t(tid)];
-            // Coordinates by divisions only where the row changes (nodes are sorted).
-            const std::size_t nx = std::size_t(g.n[0]);
-            std::size_t rowStart = 0;
-            typename Grid<D>::IVec c(0);
-            for (std::size_t k = k0; k < k1; ++k) {
-                sanitize(V[k], part);
-                double r = 0.0;
-                for (int a = 0; a < D; ++a) r += std::abs(V[k][a]) * ih[a];
-                part.rate = std::max(part.rate, r);
-                const std::size_t p = nodes[k];
-                if (k > k0 && p - rowStart < nx) {
-                    c[0] = int(p - rowStart);
-                } else {
-                    c = g.coord(p);
-                    rowStart = p - std::size_t(c[0]);
-                }
-                IN[k] = stencilInside<D>(c, g) ? 1 : 0;
-            }
-        },
-        [](std::size_t, std::size_t) {});
-    for (int t = 0; t < threads; ++t) st.maxRate = std::max(st.maxRate, partial_[std::size_t(t)].rate);
 
-    auto finish = [&] {
-        for (int t = 0; t < threads; ++t) st.nonFinite += partial_[std::size_t(t)].nonFinite;
-        st.ms = msSince(t0);
-        return st;
+    // After the velocity at s = 0: sanitised, the CFL rate, and which nodes have their whole
+    // stencil inside the grid (the band is fixed for the call).
+    auto prepare = [&](int tid, std::size_t k0, std::size_t k1) {
+        Partial& part = partial_[std::size_t(tid)];
+        // Coordinates by divisions only where the row changes (nodes are sorted).
+        const std::size_t nx = std::size_t(g.n[0]);
+        std::size_t rowStart = 0;
+        typename Grid<D>::IVec c(0);
+        for (std::size_t k = k0; k < k1; ++k) {
+            sanitize(V[k], part);
+            double r = 0.0;
+            for (int a = 0; a < D; ++a) r += std::abs(V[k][a]) * ih[a];
+            part.rate = std::max(part.rate, r);
+            const std::size_t p = nodes[k];
+            if (k > k0 && p - rowStart < nx) {
+                c[0] = int(p - rowStart);
+            } else {
+                c = g.coord(p);
+                rowStart = p - std::size_t(c[0]);
+            }
+            IN[k] = stencilInside<D>(c, g) ? 1 : 0;
+        }
     };
 
-    // Sub-steps: the smallest n with dt / n * maxRate <= cfl.
-    const double cfl = options_.cfl, need = dt * st.maxRate / cfl;
-    if (!(need > 0.0)) return finish();  // dt = 0 or a zero velocity: nothing moves
-    if (!(need <= double(options_.maxSubsteps) + 1.0)) {
-        st.ok = false;
-        st.substeps = need < double(INT_MAX) ? int(std::ceil(need)) : INT_MAX;
-        return finish();
-    }
-    int n = std::max(1, int(std::ceil(need)));
-    while (dt / n * st.maxRate > cfl) ++n;
-    st.substeps = n;
-    if (n > options_.maxSubsteps) {
-        st.ok = false;
-        return finish();
-    }
-    const double h = dt / n;
+    // Sub-steps: the smallest n with dt / n * maxRate <= cfl. False: nothing to do (dt = 0 or a
+    // zero velocity) or refused.
+    int n = 0;
+    double h = 0.0;
+    auto plan = [&] {
+        for (int t = 0; t < threads; ++t) st.maxRate = std::max(st.maxRate, partial_[std::size_t(t)].rate);
+        const double cfl = options_.cfl, need = dt * st.maxRate / cfl;
+        if (!(need > 0.0)) return false;
+        if (!(need <= double(options_.maxSubsteps) + 1.0)) {
+            st.ok = false;
+            st.substeps = need < double(INT_MAX) ? int(std::ceil(need)) : INT_MAX;
+            return false;
+        }
+        n = std::max(1, int(std::ceil(need)));
+        while (dt / n * st.maxRate > cfl) ++n;
+        st.substeps = n;
+        if (n > options_.maxSubsteps) {
+            st.ok = false;
+            return false;
+        }
+        h = dt / n;
+        return true;
+    };
 
-    // One stage: L(u) = -sum_a v_a u_a (u_a the upwind WENO5 derivative; v_a = 0 contributes
-    // nothing) at every band node from the current u, combined with u0 into NX; then, once every
-    // node's L is done (the stencils read the band's neighbours), NX into u.
+    // One stage on the nodes [k0, k1): L(u) = -sum_a v_a u_a (u_a the upwind WENO5 derivative;
+    // v_a = 0 contributes nothing) from the current u, combined with u0 into NX (u is written
+    // only once every node's L is done: the stencils read the band's neighbours).
     //   stage 1: u1 = u0 + h L(u0)
     //   stage 2: u2 = 3/4 u0 + 1/4 (u1 + h L(u1))
     //   stage 3: u3 = 1/3 u0 + 2/3 (u2 + h L(u2))
-    auto stage = [&](int which, bool sanitizeV) {
-        twoPhase(
-            threads, N,
-            [&](int tid, std::size_t k0, std::size_t k1) {
-                Partial& part = partial_[std::size_t(tid)];
-                // Per batch: the stencils (A[j][e], e = node * D + axis, j = 0..5), |v_a| and
-                // 1 / h_a per entry; then WENO5 over the entries; then L and the stage.
-                constexpr std::size_t E = kBatch * D;
-                alignas(64) double A[6 * E];
-                alignas(64) double W[E], IH[E], R[E];
-                for (std::size_t kb = k0; kb < k1; kb += kBatch) {
-                    const std::size_t m = std::min(kBatch, k1 - kb);
-                    for (std::size_t j = 0; j < m; ++j) {
-                        const std::size_t k = kb + j, p = nodes[k];
-                        Vec& v = V[k];
-                        if (sanitizeV) sanitize(v, part);
-                        const bool inside = IN[k] != 0;
-                        typename Grid<D>::IVec c(0);
-                        if (!inside) c = g.coord(p);
-                        for (int a = 0; a < D; ++a) {
-                            const std::size_t e = j * D + std::size_t(a);
-                            const double va = v[a];
-                            // v_a > 0: u^- (dir -1), and -v_a u^- = -|v_a| weno5; v_a < 0: u^+
-                            // (dir +1), -v_a u^+ = -|v_a| weno5 too.
-                            const int dir = va > 0.0 ? -1 : 1;
-                            W[e] = std::abs(va);
-                            IH[e] = ih[a];
-                            gatherStencil(U, p, stride[a], c[a], g.n[a], dir, inside, A + e, E);
-                        }
-                    }
-                    const std::size_t me = m * D;
-                    for (std::size_t e = 0; e < me; ++e) {
-                        const double w = wenoOfStencil(A + e, E, IH[e]);
-                        const double prod = W[e] * w;
-                        R[e] = W[e] > 0.0 ? prod : 0.0;  // v_a = 0 contributes nothing
-                    }
-                    for (std::size_t j = 0; j < m; ++j) {
-                        const std::size_t k = kb + j, p = nodes[k];
-                        double L = -R[j * D];
-                        for (int a = 1; a < D; ++a) L -= R[j * D + std::size_t(a)];
-                        const double uc = U[p];
-                        if (which == 1) {
-                            U0[k] = U[p];
-                            NX[k] = float(uc + h * L);
-                        } else if (which == 2) {
-                            NX[k] = float(0.75 * double(U0[k]) + 0.25 * (uc + h * L));
-                        } else {
-                            NX[k] = float((1.0 / 3.0) * double(U0[k]) + (2.0 / 3.0) * (uc + h * L));
-                        }
-                    }
+    auto stage = [&](int tid, std::size_t k0, std::size_t k1, int which, bool sanitizeV) {
+        Partial& part = partial_[std::size_t(tid)];
+        // Per batch: the stencils (A[j][e], e = node * D + axis, j = 0..5), |v_a| and 1 / h_a per
+        // entry; then WENO5 over the entries; then L and the stage.
+        constexpr std::size_t E = kBatch * D;
+        alignas(64) double A[6 * E];
+        alignas(64) double W[E], IH[E], R[E];
+        for (std::size_t kb = k0; kb < k1; kb += kBatch) {
+            const std::size_t m = std::min(kBatch, k1 - kb);
+            for (std::size_t j = 0; j < m; ++j) {
+                const std::size_t k = kb + j, p = nodes[k];
+                Vec& v = V[k];
+                if (sanitizeV) sanitize(v, part);
+                const bool inside = IN[k] != 0;
+                typename Grid<D>::IVec c(0);
+                if (!inside) c = g.coord(p);
+                for (int a = 0; a < D; ++a) {
+                    const std::size_t e = j * D + std::size_t(a);
+                    const double va = v[a];
+                    // v_a > 0: u^- (dir -1), and -v_a u^- = -|v_a| weno5; v_a < 0: u^+ (dir +1),
+                    // -v_a u^+ = -|v_a| weno5 too.
+                    const int dir = va > 0.0 ? -1 : 1;
+                    W[e] = std::abs(va);
+                    IH[e] = ih[a];
+                    gatherStencil(U, p, stride[a], c[a], g.n[a], dir, inside, A + e, E);
                 }
-            },
-            [&](std::size_t k0, std::size_t k1) {
-                for (std::size_t k = k0; k < k1; ++k) U[nodes[k]] = NX[k];
-            });
+            }
+            const std::size_t me = m * D;
+            for (std::size_t e = 0; e < me; ++e) {
+                const double w = wenoOfStencil(A + e, E, IH[e]);
+                const double prod = W[e] * w;
+                R[e] = W[e] > 0.0 ? prod : 0.0;  // v_a = 0 contributes nothing
+            }
+            for (std::size_t j = 0; j < m; ++j) {
+                const std::size_t k = kb + j, p = nodes[k];
+                double L = -R[j * D];
+                for (int a = 1; a < D; ++a) L -= R[j * D + std::size_t(a)];
+                const double uc = U[p];
+                if (which == 1) {
+                    U0[k] = U[p];
+                    NX[k] = float(uc + h * L);
+                } else if (which == 2) {
+                    NX[k] = float(0.75 * double(U0[k]) + 0.25 * (uc + h * L));
+                } else {
+                    NX[k] = float((1.0 / 3.0) * double(U0[k]) + (2.0 / 3.0) * (uc + h * L));
+                }
+            }
+        }
     };
 
-    for (int m = 0; m < n; ++m) {
-        if (m > 0) callVelocity(double(m) / n);
-        stage(1, m > 0);
-        callVelocity(double(m + 1) / n);
-        stage(2, true);
-        callVelocity((double(m) + 0.5) / n);
-        stage(3, true);
-    }
-    return finish();
+    // One fork-join for the whole step (threads cost more to start than a small band's stage):
+    // thread 0, the caller, makes the velocity calls and the plan while the others wait at a
+    // barrier, with u complete (every write of the previous stage done). An exception there
+    // ends every thread at that barrier; it is rethrown after the join.
+    SpinBarrier sync(threads);
+    std::exception_ptr error;
+    bool go = true;  // written by thread 0 before a barrier, read by all after it
+    parallel::runThreads(threads, [&](int tid) {
+        const std::size_t k0 = blockBegin(N, tid, threads), k1 = blockBegin(N, tid + 1, threads);
+        auto serial = [&](auto&& f) {
+            sync.arriveAndWait();
+            if (tid == 0) {
+                try {
+                    if (!f()) go = false;
+                } catch (...) {
+                    error = std::current_exception();
+                    go = false;
+                }
+            }
+            sync.arriveAndWait();
+            return go;
+        };
+        if (!serial([&] { callVelocity(0.0); return true; })) return;
+        prepare(tid, k0, k1);
+        if (!serial(plan)) return;
+        for (int m = 0; m < n; ++m)
+            for (int which = 1; which <= 3; ++which) {
+                if (m > 0 || which > 1) {
+                    const double s = which == 1 ? double(m) / n : which == 2 ? double(m + 1) / n : (m + 0.5) / n;
+                    if (!serial([&] { callVelocity(s); return true; })) return;
+                }
+                stage(tid, k0, k1, which, m > 0 || which > 1);
+                sync.arriveAndWait();
+                for (std::size_t k = k0; k < k1; ++k) U[nodes[k]] = NX[k];
+            }
+    });
+    if (error) std::rethrow_exception(error);
+    for (int t = 0; t < threads; ++t) st.nonFinite += partial_[std::size_t(t)].nonFinite;
+    st.ms = msSince(t0);
+    return st;
 }
 
 template <int D>

@@ -109,8 +109,10 @@ void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a,
 
 // advect() with its scratch (stage arrays, velocities) kept between calls: the viewer advects
 // every frame, and after the first call on a band of a given size this allocates nothing (but
-// the threads of parallel::runThreads and their barrier when more than one thread runs: bands of
-// fewer than 4096 nodes run on one). Same results as the free advect(), which
+// the threads of parallel::runThreads, started once per call, when more than one runs: each gets
+// a block of at least 4096 nodes, so bands of fewer than 8192 run on one). The velocity callback
+// runs on the calling thread, with u complete (all writes of the previous stage done); an
+// exception from it ends the step (u then partly advanced) and reaches the caller. Same results as the free advect(), which
 // builds one of these per call.
 template <int D>
 class Advector {

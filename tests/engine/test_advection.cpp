@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <stdexcept>
 #include <vector>
 
 using namespace vantage;
@@ -402,7 +403,7 @@ TEST_CASE("advect: refusal leaves u bitwise unchanged, nodes off the band never 
     const Field3 start = sampled<3>(g, [&](glm::dvec3 x) { return glm::length(x - glm::dvec3(0.1, -0.05, 0.0)) - 0.5; });
     NarrowBand<3> band;
     buildNarrowBand<3>(start, nullptr, 5.0, band, 1);
-    REQUIRE(band.size() > 8192);  // enough for the band to be split among threads
+    REQUIRE(band.size() >= 3 * 4096);  // 3 threads run (blocks of at least 4096 nodes)
     const BandVelocity<3> swirl =
         fieldVelocity<3>([](glm::dvec3 x) { return glm::dvec3(-x.y + 0.3, x.x, 0.5 * std::sin(3.0 * x.x)); });
 
@@ -453,6 +454,23 @@ TEST_CASE("advect: refusal leaves u bitwise unchanged, nodes off the band never 
         buildNarrowBand<3>(results[0], nullptr, 5.0, b1, 1);
         buildNarrowBand<3>(results[0], nullptr, 5.0, b2, 2);
         CHECK(b1.nodes == b2.nodes);
+    }
+    SUBCASE("an exception from the velocity callback reaches the caller, and the advector still works") {
+        Field3 u = start;
+        AdvectionOptions opt;
+        opt.threads = 2;
+        Advector<3> advector(opt);
+        int calls = 0;
+        const BandVelocity<3> throwing = [&](double s, const NarrowBand<3>& b, std::vector<glm::dvec3>& v) {
+            if (++calls == 3) throw std::runtime_error("velocity failed");
+            swirl(s, b, v);
+        };
+        CHECK_THROWS_AS(advector.advect(u, band, throwing, 0.05), std::runtime_error);
+        CHECK(calls == 3);
+        Field3 a = start, b = start;
+        CHECK(advector.advect(a, band, swirl, 0.05).ok);
+        CHECK(advect<3>(b, band, swirl, 0.05, opt).ok);
+        CHECK(bitwiseEqual(a.values, b.values));
     }
     SUBCASE("non-finite velocity components count as 0") {
         // (nan, vy, inf) must advance exactly as (0, vy, 0).
