@@ -112,8 +112,8 @@ void weno5Derivatives(const Field<D>& u, const typename Grid<D>::IVec& c, int a,
 // the threads of parallel::runThreads, started once per call, when more than one runs: each gets
 // a block of at least 4096 nodes, so bands of fewer than 8192 run on one). The velocity callback
 // runs on the calling thread, with u complete (all writes of the previous stage done); an
-// exception from it ends the step (u then partly advanced) and reaches the caller. Same results as the free advect(), which
-// builds one of these per call.
+// exception from it ends the step (u then partly advanced) and reaches the caller. Same results
+// as the free advect(), which builds one of these per call.
 template <int D>
 class Advector {
 public:

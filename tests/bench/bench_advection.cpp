@@ -6,7 +6,8 @@
 //   build-bench/bin/bench_advection
 //
 // Counters: band_nodes, substeps, ns_per_node_stage (advect()'s own wall time, AdvectionStats::ms,
-// over band nodes * 3 * substeps). Advect2D: a circle's band on 1025^2 likewise.
+// over band nodes * 3 * substeps). Advect3DTube: the band of a plane inside the tube |phi| <= 5 h
+// around the sphere (a horizon's band in the tracker). Advect2D: a circle's band on 1025^2.
 // BuildNarrowBand3D: the band's construction over the whole grid.
 #include "engine/advection.h"
 
@@ -27,12 +28,21 @@ Field<D> sphere(int n) {
     return u;
 }
 
+// tube: the band of the plane {z = 0.5} inside the tube |phi| <= 5 h around the sphere (the
+// shape of a horizon's band in the tracker: a tube around a curve on the surface), else the
+// band around the sphere itself.
 template <int D>
-void advectBench(benchmark::State& state) {
+void advectBench(benchmark::State& state, bool tube = false) {
     using Vec = typename Grid<D>::Vec;
     Field<D> u = sphere<D>(int(state.range(0)));
     NarrowBand<D> band;
-    buildNarrowBand<D>(u, nullptr, 5.0, band);
+    if (tube) {
+        const Field<D> phi = u;
+        for (std::size_t p = 0; p < u.grid.count(); ++p) u.values[p] = float(u.grid.node(u.grid.coord(p))[D - 1] - 0.5);
+        buildNarrowBand<D>(u, &phi, 5.0, band);
+    } else {
+        buildNarrowBand<D>(u, nullptr, 5.0, band);
+    }
     AdvectionOptions options;
     options.threads = int(state.range(1));
     Advector<D> advector(options);
@@ -65,6 +75,7 @@ void advectBench(benchmark::State& state) {
 
 void Advect3D(benchmark::State& s) { advectBench<3>(s); }
 void Advect2D(benchmark::State& s) { advectBench<2>(s); }
+void Advect3DTube(benchmark::State& s) { advectBench<3>(s, true); }
 
 void BuildNarrowBand3D(benchmark::State& state) {
     const Field3 u = sphere<3>(int(state.range(0)));
@@ -81,6 +92,7 @@ void BuildNarrowBand3D(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(Advect3D)->ArgsProduct({{97, 193}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(Advect3DTube)->ArgsProduct({{97, 193}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(Advect2D)->ArgsProduct({{1025}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BuildNarrowBand3D)->ArgsProduct({{97, 193}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
