@@ -290,6 +290,11 @@ int trackD(const TrackCommandOptions& opts, const LoadedScene& ls, const TrackOp
             frame["drift_cells"] = {{"horizons", drift(st.driftHorizonCells)},
                                     {"terminators", drift(st.driftTerminatorCells)}};
             frame["substeps"] = st.substeps;
+            frame["band_nodes"] = {{"hbar", st.bandNodes}, {"psi_tilde", st.tildeBandNodes}};
+            frame["singular"] = {{"horizon", st.singularHorizon}, {"terminator", st.singularTerminator}};
+            frame["tracker_ms"] = {{"advect", st.advectMs},   {"generators", st.generatorMs}, {"psi", st.psiMs},
+                                   {"extract", st.extractMs}, {"check", st.checkMs},          {"static", st.staticMs},
+                                   {"total", st.totalMs}};
             maxDriftH = std::max(maxDriftH, st.driftHorizonCells);
             maxDriftT = std::max(maxDriftT, st.driftTerminatorCells);
         }
@@ -408,12 +413,14 @@ CLI::App* addTrackCommand(CLI::App& parent, TrackCommandOptions& opts) {
     cmd->add_option("--visible-tolerance", opts.visibleTolerance,
                     "A contour point is visible where psi >= -CELLS h (default 0.5)")
         ->type_name("CELLS");
+    const TrackOptions defaults;
     cmd->add_option("--drift-tolerance", opts.driftTolerance,
                     "Re-seed from the static solve when the advected contours drift farther than CELLS cells "
-                    "(default 1.5; 0: never)")
+                    "(default " + format("%g", defaults.driftToleranceCells) + "; 0: never)")
         ->type_name("CELLS");
     cmd->add_option("--drift-check-every", opts.driftCheckEvery,
-                    "Measure the terminators' drift every N frames (default 1; 0: never; the horizons': every frame)")
+                    "The static answer every N frames, to measure the drift (default " +
+                        std::to_string(defaults.driftCheckEvery) + "; 0: never)")
         ->type_name("N");
     return cmd;
 }

@@ -14,11 +14,12 @@
 // Default (advection): a ContourTracker (engine/tracking.h) is started at the first line and
 // advanced to each later one: hbar and psi~ move by their motion laws, the contours are cut from
 // them, psi is swept at each frame; re-seeds from the static solve on drift (--drift-tolerance
-// CELLS, default 1.5; 0: never), on speed (too many CFL sub-steps) and on emergence: the
-// emergence times are estimated at the first frame (estimateEmergence with the velocity of the
-// first trajectory segment, looking ahead over the whole trajectory) and the frame at or after an
-// occluder's predicted time is re-seeded (cause "emergence"). The terminators' drift is measured
-// every --drift-check-every N frames (default 1; 0: never), the horizons' every frame.
+// CELLS; 0: never), on speed (too many CFL sub-steps) and on emergence: the emergence times are
+// estimated at the first frame (estimateEmergence with the velocity of the first trajectory
+// segment, looking ahead over the whole trajectory) and the frame at or after an occluder's
+// predicted time is re-seeded (cause "emergence"). The drift is measured against the static
+// answer every --drift-check-every N frames (0: never). The defaults of both are TrackOptions'
+// (engine/tracking.h; `vantage track --help` prints them).
 // --recompute: the static answer at every frame (ContourSolver, engine/contours.h), nothing
 // advected; the velocities are then the motion laws at the static points (the horizon law, and
 // the terminator law with the generator taken as the horizon point whose ray from the observer
@@ -39,11 +40,16 @@
 //               "visible_horizons", "horizon_velocities", "visible_terminators",
 //               "terminator_velocities", "counts": {"horizons", "terminators", "visible_horizons",
 //               "visible_terminators"}, "reseeded", "cause": name | null,
-//               "drift_cells": {"horizons", "terminators"} (null: not measured), "substeps", "ms"}],
+//               "drift_cells": {"horizons", "terminators"} (null: not measured this frame),
+//               "substeps", and in advect mode "band_nodes": {"hbar", "psi_tilde"},
+//               "singular": {"horizon", "terminator"} (band nodes flagged), "tracker_ms": {"advect",
+//               "generators", "psi", "extract", "check", "static", "total"} (TrackStats), "ms"}],
 //    "timings_ms": {"phi", "emergence", "frames", "frame_mean", "frame_max", "total"}}
 // Contours as `vantage contours` writes them: lists of polylines of points [x, y] / [x, y, z]
 // (2D: each polyline one point), rounded to decimalsForSpacing(h); each velocity list has the
-// same shape (one vector per point), 6 significant digits.
+// same shape (one vector per point), 6 significant digits: the motion laws for the observer's
+// velocity over the trajectory segment that ends at the frame (zero at the first frame), zero
+// at the points the laws flag singular.
 //
 // --points FILE (the format of `vantage query --points`; "-": stdin): psi of each point sampled
 // at every frame (CumulativeVisibility, engine/trajectory.h); stdout then holds one line per point,
@@ -69,8 +75,8 @@ struct TrackCommandOptions {
     std::string points;
     bool recompute = false;
     std::string visibleTolerance;  // cells; empty: the engine's default (0.5)
-    std::string driftTolerance;    // cells; empty: the tracker's default (1.5)
-    std::string driftCheckEvery;   // frames; empty: the tracker's default (1)
+    std::string driftTolerance;    // cells; empty: TrackOptions' default
+    std::string driftCheckEvery;   // frames; empty: TrackOptions' default
     int threads = 0;
 };
 

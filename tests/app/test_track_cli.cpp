@@ -148,7 +148,7 @@ TEST_CASE("track: JSON shape, one frame per trajectory line (2D)") {
     std::string traj = straightPath(5, 0.2, circlePath);
     traj.insert(traj.find('\n') + 1, "\n   # a comment\n");
     writeText(box / "traj.txt", traj);
-    const Result r = box.run("track circle.json --trajectory traj.txt --out out.json");
+    const Result r = box.run("track circle.json --trajectory traj.txt --out out.json --drift-check-every 2");
     REQUIRE_MESSAGE(r.code == 0, r.err);
     CHECK(r.err.empty());
     CHECK(r.out.find("wrote        out.json") != std::string::npos);
@@ -166,7 +166,10 @@ TEST_CASE("track: JSON shape, one frame per trajectory line (2D)") {
         CHECK(f["t"].get<double>() == doctest::Approx(0.05 * double(i)));
         CHECK(f["line"] == int(i) + 4);  // after the comment header, a blank line and a comment
         CHECK(f["visible_horizons"].size() == 2);
+        // The drift is measured every second frame (the start is the static answer itself).
+        CHECK(f["drift_cells"]["horizons"].is_number() == (i == 2 || i == 4));
     }
+    CHECK(j["drift_check_every"] == 2);
     CHECK(j["frames"][0]["reseeded"] == true);  // the start is the static solve
     REQUIRE(j["reseeds"].size() >= 1);
     CHECK(j["reseeds"][0]["cause"] == "start");
@@ -202,7 +205,8 @@ TEST_CASE("track: a circle, a straight path: advected horizons on the tangent po
     Sandbox box;
     writeText(box / "circle.json", kCircleScene);
     writeText(box / "traj.txt", straightPath(kFrames, 0.6, circlePath));
-    const Result r = box.run("track circle.json --trajectory traj.txt --out adv.json");
+    // The drift measured at every frame (the static answer each time).
+    const Result r = box.run("track circle.json --trajectory traj.txt --out adv.json --drift-check-every 1");
     REQUIRE_MESSAGE(r.code == 0, r.err);
     const Result rr = box.run("track circle.json --trajectory traj.txt --out rec.json --recompute");
     REQUIRE_MESSAGE(rr.code == 0, rr.err);
