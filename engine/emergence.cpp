@@ -103,6 +103,34 @@ std::vector<SurfaceSample<D>> surfaceSamples(const Primitive<D>& prim, int count
     return s;
 }
 
+// Whether the segment [a, b] enters the open interior of a primitive: exactly when the min of its
+// signed distance over the segment is < 0 (primitiveMinOnSegment), without the minimisation. A
+// ball: the distance from its centre to the segment below the radius. A box: the slab test, the
+// parameter interval inside every open slab min < p_a < max meeting [0, 1] in more than a point.
+template <int D>
+bool segmentBlocked(const Primitive<D>& prim, const typename Grid<D>::Vec& a, const typename Grid<D>::Vec& b) {
+    const typename Grid<D>::Vec ab = b - a;
+    if (const auto* ball = std::get_if<Ball<D>>(&prim)) {
+        const double L2 = glm::dot(ab, ab);
+        const double t = L2 > 0.0 ? std::clamp(glm::dot(ball->center - a, ab) / L2, 0.0, 1.0) : 0.0;
+        return glm::length(a + t * ab - ball->center) < ball->radius;
+    }
+    const Box<D>& box = std::get<Box<D>>(prim);
+    double t0 = 0.0, t1 = 1.0;
+    for (int k = 0; k < D; ++k) {
+        if (ab[k] == 0.0) {
+            if (!(a[k] > box.min[k] && a[k] < box.max[k])) return false;
+            continue;
+        }
+        double ta = (box.min[k] - a[k]) / ab[k], tb = (box.max[k] - a[k]) / ab[k];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+        if (!(t0 < t1)) return false;
+    }
+    return true;
+}
+
 // The clearance of primitive k from one observer position, over its samples. Keeps, per sample,
 // the occluder that blocked it last (tried first next time: the same occluder usually blocks the
 // same ray at nearby times) and the sample that was best last time (tried first: it sets a high
@@ -121,24 +149,30 @@ public:
     };
 
     // full: g_k itself (max over the facing samples of the min over the others of their segment
-    // minima). !full: only its sign is right: stops at the first sample with clearance >= 0
-    // (g >= 0 then, the value is that sample's), and a sample is dropped as soon as one occluder
-    // hides it (g < 0 then, the value no clearance).
+    // minima). !full: only its sign is right: g = 0 at the first sample no occluder hides (its
+    // clearance is >= 0, so g >= 0), -inf when every facing sample is hidden (g < 0); a segment is
+    // hidden exactly when it enters the open interior of another occluder (segmentBlocked), which
+    // is the sign of its clearance without the segment minima.
     Result evaluate(const Vec& x, bool full) {
         Result r;
-        const double floor0 = full ? -kInf : 0.0;
         const std::size_t n = samples_.size();
         const std::size_t first = best_ < n ? best_ : 0;
         for (std::size_t q = 0; q < n; ++q) {
             const std::size_t s = (first + q) % n;
             const SurfaceSample<D>& smp = samples_[s];
             if (!(glm::dot(smp.y - x, smp.n) < 0.0)) continue;  // faces away (its own body hides it)
-            const double floor = std::max(floor0, r.g);
-            const double m = rayClearance(x, s, floor);
-            if (m >= floor && (m > r.g || r.best < 0)) {
+            if (!full) {
+                if (!blocked(x, s)) {
+                    r.g = 0.0;
+                    r.best = int(s);
+                    break;
+                }
+                continue;
+            }
+            const double m = rayClearance(x, s, r.g);
+            if (m >= r.g && (m > r.g || r.best < 0)) {
                 r.g = m;
                 r.best = int(s);
-                if (!full && m >= 0.0) break;
             }
         }
         if (r.best >= 0) best_ = std::size_t(r.best);
@@ -170,6 +204,24 @@ private:
         for (int j = 0; j < total; ++j)
             if (j != k_ && j != hint && visit(j)) return m;
         return m;
+    }
+
+    // Whether [x, y_s] enters another occluder (the one that blocked it last tried first).
+    bool blocked(const Vec& x, std::size_t s) {
+        const Vec& y = samples_[s].y;
+        const int np = int(occ_.primitives.size());
+        auto hits = [&](int j) {
+            const bool b = j < np ? segmentBlocked<D>(occ_.primitives[std::size_t(j)], x, y)
+                                  : heightfieldGap(j - np, x, y) < 0.0;
+            if (b) blocker_[s] = j;
+            return b;
+        };
+        const int hint = blocker_[s];
+        if (hint >= 0 && hits(hint)) return true;
+        const int total = int(occ_.count());
+        for (int j = 0; j < total; ++j)
+            if (j != k_ && j != hint && hits(j)) return true;
+        return false;
     }
 
     double heightfieldGap(int h, const Vec& x, const Vec& y) const {
