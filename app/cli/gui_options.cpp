@@ -160,6 +160,7 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     g.hide = o.hide;
     g.benchOut = o.benchOut;
     g.stateOut = o.stateOut;
+    g.trajectory = o.trajectory;
     g.scene = o.scene;
     if (isTerrain(o.scene)) g.terrain = checkTerrain(o.scene, o.terrain);
     else g.request = frameRequest(o.scene);
@@ -174,6 +175,7 @@ RenderLaunch checkRenderOptions(const RenderOptions& o) {
     refuseTerrainOptions(o.scene, o.terrain);
     r.screenshot = o.screenshot;
     r.camera = o.camera;
+    r.trajectory = o.trajectory;
     r.transparent = o.transparent;
     r.ui = o.ui;
     r.show = o.show;
@@ -204,6 +206,9 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     const char* hideHelp = "Layers to hide, by short name (e.g. visible-terminators, domain-box)";
     gui->add_option("--show", cmds.gui.show, showHelp)->type_name("LAYER,...")->delimiter(',');
     gui->add_option("--hide", cmds.gui.hide, hideHelp)->type_name("LAYER,...")->delimiter(',');
+    const char* trajectoryHelp = "Load a trajectory (one \"t x y [z]\" per line; terrain: \"t X Y [height]\", "
+                                 "georeferenced) into the Trajectory section";
+    gui->add_option("--trajectory", cmds.gui.trajectory, trajectoryHelp)->type_name("FILE");
 
     CLI::App* render = app.add_subcommand("render", "Render one frame offscreen and write a PNG");
     addCommonViewerOptions(*render, cmds.render.scene, cmds.render.size, cmds.render.terrain);
@@ -215,6 +220,10 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     render->add_option("--show", cmds.render.show, showHelp)->type_name("LAYER,...")->delimiter(',');
     render->add_option("--hide", cmds.render.hide, hideHelp)->type_name("LAYER,...")->delimiter(',');
     render->add_flag("--ui", cmds.render.ui, "Draw the panel into the picture too");
+    render->add_option("--trajectory", cmds.render.trajectory,
+                       "Play a trajectory through (one \"t x y [z]\" per line; terrain: \"t X Y [height]\") and "
+                       "show its cumulative visibility (layer cumulative: hidden always / sometimes / always visible)")
+        ->type_name("FILE");
     render->add_flag("--shadow-surface", cmds.render.terrain.lowestVisible,
                      "Terrain: draw the shadow surface (lowest visible altitude over hidden cells)")
         ->group(kTerrainGroup);

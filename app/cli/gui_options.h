@@ -53,6 +53,7 @@ struct GuiOptions {
     int benchFrames = 0;
     std::string benchOut;
     std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
+    std::string trajectory;  // --trajectory FILE: loaded into the trajectory tools (app/gui/trajectory_tool.h)
 };
 
 struct RenderOptions {
@@ -64,6 +65,7 @@ struct RenderOptions {
     std::vector<std::string> show, hide;  // layer keys (render::layerKey)
     bool transparent = false;
     bool ui = false;
+    std::string trajectory;  // --trajectory FILE: played through, the cumulative layers shown
 };
 
 struct GuiCommands {
@@ -96,6 +98,7 @@ struct GuiLaunch {
     glm::ivec2 size{1280, 800};
     int benchFrames = 0;  // > 0: the benchmark instead of the interactive loop
     std::string benchOut, stateOut;
+    std::string trajectory;  // --trajectory (read once the view is loaded: its format is the view's)
     std::vector<std::string> show, hide;  // layers to switch on / off (checked against the view's layers)
     std::optional<TerrainLaunch> terrain;  // terrain mode; otherwise a scene (loaded by the runner)
     SceneOptions scene;
@@ -105,6 +108,7 @@ struct GuiLaunch {
 struct RenderLaunch {
     glm::ivec2 size{1280, 800};
     std::string screenshot, camera;
+    std::string trajectory;  // --trajectory
     bool transparent = false, ui = false;
     std::vector<std::string> show, hide;
     bool lowestVisible = false;  // terrain: --shadow-surface

@@ -191,9 +191,10 @@ int runGui(const GuiOptions& o, std::ostream& out) {
     std::unique_ptr<Viewer> owned = g.terrain ? std::make_unique<Viewer>(window, terrainSource(*g.terrain), g.request)
                                               : std::make_unique<Viewer>(window, std::move(ls->scene), g.request);
     Viewer& viewer = *owned;
-    if (!g.show.empty() || !g.hide.empty()) {
+    if (!g.show.empty() || !g.hide.empty() || !g.trajectory.empty()) {
         viewer.waitUntilReady();
         if (!applyLayerChoices(viewer, g.show, g.hide, out)) return 0;
+        if (!g.trajectory.empty()) viewer.trajectory().load(g.trajectory);  // FILE:LINE errors end here
     }
     int rc = 0;
     if (g.benchFrames > 0) {
@@ -255,6 +256,17 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     int frames = r.ui ? 3 : 1;
     for (int i = 0; i < frames; ++i) viewer.frame({}, true);
     viewer.waitIdle();
+    if (!r.trajectory.empty()) {
+        // --trajectory: every sample's frame solved and accumulated, the cumulative layers shown;
+        // the last frame's horizons and terminators would clutter them (unless --show asks).
+        for (const char* key : {"visible-horizons", "visible-terminators"})
+            if (std::find(r.show.begin(), r.show.end(), key) == r.show.end())
+                if (render::ViewLayer* l = viewer.mode()->layers().findKey(key)) l->visible = false;
+        viewer.trajectory().load(r.trajectory);
+        viewer.trajectory().playThrough([&] { viewer.waitIdle(); }, r.trajectory);
+        viewer.frame({}, true);
+        viewer.waitIdle();
+    }
     render::Image img = viewer.capture(r.size, 1.0f, r.transparent, r.ui);
     render::writePng(r.screenshot, img);
     out << "render: wrote " << r.screenshot << " (" << img.width << " x " << img.height << ")\n";

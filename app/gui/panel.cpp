@@ -154,6 +154,7 @@ PanelActions Panel::draw(const PanelInfo& info, const PanelEdit& edit) {
         fileSection(info, act, path_);
         if (info.mode) {
             info.mode->drawPanel(act.mode);
+            if (info.extraSections) info.extraSections();
             layersSection(*info.mode);
         } else {
             ImGui::TextUnformatted("nothing loaded yet");

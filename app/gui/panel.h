@@ -10,6 +10,7 @@
 #include "app/gui/view_mode.h"
 #include "app/render/render_settings.h"
 
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -25,6 +26,7 @@ struct PanelInfo {
     std::string screenshotStatus;
     const TimingHistory* history = nullptr;
     std::string glRenderer;
+    std::function<void()> extraSections;  // drawn after the mode's own (the trajectory tools)
 };
 
 // What the panel may change in place.

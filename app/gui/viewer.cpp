@@ -114,6 +114,7 @@ void Viewer::promote() {
     }
     if (!pending_->ready()) return;
     active_ = std::move(pending_);
+    trajectory_.attach(*active_);  // its layers join the new mode's stack
     openError_.clear();
     ++resultsApplied_;
     if (!pendingKeepCamera_) homeView();
@@ -247,6 +248,7 @@ void Viewer::drawPanel() {
     info.screenshotStatus = screenshotStatus_;
     info.history = &history_;
     info.glRenderer = glRenderer_;
+    info.extraSections = [this] { trajectory_.drawPanel(); };
     PanelEdit edit{&settings_, &screenshot_};
 
     PanelActions act = panel_.draw(info, edit);
@@ -283,6 +285,7 @@ FrameSample Viewer::frame(const std::function<void(InputController&, InputContex
         sample.waitMs = msSince(tw);
     }
     pollModes(sample);
+    trajectory_.frame(active_.get(), sample.newResult, ImGui::GetTime());  // record / play / accumulate
 
     window_.beginImGuiFrame();
     if (!script) handleInput();
@@ -324,6 +327,7 @@ int Viewer::runInteractive() {
         // Busy (dragging, solving, loading): poll; otherwise sleep until an event (a worker posts
         // an empty event when a result is ready) or 50 ms (ImGui's hover states).
         const bool busy = input_.active() || screenshotWriter_.pending() || (active_ && active_->busy()) ||
+                          trajectory_.busy() ||
                           (pending_ && pending_->busy());
         if (busy) glfwPollEvents();
         else glfwWaitEventsTimeout(0.05);

@@ -20,6 +20,7 @@
 #include "app/gui/scene_mode.h"
 #include "app/gui/screenshot.h"
 #include "app/gui/terrain_mode.h"
+#include "app/gui/trajectory_tool.h"
 #include "app/gui/view_mode.h"
 #include "app/render/image.h"
 #include "app/render/render_settings.h"
@@ -116,6 +117,8 @@ public:
     const std::string& screenshotStatus() const { return screenshotStatus_; }
     void finishScreenshots();  // waits for the PNG writes in flight
     InputController& input() { return input_; }
+    // Record / play back / save / load a trajectory, and its cumulative layers (trajectory_tool.h).
+    TrajectoryTool& trajectory() { return trajectory_; }
     // The drop handler GLFW calls (public so tests can drop files: xdotool cannot).
     void drop(const std::vector<std::string>& paths);
 
@@ -156,6 +159,7 @@ private:
     std::string glRenderer_, openError_;
     std::uint64_t resultsApplied_ = 0, framesDrawn_ = 0;
 
+    TrajectoryTool trajectory_;          // (declared before active_: outlives the layers it points to)
     std::unique_ptr<ViewMode> active_;   // what is shown
     std::unique_ptr<ViewMode> pending_;  // what is loading (replaces active_ when ready)
     bool pendingKeepCamera_ = false;
