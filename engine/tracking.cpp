@@ -47,11 +47,13 @@ void checkOptions(const TrackOptions& o) {
             throw InputError(name, name, std::string("expected ") + what + ", got " + std::to_string(v));
     };
     positive(o.bandCells, "bandCells", "a positive number of cells");
-    if (o.bandCells < 3.0)
+    if (o.bandCells < 2.0)
         throw InputError("bandCells", "bandCells",
-                         "expected at least 3 cells (the WENO5 stencil reaches 3 nodes), got " + std::to_string(o.bandCells));
+                         "expected at least 2 cells (the zero set moves up to a cell per sub-step, and the "
+                         "extraction reads the cells around it), got " + std::to_string(o.bandCells));
     positive(o.tubeCells, "tubeCells", "a positive number of cells");
     positive(o.flatRadiusCells, "flatRadiusCells", "a positive number of cells");
+    positive(o.maxSpeedRatio, "maxSpeedRatio", "a positive ratio");
     if (!(o.rDotNMin >= 0.0 && o.rDotNMin < 1.0))
         throw InputError("rDotNMin", "rDotNMin", "expected a number in [0, 1), got " + std::to_string(o.rDotNMin));
     if (!std::isfinite(o.driftToleranceCells))
@@ -158,6 +160,99 @@ using VecOf = typename Grid<D>::Vec;
 template <int D>
 using MatOf = glm::mat<D, D, double>;
 
+// The band of the tracker: the tube around the current contours. Seeds: the corners of the cells
+// holding the contour points; then bandCells rounds of 26-neighbour growth inside
+// {|phi| <= bandCells h} (and psi >= psiMin when psi is not null: the visible side). The contours
+// are {phi = 0} n {u = 0}, so u is needed only around that curve: a band around the whole of
+// {u = 0} n {|phi| <= band h} would also hold the sheets where u changes sign inside thin bodies
+// (hbar flips at the medial plane of the city's ground slab: a third of the grid). A contour that
+// appears away from the tracked ones cannot be advected into existence: the drift check re-seeds.
+// Nodes ascending.
+template <int D>
+void buildContourBand(const std::vector<typename Grid<D>::Vec>& seeds, const Field<D>& phi, const float* psi, float psiMin,
+                      double bandCells, NarrowBand<D>& band, std::vector<std::uint8_t>& mark,
+                      std::vector<std::uint32_t>& front) {
+    const Grid<D>& g = phi.grid;
+    const std::size_t n = g.count();
+    const float tube = float(bandCells * g.minSpacing());
+    const int rounds = int(std::floor(bandCells));
+    const float* F = phi.values.data();
+    band.grid = g;
+    band.nodes.clear();
+    mark.assign(n, 0);
+    front.clear();
+    auto admit = [&](std::size_t j) {
+        if (mark[j] || !(std::abs(F[j]) <= tube) || (psi && !(psi[j] >= psiMin))) return;
+        mark[j] = 1;
+        front.push_back(std::uint32_t(j));
+        band.nodes.push_back(std::uint32_t(j));
+    };
+    for (const auto& p : seeds) {
+        const auto q = g.toIndex(p);
+        typename Grid<D>::IVec base;
+        bool ok = true;
+        for (int a = 0; a < D; ++a) {
+            if (!std::isfinite(q[a])) ok = false;
+            base[a] = ok ? std::clamp(int(std::floor(q[a])), 0, g.n[a] - 2) : 0;
+        }
+        if (!ok) continue;
+        for (int corner = 0; corner < (1 << D); ++corner) {
+            typename Grid<D>::IVec c = base;
+            for (int a = 0; a < D; ++a) c[a] += (corner >> a) & 1;
+            admit(g.index(c));
+        }
+    }
+    std::vector<std::uint32_t> current;
+    for (int round = 0; round < rounds && !front.empty(); ++round) {
+        current.swap(front);
+        front.clear();
+        for (std::uint32_t idx : current) {
+            const auto c = g.coord(idx);
+            for (int code = 0; code < (D == 2 ? 9 : 27); ++code) {
+                typename Grid<D>::IVec q;
+                int cc = code;
+                bool inside = true;
+                for (int a = 0; a < D; ++a) {
+                    q[a] = c[a] + (cc % 3) - 1;
+                    cc /= 3;
+                    inside = inside && q[a] >= 0 && q[a] < g.n[a];
+                }
+                if (inside) admit(g.index(q));
+            }
+        }
+    }
+    std::sort(band.nodes.begin(), band.nodes.end());
+}
+
+// The points of contours (seeds of the bands).
+template <int D>
+void appendPoints(const std::vector<ContourPoint2>& c, std::vector<typename Grid<D>::Vec>& out) {
+    if constexpr (D == 2)
+        for (const ContourPoint2& p : c) out.push_back(p.point);
+}
+template <int D>
+void appendPoints(const std::vector<ContourCurve3>& c, std::vector<typename Grid<D>::Vec>& out) {
+    if constexpr (D == 3)
+        for (const ContourCurve3& k : c) out.insert(out.end(), k.points.begin(), k.points.end());
+}
+
+// visibleOnly: the bands reach this many cells (plus the band) into the shadows, so that a contour
+// coming out of a shadow between two drift checks (every 8 frames; the shadow boundaries move about
+// as fast as the observer) has been advected all along.
+constexpr double kHiddenMarginCells = 8.0;
+
+// Drops the hidden contours (visibleOnly).
+void keepVisible(Contours2& c) {
+    auto hidden = [](const ContourPoint2& p) { return !p.visible; };
+    std::erase_if(c.horizons, hidden);
+    std::erase_if(c.terminators, hidden);
+}
+void keepVisible(Contours3& c) {
+    auto hidden = [](const ContourCurve3& k) { return !k.visible; };
+    std::erase_if(c.horizons, hidden);
+    std::erase_if(c.terminators, hidden);
+}
+
 // Per terminator-band node: how it moves.
 enum class TildeMode : std::uint8_t { Terminator, OwnHorizon, None };
 
@@ -173,7 +268,7 @@ struct ContourTracker<D>::Impl {
     bool started = false;
     bool staticPsi = true;  // psi() is solver.psi() (a static frame), else psiSolver.psi()
 
-    Field<D> hbar, psiTilde, hbarStatic;
+    Field<D> hbar, psiTilde;
     ContoursOf<D> contours, staticContours;
     ContourVelocitiesOf<D> velocities;
     TrackStats stats;
@@ -184,6 +279,10 @@ struct ContourTracker<D>::Impl {
     bool reseedPending = false;
     ReseedCause pendingCause = ReseedCause::Request;
     double lastDrift = 0.0;
+    // autoStatic bookkeeping.
+    double advectedSum = 0.0;
+    int advectedFrames = 0, staticFramesLeft = 0;
+    double advectedMean = -1.0, staticCost = -1.0;
 
     // Bands and their per-node data.
     NarrowBand<D> bandH, bandT;
@@ -192,16 +291,27 @@ struct ContourTracker<D>::Impl {
     std::vector<Vec> gradT, genPos, genGrad;
     std::vector<MatOf<D>> genProj;
     std::vector<TildeMode> modeT;
-    std::vector<float> generators;  // P, D per node
+    Field<D> rho;  // the generator field P as the distance along the ray (generatorSweep)
+    std::vector<std::uint8_t> mark;  // band building scratch
+    std::vector<std::uint32_t> front;
+    std::vector<Vec> seeds;
+    std::vector<Vec> posH, posT;  // band node positions
+    Advector<D> advectH, advectT;
 
     double h() const { return phi->grid.minSpacing(); }
-    double kappaMin() const { return 1.0 / (options.flatRadiusCells * h()); }
+    // The horizon law's singular threshold at a point s = x - x_o from the observer (tracking.h).
+    double kappaMinAt(const Vec& s) const {
+        return std::max(1.0 / (options.flatRadiusCells * h()), 1.0 / (options.maxSpeedRatio * glm::length(s)));
+    }
     int threads() const { return parallel::resolveThreads(options.advection.threads); }
     const Field<D>& psi() const { return staticPsi ? solver.psi() : psiSolver.psi(); }
+    // visibleOnly: the bands keep to psi >= visibleMin() (psi at the step's start).
+    const float* visibleMask() const { return options.visibleOnly ? psi().values.data() : nullptr; }
+    float visibleMin() const { return float(-(options.bandCells + kHiddenMarginCells) * h()); }
 
     void reseed(const Vec& x, ReseedCause cause, double drift);
     void generatorSweep(const Vec& xo);
-    bool generatorOf(const Vec& x, const Vec& xo, const float* P, Vec& out) const;
+    bool generatorOf(const Vec& x, const Vec& xo, std::ptrdiff_t atNode, Vec& out, bool refine = true) const;
     void prepareHorizonBand();
     void prepareTildeBand(const Vec& xo);
     void contourVelocities(const Vec& xo, const Vec& xoDot);
@@ -216,8 +326,9 @@ void ContourTracker<D>::Impl::reseed(const Vec& x, ReseedCause cause, double dri
     hbar = solver.hbar();
     if (options.advectTerminators && options.contours.terminators) psiTilde = solver.psiTilde();
     else psiTilde = Field<D>();
-    contours = solver.contours();
-    staticContours = contours;
+    staticContours = solver.contours();
+    contours = staticContours;
+    if (options.visibleOnly) keepVisible(contours);
     staticPsi = true;
     stats.reseeded = true;
     stats.cause = cause;
@@ -225,20 +336,25 @@ void ContourTracker<D>::Impl::reseed(const Vec& x, ReseedCause cause, double dri
     reseeds.push_back({frame, time, cause, drift});
 }
 
-// The generator field P (§3.5) by the star-shaped sweep: P(z) = z on the horizon tube, otherwise
-// P at the point where the node's ray back to the observer leaves its cell (the upwind face, as
-// Algorithm 2.1 interpolates psi), the face nodes without a generator left out of the average;
-// NaN next to the observer (no horizon between).
+// The generator field P (§3.5) by the star-shaped sweep, stored as the paper's rho: P(x) = x_o +
+// rho(x) r(x), rho the distance from the observer to the generator along the ray (omega = |x - x_o|
+// - rho of §3.5): one float per node instead of D. rho(z) = |z - x_o| on the horizon tube,
+// otherwise rho at the point where the node's ray back to the observer leaves its cell (the upwind
+// face, as Algorithm 2.1 interpolates psi), the face nodes without a generator left out of the
+// average; NaN next to the observer (no horizon between) and off the shadow boundaries.
 template <int D>
 void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     const Field<D>& f = *phi;
     const Grid<D>& g = f.grid;
-    const std::size_t n = g.count();
-    generators.assign(std::size_t(D) * n, std::numeric_limits<float>::quiet_NaN());
-    float* P = generators.data();
+    rho.grid = g;
+    rho.values.resize(g.count());  // every node is written below
+    float* R = rho.values.data();
     const float* ph = f.values.data();
     const float* hb = hbar.values.data();
+    const float* ps = psi().values.data();  // at the step's start (the current observer)
     const double a = options.tubeCells * h();
+    const float margin = float((options.bandCells + options.tubeCells + 2.0) * h());
+    constexpr float kNone = std::numeric_limits<float>::quiet_NaN();
     const Vec o = g.toIndex(xo);
     star::AxisSplit ax[D];
     std::ptrdiff_t stride[D];
@@ -261,25 +377,30 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     };
     auto update = [&](const int* c) {
         std::size_t idx = 0;
+        for (int k = 0; k < D; ++k) idx += std::size_t(c[k]) * std::size_t(stride[k]);
+        if (!(std::abs(ps[idx]) <= margin)) {  // far from every shadow boundary: not needed
+            R[idx] = kNone;
+            return;
+        }
         double d[D], ad[D];
         for (int k = 0; k < D; ++k) {
-            idx += std::size_t(c[k]) * std::size_t(stride[k]);
             d[k] = c[k] - o[k];
             ad[k] = std::abs(d[k]);
         }
-        float* out = P + std::size_t(D) * idx;
         const double hv = hb[idx];
         if (std::abs(double(ph[idx])) <= a && hv >= 0.0 && hv <= a * gradHbar(c, idx)) {
             typename Grid<D>::IVec ci;
             for (int k = 0; k < D; ++k) ci[k] = c[k];
-            const Vec z = g.node(ci);
-            for (int k = 0; k < D; ++k) out[k] = float(z[k]);
+            R[idx] = float(glm::length(g.node(ci) - xo));
             return;
         }
         int A = 0;
         for (int k = 1; k < D; ++k)
             if (ad[k] > ad[A]) A = k;
-        if (ad[A] <= 1.0) return;  // the observer's cell: no horizon between (NaN)
+        if (ad[A] <= 1.0) {  // the observer's cell: no horizon between
+            R[idx] = kNone;
+            return;
+        }
         // The upwind face (as updateGeneric in visibility.cpp): axis A one step toward the observer,
         // the other axes b at c_b (weight 1 - w_b) and c_b - sign(d_b) (weight w_b).
         const double s = 1.0 / ad[A];
@@ -287,8 +408,7 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
         int others[D - 1], no = 0;
         for (int k = 0; k < D; ++k)
             if (k != A) others[no++] = k;
-        double acc[D] = {};
-        double wsum = 0.0;
+        double acc = 0.0, wsum = 0.0;
         for (int corner = 0; corner < (1 << (D - 1)); ++corner) {
             double w = 1.0;
             std::ptrdiff_t at = base;
@@ -302,14 +422,11 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
                     w *= 1.0 - wb;
                 }
             }
-            if (w == 0.0) continue;
-            const float* src = P + std::size_t(D) * std::size_t(at);
-            if (std::isnan(src[0])) continue;
-            for (int k = 0; k < D; ++k) acc[k] += w * src[k];
+            if (w == 0.0 || std::isnan(R[at])) continue;
+            acc += w * R[at];
             wsum += w;
         }
-        if (wsum > 0.0)
-            for (int k = 0; k < D; ++k) out[k] = float(acc[k] / wsum);
+        R[idx] = wsum > 0.0 ? float(acc / wsum) : kNone;
     };
     // Regions by their number of far axes; those of one level are independent (two threads split them).
     std::vector<star::Region<D>> byLevel[D + 1];
@@ -324,17 +441,19 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     }
 }
 
-// The generator of x as seen from xo: P(x) (multilinear over the corners that have one) moved
-// onto the segment [xo, x] and refined to the minimum of phi along it within (a + 2) h (golden
-// section, 16 steps), never closer to x than 2 h. False when there is none.
+// The generator of x as seen from xo: x_o + rho r (rho the node's when `atNode` >= 0, else
+// multilinear at x over the corners that have one), refined to the minimum of phi along the ray
+// within (a + 2) h of it (golden section, 10 steps: the bracket shrinks to 1 % of the window;
+// refine false: rho's point only, as the bands use it), never closer to x than 2 h. False when
+// there is none.
 template <int D>
-bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, const float* P, Vec& out) const {
-    const Grid<D>& g = phi->grid;
-    Vec p;
-    if (P) {
-        for (int k = 0; k < D; ++k) p[k] = P[k];
+bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, std::ptrdiff_t atNode, Vec& out, bool refine) const {
+    if (rho.values.empty()) return false;
+    double r = 0.0;
+    if (atNode >= 0) {
+        r = rho.values[std::size_t(atNode)];
     } else {
-        // Interpolate the field at x.
+        const Grid<D>& g = rho.grid;
         const Vec q = g.toIndex(x);
         typename Grid<D>::IVec base;
         double t[D];
@@ -343,8 +462,7 @@ bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, const flo
             base[k] = std::min(int(std::floor(qk)), g.n[k] - 2);
             t[k] = qk - base[k];
         }
-        Vec acc(0.0);
-        double wsum = 0.0;
+        double acc = 0.0, wsum = 0.0;
         for (int corner = 0; corner < (1 << D); ++corner) {
             typename Grid<D>::IVec c = base;
             double w = 1.0;
@@ -353,28 +471,32 @@ bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, const flo
                 c[k] += bit;
                 w *= bit ? t[k] : 1.0 - t[k];
             }
-            const float* src = generators.data() + std::size_t(D) * g.index(c);
-            if (w == 0.0 || std::isnan(src[0])) continue;
-            for (int k = 0; k < D; ++k) acc[k] += w * src[k];
+            const float v = rho.values[g.index(c)];
+            if (w == 0.0 || std::isnan(v)) continue;
+            acc += w * v;
             wsum += w;
         }
         if (!(wsum > 0.0)) return false;
-        p = acc / wsum;
+        r = acc / wsum;
     }
-    if (std::isnan(p[0])) return false;
+    if (std::isnan(r)) return false;
     const Vec seg = x - xo;
     const double L2 = glm::dot(seg, seg);
     if (!(L2 > 0.0)) return false;
     const double L = std::sqrt(L2), hh = h();
-    const double tStar = std::clamp(glm::dot(p - xo, seg) / L2, 0.0, 1.0);
+    const double tStar = std::clamp(r / L, 0.0, 1.0);
     const double delta = (options.tubeCells + 2.0) * hh / L;
     double lo = std::max(0.0, tStar - delta), hi = std::min(1.0 - 2.0 * hh / L, tStar + delta);
     if (!(hi > lo)) return false;
+    if (!refine) {
+        out = xo + std::clamp(tStar, lo, hi) * seg;
+        return true;
+    }
     auto f = [&](double t) { return phi->sample(xo + t * seg); };
     constexpr double kGolden = 0.6180339887498949;
     double c1 = hi - kGolden * (hi - lo), c2 = lo + kGolden * (hi - lo);
     double f1 = f(c1), f2 = f(c2);
-    for (int it = 0; it < 16; ++it) {
+    for (int it = 0; it < 10; ++it) {
         if (f1 <= f2) {
             hi = c2;
             c2 = c1;
@@ -396,15 +518,19 @@ bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, const flo
 template <int D>
 void ContourTracker<D>::Impl::prepareHorizonBand() {
     const Field<D>& f = *phi;
-    buildNarrowBand<D>(hbar, &f, options.bandCells, bandH, options.advection.threads);
+    seeds.clear();
+    appendPoints<D>(contours.horizons, seeds);
+    buildContourBand<D>(seeds, f, visibleMask(), visibleMin(), options.bandCells, bandH, mark, front);
     const std::size_t nb = bandH.size();
     gradH.resize(nb);
     projH.resize(nb);
+    posH.resize(nb);
     const int th = threads();
     parallel::runThreads(th, [&](int tid) {
         const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
         for (std::size_t b = b0; b < b1; ++b) {
             const auto c = f.grid.coord(bandH.nodes[b]);
+            posH[b] = f.grid.node(c);
             gradH[b] = gradientAtNode<D>(f, c);
             projH[b] = projectedHessian<D>(gradH[b], hessianAtNode<D>(f, c));
         }
@@ -415,9 +541,15 @@ template <int D>
 void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
     const Field<D>& f = *phi;
     const Grid<D>& g = f.grid;
-    buildNarrowBand<D>(psiTilde, &f, options.bandCells, bandT, options.advection.threads);
+    // Seeds: the terminators and the horizons (psi~ also changes sign at every horizon, and that
+    // crossing must follow its horizon, or it would be taken for a terminator once 2 h away).
+    seeds.clear();
+    appendPoints<D>(contours.terminators, seeds);
+    appendPoints<D>(contours.horizons, seeds);
+    buildContourBand<D>(seeds, f, visibleMask(), visibleMin(), options.bandCells, bandT, mark, front);
     const std::size_t nb = bandT.size();
     gradT.resize(nb);
+    posT.resize(nb);
     genPos.resize(nb);
     genGrad.resize(nb);
     genProj.resize(nb);
@@ -430,10 +562,10 @@ void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
             const std::size_t idx = bandT.nodes[b];
             const auto c = g.coord(idx);
             const Vec x = g.node(c);
+            posT[b] = x;
             gradT[b] = gradientAtNode<D>(f, c);
             Vec gen;
-            const float* P = generators.data() + std::size_t(D) * idx;
-            if (!generatorOf(x, xo, P, gen)) {
+            if (!generatorOf(x, xo, std::ptrdiff_t(idx), gen, false)) {
                 // No generator: the ray passed no horizon tube (a crossing of psi~ at the node's own
                 // horizon next to the observer, or none): the node follows the horizon law.
                 modeT[b] = TildeMode::OwnHorizon;
@@ -448,12 +580,13 @@ void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
             }
             modeT[b] = TildeMode::Terminator;
             genPos[b] = gen;
-            genGrad[b] = gradientAt<D>(f, gen);
-            // D^2 phi at the generator's nearest node (first order in its position: it is within
-            // the tube of a cell or two around the horizon).
+            // grad phi and D^2 phi at the generator's nearest node (first order in its position,
+            // which is itself P's: within the tube of a cell or two around the horizon; the
+            // velocities reported at the contour points refine the generator and interpolate).
             typename Grid<D>::IVec cn;
             const Vec qn = g.toIndex(gen);
             for (int k = 0; k < D; ++k) cn[k] = std::clamp(int(std::lround(qn[k])), 0, g.n[k] - 1);
+            genGrad[b] = gradientAtNode<D>(f, cn);
             genProj[b] = projectedHessian<D>(genGrad[b], hessianAtNode<D>(f, cn));
         }
     });
@@ -462,7 +595,7 @@ void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
 template <int D>
 typename ContourTracker<D>::Vec ContourTracker<D>::Impl::horizonVelocityAt(const Vec& p, const Vec& xo,
                                                                            const Vec& xoDot) const {
-    const HorizonVelocity<D> v = horizonVelocity<D>(*phi, p, xo, xoDot, kappaMin());
+    const HorizonVelocity<D> v = horizonVelocity<D>(*phi, p, xo, xoDot, kappaMinAt(p - xo));
     return v.singular ? Vec(0.0) : v.velocity;
 }
 
@@ -470,11 +603,12 @@ template <int D>
 typename ContourTracker<D>::Vec ContourTracker<D>::Impl::terminatorVelocityAt(const Vec& p, const Vec& xo,
                                                                               const Vec& xoDot) const {
     Vec gen;
-    if (generators.empty() || !generatorOf(p, xo, nullptr, gen)) return Vec(0.0);
-    const HorizonVelocity<D> gv = horizonVelocity<D>(*phi, gen, xo, xoDot, kappaMin());
+    if (!generatorOf(p, xo, -1, gen)) return Vec(0.0);
+    const HorizonVelocity<D> gv = horizonVelocity<D>(*phi, gen, xo, xoDot, kappaMinAt(gen - xo));
     const TerminatorVelocity<D> tv =
         terminatorVelocity<D>(*phi, p, gen, gv.singular ? Vec(0.0) : gv.velocity, xo, xoDot, options.rDotNMin);
-    return tv.singular ? Vec(0.0) : tv.velocity;
+    if (tv.singular || glm::length(tv.velocity) > options.maxSpeedRatio * glm::length(xoDot)) return Vec(0.0);
+    return tv.velocity;
 }
 
 template <int D>
@@ -523,6 +657,8 @@ void ContourTracker<D>::setOptions(const TrackOptions& options) {
     co.terminators = options.contours.terminators && options.advectTerminators;
     impl_->solver.setOptions(co);
     impl_->psiSolver.setOptions(co.sweep);
+    impl_->advectH.setOptions(options.advection);
+    impl_->advectT.setOptions(options.advection);
 }
 
 template <int D>
@@ -543,7 +679,11 @@ const ContoursOf<D>& ContourTracker<D>::start(const Field<D>& phi, const Vec& ob
     m.reseeds.clear();
     m.reseedPending = false;
     m.lastDrift = 0.0;
-    m.generators.clear();
+    m.advectedSum = 0.0;
+    m.advectedFrames = 0;
+    m.staticFramesLeft = 0;
+    m.advectedMean = m.staticCost = -1.0;
+    m.rho = Field<D>();
     m.stats = {};
     m.reseed(observer, ReseedCause::Start, 0.0);
     m.stats.t = t;
@@ -580,9 +720,24 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
     m.observerVelocity = xoDot;
 
     bool done = false;
+    bool advected = false;
     if (m.reseedPending) {
         m.reseedPending = false;
         m.reseed(x1, m.pendingCause, m.lastDrift);
+        done = true;
+    } else if (m.staticFramesLeft > 0) {
+        // autoStatic: recomputing is cheaper here (see TrackOptions::autoStatic).
+        --m.staticFramesLeft;
+        const auto s0 = SteadyClock::now();
+        m.solver.solve(phi, x1, m.surface);
+        m.hbar = m.solver.hbar();
+        if (tilde) m.psiTilde = m.solver.psiTilde();
+        m.staticContours = m.solver.contours();
+        m.contours = m.staticContours;
+        if (m.options.visibleOnly) keepVisible(m.contours);
+        m.staticPsi = true;
+        m.stats.staticMode = true;
+        m.stats.staticMs = msSince(s0);
         done = true;
     }
 
@@ -600,7 +755,8 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         m.stats.tildeBandNodes = tilde ? m.bandT.size() : 0;
 
         // 3. Advection, the velocity at each stage from x_o(s).
-        const double kMin = m.kappaMin(), rnMin = m.options.rDotNMin;
+        const double rnMin = m.options.rDotNMin, vMax = m.options.maxSpeedRatio * glm::length(xoDot);
+        auto kappaAt = [&](const Vec& sv) { return m.kappaMinAt(sv); };
         std::atomic<std::size_t> singularH{0}, singularT{0};
         BandVelocity<D> vH = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
             const Vec xo = x0 + s * (x1 - x0);
@@ -610,8 +766,8 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
                 std::size_t local = 0;
                 const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
                 for (std::size_t b = b0; b < b1; ++b) {
-                    const Vec x = phi.grid.node(phi.grid.coord(band.nodes[b]));
-                    const HorizonVelocity<D> hv = horizonLaw<D>(m.gradH[b], m.projH[b], x - xo, xoDot, kMin);
+                    const Vec& x = m.posH[b];
+                    const HorizonVelocity<D> hv = horizonLaw<D>(m.gradH[b], m.projH[b], x - xo, xoDot, kappaAt(x - xo));
                     local += hv.singular;
                     v[b] = hv.velocity;
                 }
@@ -627,21 +783,22 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
                 std::size_t local = 0;
                 const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
                 for (std::size_t b = b0; b < b1; ++b) {
-                    const Vec x = phi.grid.node(phi.grid.coord(band.nodes[b]));
+                    const Vec& x = m.posT[b];
                     switch (m.modeT[b]) {
                         case TildeMode::OwnHorizon: {
-                            const HorizonVelocity<D> hv = horizonLaw<D>(m.gradT[b], m.genProj[b], x - xo, xoDot, kMin);
+                            const HorizonVelocity<D> hv = horizonLaw<D>(m.gradT[b], m.genProj[b], x - xo, xoDot, kappaAt(x - xo));
                             local += hv.singular;
                             v[b] = hv.velocity;
                             break;
                         }
                         case TildeMode::Terminator: {
                             const Vec sGen = m.genPos[b] - xo;
-                            const HorizonVelocity<D> gv = horizonLaw<D>(m.genGrad[b], m.genProj[b], sGen, xoDot, kMin);
+                            const HorizonVelocity<D> gv = horizonLaw<D>(m.genGrad[b], m.genProj[b], sGen, xoDot, kappaAt(sGen));
                             const TerminatorVelocity<D> tv =
                                 terminatorLaw<D>(m.gradT[b], x - xo, sGen, gv.singular ? Vec(0.0) : gv.velocity, xoDot, rnMin);
-                            local += tv.singular;
-                            v[b] = tv.velocity;
+                            const bool jump = glm::length(tv.velocity) > vMax;
+                            local += tv.singular || jump;
+                            v[b] = jump ? Vec(0.0) : tv.velocity;
                             break;
                         }
                         case TildeMode::None: v[b] = Vec(0.0); break;
@@ -652,10 +809,9 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
             singularT = count.load();
         };
         t0 = SteadyClock::now();
-        AdvectionOptions ao = m.options.advection;
-        const AdvectionStats sh = advect<D>(m.hbar, m.bandH, vH, dt, ao);
+        const AdvectionStats sh = m.advectH.advect(m.hbar, m.bandH, vH, dt);
         AdvectionStats st;
-        if (tilde && sh.ok) st = advect<D>(m.psiTilde, m.bandT, vT, dt, ao);
+        if (tilde && sh.ok) st = m.advectT.advect(m.psiTilde, m.bandT, vT, dt);
         m.stats.advectMs = msSince(t0);
         m.stats.substeps = std::max(sh.substeps, st.substeps);
         m.stats.singularHorizon = singularH.load();
@@ -667,6 +823,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
     }
 
     if (!done) {
+        advected = true;
         // 4. psi at the new observer, the contours of the advected fields.
         auto t0 = SteadyClock::now();
         m.psiSolver.solve(phi, x1);
@@ -674,6 +831,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         m.stats.psiMs = msSince(t0);
         t0 = SteadyClock::now();
         m.contours = m.solver.extract(phi, m.hbar, tilde ? &m.psiTilde : nullptr, m.psiSolver.psi(), m.surface);
+        if (m.options.visibleOnly) keepVisible(m.contours);
         m.stats.extractMs = msSince(t0);
 
         // 5. Drift against the static answer.
@@ -685,16 +843,21 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
             m.solver.solve(phi, x1, m.surface);
             m.staticContours = m.solver.contours();
             m.stats.staticMs += msSince(s0);
-            m.stats.driftHorizonCells = contourDistance(m.contours.horizons, m.staticContours.horizons) / hh;
-            if (tilde)
-                m.stats.driftTerminatorCells = contourDistance(m.contours.terminators, m.staticContours.terminators) / hh;
-        } else {
-            // The static horizons only: hbar is one pass (eq. 3.1), then the same extraction.
-            m.hbarStatic = horizonFunction<D>(phi, x1);
-            const ContoursOf<D>& st = m.solver.extract(phi, m.hbarStatic, nullptr, m.psiSolver.psi(), m.surface);
-            m.stats.driftHorizonCells = contourDistance(m.contours.horizons, st.horizons) / hh;
+            ContoursOf<D> ref = m.staticContours;  // the same kind of set as contours()
+            if (m.options.visibleOnly) keepVisible(ref);
+            m.stats.driftHorizonCells = contourDistance(m.contours.horizons, ref.horizons) / hh;
+            if (tilde) m.stats.driftTerminatorCells = contourDistance(m.contours.terminators, ref.terminators) / hh;
         }
         m.stats.checkMs = msSince(t0);
+        if (fullCheck) {
+            // autoStatic: compare the advected frames since the last check with this static solve.
+            if (m.advectedFrames > 0) m.advectedMean = m.advectedSum / m.advectedFrames;
+            m.staticCost = m.stats.staticMs;
+            m.advectedSum = 0.0;
+            m.advectedFrames = 0;
+            if (m.options.autoStatic && m.advectedMean > m.staticCost)
+                m.staticFramesLeft = 4 * (m.options.driftCheckEvery > 0 ? m.options.driftCheckEvery : 8);
+        }
         const double drift = std::max(m.stats.driftHorizonCells, m.stats.driftTerminatorCells);
         m.lastDrift = drift;
         if (m.options.driftToleranceCells > 0.0 && drift > m.options.driftToleranceCells) {
@@ -703,17 +866,22 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
                 m.hbar = m.solver.hbar();
                 if (tilde) m.psiTilde = m.solver.psiTilde();
                 m.contours = m.staticContours;
+                if (m.options.visibleOnly) keepVisible(m.contours);
                 m.staticPsi = true;
                 m.stats.reseeded = true;
                 m.stats.cause = ReseedCause::Drift;
                 m.reseeds.push_back({m.frame, t1, ReseedCause::Drift, drift});
-            } else {
-                m.reseed(x1, ReseedCause::Drift, drift);
             }
         }
     }
     m.contourVelocities(x1, xoDot);
     m.stats.totalMs = msSince(start);
+    if (advected && !m.stats.reseeded) {
+        m.advectedSum += m.stats.totalMs - m.stats.checkMs;  // the check (its static solve) is not advection
+        ++m.advectedFrames;
+    }
+    m.stats.advectedFrameMs = m.advectedMean;
+    m.stats.staticFrameMs = m.staticCost;
     return m.contours;
 }
 
@@ -734,7 +902,7 @@ const Field<D>& ContourTracker<D>::psiTilde() const { return impl_->psiTilde; }
 template <int D>
 const Field<D>& ContourTracker<D>::psi() const { return impl_->psi(); }
 template <int D>
-const std::vector<float>& ContourTracker<D>::generators() const { return impl_->generators; }
+const Field<D>& ContourTracker<D>::generatorDistance() const { return impl_->rho; }
 template <int D>
 typename ContourTracker<D>::Vec ContourTracker<D>::observer() const { return impl_->observer; }
 template <int D>

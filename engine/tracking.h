@@ -4,7 +4,8 @@
 // instead of recomputing them:
 //     hbar_t + v  . grad hbar = 0     v  the horizon law (eq. 3.3 / 3.4, engine/dynamics.h)
 //     psi~_t + v~ . grad psi~ = 0     v~ the terminator law (eq. 3.6, App. A.5)
-// on narrow bands (engine/advection.h: WENO5, TVD RK3, the velocity at each stage from the
+// on narrow bands (tubes of bandCells cells around the current contours, inside
+// {|phi| <= bandCells h}; engine/advection.h: WENO5, TVD RK3, the velocity at each stage from the
 // observer's position at that stage's time, CFL sub-steps). The contours are then cut from the
 // advected fields exactly as the static ones are (ContourSolver::extract: {phi = 0} n {hbar = 0}
 // and {phi = 0} n {psi~ = 0}), and flagged visible by psi, the one sweep of phi each frame still
@@ -19,20 +20,30 @@
 // P(z) = z on the horizon tube dH_a = {|phi| <= a, 0 <= hbar <= a |grad hbar|} (a = tubeCells h) and
 // P(x_o) = x_o, solved by the sweep: nodes in order of distance from the observer (the star-shaped
 // order of App. A.2), each taking P from the point where its ray back toward the observer leaves
-// its cell (linear / bilinear interpolation on the upwind face, as Alg. 2.1 does for psi). P
+// its cell (linear / bilinear interpolation on the upwind face, as Alg. 2.1 does for psi). Only
+// the nodes near the shadow boundaries are swept (|psi| <= (bandCells + tubeCells + 2) h, psi
+// at the step's start): a terminator's ray runs from its horizon tube to it along {psi = 0}. P
 // carries the seed point of the last horizon tube a ray passed; the generator x* of a band node is
 // then P(x) moved onto the ray (the point of the segment [x_o, x] nearest P(x)) and refined to the
 // minimum of phi along the ray within a cells of it (golden section on the interpolated phi).
 //
 // Singularities (flagged, counted, zero velocity; nothing is infinite or NaN):
-//   horizon     |II r| <= kappaMin, kappaMin = 1 / (flatRadiusCells h): the surface is flat along
-//               the ray (an inflection, a face of a box): the horizon point jumps, eq. 3.3 blows up;
-//   terminator  |r . n| <= rDotNMin: the terminator meets its horizon (eq. 3.6's 1 / (r . n)).
+//   horizon     |II r| <= kappaMin, kappaMin = max(1 / (flatRadiusCells h), 1 / (maxSpeedRatio |x - x_o|)):
+//               the surface is flat along the ray (an inflection, a face of a box), where eq. 3.3's
+//               speed |x_o' . n| / (kappa |x - x_o|) would exceed maxSpeedRatio times the observer's:
+//               the horizon point jumps (on a box it stays on an edge, then jumps to the next);
+//   terminator  |r . n| <= rDotNMin: the terminator meets its horizon (eq. 3.6's 1 / (r . n)), or
+//               |v~| > maxSpeedRatio |x_o'| (the generator close to the observer, |s| / |s*| large).
+// A point moving many times faster than the observer is a jump, not a motion: on a city of boxes
+// the horizons sit on the edges (eq. 3.3 gives them almost no speed there) and jump from edge to
+// edge when the observer crosses the plane of a face; the jump shows as drift and is re-seeded.
+// Visible only (the default): the contours users see, `vantage track`'s visible_* keys and the
+// viewer's layers are the visible ones, and on a city most contours are hidden (the default city:
+// about 13,500 horizon points, most behind buildings), so the bands are cut to the visible side of
+// the shadow boundaries and hidden contours are left out of contours() (the static ones have them).
 // What the advection cannot do, re-seeding does (the static solve from the current observer):
 //   Drift       the advected contours are farther than driftToleranceCells h from the static ones
-//               (measured every frame for the horizons, whose static field hbar costs one pass over
-//               the surface, and every driftCheckEvery frames for the terminators, which need a
-//               sweep of phi~);
+//               (the static solve every driftCheckEvery frames: its cost is that of not advecting);
 //   Speed       a frame would need more than maxSubsteps CFL sub-steps (a jump: the observer
 //               crossing the plane of a face);
 //   Emergence   requested by the caller (requestReseed) when a hidden occluder emerges (§3.6:
@@ -58,14 +69,24 @@ std::string_view reseedCauseName(ReseedCause c);  // "start", "drift", "speed", 
 
 struct TrackOptions {
     ContourOptions contours;          // the static solves (seeds, drift checks) and the visibility tolerance
-    AdvectionOptions advection;       // cfl, maxSubsteps (more: re-seed, cause Speed), threads
-    double bandCells = 5.0;           // narrow band half-width around {hbar = 0} / {psi~ = 0} on {|phi| <= bandCells h}
+    AdvectionOptions advection{0.9, 64, 0};  // cfl (RK3 + WENO5 is stable to 1 with the summed rates of
+                                              // advect()), maxSubsteps (more: re-seed, cause Speed), threads
+    double bandCells = 3.0;           // narrow band half-width (>= 2) around {hbar = 0} / {psi~ = 0} on {|phi| <= bandCells h}
     double tubeCells = 1.5;           // a of §3.5: the horizon tube where P = z
     double flatRadiusCells = 400.0;   // horizon singular where the radius of curvature along the ray exceeds this (cells)
+    double maxSpeedRatio = 2.5;       // singular where a contour point would move faster than this times the
+                                      // observer (horizon: |II r| |x - x_o| <= 1 / maxSpeedRatio, since eq. 3.3's
+                                      // speed is |x_o' . n| / (kappa |x - x_o|); terminator: |v~| > ratio |x_o'|)
+    bool visibleOnly = true;          // advect only near the visible contours (psi >= -(bandCells + 8) h at
+                                      // the step's start): the hidden ones are not tracked and not returned
     double rDotNMin = 0.05;           // terminator singular where |r . n| <= this
     double driftToleranceCells = 1.5; // re-seed when the drift exceeds this (cells); <= 0: never for drift
-    int driftCheckEvery = 1;          // terminators' static check every N frames (0: never; horizons: every frame)
+    int driftCheckEvery = 8;          // the static answer every N frames, to measure the drift (0: never)
     bool advectTerminators = true;    // false: horizons only (no psi~, no P)
+    bool autoStatic = false;          // when a drift check finds the advected frames since the last one
+                                      // costlier on average than that check's static solve, recompute the
+                                      // static answer for the next 4 driftCheckEvery frames (32 if no
+                                      // checks), then advect again (TrackStats::staticMode; the viewer)
 };
 
 // InputError naming the field for a bad option (and the checks of ContourOptions, AdvectionOptions).
@@ -100,6 +121,11 @@ struct TrackStats {
     std::size_t singularHorizon = 0, singularTerminator = 0;  // band nodes flagged (last stage)
     double advectMs = 0, generatorMs = 0, psiMs = 0, extractMs = 0, checkMs = 0, staticMs = 0;
     double totalMs = 0;
+    // autoStatic: this frame recomputed (not a re-seed), and the comparison that decided it: the
+    // mean cost of the advected frames before the last check and that check's static solve (-1:
+    // none yet).
+    bool staticMode = false;
+    double advectedFrameMs = -1, staticFrameMs = -1;
 };
 
 // The distance between two sets of contours, in length units: the largest distance from a point
@@ -138,9 +164,11 @@ public:
     const Field<D>& hbar() const;                      // advected
     const Field<D>& psiTilde() const;                  // advected (empty when !advectTerminators)
     const Field<D>& psi() const;                       // the sweep of phi at the current observer
-    // The generator field P of §3.5 (D components per node, node-major: P[D * node + a]); NaN where
-    // no horizon seeded the ray. Computed at the start of each step.
-    const std::vector<float>& generators() const;
+    // The generator field P of §3.5 as the paper's rho: P(x) = x_o + rho(x) (x - x_o) / |x - x_o|, rho
+    // the distance from the observer to the generator along the ray; NaN where no horizon seeded
+    // the ray or away from the shadow boundaries (see above). Computed at the start of each step,
+    // from the observer then (observer() before the step).
+    const Field<D>& generatorDistance() const;
     Vec observer() const;
     Vec observerVelocity() const;  // of the last step
     double time() const;

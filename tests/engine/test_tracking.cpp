@@ -127,7 +127,11 @@ TEST_CASE("tracking: one circle, a straight path, 60 advected frames: tangent po
     CHECK(tracker.reseeds().size() == 1);  // the start only
     CHECK(worstPos <= 1.0);
     CHECK(worstVel <= 0.05);
-    // The drift against the static horizons was measured every frame, and agrees.
+    // The drift against the static answer, measured on the last frame, agrees.
+    TrackOptions check = noReseedOptions();
+    check.driftCheckEvery = 1;
+    tracker.setOptions(check);
+    tracker.advance(x0 + (frames + 1) * dt * xoDot, (frames + 1) * dt);
     CHECK(tracker.stats().driftHorizonCells >= 0.0);
     CHECK(tracker.stats().driftHorizonCells <= 1.0);
 }
@@ -181,8 +185,8 @@ TEST_CASE("tracking: the generator field P carries the tangent point along the s
     ContourTracker<2> tracker(noReseedOptions());
     tracker.start(phi, xo, 0.0);
     tracker.advance(xo + glm::dvec2(0.0, 1e-3), 0.01);
-    const std::vector<float>& P = tracker.generators();
-    REQUIRE(P.size() == 2 * g.count());
+    const Field2& rho = tracker.generatorDistance();
+    REQUIRE(rho.values.size() == g.count());
     // Nodes within a cell of the shadow boundary ray, between the circles: P within 2.5 h of the
     // tangent point (the tube's width, a = 1.5 h, plus interpolation).
     const glm::dvec2 tp = tangentPoint(cA, RA, xo, 1);  // P is computed at the step's start
@@ -196,8 +200,8 @@ TEST_CASE("tracking: the generator field P carries the tangent point along the s
         const glm::dvec2 q = x - xo;
         const double along = glm::dot(q, r), across = std::abs(q.x * r.y - q.y * r.x);
         if (across > 0.5 * h || along < glm::length(tp - xo) + 3 * h || along > glm::length(entry - xo) - h) continue;
-        const glm::dvec2 p(P[2 * i], P[2 * i + 1]);
-        REQUIRE(std::isfinite(p.x));
+        REQUIRE(std::isfinite(rho.values[i]));
+        const glm::dvec2 p = xo + double(rho.values[i]) * glm::normalize(x - xo);  // P(x), §3.5
         worst = std::max(worst, glm::length(p - tp) / h);
         ++checked;
     }
@@ -321,7 +325,7 @@ TEST_CASE("tracking: bad input is refused, naming the field") {
             CHECK(e.field == field);
         }
     };
-    refused([](TrackOptions& o) { o.bandCells = 2.0; }, "bandCells");
+    refused([](TrackOptions& o) { o.bandCells = 1.0; }, "bandCells");
     refused([](TrackOptions& o) { o.tubeCells = 0.0; }, "tubeCells");
     refused([](TrackOptions& o) { o.flatRadiusCells = -1.0; }, "flatRadiusCells");
     refused([](TrackOptions& o) { o.rDotNMin = 1.0; }, "rDotNMin");
