@@ -332,3 +332,43 @@ TEST_CASE("tracking: bad input is refused, naming the field") {
     refused([](TrackOptions& o) { o.driftCheckEvery = -1; }, "driftCheckEvery");
     refused([](TrackOptions& o) { o.advection.cfl = 2.0; }, "cfl");
 }
+
+TEST_CASE("tracking: a non-convex body (Fig. 15), horizons breaking and merging: no contour lost past a drift check") {
+    // A bean: two overlapping circles. As the observer passes, the horizon points on the concave
+    // side appear and vanish in pairs (the tangent ray sweeps across the inflections). The
+    // advection cannot create points, so a new pair shows as drift at the next check, which
+    // re-seeds: the tracked visible horizons then equal the static ones again.
+    const Grid2 g = Grid2::fromDomain({-1.0, -1.0}, {1.0, 1.0}, {161, 161});
+    const double h = g.minSpacing();
+    const Field2 phi = circles(g, {{{-0.18, 0.0}, 0.25}, {{0.18, 0.05}, 0.25}});
+    TrackOptions o;
+    o.contours.sweep.threads = 2;
+    o.advection.threads = 2;
+    o.driftCheckEvery = 4;
+    ContourTracker<2> tracker(o);
+    const glm::dvec2 x0(-0.9, 0.75), xoDot(1.8, 0.0);  // along the top, past the concave side
+    tracker.start(phi, x0, 0.0);
+    int frames = 0, mismatched = 0, longest = 0, run = 0;
+    std::size_t minCount = 1000, maxCount = 0;
+    for (int f = 1; f <= 60; ++f) {
+        const double t = f / 60.0;
+        const glm::dvec2 xo = x0 + t * xoDot;
+        tracker.advance(xo, t);
+        ++frames;
+        Contours2 fresh = computeContours<2>(phi, xo, o.contours);
+        std::erase_if(fresh.horizons, [](const ContourPoint2& p) { return !p.visible; });
+        minCount = std::min(minCount, fresh.horizons.size());
+        maxCount = std::max(maxCount, fresh.horizons.size());
+        const bool same = tracker.contours().horizons.size() == fresh.horizons.size() &&
+                          contourDistance(tracker.contours().horizons, fresh.horizons) <= o.driftToleranceCells * h;
+        run = same ? 0 : run + 1;
+        mismatched += !same;
+        longest = std::max(longest, run);
+    }
+    MESSAGE(frames << " frames: visible horizons " << minCount << " to " << maxCount << " points, " << mismatched
+                   << " frames off the static answer (longest run " << longest << "), "
+                   << tracker.reseeds().size() - 1 << " re-seeds");
+    CHECK(maxCount > minCount);                      // the topology did change along the path
+    CHECK(longest <= o.driftCheckEvery);             // fixed at the next check at the latest
+    CHECK(mismatched < frames / 2);                  // and the advection carried most frames
+}
