@@ -92,12 +92,22 @@ bool sameOptions(const TrackOptions& a, const TrackOptions& b) {
            a.driftCheckEvery == b.driftCheckEvery && a.advectTerminators == b.advectTerminators;
 }
 
-// The contours' distance from the static ones in cells (contourDistance over the horizons and
-// the terminators; +inf when one side has curves the other lacks).
-double driftCells(const Contours2& a, const Contours2& b, double h) {
-    return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
+// The visible contours only (the tracker may track only those: TrackOptions::visibleOnly).
+template <class C>
+C visiblePart(const C& c) {
+    C out;
+    for (const auto& x : c.horizons)
+        if (x.visible) out.horizons.push_back(x);
+    for (const auto& x : c.terminators)
+        if (x.visible) out.terminators.push_back(x);
+    return out;
 }
-double driftCells(const Contours3& a, const Contours3& b, double h) {
+
+// The visible contours' distance from the static ones' in cells (contourDistance over the
+// horizons and the terminators; +inf when one side has curves the other lacks).
+template <class C>
+double driftCells(const C& advected, const C& fixed, double h) {
+    const C a = visiblePart(advected), b = visiblePart(fixed);
     return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
 }
 

@@ -129,10 +129,11 @@ struct FrameResult {
     bool haveLastReseed = false;     // ... and the last of them
     Reseed lastReseed;
     std::string lastReseedCause;     // its cause as reseedCause names it
-    bool haveStatic = false;         // FrameRequest::staticOverlay: the static contours, and the
-    Contours2 staticContours2;       // distance of the advected ones from them (contourDistance,
-    Contours3 staticContours3;       // horizons and terminators together, in cells; -1 without)
-    double staticDriftCells = -1.0;
+    bool haveStatic = false;         // FrameRequest::staticOverlay: the static contours (all), and
+    Contours2 staticContours2;       // the distance of the visible advected ones from the visible
+    Contours3 staticContours3;       // static ones (contourDistance, horizons and terminators
+    double staticDriftCells = -1.0;  // together, in cells; -1 without): the tracker may leave the
+                                     // hidden ones out (TrackOptions::visibleOnly)
 };
 
 // Free-space threshold for the shadow boundary, in cells (of the grid it is meshed on): {psi = 0}

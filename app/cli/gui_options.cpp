@@ -167,6 +167,27 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     return g;
 }
 
+// --observer-path X0,Y0[,Z0]:X1,Y1[,Z1] (both ends with the same count) and --frames N.
+void checkObserverPath(const RenderOptions& o, RenderLaunch& r) {
+    if (o.observerPath.empty()) {
+        if (o.pathFrames != 0) throw InputError("--frames needs --observer-path");
+        return;
+    }
+    if (isTerrain(o.scene)) throw InputError("--observer-path: only for scenes (not rasters)");
+    const std::string expected = "X0,Y0[,Z0]:X1,Y1[,Z1] (from and to)";
+    const std::size_t colon = o.observerPath.find(':');
+    if (colon == std::string::npos)
+        throw InputError("--observer-path: expected " + expected + ", got \"" + o.observerPath + "\"");
+    auto a = parseNumberList("--observer-path", o.observerPath.substr(0, colon), 2, 3, expected);
+    auto b = parseNumberList("--observer-path", o.observerPath.substr(colon + 1), 2, 3, expected);
+    if (a.size() != b.size())
+        throw InputError("--observer-path: both ends need the same number of coordinates, got \"" + o.observerPath + "\"");
+    if (o.pathFrames < 1) throw InputError("--frames: expected a positive number of frames with --observer-path");
+    auto vec = [](const std::vector<double>& v) { return glm::dvec3(v[0], v[1], v.size() == 3 ? v[2] : 0.0); };
+    r.observerPath = std::make_pair(vec(a), vec(b));
+    r.pathFrames = o.pathFrames;
+}
+
 RenderLaunch checkRenderOptions(const RenderOptions& o) {
     RenderLaunch r;
     r.size = parseSizeOption("--size", o.size);
@@ -183,6 +204,7 @@ RenderLaunch checkRenderOptions(const RenderOptions& o) {
     r.lowestVisible = o.terrain.lowestVisible;
     r.lowestVisibleMaxDepth = o.terrain.lowestVisibleMaxDepth;
     r.scene = o.scene;
+    checkObserverPath(o, r);
     if (isTerrain(o.scene)) r.terrain = checkTerrain(o.scene, o.terrain);
     else r.request = frameRequest(o.scene);
     return r;
@@ -231,6 +253,13 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
                        "Terrain: draw the shadow surface where it is at most this high above the ground (metres)")
         ->check(CLI::PositiveNumber)
         ->group(kTerrainGroup);
+    render->add_option("--observer-path", cmds.render.observerPath,
+                       "Scenes: move the observer from the first point to the second over --frames N frames "
+                       "(the contours advected frame by frame) before the picture")
+        ->type_name("X0,Y0[,Z0]:X1,Y1[,Z1]");
+    render->add_option("--frames", cmds.render.pathFrames, "Frames of --observer-path")
+        ->type_name("N")
+        ->check(CLI::Range(1, 100000));
     cmds.renderCommand = render;
 
     // `vantage` without a command opens the GUI; these let `vantage --bench-frames N` (and so

@@ -23,6 +23,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace CLI {
@@ -66,6 +67,10 @@ struct RenderOptions {
     bool transparent = false;
     bool ui = false;
     std::string trajectory;  // --trajectory FILE: played through, the cumulative layers shown
+    // Advection (issue #10): --observer-path X0,Y0[,Z0]:X1,Y1[,Z1] --frames N moves the observer
+    // over N frames (the contours advected) before the picture.
+    std::string observerPath;
+    int pathFrames = 0;
 };
 
 struct GuiCommands {
@@ -116,6 +121,8 @@ struct RenderLaunch {
     std::optional<TerrainLaunch> terrain;
     SceneOptions scene;
     FrameRequest request;
+    std::optional<std::pair<glm::dvec3, glm::dvec3>> observerPath;  // --observer-path (2D: z = 0)
+    int pathFrames = 0;                                             // --frames (>= 1 with a path)
 };
 
 // Throw InputError naming the option (nothing written, no window opened).

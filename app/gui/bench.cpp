@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <ostream>
 #include <thread>
 
@@ -79,7 +80,7 @@ namespace {
 struct DragRun {
     int frames = 0, rejected = 0, withResult = 0;
     std::vector<double> frameMs, waitMs, renderMs, engineMs, solveMs, meshMs, contourMs, horizonMs, uploadMs,
-        shadowTris;
+        shadowTris, advectMs;
     std::vector<double> orbitMs;
     double totalMs = 0.0, cpuMs = 0.0;
 };
@@ -110,6 +111,7 @@ DragRun runDrag(Viewer& viewer, int n, Script&& script) {
             r.meshMs.push_back(s.engine.meshingMs);
             r.contourMs.push_back(s.engine.contoursMs);
             r.horizonMs.push_back(s.engine.horizonsMs);
+            r.advectMs.push_back(s.engine.advectMs);
             r.uploadMs.push_back(s.uploadMs);
             r.shadowTris.push_back(double(s.shadowTriangles));
         }
@@ -257,7 +259,7 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     }
 
     const int n = options.frames;
-    DragRun r = runDrag(viewer, n, [&](int k, InputController& in, InputContext& ctx) {
+    auto drag = [&](int k, InputController& in, InputContext& ctx) {
         glm::ivec2 vp = ctx.viewport;
         if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, dim), false, ctx);
         bool accepted = false;
@@ -268,7 +270,20 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
         // still measures a solve.
         if (!accepted) inner(viewer.observer());
         return accepted;
-    });
+    };
+    DragRun r = runDrag(viewer, n, drag);
+    // Issue #10: with the contours shown, the drag above advected them (the scene mode's default);
+    // the same drag again with the static recomputation every frame, for the comparison.
+    const FrameResult* last = mode.result();
+    const bool advected = last && last->advected;
+    const int reseeds = last ? last->reseedCount : 0;
+    const std::string lastCause = last && last->haveLastReseed ? last->lastReseedCause : "";
+    std::optional<DragRun> still;
+    if (advected) {
+        mode.dynamics().advect = false;
+        still = runDrag(viewer, n, drag);
+        mode.dynamics().advect = true;
+    }
     // (3D: the occluder G-buffer is re-rendered every frame the view changes.)
     if (dim == 3) r.orbitMs = runOrbit(viewer, std::min(n, 20));
     nlohmann::ordered_json j;
@@ -278,6 +293,20 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     // Horizons and terminators (§3.1; 0 while no layer shows them): scenes, hbar, the sweep of
     // phi~ and the extraction; terrains, the lines' extraction from the viewshed.
     j["horizons_ms_p50"] = percentile(r.horizonMs, 50);
+    // Advection (issue #10): the advection of hbar and psi~ (advect_ms_p50; in engine_ms_p50 with
+    // the sweep of phi and the extraction), the re-seeds over the drag, and the same drag with the
+    // contours recomputed every frame (static_*: engine, the sweep of phi, the contours' rest).
+    j["advected"] = advected;
+    j["advect_ms_p50"] = percentile(r.advectMs, 50);
+    j["advect_ms_p95"] = percentile(r.advectMs, 95);
+    if (advected) {
+        j["reseeds"] = reseeds;
+        j["last_reseed_cause"] = lastCause;
+        j["static_engine_ms_p50"] = percentile(still->engineMs, 50);
+        j["static_solve_ms_p50"] = percentile(still->solveMs, 50);
+        j["static_horizons_ms_p50"] = percentile(still->horizonMs, 50);
+        j["static_frame_ms_p50"] = percentile(still->frameMs, 50);
+    }
     j["shadow_triangles_p50"] = percentile(r.shadowTris, 50);
     j["occluder_triangles"] = mode.occluders() ? mode.occluders()->triangleCount() : 0;
     j["scene"] = model.scene.source;
@@ -299,6 +328,15 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
                   n, double(j["frame_ms_p50"]), double(j["frame_ms_p95"]), double(j["engine_ms_p50"]),
                   double(j["solve_ms_p50"]), double(j["meshing_ms_p50"]), double(j["render_ms_p50"]), double(j["fps"]), double(j["cpu_ms_per_frame"]));
     out << line;
+    if (advected) {
+        std::snprintf(line, sizeof line,
+                      "bench: advected contours: engine %.1f ms p50 (advection %.1f, sweep %.1f, rest %.1f), %d re-seeds; "
+                      "recomputed: engine %.1f ms p50 (sweep %.1f, contours %.1f)\n",
+                      double(j["engine_ms_p50"]), double(j["advect_ms_p50"]), double(j["solve_ms_p50"]),
+                      double(j["horizons_ms_p50"]), reseeds, double(j["static_engine_ms_p50"]),
+                      double(j["static_solve_ms_p50"]), double(j["static_horizons_ms_p50"]));
+        out << line;
+    }
     if (!options.out.empty()) out << "bench: wrote " << options.out << "\n";
     return 0;
 }

@@ -256,6 +256,11 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     int frames = r.ui ? 3 : 1;
     for (int i = 0; i < frames; ++i) viewer.frame({}, true);
     viewer.waitIdle();
+    if (r.observerPath) {  // --observer-path: the contours advected over the frames (scene_dynamics.h)
+        runObserverPath(viewer, r.observerPath->first, r.observerPath->second, r.pathFrames);
+        viewer.frame({}, true);  // the last result uploaded, the UI laid out for it
+        viewer.waitIdle();
+    }
     if (!r.trajectory.empty()) {
         // --trajectory: every sample's frame solved and accumulated, the cumulative layers shown;
         // the last frame's own lines and surfaces would clutter them (unless --show asks).

@@ -49,6 +49,7 @@ SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host
         box_ = &layers_.add<SegmentsLayer>("domain box", "The grid's domain", LayerPass::Opaque,
                                            SegmentsLayer::Options{{0.25f, 0.28f, 0.33f, 0.55f}, 1.25f});
         contourLayers_ = std::make_unique<render::ContourLayers>(layers_, false);
+        dynamics_ = std::make_unique<SceneDynamics>(layers_, false, wake_);
         shadow_ = &layers_.add<render::ShadowBoundaryLayer>();
         // Blue as the paper's Figs. 9-10, deeper and more violet than the occluders' blue.
         shadowTilde_ = &layers_.add<render::ShadowBoundaryLayer>(
@@ -71,6 +72,7 @@ SceneMode::SceneMode(Scene scene, const SceneModeOptions& options, ModeHost host
             LayerPass::Opaque, SegmentsLayer::Options{{0.30f, 0.22f, 0.95f, 0.9f}, 2.0f});
         shadowTildeLines_->visible = false;
         contourLayers_ = std::make_unique<render::ContourLayers>(layers_, true);
+        dynamics_ = std::make_unique<SceneDynamics>(layers_, true, wake_);
         marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Disc,
                                                              glm::vec3(0.1f, 0.8f, 0.2f));
     }
@@ -103,6 +105,7 @@ FrameRequest SceneMode::frameRequest() const {
     // §3.1: the horizons and terminators (one more sweep) only while a layer shows them.
     r.shadowTilde = shadowTilde_ ? shadowTilde_->visible : shadowTildeLines_->visible;
     r.contours = contourLayers_->anyShown() || r.shadowTilde;
+    dynamics_->fillRequest(r);  // advect, the frame's time, the static overlay
     return r;
 }
 
@@ -138,6 +141,7 @@ void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
         else contourLayers_->clear();
         occluders_->setHaveFrame(true);
         slice_->setHaveFrame(true);
+        dynamics_->upload(f, model_->phi3.grid.minSpacing(), 0.0);
     } else {
         psi_.upload(f.psi2);
         psiMinMax_ = minMax(f.psi2);
@@ -150,6 +154,9 @@ void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
         } else {
             contourLayers_->clear();
         }
+        const Scene& sc = model_->scene;
+        dynamics_->upload(f, f.psi2.grid.minSpacing(),
+                          std::max(0.008 * glm::length(glm::dvec2(sc.domainMax - sc.domainMin)), 1.5 * f.psi2.grid.minSpacing()));
     }
     marker_->setPosition(f.observer);
     sample.uploadMs = msSince(t0);
@@ -196,8 +203,10 @@ void SceneMode::poll(FrameSample& sample) {
     if (model_) {
         const FrameRequest r = frameRequest();
         if (r.shadowBoundary != posted_.shadowBoundary || r.shadowStride != posted_.shadowStride ||
-            r.contours != posted_.contours || r.shadowTilde != posted_.shadowTilde)
+            r.contours != posted_.contours || r.shadowTilde != posted_.shadowTilde ||
+            r.advect != posted_.advect || r.staticOverlay != posted_.staticOverlay)
             post();
+        dynamics_->tick(model_->scene);
     }
 }
 
@@ -207,6 +216,7 @@ void SceneMode::post() {
     job.model = model_;
     job.observer = observer_;
     job.request = frameRequest();
+    dynamics_->posted(model_, observer_);  // now and then the emergence times too
     posted_ = job.request;
     postFrame(std::move(job));
 }
@@ -234,6 +244,7 @@ bool SceneMode::moveObserver(const glm::dvec3& requested) {
     observer_ = p;
     observerStatus_.clear();
     marker_->setPosition(observer_);
+    dynamics_->observerMoved(p);  // the drag velocity
     post();
     return true;
 }
@@ -391,6 +402,7 @@ void SceneMode::drawPanel(ModeRequests& requests) {
             ImGui::SetTooltip("Pseudo-time of §3.1.2: evolve psi~ so that {psi~ = 0} meets the occluders at right\n"
                               "angles within this many cells of the terminators (0: off)");
     }
+    dynamics_->drawPanel(result_ ? &result_->frame : nullptr, dim);
 }
 
 }  // namespace vantage::gui

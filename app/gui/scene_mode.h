@@ -7,6 +7,7 @@
 // is older than the observer, so a slow solve never freezes the window.
 #pragma once
 
+#include "app/gui/scene_dynamics.h"
 #include "app/gui/scene_jobs.h"
 #include "app/gui/view_mode.h"
 #include "app/gui/worker_mode.h"
@@ -73,6 +74,7 @@ public:
     render::ShadowBoundaryLayer* shadowTilde() { return shadowTilde_; }      // 3D
     render::SegmentsLayer* shadowTildeLines() { return shadowTildeLines_; }  // 2D
     render::PsiSliceLayer* slice() { return slice_; }
+    SceneDynamics& dynamics() { return *dynamics_; }  // advection, velocity arrows, emergence (§3.2-3.6)
 
 private:
     void apply(const Outcome& o, FrameSample& sample) override;
@@ -108,6 +110,7 @@ private:
     std::unique_ptr<render::ContourLayers> contourLayers_;  // horizons, terminators (§3.1)
     render::ShadowBoundaryLayer* shadowTilde_ = nullptr;    // 3D {psi~ = 0}
     render::SegmentsLayer* shadowTildeLines_ = nullptr;     // 2D {psi~ = 0}
+    std::unique_ptr<SceneDynamics> dynamics_;               // issue #10: advected contours and their layers
 };
 
 }  // namespace vantage::gui

@@ -194,8 +194,10 @@ TEST_CASE("viewer: the scene mode's layers are registered, listed and switchable
     for (const auto& l : mode.layers().all()) names.emplace_back(l->name());
     CHECK(names == std::vector<std::string>{"occluders {phi = 0}", "slice through psi", "observer", "domain box",
                                             "visible horizons", "visible terminators", "hidden horizons",
-                                            "hidden terminators", "shadow boundary {psi = 0}",
-                                            "shadow surface {psi~ = 0}", "colour bar"});
+                                            "hidden terminators", "contour velocities", "static contours",
+                                            "emergence times", "re-seed notes", "shadow boundary {psi = 0}",
+                                            "shadow surface {psi~ = 0}", "colour bar",
+                                            "cumulative {hidden always / sometimes / always visible}", "trajectory"});
     // Their short names (render/gui --show, --hide) are unique.
     std::set<std::string> keys;
     for (const auto& n : names) keys.insert(render::layerKey(n));

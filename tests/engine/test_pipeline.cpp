@@ -261,8 +261,20 @@ bool sameContours(const Contours3& a, const Contours3& b) {
     return same(a.horizons, b.horizons) && same(a.terminators, b.terminators);
 }
 
+// The visible contours (the tracker may leave the hidden ones out: TrackOptions::visibleOnly).
 template <class C>
-double distanceCells(const C& a, const C& b, double h) {
+C visiblePart(const C& c) {
+    C out;
+    for (const auto& x : c.horizons)
+        if (x.visible) out.horizons.push_back(x);
+    for (const auto& x : c.terminators)
+        if (x.visible) out.terminators.push_back(x);
+    return out;
+}
+
+template <class C>
+double distanceCells(const C& advected, const C& fixed, double h) {
+    const C a = visiblePart(advected), b = visiblePart(fixed);
     return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
 }
 
@@ -326,8 +338,8 @@ TEST_CASE("advect 2D: a smooth path stays within the drift tolerance of the stat
         REQUIRE(f.advected);
         CHECK(f.psi2.values == computeVisibility(model.phi2, o).values);  // the frame's one sweep of phi
         const Contours2& ref = reference.solve(model.phi2, o);
-        REQUIRE_FALSE(ref.horizons.empty());
-        REQUIRE_FALSE(ref.terminators.empty());
+        REQUIRE_FALSE(visiblePart(ref).horizons.empty());
+        REQUIRE_FALSE(visiblePart(ref).terminators.empty());
         const double d = distanceCells(f.contours2, ref, h);
         CHECK(d <= tolerance + 1e-9);
         worst = std::max(worst, d);
@@ -335,7 +347,7 @@ TEST_CASE("advect 2D: a smooth path stays within the drift tolerance of the stat
         if (k == 0) {
             CHECK(f.track.reseeded);
             CHECK(f.reseedCause == "start");
-            CHECK(sameContours(f.contours2, ref));  // the seed is the static answer
+            CHECK(sameContours(visiblePart(f.contours2), visiblePart(ref)));  // the seed is the static answer
             CHECK(f.timings.advectMs == 0.0);
         } else {
             CHECK_FALSE(f.track.reseeded);  // a smooth path: advected, never re-seeded
@@ -371,7 +383,7 @@ TEST_CASE("advect 3D: a smooth path, a jump re-seeds, time going back starts aga
         REQUIRE(f.advected);
         CHECK(f.psi3.values == computeVisibility(model.phi3, o).values);
         const Contours3& ref = reference.solve(model.phi3, o, &model.occluderMesh);
-        REQUIRE_FALSE(ref.horizons.empty());
+        REQUIRE_FALSE(visiblePart(ref).horizons.empty());
         CHECK(distanceCells(f.contours3, ref, h) <= tolerance + 1e-9);
         checkVelocities(f);
         // Re-seeded at the start, and otherwise only when the drift exceeded the tolerance.
@@ -393,7 +405,7 @@ TEST_CASE("advect 3D: a smooth path, a jump re-seeds, time going back starts aga
     REQUIRE(f.haveLastReseed);
     CHECK(f.lastReseedCause == "jump");
     CHECK(f.lastReseed.frame == f.track.frame);
-    CHECK(sameContours(f.contours3, reference.solve(model.phi3, o, &model.occluderMesh)));
+    CHECK(sameContours(visiblePart(f.contours3), visiblePart(reference.solve(model.phi3, o, &model.occluderMesh))));
     // ... and advected again from there.
     o += glm::dvec3(0.0, 0.5 * h, 0.0);
     t += 1.0 / 60.0;
