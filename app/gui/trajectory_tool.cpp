@@ -279,6 +279,27 @@ void TrajectoryTool::playThrough(const std::function<void()>& waitFrame, const s
     status_ = "played " + std::to_string(samples.size()) + " samples";
 }
 
+void TrajectoryTool::record(double now) {
+    recorder_.stopPlayback();
+    recorder_.startRecording(now);
+    clearAccumulation();
+    accumulating_ = true;
+    status_.clear();
+}
+
+bool TrajectoryTool::play(double now) {
+    recorder_.stopRecording();
+    clearAccumulation();
+    accumulating_ = recorder_.startPlayback(now);
+    status_.clear();
+    return accumulating_;
+}
+
+void TrajectoryTool::stop() {
+    recorder_.stopRecording();
+    recorder_.stopPlayback();
+}
+
 // ---- panel -------------------------------------------------------------------------------------
 
 void TrajectoryTool::drawPanel() {
@@ -287,29 +308,21 @@ void TrajectoryTool::drawPanel() {
     const double now = ImGui::GetTime();
     const Trajectory<3>& tr = recorder_.samples();
     if (recorder_.recording()) {
-        if (ImGui::Button("Stop recording")) recorder_.stopRecording();
+        if (ImGui::Button("Stop recording")) stop();
         ImGui::SameLine();
         ImGui::TextColored(kWarnColor, "recording: %zu samples, %.1f s", tr.size(),
                            tr.empty() ? 0.0 : tr.back().t);
     } else {
         ImGui::BeginDisabled(recorder_.playing());
-        if (ImGui::Button("Record")) {
-            recorder_.startRecording(now);
-            clearAccumulation();
-            accumulating_ = true;
-            status_.clear();
-        }
+        if (ImGui::Button("Record")) record(now);
         ImGui::EndDisabled();
         if (ImGui::IsItemHovered()) ImGui::SetTooltip("Then drag the observer: every frame is a sample");
         ImGui::SameLine();
         if (recorder_.playing()) {
-            if (ImGui::Button("Stop")) recorder_.stopPlayback();
+            if (ImGui::Button("Stop")) stop();
         } else {
             ImGui::BeginDisabled(tr.empty());
-            if (ImGui::Button("Play")) {
-                clearAccumulation();
-                accumulating_ = recorder_.startPlayback(now);
-            }
+            if (ImGui::Button("Play")) play(now);
             ImGui::EndDisabled();
         }
         ImGui::SameLine();
@@ -349,12 +362,15 @@ void TrajectoryTool::drawPanel() {
     if (frames > 0) {
         const auto n = classCounts();
         const double total = double(std::max<std::size_t>(n[0] + n[1] + n[2], 1));
-        ImGui::Text("cumulative over %d frames:", frames);
-        ImGui::TextColored(ImVec4(0.75f, 0.65f, 1.0f, 1.0f), "  hidden always %.1f %%", 100.0 * double(n[0]) / total);
+        ImGui::Text("cumulative over %d frames (%s):", frames, terrain_ ? "valid cells" : "nodes");
+        ImGui::TextColored(ImVec4(0.75f, 0.65f, 1.0f, 1.0f), "hidden %.1f %%", 100.0 * double(n[0]) / total);
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("hidden for all time");
         ImGui::SameLine();
-        ImGui::TextColored(ImVec4(1.0f, 0.75f, 0.3f, 1.0f), "sometimes %.1f %%", 100.0 * double(n[1]) / total);
+        ImGui::TextColored(ImVec4(1.0f, 0.75f, 0.3f, 1.0f), "some %.1f %%", 100.0 * double(n[1]) / total);
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("visible at some time");
         ImGui::SameLine();
         ImGui::TextColored(ImVec4(0.4f, 0.9f, 0.45f, 1.0f), "always %.1f %%", 100.0 * double(n[2]) / total);
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("visible for all time");
         if (ImGui::SmallButton("clear cumulative")) clearAccumulation();
     }
     if (!status_.empty()) wrappedColored(kDimColor, status_);

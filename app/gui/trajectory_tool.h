@@ -45,6 +45,11 @@ public:
     bool busy() const { return recorder_.recording() || recorder_.playing(); }
 
     TrajectoryRecorder& recorder() { return recorder_; }
+    // The panel's buttons (now: the frame clock, seconds, as frame() gets it): a new recording,
+    // or a playback from the start, each starting a new accumulation; stop ends either.
+    void record(double now);
+    bool play(double now);
+    void stop();
     // Loads a file for the active mode (throws InputError naming FILE:LINE).
     void load(const std::string& path);
     // Plays every sample in order, synchronously: moves the observer there, waitFrame() (the

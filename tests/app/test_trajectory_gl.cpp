@@ -8,7 +8,15 @@
 //   - the default terrain (seen from straight above, exaggeration 1): the centre of each cell
 //     whose 5 x 5 neighbourhood has one class in `vantage viewshed --trajectory` (the counts of
 //     the same samples) is drawn in that class's colour.
+//   - the viewer driven directly: a recording while the observer moves frame by frame, its
+//     accumulation (one frame per result), playback through the frame loop to the last sample.
 #include "app/render/camera.h"
+#ifdef VANTAGE_HAVE_GUI
+#include "app/gui/gl_window.h"
+#include "app/gui/viewer.h"
+
+#include <imgui.h>
+#endif
 #include "engine/io/raster_io.h"
 #include "engine/io/scene.h"
 #include "engine/level_set.h"
@@ -211,3 +219,60 @@ TEST_CASE("render --trajectory errors: a sample the observer cannot take names F
     CHECK(r.err.find("short.txt:2: expected \"t x y\" (3 numbers), got 2 values") != std::string::npos);
     CHECK_FALSE(std::filesystem::exists(box / "x.png"));
 }
+
+#ifdef VANTAGE_HAVE_GUI
+TEST_CASE("viewer: record while the observer moves, accumulate every frame, play back to the end") {
+    gui::GlWindow window(gui::WindowOptions::hidden({480, 320}));
+    Scene scene = loadScene(kScene2D);
+    scene.resolution = glm::ivec3(65, 65, 1);
+    gui::Viewer viewer(window, scene, FrameRequest{});
+    viewer.waitUntilReady();
+    gui::TrajectoryTool& tool = viewer.trajectory();
+    gui::TrajectoryRecorder& rec = tool.recorder();
+    tool.record(0.0);  // (the frame clock is ImGui's; the samples are timed from here)
+    CHECK(tool.busy());
+    int moves = 0;
+    for (int k = 0; k <= 10; ++k) {
+        moves += viewer.tryMoveObserver({0.25 + 0.05 * k, 0.5, 0.0});
+        viewer.frame({}, true);  // waits for the frame's result: one accumulated per frame
+    }
+    CHECK(moves == 11);
+    tool.stop();
+    viewer.frame({}, true);
+    CHECK_FALSE(tool.busy());
+    CHECK(rec.samples().size() >= 2);
+    CHECK(rec.samples().back().position == glm::dvec3(0.75, 0.5, 0.0));
+    CHECK(tool.accumulatedFrames() >= 11);
+    const auto n = tool.classCounts();
+    CHECK(n[0] > 0);
+    CHECK(n[1] > 0);  // the observer moved: some nodes seen from part of the path only
+    CHECK(n[2] > 0);
+    CHECK(n[0] + n[1] + n[2] == 65u * 65u);
+    render::ViewLayer* layer = viewer.mode()->layers().findKey("cumulative");
+    REQUIRE(layer != nullptr);
+    CHECK(layer->hasData());
+    CHECK(viewer.mode()->layers().findKey("trajectory")->hasData());
+
+    // Played back fast: the observer follows the samples to the last one, frames accumulated again.
+    rec.speed = 50.0;
+    viewer.tryMoveObserver({0.25, 0.5, 0.0});
+    viewer.frame({}, true);
+    REQUIRE(tool.play(ImGui::GetTime()));
+    CHECK(tool.accumulatedFrames() == 0);
+    for (int i = 0; i < 2000 && tool.busy(); ++i) viewer.frame({}, true);
+    CHECK_FALSE(tool.busy());
+    CHECK(rec.finished());
+    viewer.waitIdle();
+    viewer.frame({}, true);
+    CHECK(glm::length(viewer.observer() - glm::dvec3(0.75, 0.5, 0.0)) < 1e-9);
+    CHECK(tool.accumulatedFrames() >= 1);
+    // Saved and loaded back: the same samples.
+    Sandbox box;
+    REQUIRE(rec.save(box / "rec.txt"));
+    const auto saved = rec.samples();
+    tool.load(box / "rec.txt");
+    REQUIRE(rec.samples().size() == saved.size());
+    CHECK(rec.samples().back().position == saved.back().position);
+    CHECK(rec.samples().back().t == saved.back().t);
+}
+#endif  // VANTAGE_HAVE_GUI
