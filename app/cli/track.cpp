@@ -137,15 +137,21 @@ std::vector<glm::dvec3> horizonPointsOf(const Contours3& c) {
     return p;
 }
 
+// The singular rules are the tracker's (engine/tracking.h): a horizon point is singular where
+// |II r| <= max(1 / (flatRadiusCells h), 1 / (maxSpeedRatio |x - x_o|)), a terminator point where
+// |r . n| <= rDotNMin or it would move faster than maxSpeedRatio times the observer.
 template <int D>
 struct StaticVelocities {
     using Vec = typename Grid<D>::Vec;
     const Field<D>& phi;
     Vec xo, xoDot;
-    double kappaMin, rDotNMin;
+    const TrackOptions& options;
+    double h;
     std::vector<Vec> horizons;  // the generators' candidates
 
     Vec horizon(const Vec& p) const {
+        const double kappaMin =
+            std::max(1.0 / (options.flatRadiusCells * h), 1.0 / (options.maxSpeedRatio * glm::length(p - xo)));
         const HorizonVelocity<D> v = horizonVelocity<D>(phi, p, xo, xoDot, kappaMin);
         return v.singular ? Vec(0.0) : v.velocity;
     }
@@ -165,8 +171,9 @@ struct StaticVelocities {
         }
         if (!gen) return Vec(0.0);
         const Vec gv = horizon(*gen);
-        const TerminatorVelocity<D> tv = terminatorVelocity<D>(phi, p, *gen, gv, xo, xoDot, rDotNMin);
-        return tv.singular ? Vec(0.0) : tv.velocity;
+        const TerminatorVelocity<D> tv = terminatorVelocity<D>(phi, p, *gen, gv, xo, xoDot, options.rDotNMin);
+        if (tv.singular || glm::length(tv.velocity) > options.maxSpeedRatio * glm::length(xoDot)) return Vec(0.0);
+        return tv.velocity;
     }
 };
 
@@ -262,8 +269,7 @@ int trackD(const TrackCommandOptions& opts, const LoadedScene& ls, const TrackOp
         if (opts.recompute) {
             const ContoursOf<D>& c = solver.solve(phi, s.position);
             const Vec xoDot = i == 0 ? Vec(0.0) : (s.position - traj[i - 1].position) / (s.t - traj[i - 1].t);
-            StaticVelocities<D> law{phi, s.position, xoDot, 1.0 / (to.flatRadiusCells * h), to.rDotNMin,
-                                    horizonPointsOf(c)};
+            StaticVelocities<D> law{phi, s.position, xoDot, to, h, horizonPointsOf(c)};
             lists = listsOf(c, staticVelocities(c, law), decimals);
             cumulative.add(solver.psi());
             frame["reseeded"] = false;
