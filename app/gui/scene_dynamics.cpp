@@ -166,7 +166,9 @@ void SceneDynamics::upload(const FrameResult& f, double cell, double ring) {
     if (f.advected && f.track.reseeded && f.reseedCause != "start") {
         char buf[160];
         const double drift = std::max(f.track.driftHorizonCells, f.track.driftTerminatorCells);
-        if (drift >= 0.0)
+        if (drift >= 0.0 && !std::isfinite(drift))
+            std::snprintf(buf, sizeof buf, "contours re-initialised (%s: a contour was missing)", f.reseedCause.c_str());
+        else if (drift >= 0.0)
             std::snprintf(buf, sizeof buf, "contours re-initialised (%s, drift %.2f cells)", f.reseedCause.c_str(), drift);
         else
             std::snprintf(buf, sizeof buf, "contours re-initialised (%s)", f.reseedCause.c_str());
@@ -280,6 +282,7 @@ void runObserverPath(Viewer& viewer, const glm::dvec3& a, const glm::dvec3& b, i
             throw InputError("--observer-path: frame " + std::to_string(k) + ": " + mode->engineError());
         viewer.frame({}, true);
     }
+    d.waitEmergence(std::chrono::seconds(60));  // the picture shows the last estimate asked for
 }
 
 }  // namespace vantage::gui

@@ -131,7 +131,7 @@ private:
 
 // `render --observer-path A:B --frames N`: moves the observer from a to b over `frames` frames
 // (frame k at a + k/N (b - a), time k/60 s), each solved (advected) and uploaded before the next,
-// so the picture shows the advected contours after N frames. InputError naming the option for a
+// so the picture shows the advected contours after N frames (and the last emergence estimate). InputError naming the option for a
 // position that is refused.
 void runObserverPath(Viewer& viewer, const glm::dvec3& a, const glm::dvec3& b, int frames);
 

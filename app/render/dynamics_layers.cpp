@@ -124,7 +124,9 @@ void LabelsLayer::draw(const ViewContext& ctx) {
             const glm::vec4 clip = ctx.viewProj * glm::vec4(glm::vec3(l.world), 1.0f);
             if (!(clip.w > 0.0f)) continue;  // behind the eye
             const glm::vec2 ndc = glm::vec2(clip) / clip.w;
-            at = glm::vec2((ndc.x + 1.0f) * 0.5f * vp.x, (1.0f - ndc.y) * 0.5f * vp.y) + glm::vec2(12.0f * s, -0.5f * size.y);
+            const glm::vec2 px((ndc.x + 1.0f) * 0.5f * vp.x, (1.0f - ndc.y) * 0.5f * vp.y);
+            at = px + glm::vec2(12.0f * s, -0.5f * size.y);
+            if (at.x + size.x > vp.x - 8.0f * s) at.x = px.x - 12.0f * s - size.x;  // left of it at the right edge
         } else {
             at = glm::vec2(0.5f * (vp.x - size.x), noteY);
             noteY += size.y + 10.0f * s;
