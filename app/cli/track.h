@@ -39,7 +39,8 @@
 //    "frames": [one per trajectory line: {"frame", "line", "t", "observer",
 //               "visible_horizons", "horizon_velocities", "visible_terminators",
 //               "terminator_velocities", "counts": {"horizons", "terminators", "visible_horizons",
-//               "visible_terminators"}, "reseeded", "cause": name | null,
+//               "visible_terminators"} (advect mode: "horizons" / "terminators" count the ones the
+//               tracker follows, by default the visible side only), "reseeded", "cause": name | null,
 //               "drift_cells": {"horizons", "terminators"} (null: not measured this frame),
 //               "substeps", and in advect mode "band_nodes": {"hbar", "psi_tilde"},
 //               "singular": {"horizon", "terminator"} (band nodes flagged), "tracker_ms": {"advect",
