@@ -265,7 +265,7 @@ int runRender(const RenderOptions& o, std::ostream& out) {
         // --trajectory: every sample's frame solved and accumulated, the cumulative layers shown;
         // the last frame's own lines and surfaces would clutter them (unless --show asks).
         for (const char* key : {"visible-horizons", "visible-terminators", "visibility-contours", "shadow-boundary",
-                                "contour-velocities", "emergence-times", "re-seed-notes"})
+                                "contour-velocities", "emergence-times", "re-seed-notes", "colour-bar"})
             if (std::find(r.show.begin(), r.show.end(), key) == r.show.end())
                 if (render::ViewLayer* l = viewer.mode()->layers().findKey(key)) l->visible = false;
         viewer.trajectory().load(r.trajectory);

@@ -46,7 +46,8 @@ void TrajectoryTool::attach(ViewMode& mode) {
         terrainLayer_ = &layers.add<render::CumulativeTerrainLayer>(terrain_->style());
         if (const TerrainModel* m = terrain_->model()) terrainLayer_->setTerrain(m->mesh, m->dem.field, m->range);
     } else {
-        fieldLayer_ = &layers.add<render::CumulativeFieldLayer>();
+        // Before the observer's marker (both opaque): the marker stays visible on the classes.
+        fieldLayer_ = &layers.insertBefore<render::CumulativeFieldLayer>(layers.findKey("observer"));
     }
     render::SegmentsLayer::Options po;
     po.color = glm::vec4(0.95f, 0.2f, 0.55f, 1.0f);

@@ -10,7 +10,7 @@
 //                           per full-resolution cell, mixed with the height colour and lit
 //   CumulativeFieldLayer    scene mode: a quad of the nodes' classes, 2D over the domain, 3D in
 //                           the plane of the psi slice (cumulative_quad.*); nodes inside an
-//                           occluder are left out
+//                           occluder are left out; in the opaque pass, before the marker
 #pragma once
 
 #include "app/render/gl_resources.h"
@@ -73,7 +73,7 @@ private:
 class CumulativeFieldLayer : public ViewLayer {
 public:
     struct Options {
-        float alpha = 0.85f;
+        float alpha = 1.0f;  // (the current frame's psi below would tint the classes)
     };
     Options options;
 
@@ -91,7 +91,9 @@ public:
                "or played back: hidden for all time (violet), visible at some time (amber), visible for all time "
                "(green); 3D: in the plane of the psi slice";
     }
-    LayerPass pass() const override { return LayerPass::Translucent; }
+    // Opaque (blended by its own alpha): drawn before the observer's marker (the tool inserts it
+    // before that layer), so the marker stays on top of it.
+    LayerPass pass() const override { return LayerPass::Opaque; }
     bool hasData() const override { return haveClasses_; }
     void draw(const ViewContext& ctx) override;
     void drawOptions() override;

@@ -70,6 +70,17 @@ public:
         layers_.push_back(std::move(layer));
         return ref;
     }
+    // Like add(), but drawn and listed just before `before` (at the end when it is not in the
+    // stack): a layer added later that must come before one already there.
+    template <class L, class... Args>
+    L& insertBefore(const ViewLayer* before, Args&&... args) {
+        auto layer = std::make_unique<L>(std::forward<Args>(args)...);
+        L& ref = *layer;
+        auto it = layers_.begin();
+        while (it != layers_.end() && it->get() != before) ++it;
+        layers_.insert(it, std::move(layer));
+        return ref;
+    }
     const std::vector<std::unique_ptr<ViewLayer>>& all() const { return layers_; }
     ViewLayer* find(std::string_view name) const {
         for (const auto& l : layers_)

@@ -192,12 +192,13 @@ TEST_CASE("viewer: the scene mode's layers are registered, listed and switchable
     SceneMode& mode = *viewer.sceneMode();
     std::vector<std::string> names;
     for (const auto& l : mode.layers().all()) names.emplace_back(l->name());
-    CHECK(names == std::vector<std::string>{"occluders {phi = 0}", "slice through psi", "observer", "domain box",
-                                            "visible horizons", "visible terminators", "hidden horizons",
-                                            "hidden terminators", "contour velocities", "static contours",
-                                            "emergence times", "re-seed notes", "shadow boundary {psi = 0}",
-                                            "shadow surface {psi~ = 0}", "colour bar",
-                                            "cumulative {hidden always / sometimes / always visible}", "trajectory"});
+    CHECK(names == std::vector<std::string>{"occluders {phi = 0}", "slice through psi",
+                                            "cumulative {hidden always / sometimes / always visible}", "observer",
+                                            "domain box", "visible horizons", "visible terminators",
+                                            "hidden horizons", "hidden terminators", "contour velocities",
+                                            "static contours", "emergence times", "re-seed notes",
+                                            "shadow boundary {psi = 0}", "shadow surface {psi~ = 0}", "colour bar",
+                                            "trajectory"});
     // Their short names (render/gui --show, --hide) are unique.
     std::set<std::string> keys;
     for (const auto& n : names) keys.insert(render::layerKey(n));
