@@ -16,6 +16,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <vector>
 
 using namespace vantage;
@@ -321,4 +322,47 @@ TEST_CASE("emergence: input errors name the input") {
     CHECK(inputErrorOf([&] { emergenceClearance<2>(occ, 1, kObs, 2); }).field == "samplesPerOccluder");
     const InputError inside = inputErrorOf([&] { estimateEmergence<2>(occ, glm::dvec2(-0.5, 0.0), kVel, 0.0, o); });
     CHECK(std::string(inside.what()).find("inside an occluder") != std::string::npos);
+}
+
+TEST_CASE("emergence: a sphere behind a terrain ridge, the observer rising (heightfields occlude, never listed)") {
+    // A ridge uniform in y: heights 0, and 2 on the columns x = 4 and 5 (bilinear between the
+    // cell centres: ramps on [3, 4] and [5, 6], a flat top on [4, 5]). The observer at (0, 1, 0.5)
+    // rises at speed 1; above the ridge the rays over it graze its far top edge E = (5, 2) (in
+    // the plane y = 1 of the sphere's centre), and the sphere (centre (8, 1, 0.5), r 0.4) emerges
+    // when the line from the observer through E touches it from above.
+    auto hf = std::make_shared<Heightfield>();
+    hf->nx = 11;
+    hf->ny = 3;
+    hf->z.assign(hf->count(), 0.0f);
+    for (int row = 0; row < 3; ++row) hf->z[hf->index(4, row)] = hf->z[hf->index(5, row)] = 2.0f;
+    HeightfieldOccluder ridge;
+    ridge.field = hf;
+    Occluders<3> occ;
+    const glm::dvec3 c(8.0, 1.0, 0.5);
+    const double r = 0.4;
+    occ.primitives = {Ball<3>{c, r}};
+    occ.heightfields = {ridge};
+    const glm::dvec3 x0(0.0, 1.0, 0.5), v(0.0, 0.0, 1.0);
+    auto margin = [&](double t) {
+        // Signed distance from the centre to the line from x_o(t) through E (positive below it),
+        // minus r: > 0 while the sphere is under the shadow line (hidden). Valid above the ridge.
+        const glm::dvec2 o(0.0, 0.5 + t), e(5.0, 2.0), q(c.x, c.z), d = glm::normalize(e - o);
+        const double below = d.x * (q.y - o.y) - d.y * (q.x - o.x);  // cross(d, q - o): > 0 above the line
+        return -below - r;
+    };
+    const double exact = exactEmergence(margin, 10.0);
+    REQUIRE(std::isfinite(exact));
+    REQUIRE(exact > 1.5);  // the observer is above the ridge (z > 2) then
+    EmergenceOptions o = opts(10.0);
+    o.samplesPerOccluder = 4096;
+    const auto e = estimateEmergence<3>(occ, x0, v, 0.0, o);
+    REQUIRE(e.size() == 1);  // the sphere; the ridge is no discrete body
+    CHECK(e[0].occluder == 0);
+    const double err = std::abs(e[0].time - exact) / exact;
+    MESSAGE("sphere behind a terrain ridge: exact t = ", exact, ", time = ", e[0].time, " (relative error ", err,
+            "), firstOrderTime = ", e[0].firstOrderTime);
+    CHECK(err < 0.01);
+    CHECK(e[0].time >= exact * (1.0 - 1e-6));
+    // An observer under the terrain is refused.
+    CHECK(inputErrorOf([&] { estimateEmergence<3>(occ, glm::dvec3(4.5, 1.0, 1.0), v, 0.0, o); }).field == "observer");
 }
