@@ -313,6 +313,8 @@ void FramePipeline::Impl::advect(const Field<D>& phi, const typename Grid<D>::Ve
         if (jumped) {
             tr.requestReseed(ReseedCause::Request);
             jumpFrames.push_back(tr.frame() + 1);
+        } else if (request.reseedEmergence) {
+            tr.requestReseed(ReseedCause::Emergence);
         }
         tr.advance(observer, request.time);
     }

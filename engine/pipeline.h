@@ -90,6 +90,8 @@ struct FrameRequest {
     bool staticOverlay = false;   // advect: also the static contours (ContourSolver), to compare
     double jumpCells = 8.0;       // advect: an observer moved farther than this many cells since
                                   // the previous frame re-seeds (cause "jump"); <= 0: never
+    bool reseedEmergence = false; // advect: re-seed this frame, cause "emergence" (§3.6: a hidden
+                                  // occluder is predicted to emerge; advection cannot create its contours)
     TrackOptions track;           // advect: the tracker's options; its contours.sweep, contours.
                                   // orthogonalizeCells and advection.threads are the request's
 };

@@ -109,9 +109,11 @@ void SceneDynamics::fillRequest(FrameRequest& r) const {
     r.advect = advect;
     r.time = now();
     r.staticOverlay = advect && layers_.staticContours->visible;
+    r.reseedEmergence = reseedEmergence_;
 }
 
 void SceneDynamics::posted(const std::shared_ptr<const SceneModel>& model, const glm::dvec3& observer) {
+    reseedEmergence_ = false;  // asked of this frame (fillRequest)
     if (!layers_.emergence->visible || !model) return;
     const double speed = glm::length(velocity_);
     if (!(speed > 0.0)) return;
@@ -145,6 +147,7 @@ void SceneDynamics::applyEmergence(const LatestWinsWorker<EmergenceJob, Emergenc
         return;
     }
     emergence_ = o.result->estimates;
+    emerged_.assign(emergence_.size(), false);
     emergenceVelocity_ = o.result->velocity;
     emergenceMs_ = o.result->ms;
     emergenceError_.clear();
@@ -186,9 +189,14 @@ void SceneDynamics::tick(const Scene& scene) {
         asked_ = false;
     }
     std::vector<render::LabelsLayer::Label> labels;
-    for (const EmergenceEstimate& e : emergence_) {
+    for (std::size_t i = 0; i < emergence_.size(); ++i) {
+        const EmergenceEstimate& e = emergence_[i];
         if (!std::isfinite(e.time) || e.occluder < 0) continue;
         const double left = e.time - t;
+        if (left <= 0.0 && i < emerged_.size() && !emerged_[i]) {
+            emerged_[i] = true;
+            reseedEmergence_ = true;  // §3.6: the next frame starts from the static answer
+        }
         if (left < -0.5) continue;  // emerged (the next estimate will say what is still hidden)
         glm::dvec3 at(0.0);
         if (scene.dimension == 3) {

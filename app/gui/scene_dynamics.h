@@ -12,7 +12,10 @@
 //                    worker of their own (one thread, latest request wins, so a slow estimate
 //                    never delays a frame), asked for when the velocity has changed by more than
 //                    a quarter (or turned) since the last estimate, at most every
-//                    kEmergenceEveryS, and shown as a countdown next to each occluder;
+//                    kEmergenceEveryS, and shown as a countdown next to each occluder; when a
+//                    predicted time passes, the next frame re-seeds the advected contours
+//                    (FrameRequest::reseedEmergence: advection cannot create the contours of a
+//                    body that had none, §3.6);
 //   layers           dynamics_layers.h: velocity arrows, the static contours (the engine solves
 //                    them only while their layer is shown), the emergence labels, the re-seed
 //                    notes (kNoteS on screen);
@@ -120,6 +123,8 @@ private:
     double askedAt_ = -1e300;
     bool asked_ = false;
     std::vector<EmergenceEstimate> emergence_;
+    std::vector<bool> emerged_;          // per estimate: its time has passed (the re-seed was asked)
+    bool reseedEmergence_ = false;       // ask the next frame to re-seed (cause emergence)
     glm::dvec3 emergenceVelocity_{0.0};
     double emergenceMs_ = 0.0;
     std::string emergenceError_;

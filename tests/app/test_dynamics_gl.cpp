@@ -230,6 +230,15 @@ TEST_CASE("dynamics: a hidden sphere's emergence time shown next to it while the
     CHECK(labels.front().text.find("emerges in") != std::string::npos);
     CHECK(labels.front().world.x == doctest::Approx(0.8));  // above the small sphere
     CHECK(labels.front().world.z == doctest::Approx(0.54));
+    // The observer keeps going past the predicted time: the frame after it re-seeds (cause
+    // emergence, §3.6), so the contours of the sphere that came into view appear at once.
+    const double te = e.time + 0.01;
+    step(viewer, glm::dvec3(0.05, 0.5 + 0.6 * te, 0.5), te);
+    step(viewer, glm::dvec3(0.05, 0.5 + 0.6 * (te + 1.0 / 60.0), 0.5), te + 1.0 / 60.0);
+    CHECK(mode.result()->track.reseeded);
+    CHECK(mode.result()->reseedCause == "emergence");
+    CHECK(mode.result()->lastReseedCause == "emergence");
+
     // The observer stops: no velocity, no prediction.
     d.setFixedTime(5.0);
     viewer.frame();

@@ -416,6 +416,18 @@ TEST_CASE("advect 3D: a smooth path, a jump re-seeds, time going back starts aga
         CHECK(f.lastReseedCause == "jump");
     }
 
+    // The caller's emergence request (§3.6): re-seeded, cause "emergence".
+    o += glm::dvec3(0.0, 0.5 * h, 0.0);
+    t += 1.0 / 60.0;
+    FrameRequest emerge = advectRequest(t);
+    emerge.reseedEmergence = true;
+    const int reseedsBefore = f.reseedCount;
+    f = pipeline.run(model, o, emerge);
+    CHECK(f.track.reseeded);
+    CHECK(f.reseedCause == "emergence");
+    CHECK(f.reseedCount == reseedsBefore + 1);
+    CHECK(f.lastReseedCause == "emergence");
+
     // Time not after the previous frame's (a new path): started again, nothing re-seeded since.
     f = pipeline.run(model, o, advectRequest(0.0));
     CHECK(f.track.reseeded);
