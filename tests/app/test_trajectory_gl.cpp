@@ -14,6 +14,7 @@
 #ifdef VANTAGE_HAVE_GUI
 #include "app/gui/gl_window.h"
 #include "app/gui/viewer.h"
+#include "engine/terrain.h"
 
 #include <imgui.h>
 #endif
@@ -274,5 +275,40 @@ TEST_CASE("viewer: record while the observer moves, accumulate every frame, play
     REQUIRE(rec.samples().size() == saved.size());
     CHECK(rec.samples().back().position == saved.back().position);
     CHECK(rec.samples().back().t == saved.back().t);
+}
+
+TEST_CASE("viewer, terrain: the cells visited while recording give the classes of cumulativeViewshed") {
+    gui::GlWindow window(gui::WindowOptions::hidden({480, 320}));
+    gui::Viewer viewer(window, gui::defaultTerrainSource(), FrameRequest{});
+    viewer.waitUntilReady();
+    gui::TerrainMode& t = *viewer.terrainMode();
+    gui::TrajectoryTool& tool = viewer.trajectory();
+    tool.record(0.0);
+    std::vector<ObserverSpec> visited;
+    t.viewshedOptions().observerHeight = 40.0;
+    for (int k = 0; k < 8; ++k) {
+        const glm::ivec2 cell(200 + 8 * k, 300 - 4 * k);
+        REQUIRE(t.moveObserverCell(cell));
+        viewer.frame({}, true);
+        visited.push_back({cell, 40.0});
+    }
+    tool.stop();
+    viewer.frame({}, true);
+    CHECK(tool.accumulatedFrames() == 8);
+    REQUIRE(tool.recorder().samples().size() == 8);
+    // The samples are the cells' georeferenced centres at the eye height (the --trajectory format).
+    const Dem& dem = t.model()->dem;
+    const glm::dvec2 c0 = cellCentre(dem.info, 200, 300);
+    CHECK(tool.recorder().samples().front().position == glm::dvec3(c0, 40.0));
+    const std::vector<std::uint32_t> counts = cumulativeViewshed(dem.field, visited, t.viewshedOptions());
+    const std::vector<TrajectoryClass> cls = classifyCounts(counts, 8);
+    std::array<std::size_t, 3> want{0, 0, 0};
+    for (std::size_t i = 0; i < cls.size(); ++i)
+        if (dem.field.z[i] == dem.field.z[i]) ++want[std::size_t(cls[i])];
+    CHECK(tool.classCounts() == want);
+    CHECK(want[0] > 0);
+    CHECK(want[1] > 0);
+    CHECK(want[2] > 0);
+    CHECK(viewer.mode()->layers().findKey("cumulative")->hasData());
 }
 #endif  // VANTAGE_HAVE_GUI
