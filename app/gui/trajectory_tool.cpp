@@ -37,8 +37,12 @@ void TrajectoryTool::attach(ViewMode& mode) {
     scene_ = dynamic_cast<SceneMode*>(&mode);
     terrain_ = dynamic_cast<TerrainMode*>(&mode);
     const TrajectoryKind kind = kindOf(mode);
-    if (kind != recorder_.kind()) recorder_.setKind(kind);
-    else recorder_.stopPlayback(), recorder_.stopRecording();
+    if (kind != recorder_.kind()) {
+        recorder_.setKind(kind);  // another kind of view: its samples mean nothing here
+    } else {
+        recorder_.stopPlayback();
+        recorder_.stopRecording();
+    }
     terrainLayer_ = nullptr;
     fieldLayer_ = nullptr;
     render::LayerStack& layers = mode.layers();
@@ -129,7 +133,7 @@ void TrajectoryTool::frame(ViewMode* mode, bool newResult, double now) {
         const auto& so = scene_->slice()->options;
         if (so.axis != sliceAxis_ || so.fraction != sliceFraction_) uploadClasses();
     }
-    if (recorder_.samples().size() != pathSamples_ || recorder_.recording()) uploadPath();
+    if (recorder_.samples().size() != pathSamples_) uploadPath();  // (a still run moves no end)
     if (pathLayer_ && terrain_) pathLayer_->options.zScale = float(terrain_->exaggeration());
 }
 
