@@ -88,8 +88,9 @@ bool sameOptions(const TrackOptions& a, const TrackOptions& b) {
     return sameOptions(a.contours, b.contours) && a.advection.cfl == b.advection.cfl &&
            a.advection.maxSubsteps == b.advection.maxSubsteps && a.advection.threads == b.advection.threads &&
            a.bandCells == b.bandCells && a.tubeCells == b.tubeCells && a.flatRadiusCells == b.flatRadiusCells &&
-           a.rDotNMin == b.rDotNMin && a.driftToleranceCells == b.driftToleranceCells &&
-           a.driftCheckEvery == b.driftCheckEvery && a.advectTerminators == b.advectTerminators;
+           a.maxSpeedRatio == b.maxSpeedRatio && a.visibleOnly == b.visibleOnly && a.rDotNMin == b.rDotNMin &&
+           a.driftToleranceCells == b.driftToleranceCells && a.driftCheckEvery == b.driftCheckEvery &&
+           a.advectTerminators == b.advectTerminators && a.autoStatic == b.autoStatic;
 }
 
 // The visible contours only (the tracker may track only those: TrackOptions::visibleOnly).

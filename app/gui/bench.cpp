@@ -259,7 +259,11 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     }
 
     const int n = options.frames;
+    int staticModeCount = 0;  // advected drag: the frames the tracker recomputed instead (autoStatic)
+    bool counting = true;
     auto drag = [&](int k, InputController& in, InputContext& ctx) {
+        if (const FrameResult* fr = mode.result(); counting && k > 0 && fr && fr->advected && fr->track.staticMode)
+            ++staticModeCount;  // the previous frame's result
         glm::ivec2 vp = ctx.viewport;
         if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, dim), false, ctx);
         bool accepted = false;
@@ -278,7 +282,9 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     const bool advected = last && last->advected;
     const int reseeds = last ? last->reseedCount : 0;
     const std::string lastCause = last && last->haveLastReseed ? last->lastReseedCause : "";
+    const int staticModeFrames = staticModeCount;
     std::optional<DragRun> still;
+    counting = false;
     if (advected) {
         mode.dynamics().advect = false;
         still = runDrag(viewer, n, drag);
@@ -301,6 +307,7 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     j["advect_ms_p95"] = percentile(r.advectMs, 95);
     if (advected) {
         j["reseeds"] = reseeds;
+        j["static_mode_frames"] = staticModeFrames;  // recomputed by the tracker's autoStatic
         j["last_reseed_cause"] = lastCause;
         j["static_engine_ms_p50"] = percentile(still->engineMs, 50);
         j["static_solve_ms_p50"] = percentile(still->solveMs, 50);
@@ -330,10 +337,10 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     out << line;
     if (advected) {
         std::snprintf(line, sizeof line,
-                      "bench: advected contours: engine %.1f ms p50 (advection %.1f, sweep %.1f, rest %.1f), %d re-seeds; "
-                      "recomputed: engine %.1f ms p50 (sweep %.1f, contours %.1f)\n",
+                      "bench: advected contours: engine %.1f ms p50 (advection %.1f, sweep %.1f, rest %.1f), %d re-seeds, "
+                      "%d frames recomputed (autoStatic); recomputed: engine %.1f ms p50 (sweep %.1f, contours %.1f)\n",
                       double(j["engine_ms_p50"]), double(j["advect_ms_p50"]), double(j["solve_ms_p50"]),
-                      double(j["horizons_ms_p50"]), reseeds, double(j["static_engine_ms_p50"]),
+                      double(j["horizons_ms_p50"]), reseeds, staticModeFrames, double(j["static_engine_ms_p50"]),
                       double(j["static_solve_ms_p50"]), double(j["static_horizons_ms_p50"]));
         out << line;
     }

@@ -110,6 +110,7 @@ void SceneDynamics::fillRequest(FrameRequest& r) const {
     r.time = now();
     r.staticOverlay = advect && layers_.staticContours->visible;
     r.reseedEmergence = reseedEmergence_;
+    r.track.autoStatic = autoStatic;
 }
 
 void SceneDynamics::posted(const std::shared_ptr<const SceneModel>& model, const glm::dvec3& observer) {
@@ -227,6 +228,10 @@ void SceneDynamics::drawPanel(const FrameResult* f, int dimension) {
         ImGui::SetTooltip("While the observer moves, move the horizons and terminators by their motion laws\n"
                           "(eq. 3.3 / 3.4, 3.6; WENO5 + TVD RK3 on narrow bands, §3.4) instead of recomputing\n"
                           "them; re-initialised from the static answer when they drift or jump");
+    ImGui::Checkbox("recompute while cheaper", &autoStatic);
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("When the tracker's drift check finds the advected frames costlier than the static\n"
+                          "solve, recompute the contours for a while, then advect again (TrackOptions::autoStatic)");
     const double speed = glm::length(velocity_);
     ImGui::Text("drag velocity: %.3g per s", speed);
     if (!f || !f->haveContours) {
@@ -239,7 +244,11 @@ void SceneDynamics::drawPanel(const FrameResult* f, int dimension) {
     }
     const TrackStats& st = f->track;
     if (st.reseeded) ImGui::Text("frame %d: re-seeded (%s)", st.frame, f->reseedCause.c_str());
+    else if (st.staticMode) ImGui::Text("frame %d: recomputed (cheaper than advecting)", st.frame);
     else ImGui::Text("frame %d: advected, %d sub-steps", st.frame, st.substeps);
+    if (st.advectedFrameMs >= 0.0 && st.staticFrameMs >= 0.0)
+        ImGui::TextColored(kDimColor, "  last check: advected %.1f ms / frame, static %.1f ms", st.advectedFrameMs,
+                           st.staticFrameMs);
     ImGui::Text("drift: horizons %s", cellsText(st.driftHorizonCells).c_str());
     ImGui::Text("       terminators %s", cellsText(st.driftTerminatorCells).c_str());
     if (ImGui::IsItemHovered())

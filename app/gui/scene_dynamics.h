@@ -79,7 +79,8 @@ public:
     SceneDynamics(render::LayerStack& stack, bool planar, std::function<void()> wake = {});
     ~SceneDynamics();
 
-    bool advect = true;  // advect the contours (FrameRequest::advect) while they are shown
+    bool advect = true;      // advect the contours (FrameRequest::advect) while they are shown
+    bool autoStatic = true;  // ... but recompute them while that measures cheaper (TrackOptions::autoStatic)
 
     // The frame clock: seconds since the mode started, or the fixed time (render's path).
     double now() const;

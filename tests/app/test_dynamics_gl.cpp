@@ -49,6 +49,13 @@ std::size_t pixelsNear(const Img& img, glm::ivec3 c, int tol = 60) {
 }
 const glm::ivec3 kMagenta{235, 31, 199};  // the velocity arrows (dynamics_layers.cpp)
 
+// The scene mode's dynamics with advection forced on every frame (no autoStatic fallback to
+// recomputing: these tests are about the advected contours).
+SceneDynamics& advecting(SceneMode& mode) {
+    mode.dynamics().autoStatic = false;
+    return mode.dynamics();
+}
+
 // One frame of a path: the observer moved at the fixed time t, solved, uploaded.
 void step(Viewer& viewer, const glm::dvec3& p, double t) {
     SceneMode& mode = *viewer.sceneMode();
@@ -66,6 +73,7 @@ TEST_CASE("dynamics: after N advected frames the velocity arrows are drawn, and 
     viewer.waitUntilReady();
     REQUIRE(viewer.waitIdle());
     SceneMode& mode = *viewer.sceneMode();
+    advecting(mode);
     const glm::dvec3 a = mode.observer(), b = a + glm::dvec3(0.0, -0.06, 0.0);
     runObserverPath(viewer, a, b, 8);
     const FrameResult& f = *mode.result();
@@ -124,7 +132,7 @@ TEST_CASE("dynamics: a smooth path gives advected frames and no re-seed (2D), th
     viewer.waitUntilReady();
     REQUIRE(viewer.waitIdle());
     SceneMode& mode = *viewer.sceneMode();
-    mode.dynamics().layers().staticContours->visible = true;  // the overlay: its drift figure too
+    advecting(mode).layers().staticContours->visible = true;  // the overlay: its drift figure too
     const double h = 1.0 / 128;
     const glm::dvec3 start = mode.observer();
     const int frames = 20;
@@ -155,7 +163,7 @@ TEST_CASE("dynamics: a non-convex body (Fig. 15), horizons breaking and merging,
     viewer.waitUntilReady();
     REQUIRE(viewer.waitIdle());
     SceneMode& mode = *viewer.sceneMode();
-    mode.dynamics().layers().staticContours->visible = true;
+    advecting(mode).layers().staticContours->visible = true;
     // Past the C's opening, at 1.2 cells a frame.
     const glm::dvec3 a(0.92, 0.12, 0.75), b(0.92, 0.88, 0.75);
     const int frames = 30;
@@ -204,7 +212,7 @@ TEST_CASE("dynamics: a hidden sphere's emergence time shown next to it while the
     viewer.waitUntilReady();
     REQUIRE(viewer.waitIdle());
     SceneMode& mode = *viewer.sceneMode();
-    SceneDynamics& d = mode.dynamics();
+    SceneDynamics& d = advecting(mode);
     for (int k = 0; k <= 3; ++k) step(viewer, glm::dvec3(0.05, 0.5 + 0.01 * k, 0.5), k / 60.0);
     REQUIRE(d.waitEmergence(std::chrono::seconds(60)));
     viewer.frame();  // the labels from the estimate
