@@ -160,7 +160,7 @@ void SceneDynamics::upload(const FrameResult& f, double cell, double ring) {
         return;
     }
     if (f.dimension == 3) layers_.uploadVelocities(f.contours3, f.velocities3, cell);
-    else layers_.uploadVelocities(f.contours2, f.velocities2, cell);
+    else layers_.uploadVelocities(f.contours2, f.velocities2, cell, 2.5 * ring);
     if (f.haveStatic) {
         if (f.dimension == 3) layers_.uploadStatic(f.staticContours3);
         else layers_.uploadStatic(f.staticContours2, 1.6 * ring);

@@ -54,7 +54,7 @@ void appendArrow(std::vector<glm::vec3>& out, const glm::dvec3& p, const glm::dv
     }
 }
 
-std::vector<glm::vec3> velocityArrows(const Contours2& c, const ContourVelocities2& v, double cell) {
+std::vector<glm::vec3> velocityArrows(const Contours2& c, const ContourVelocities2& v, double cell, double minTypical) {
     std::vector<double> speeds;
     auto collect = [&](const std::vector<ContourPoint2>& pts, const std::vector<glm::dvec2>& vel) {
         for (std::size_t i = 0; i < pts.size() && i < vel.size(); ++i)
@@ -62,13 +62,15 @@ std::vector<glm::vec3> velocityArrows(const Contours2& c, const ContourVelocitie
     };
     collect(c.horizons, v.horizons);
     collect(c.terminators, v.terminators);
-    const double scale = arrowScale(speeds, cell);
+    const double typical = std::max(kArrowTypicalCells * cell, minTypical);
+    const double scale = arrowScale(speeds, typical, 1.0);
+    const double maxLength = typical * (kArrowMaxCells / kArrowTypicalCells);
     std::vector<glm::vec3> out;
     auto add = [&](const std::vector<ContourPoint2>& pts, const std::vector<glm::dvec2>& vel) {
         for (std::size_t i = 0; i < pts.size() && i < vel.size(); ++i) {
             if (!pts[i].visible) continue;
             const glm::dvec3 w(vel[i], 0.0);
-            appendArrow(out, glm::dvec3(pts[i].point, 0.0), w, scale, kArrowMaxCells * cell, sideOf(w, true));
+            appendArrow(out, glm::dvec3(pts[i].point, 0.0), w, scale, maxLength, sideOf(w, true));
         }
     };
     add(c.horizons, v.horizons);
@@ -160,8 +162,8 @@ DynamicsLayers::DynamicsLayers(LayerStack& stack, bool planar) {
                                     "A short note when the advected contours are re-initialised from the static ones");
 }
 
-void DynamicsLayers::uploadVelocities(const Contours2& c, const ContourVelocities2& v, double cell) {
-    velocities->upload(velocityArrows(c, v, cell));
+void DynamicsLayers::uploadVelocities(const Contours2& c, const ContourVelocities2& v, double cell, double minTypical) {
+    velocities->upload(velocityArrows(c, v, cell, minTypical));
 }
 
 void DynamicsLayers::uploadVelocities(const Contours3& c, const ContourVelocities3& v, double cell) {

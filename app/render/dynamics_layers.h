@@ -7,7 +7,8 @@
 //                        arrow (over the non-zero velocities shown) is kArrowTypicalCells grid
 //                        cells long; none is drawn longer than kArrowMaxCells (a point near a
 //                        singularity, where the laws blow up, would otherwise cross the view).
-//                        3D: one arrow every kArrowSpacingCells along each curve. Magenta.
+//                        3D: one arrow every kArrowSpacingCells along each curve; 2D: the median
+//                        at least 2.5 radii of the points' rings (which would hide it). Magenta.
 //   static contours      the static recomputation (ContourSolver, FrameResult::staticContours2/3)
 //                        drawn thin and orange over the advected ones, to compare; off by default
 //                        (the engine computes it only while shown: one more solve).
@@ -46,7 +47,10 @@ double arrowScale(std::vector<double> speeds, double cell, double typicalCells =
 void appendArrow(std::vector<glm::vec3>& out, const glm::dvec3& p, const glm::dvec3& v, double scale,
                  double maxLength, const glm::dvec3& side);
 // The arrows of the visible contours (2D: z = 0), scaled as above. cell: the grid spacing.
-std::vector<glm::vec3> velocityArrows(const Contours2& c, const ContourVelocities2& v, double cell);
+// 2D: the median arrow is at least minTypical long (the viewer: 2.5 radii of the points' rings,
+// so that an arrow leaves its ring on fine grids), none longer than 3 times the median.
+std::vector<glm::vec3> velocityArrows(const Contours2& c, const ContourVelocities2& v, double cell,
+                                      double minTypical = 0.0);
 std::vector<glm::vec3> velocityArrows(const Contours3& c, const ContourVelocities3& v, double cell);
 
 // Screen-space text labels: at a world point (projected with the view), or at the top of the view.
@@ -80,7 +84,7 @@ public:
     // Registers the four layers in `stack` (drawing order: where this is called). planar: 2D.
     DynamicsLayers(LayerStack& stack, bool planar);
 
-    void uploadVelocities(const Contours2& c, const ContourVelocities2& v, double cell);
+    void uploadVelocities(const Contours2& c, const ContourVelocities2& v, double cell, double minTypical = 0.0);
     void uploadVelocities(const Contours3& c, const ContourVelocities3& v, double cell);
     // The static contours, visible ones (2D: rings of `radius`).
     void uploadStatic(const Contours2& c, double radius);
