@@ -190,8 +190,20 @@ private:
         const int hint = blocker_[s];
         const int np = int(occ_.primitives.size());
         auto visit = [&](int j) {
-            const double v = j < np ? primitiveMinOnSegment<D>(occ_.primitives[std::size_t(j)], x, y)
-                                    : heightfieldGap(j - np, x, y);
+            double v;
+            if (j < np) {
+                const Primitive<D>& prim = occ_.primitives[std::size_t(j)];
+                // A box lies inside the ball around its centre through its corners, so its signed
+                // distance is at least that ball's: when the ball's segment minimum (closed form)
+                // is no lower than m, the box's (a golden-section search) cannot lower m.
+                if (const auto* box = std::get_if<Box<D>>(&prim)) {
+                    const Ball<D> bound{0.5 * (box->min + box->max), 0.5 * glm::length(box->max - box->min)};
+                    if (primitiveMinOnSegment<D>(Primitive<D>(bound), x, y) >= m) return false;
+                }
+                v = primitiveMinOnSegment<D>(prim, x, y);
+            } else {
+                v = heightfieldGap(j - np, x, y);
+            }
             if (v < m) m = v;
             if (m < floor) {
                 blocker_[s] = j;
