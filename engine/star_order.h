@@ -81,4 +81,51 @@ void forEachInRegion(const AxisSplit* ax, const Region<D>& r, F&& fn) {
     }
 }
 
+// forEachInRegion restricted to the box lo..hi (node indices, inclusive), in the same order: the
+// nodes of the region outside the box are skipped. A node of the box reads upwind nodes that may
+// lie outside it (the caller gives those a value meaning "none").
+template <int D, class F>
+void forEachInRegionBox(const AxisSplit* ax, const Region<D>& r, const int* lo, const int* hi, F&& fn) {
+    int nearLo[D], nearHi[D];
+    for (int a = 0; a < D; ++a) {
+        nearLo[a] = std::max(ax[a].c, lo[a]);
+        nearHi[a] = std::min(ax[a].c + 1, hi[a]);
+    }
+    // Each axis' range cut to the box, walked in the same direction as forEachInRegion.
+    int first[D], count[D], step[D];
+    for (int a = 0; a < D; ++a) {
+        if (r.side[a] == 0) {
+            if (nearLo[a] > nearHi[a]) return;
+            first[a] = nearLo[a];
+            count[a] = nearHi[a] - nearLo[a] + 1;
+            step[a] = 1;
+        } else if (r.side[a] > 0) {
+            const int f0 = std::max(ax[a].farFirst(1), lo[a]), f1 = std::min(ax[a].n - 1, hi[a]);
+            first[a] = f0;
+            count[a] = std::max(0, f1 - f0 + 1);
+            step[a] = 1;
+        } else {
+            const int f0 = std::min(ax[a].farFirst(-1), hi[a]), f1 = std::max(0, lo[a]);
+            first[a] = f0;
+            count[a] = std::max(0, f0 - f1 + 1);
+            step[a] = -1;
+        }
+        if (count[a] == 0) return;
+    }
+    int order[D], no = 0;
+    for (int a = 0; a < D; ++a)
+        if (r.side[a] == 0) order[no++] = a;
+    for (int a = 0; a < D; ++a)
+        if (r.side[a] != 0) order[no++] = a;
+    int t[D] = {};
+    int c[D];
+    while (true) {
+        for (int a = 0; a < D; ++a) c[a] = first[a] + step[a] * t[a];
+        fn(static_cast<const int*>(c));
+        int q = 0;
+        while (q < D && ++t[order[q]] == count[order[q]]) t[order[q++]] = 0;
+        if (q == D) break;
+    }
+}
+
 }  // namespace vantage::star

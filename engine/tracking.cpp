@@ -241,6 +241,9 @@ void appendPoints(const std::vector<ContourCurve3>& c, std::vector<typename Grid
 // as fast as the observer) has been advected all along.
 constexpr double kHiddenMarginCells = 8.0;
 
+// autoStatic: frames recomputed after advection was found the costlier, before it is tried again.
+constexpr int kStaticFrames = 120;
+
 // Drops the hidden contours (visibleOnly).
 void keepVisible(Contours2& c) {
     auto hidden = [](const ContourPoint2& p) { return !p.visible; };
@@ -313,6 +316,7 @@ struct ContourTracker<D>::Impl {
     void generatorSweep(const Vec& xo);
     bool generatorOf(const Vec& x, const Vec& xo, std::ptrdiff_t atNode, Vec& out, bool refine = true) const;
     void prepareHorizonBand();
+    void buildTildeBand();
     void prepareTildeBand(const Vec& xo);
     void contourVelocities(const Vec& xo, const Vec& xoDot);
     Vec horizonVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot) const;
@@ -333,6 +337,9 @@ void ContourTracker<D>::Impl::reseed(const Vec& x, ReseedCause cause, double dri
     stats.reseeded = true;
     stats.cause = cause;
     stats.staticMs += msSince(t0);
+    staticCost = stats.staticMs;  // autoStatic's reference
+    advectedSum = 0.0;
+    advectedFrames = 0;
     reseeds.push_back({frame, time, cause, drift});
 }
 
@@ -347,8 +354,38 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     const Field<D>& f = *phi;
     const Grid<D>& g = f.grid;
     rho.grid = g;
-    rho.values.resize(g.count());  // every node is written below
+    // Only the box around the terminator band and the horizons is swept (a ray from a band node to
+    // its generator lies in it: both ends do, and the box is convex); the rest is "none".
+    rho.values.assign(g.count(), std::numeric_limits<float>::quiet_NaN());
     float* R = rho.values.data();
+    int lo[D], hi[D];
+    {
+        for (int k = 0; k < D; ++k) {
+            lo[k] = g.n[k];
+            hi[k] = -1;
+        }
+        auto cover = [&](const Vec& q) {
+            for (int k = 0; k < D; ++k) {
+                if (!std::isfinite(q[k])) return;
+                lo[k] = std::min(lo[k], int(std::floor(q[k])));
+                hi[k] = std::max(hi[k], int(std::ceil(q[k])));
+            }
+        };
+        for (std::uint32_t idx : bandT.nodes) {
+            const auto c = g.coord(idx);
+            cover(Vec(c));
+        }
+        seeds.clear();
+        appendPoints<D>(contours.horizons, seeds);
+        for (const Vec& p : seeds) cover(g.toIndex(p));
+        const int pad = int(std::ceil(options.tubeCells + 2.0));
+        for (int k = 0; k < D; ++k) {
+            lo[k] = std::max(0, lo[k] - pad);
+            hi[k] = std::min(g.n[k] - 1, hi[k] + pad);
+        }
+        for (int k = 0; k < D; ++k)
+            if (lo[k] > hi[k]) return;  // no band: nothing to sweep
+    }
     const float* ph = f.values.data();
     const float* hb = hbar.values.data();
     const float* ps = psi().values.data();  // at the step's start (the current observer)
@@ -368,9 +405,9 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     auto gradHbar = [&](const int* c, std::size_t idx) {
         double s2 = 0.0;
         for (int k = 0; k < D; ++k) {
-            const bool lo = c[k] > 0, hi = c[k] < g.n[k] - 1;
-            const double up = hi ? hb[idx + stride[k]] : hb[idx], dn = lo ? hb[idx - stride[k]] : hb[idx];
-            const double d = (up - dn) / (double(int(lo) + int(hi)) * g.spacing[k]);
+            const bool below = c[k] > 0, above = c[k] < g.n[k] - 1;
+            const double up = above ? hb[idx + stride[k]] : hb[idx], dn = below ? hb[idx - stride[k]] : hb[idx];
+            const double d = (up - dn) / (double(int(below) + int(above)) * g.spacing[k]);
             s2 += d * d;
         }
         return std::sqrt(s2);
@@ -436,7 +473,7 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
         const auto& regions = byLevel[level];
         parallel::runThreads(std::min<int>(th, int(regions.size())), [&](int tid) {
             for (std::size_t r = std::size_t(tid); r < regions.size(); r += std::size_t(th))
-                star::forEachInRegion<D>(ax, regions[r], update);
+                star::forEachInRegionBox<D>(ax, regions[r], lo, hi, update);
         });
     }
 }
@@ -538,15 +575,19 @@ void ContourTracker<D>::Impl::prepareHorizonBand() {
 }
 
 template <int D>
-void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
-    const Field<D>& f = *phi;
-    const Grid<D>& g = f.grid;
+void ContourTracker<D>::Impl::buildTildeBand() {
     // Seeds: the terminators and the horizons (psi~ also changes sign at every horizon, and that
     // crossing must follow its horizon, or it would be taken for a terminator once 2 h away).
     seeds.clear();
     appendPoints<D>(contours.terminators, seeds);
     appendPoints<D>(contours.horizons, seeds);
-    buildContourBand<D>(seeds, f, visibleMask(), visibleMin(), options.bandCells, bandT, mark, front);
+    buildContourBand<D>(seeds, *phi, visibleMask(), visibleMin(), options.bandCells, bandT, mark, front);
+}
+
+template <int D>
+void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
+    const Field<D>& f = *phi;
+    const Grid<D>& g = f.grid;
     const std::size_t nb = bandT.size();
     gradT.resize(nb);
     posT.resize(nb);
@@ -738,6 +779,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         m.staticPsi = true;
         m.stats.staticMode = true;
         m.stats.staticMs = msSince(s0);
+        m.staticCost = m.stats.staticMs;
         done = true;
     }
 
@@ -747,6 +789,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         m.prepareHorizonBand();
         if (tilde) {
             const auto g0 = SteadyClock::now();
+            m.buildTildeBand();
             m.generatorSweep(x0);
             m.prepareTildeBand(x0);
             m.stats.generatorMs = msSince(g0);
@@ -849,15 +892,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
             if (tilde) m.stats.driftTerminatorCells = contourDistance(m.contours.terminators, ref.terminators) / hh;
         }
         m.stats.checkMs = msSince(t0);
-        if (fullCheck) {
-            // autoStatic: compare the advected frames since the last check with this static solve.
-            if (m.advectedFrames > 0) m.advectedMean = m.advectedSum / m.advectedFrames;
-            m.staticCost = m.stats.staticMs;
-            m.advectedSum = 0.0;
-            m.advectedFrames = 0;
-            if (m.options.autoStatic && m.advectedMean > m.staticCost)
-                m.staticFramesLeft = 4 * (m.options.driftCheckEvery > 0 ? m.options.driftCheckEvery : 8);
-        }
+        if (fullCheck) m.staticCost = m.stats.staticMs;  // the latest static solve's cost
         const double drift = std::max(m.stats.driftHorizonCells, m.stats.driftTerminatorCells);
         m.lastDrift = drift;
         if (m.options.driftToleranceCells > 0.0 && drift > m.options.driftToleranceCells) {
@@ -879,6 +914,16 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
     if (advected && !m.stats.reseeded) {
         m.advectedSum += m.stats.totalMs - m.stats.checkMs;  // the check (its static solve) is not advection
         ++m.advectedFrames;
+        m.advectedMean = m.advectedSum / m.advectedFrames;
+        // autoStatic: after two advected frames (the first after a seed builds the scratch), or at
+        // a check, the mean cost of the advected frames since the last decision against the latest
+        // static solve (the seed's or a check's).
+        const bool decide = m.advectedFrames >= 2 || (m.options.driftCheckEvery > 0 && m.frame % m.options.driftCheckEvery == 0);
+        if (decide && m.options.autoStatic && m.staticCost > 0.0 && m.advectedMean > m.staticCost) {
+            m.staticFramesLeft = kStaticFrames;
+            m.advectedSum = 0.0;
+            m.advectedFrames = 0;
+        }
     }
     m.stats.advectedFrameMs = m.advectedMean;
     m.stats.staticFrameMs = m.staticCost;

@@ -83,10 +83,10 @@ struct TrackOptions {
     double driftToleranceCells = 1.5; // re-seed when the drift exceeds this (cells); <= 0: never for drift
     int driftCheckEvery = 8;          // the static answer every N frames, to measure the drift (0: never)
     bool advectTerminators = true;    // false: horizons only (no psi~, no P)
-    bool autoStatic = false;          // when a drift check finds the advected frames since the last one
-                                      // costlier on average than that check's static solve, recompute the
-                                      // static answer for the next 4 driftCheckEvery frames (32 if no
-                                      // checks), then advect again (TrackStats::staticMode; the viewer)
+    bool autoStatic = false;          // when the advected frames since the last seed or decision cost more on
+                                      // average than the latest static solve (measured after two frames and
+                                      // at each check), recompute the static answer for the next 120 frames,
+                                      // then advect again from it (TrackStats::staticMode; the viewer)
 };
 
 // InputError naming the field for a bad option (and the checks of ContourOptions, AdvectionOptions).

@@ -22,17 +22,19 @@ using namespace vantage;
 
 namespace {
 
-constexpr long kPeriod = 80;  // frames out, then back
+constexpr long kPeriod = 40;  // frames out, then back
 
+// 0.5 cells per frame, along the first of 64 headings (16 azimuths, 4 elevations) that stays a
+// cell clear of the buildings for the whole path.
 glm::dvec3 clearStep(const SceneModel& m, const glm::dvec3& start) {
     const double h = m.phi3.grid.minSpacing();
-    for (int k = 0; k < 16; ++k) {
-        const double a = 2.0 * 3.14159265358979 * k / 16.0;
-        const glm::dvec3 step = 0.5 * h * glm::dvec3(std::cos(a), std::sin(a), 0.0);
+    for (int k = 0; k < 64; ++k) {
+        const double a = 2.0 * 3.14159265358979 * (k % 16) / 16.0, e = 0.25 * (k / 16);
+        const glm::dvec3 step = 0.5 * h * glm::dvec3(std::cos(a) * std::cos(e), std::sin(a) * std::cos(e), std::sin(e));
         bool clear = true;
         for (long f = 0; f <= kPeriod && clear; ++f) {
             const glm::dvec3 p = start + double(f) * step;
-            clear = m.phi3.grid.contains(p) && m.phi3.sample(p) > 2.0 * h;
+            clear = m.phi3.grid.contains(p) && m.phi3.sample(p) > h;
         }
         if (clear) return step;
     }
@@ -49,8 +51,6 @@ Scene viewerCity() {
 struct City {
     SceneModel model = buildSceneModel(viewerCity());
     glm::dvec3 start = model.scene.observer;
-    // 0.5 cells per frame in the horizontal plane, along the first of 16 headings that stays
-    // 2 cells clear of the buildings for the whole path.
     glm::dvec3 step = clearStep(model, start);
 };
 
@@ -127,8 +127,8 @@ void SweepCity(benchmark::State& s) { sweepCity(s); }
 
 }  // namespace
 
-BENCHMARK(SweepCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(160);
-BENCHMARK(StaticCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(160);
-BENCHMARK(TrackedCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(160);
+BENCHMARK(SweepCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(80);
+BENCHMARK(StaticCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(80);
+BENCHMARK(TrackedCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(80);
 
 BENCHMARK_MAIN();
