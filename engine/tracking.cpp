@@ -241,6 +241,12 @@ void appendPoints(const std::vector<ContourCurve3>& c, std::vector<typename Grid
 // as fast as the observer) has been advected all along.
 constexpr double kHiddenMarginCells = 8.0;
 
+// Threads for a loop over `work` items: one below kParallelMin (starting threads costs more than
+// the loop, and on a busy machine much more), else `threads`.
+constexpr std::size_t kParallelMin = 8192;
+constexpr std::size_t kSweepParallelMin = std::size_t(1) << 18;
+inline int threadsFor(std::size_t work, int threads) { return work < kParallelMin ? 1 : threads; }
+
 // autoStatic: frames recomputed after advection was found the costlier, before it is tried again.
 constexpr int kStaticFrames = 120;
 
@@ -468,7 +474,7 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     // Regions by their number of far axes; those of one level are independent (two threads split them).
     std::vector<star::Region<D>> byLevel[D + 1];
     for (const auto& r : star::allRegions<D>()) byLevel[r.farAxes()].push_back(r);
-    const int th = std::min(threads(), 2);
+    const int th = g.count() < kSweepParallelMin ? 1 : std::min(threads(), 2);
     for (int level = 0; level <= D; ++level) {
         const auto& regions = byLevel[level];
         parallel::runThreads(std::min<int>(th, int(regions.size())), [&](int tid) {
@@ -562,7 +568,7 @@ void ContourTracker<D>::Impl::prepareHorizonBand() {
     gradH.resize(nb);
     projH.resize(nb);
     posH.resize(nb);
-    const int th = threads();
+    const int th = threadsFor(nb, threads());
     parallel::runThreads(th, [&](int tid) {
         const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
         for (std::size_t b = b0; b < b1; ++b) {
@@ -596,7 +602,7 @@ void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
     genProj.resize(nb);
     modeT.resize(nb);
     const double own = (options.tubeCells + 1.0) * h();
-    const int th = threads();
+    const int th = threadsFor(nb, threads());
     parallel::runThreads(th, [&](int tid) {
         const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
         for (std::size_t b = b0; b < b1; ++b) {
@@ -752,7 +758,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
     const double dt = t1 - m.time;
     const Vec xoDot = (x1 - x0) / dt;
     const bool tilde = m.options.advectTerminators && m.options.contours.terminators;
-    const int th = m.threads();
+    const int threadsAll = m.threads();
     m.stats = {};
     m.stats.frame = ++m.frame;
     m.stats.t = t1;
@@ -804,6 +810,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         BandVelocity<D> vH = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
             const Vec xo = x0 + s * (x1 - x0);
             const std::size_t nb = band.size();
+            const int th = threadsFor(nb, threadsAll);
             std::atomic<std::size_t> count{0};
             parallel::runThreads(th, [&](int tid) {
                 std::size_t local = 0;
@@ -821,6 +828,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         BandVelocity<D> vT = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
             const Vec xo = x0 + s * (x1 - x0);
             const std::size_t nb = band.size();
+            const int th = threadsFor(nb, threadsAll);
             std::atomic<std::size_t> count{0};
             parallel::runThreads(th, [&](int tid) {
                 std::size_t local = 0;
@@ -869,6 +877,11 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         advected = true;
         // 4. psi at the new observer, the contours of the advected fields.
         auto t0 = SteadyClock::now();
+        // One sweep: all threads on large grids (it scales), one on small ones (the pipelined
+        // wavefront's hand-offs cost more than the sweep there, much more on a busy machine).
+        SweepOptions so = m.options.contours.sweep;
+        so.threads = phi.grid.count() < kSweepParallelMin ? 1 : threadsAll;
+        m.psiSolver.setOptions(so);
         m.psiSolver.solve(phi, x1);
         m.staticPsi = false;
         m.stats.psiMs = msSince(t0);
