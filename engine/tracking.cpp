@@ -670,15 +670,22 @@ void ContourTracker<D>::Impl::contourVelocities(const Vec& xo, const Vec& xoDot)
         for (std::size_t i = 0; i < contours.terminators.size(); ++i)
             velocities.terminators[i] = terminatorVelocityAt(contours.terminators[i].point, xo, xoDot);
     } else {
+        // The curves split between the threads (each point's velocity is independent).
         auto fill = [&](const std::vector<ContourCurve3>& curves, std::vector<std::vector<glm::dvec3>>& out, bool horizon) {
             out.resize(curves.size());
+            std::size_t points = 0;
             for (std::size_t c = 0; c < curves.size(); ++c) {
                 out[c].assign(curves[c].points.size(), glm::dvec3(0.0));
-                if (!moving) continue;
-                for (std::size_t k = 0; k < curves[c].points.size(); ++k)
-                    out[c][k] = horizon ? horizonVelocityAt(curves[c].points[k], xo, xoDot)
-                                        : terminatorVelocityAt(curves[c].points[k], xo, xoDot);
+                points += curves[c].points.size();
             }
+            if (!moving) return;
+            const int th = threadsFor(points * 64, threads());  // ~64 band nodes' work per point
+            parallel::runThreads(th, [&](int tid) {
+                for (std::size_t c = std::size_t(tid); c < curves.size(); c += std::size_t(th))
+                    for (std::size_t k = 0; k < curves[c].points.size(); ++k)
+                        out[c][k] = horizon ? horizonVelocityAt(curves[c].points[k], xo, xoDot)
+                                            : terminatorVelocityAt(curves[c].points[k], xo, xoDot);
+            });
         };
         fill(contours.horizons, velocities.horizons, true);
         fill(contours.terminators, velocities.terminators, false);
@@ -716,6 +723,9 @@ const ContoursOf<D>& ContourTracker<D>::start(const Field<D>& phi, const Vec& ob
     if (!std::isfinite(t)) throw InputError("t", "t", "expected a finite time");
     checkObserver(phi, observer);
     const auto t0 = SteadyClock::now();
+    // autoStatic's decision outlives a restart on the same phi (the viewer restarts the tracker
+    // after a jump or a pause; the cost comparison is about the scene, not the path).
+    const bool samePhi = m.phi == &phi && m.phi->values.data() == phi.values.data() && m.phi->grid.n == phi.grid.n;
     m.phi = &phi;
     m.surface = surface;
     m.started = true;
@@ -728,8 +738,11 @@ const ContoursOf<D>& ContourTracker<D>::start(const Field<D>& phi, const Vec& ob
     m.lastDrift = 0.0;
     m.advectedSum = 0.0;
     m.advectedFrames = 0;
-    m.staticFramesLeft = 0;
-    m.advectedMean = m.staticCost = -1.0;
+    if (!samePhi) {
+        m.staticFramesLeft = 0;
+        m.advectedMean = -1.0;
+    }
+    m.staticCost = -1.0;
     m.rho = Field<D>();
     m.stats = {};
     m.reseed(observer, ReseedCause::Start, 0.0);

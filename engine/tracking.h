@@ -86,7 +86,8 @@ struct TrackOptions {
     bool autoStatic = false;          // when the advected frames since the last seed or decision cost more on
                                       // average than the latest static solve (measured after two frames and
                                       // at each check), recompute the static answer for the next 120 frames,
-                                      // then advect again from it (TrackStats::staticMode; the viewer)
+                                      // then advect again from it (TrackStats::staticMode; the viewer); a
+                                      // start() on the same phi keeps the decision
 };
 
 // InputError naming the field for a bad option (and the checks of ContourOptions, AdvectionOptions).
