@@ -47,43 +47,11 @@ std::vector<Region<D>> allRegions() {
     return out;
 }
 
-// Calls fn(const int* c) for every node of region r in an upwind order: far axes outward, near
-// axes over {c, c+1} innermost (a node may read the other near node one far level back, so both
-// near values of a far level are done before the next level), x fastest among the far axes.
-template <int D, class F>
-void forEachInRegion(const AxisSplit* ax, const Region<D>& r, F&& fn) {
-    int first[D], count[D], step[D];
-    for (int a = 0; a < D; ++a) {
-        if (r.side[a] == 0) {
-            first[a] = ax[a].c;
-            count[a] = 2;
-            step[a] = 1;
-        } else {
-            first[a] = ax[a].farFirst(r.side[a]);
-            count[a] = ax[a].farCount(r.side[a]);
-            step[a] = r.side[a];
-        }
-        if (count[a] == 0) return;
-    }
-    int order[D], no = 0;
-    for (int a = 0; a < D; ++a)
-        if (r.side[a] == 0) order[no++] = a;
-    for (int a = 0; a < D; ++a)
-        if (r.side[a] != 0) order[no++] = a;
-    int t[D] = {};
-    int c[D];
-    while (true) {
-        for (int a = 0; a < D; ++a) c[a] = first[a] + step[a] * t[a];
-        fn(static_cast<const int*>(c));
-        int q = 0;
-        while (q < D && ++t[order[q]] == count[order[q]]) t[order[q++]] = 0;
-        if (q == D) break;
-    }
-}
-
-// forEachInRegion restricted to the box lo..hi (node indices, inclusive), in the same order: the
-// nodes of the region outside the box are skipped. A node of the box reads upwind nodes that may
-// lie outside it (the caller gives those a value meaning "none").
+// Calls fn(const int* c) for every node of region r inside the box lo..hi (node indices,
+// inclusive) in an upwind order: far axes outward, near axes over {c, c+1} innermost (a node may
+// read the other near node one far level back, so both near values of a far level are done before
+// the next level), x fastest among the far axes. A node of the box may read upwind nodes outside
+// it (the caller gives those a value meaning "none"). forEachInRegion: the whole grid.
 template <int D, class F>
 void forEachInRegionBox(const AxisSplit* ax, const Region<D>& r, const int* lo, const int* hi, F&& fn) {
     int nearLo[D], nearHi[D];
@@ -91,7 +59,7 @@ void forEachInRegionBox(const AxisSplit* ax, const Region<D>& r, const int* lo, 
         nearLo[a] = std::max(ax[a].c, lo[a]);
         nearHi[a] = std::min(ax[a].c + 1, hi[a]);
     }
-    // Each axis' range cut to the box, walked in the same direction as forEachInRegion.
+    // Each axis' range cut to the box, walked outward as above.
     int first[D], count[D], step[D];
     for (int a = 0; a < D; ++a) {
         if (r.side[a] == 0) {
@@ -126,6 +94,16 @@ void forEachInRegionBox(const AxisSplit* ax, const Region<D>& r, const int* lo, 
         while (q < D && ++t[order[q]] == count[order[q]]) t[order[q++]] = 0;
         if (q == D) break;
     }
+}
+
+template <int D, class F>
+void forEachInRegion(const AxisSplit* ax, const Region<D>& r, F&& fn) {
+    int lo[D], hi[D];
+    for (int a = 0; a < D; ++a) {
+        lo[a] = 0;
+        hi[a] = ax[a].n - 1;
+    }
+    forEachInRegionBox<D>(ax, r, lo, hi, fn);
 }
 
 }  // namespace vantage::star

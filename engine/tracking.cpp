@@ -247,6 +247,14 @@ constexpr std::size_t kParallelMin = 8192;
 constexpr std::size_t kSweepParallelMin = std::size_t(1) << 18;
 inline int threadsFor(std::size_t work, int threads) { return work < kParallelMin ? 1 : threads; }
 
+// fn(tid, b0, b1) on `threads` threads, [b0, b1) the tid-th of equal blocks of [0, n).
+template <class F>
+void forBlocks(std::size_t n, int threads, F&& fn) {
+    parallel::runThreads(threads, [&](int tid) {
+        fn(tid, n * std::size_t(tid) / std::size_t(threads), n * std::size_t(tid + 1) / std::size_t(threads));
+    });
+}
+
 // autoStatic: frames recomputed after advection was found the costlier, before it is tried again.
 constexpr int kStaticFrames = 120;
 
@@ -569,8 +577,7 @@ void ContourTracker<D>::Impl::prepareHorizonBand() {
     projH.resize(nb);
     posH.resize(nb);
     const int th = threadsFor(nb, threads());
-    parallel::runThreads(th, [&](int tid) {
-        const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
+    forBlocks(nb, th, [&](int, std::size_t b0, std::size_t b1) {
         for (std::size_t b = b0; b < b1; ++b) {
             const auto c = f.grid.coord(bandH.nodes[b]);
             posH[b] = f.grid.node(c);
@@ -603,8 +610,7 @@ void ContourTracker<D>::Impl::prepareTildeBand(const Vec& xo) {
     modeT.resize(nb);
     const double own = (options.tubeCells + 1.0) * h();
     const int th = threadsFor(nb, threads());
-    parallel::runThreads(th, [&](int tid) {
-        const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
+    forBlocks(nb, th, [&](int, std::size_t b0, std::size_t b1) {
         for (std::size_t b = b0; b < b1; ++b) {
             const std::size_t idx = bandT.nodes[b];
             const auto c = g.coord(idx);
@@ -825,9 +831,8 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
             const std::size_t nb = band.size();
             const int th = threadsFor(nb, threadsAll);
             std::atomic<std::size_t> count{0};
-            parallel::runThreads(th, [&](int tid) {
+            forBlocks(nb, th, [&](int, std::size_t b0, std::size_t b1) {
                 std::size_t local = 0;
-                const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
                 for (std::size_t b = b0; b < b1; ++b) {
                     const Vec& x = m.posH[b];
                     const HorizonVelocity<D> hv = horizonLaw<D>(m.gradH[b], m.projH[b], x - xo, xoDot, kappaAt(x - xo));
@@ -843,9 +848,8 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
             const std::size_t nb = band.size();
             const int th = threadsFor(nb, threadsAll);
             std::atomic<std::size_t> count{0};
-            parallel::runThreads(th, [&](int tid) {
+            forBlocks(nb, th, [&](int, std::size_t b0, std::size_t b1) {
                 std::size_t local = 0;
-                const std::size_t b0 = nb * std::size_t(tid) / std::size_t(th), b1 = nb * std::size_t(tid + 1) / std::size_t(th);
                 for (std::size_t b = b0; b < b1; ++b) {
                     const Vec& x = m.posT[b];
                     switch (m.modeT[b]) {
