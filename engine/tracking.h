@@ -21,11 +21,14 @@
 // P(x_o) = x_o, solved by the sweep: nodes in order of distance from the observer (the star-shaped
 // order of App. A.2), each taking P from the point where its ray back toward the observer leaves
 // its cell (linear / bilinear interpolation on the upwind face, as Alg. 2.1 does for psi). Only
-// the nodes near the shadow boundaries are swept (|psi| <= (bandCells + tubeCells + 2) h, psi
-// at the step's start): a terminator's ray runs from its horizon tube to it along {psi = 0}. P
-// carries the seed point of the last horizon tube a ray passed; the generator x* of a band node is
-// then P(x) moved onto the ray (the point of the segment [x_o, x] nearest P(x)) and refined to the
-// minimum of phi along the ray within a cells of it (golden section on the interpolated phi).
+// the box around the terminator band and the horizons is swept (a ray from a band node to its
+// generator lies in it), and in it only the nodes near the shadow boundaries (|psi| <= (bandCells
+// + tubeCells + 2) h, psi at the step's start): a terminator's ray runs from its horizon tube to it
+// along {psi = 0}. P is stored as the paper's rho (§3.5's omega = |x - x_o| - rho): P(x) = x_o +
+// rho(x) r(x), rho the distance from the observer to the seed of the last horizon tube the ray
+// passed, one float per node. A band node's generator is x_o + rho r; at the contour points it is
+// refined to the minimum of phi along the ray within a + 2 cells of it (golden section on the
+// interpolated phi) before the velocities are reported.
 //
 // Singularities (flagged, counted, zero velocity; nothing is infinite or NaN):
 //   horizon     |II r| <= kappaMin, kappaMin = max(1 / (flatRadiusCells h), 1 / (maxSpeedRatio |x - x_o|)):
@@ -40,7 +43,9 @@
 // Visible only (the default): the contours users see, `vantage track`'s visible_* keys and the
 // viewer's layers are the visible ones, and on a city most contours are hidden (the default city:
 // about 13,500 horizon points, most behind buildings), so the bands are cut to the visible side of
-// the shadow boundaries and hidden contours are left out of contours() (the static ones have them).
+// the shadow boundaries plus 8 cells into the shadows (so that a contour coming out of a shadow
+// between two checks was moved all along), and hidden contours are left out of contours() (the
+// static ones have them).
 // What the advection cannot do, re-seeding does (the static solve from the current observer):
 //   Drift       the advected contours are farther than driftToleranceCells h from the static ones
 //               (the static solve every driftCheckEvery frames: its cost is that of not advecting);
