@@ -1,5 +1,6 @@
 #include "app/cli/contours.h"
 
+#include "app/cli/contour_json.h"
 #include "app/cli/gui_options.h"  // isScenePath: the one rule for scene vs raster
 #include "engine/contours.h"
 #include "engine/error.h"
@@ -30,32 +31,8 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
-std::string lowerExtension(const std::string& path) {
-    std::string ext = fs::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    return ext;
-}
-
 bool samePath(const std::string& a, const std::string& b) {
     return fs::path(a).lexically_normal() == fs::path(b).lexically_normal();
-}
-
-// v rounded to `decimals` decimals (decimals < 0: as it is); -0 written 0. Values too large for
-// the scaled rounding to matter are kept.
-double rounded(double v, int decimals) {
-    if (decimals < 0 || !std::isfinite(v)) return v;
-    const double s = std::pow(10.0, decimals);
-    if (std::abs(v * s) >= 4.5e15) return v;
-    const double r = std::round(v * s) / s;
-    return r == 0.0 ? 0.0 : r;
-}
-
-void checkOutput(const char* option, const std::string& path) {
-    try {
-        checkOutputDirectory(path);
-    } catch (const InputError& e) {
-        throw InputError(std::string(option) + ": " + e.what(), option);
-    }
 }
 
 // Removes files already written by this run when a later write fails (each write is atomic on
@@ -71,13 +48,6 @@ struct WrittenFiles {
 };
 
 // ---- scenes --------------------------------------------------------------------------------
-
-template <int D>
-Json pointJson(const typename Grid<D>::Vec& p, int decimals) {
-    Json a = Json::array();
-    for (int k = 0; k < D; ++k) a.push_back(rounded(p[k], decimals));
-    return a;
-}
 
 // The four lists and their "closed" flags, from the engine's contours.
 struct PolylineLists {

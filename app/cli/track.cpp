@@ -1,5 +1,6 @@
 #include "app/cli/track.h"
 
+#include "app/cli/contour_json.h"
 #include "app/cli/gui_options.h"  // isScenePath: the one rule for scene vs raster
 #include "app/cli/query.h"        // readPointsFile: the points files of `vantage query`
 #include "engine/contours.h"
@@ -29,21 +30,6 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
-std::string lowerExtension(const std::string& path) {
-    std::string ext = fs::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    return ext;
-}
-
-// v rounded to `decimals` decimals (decimals < 0: as it is); -0 written 0 (as `vantage contours`).
-double rounded(double v, int decimals) {
-    if (decimals < 0 || !std::isfinite(v)) return v;
-    const double s = std::pow(10.0, decimals);
-    if (std::abs(v * s) >= 4.5e15) return v;
-    const double r = std::round(v * s) / s;
-    return r == 0.0 ? 0.0 : r;
-}
-
 // v to 6 significant digits (the velocities: no grid precision to go by); -0 written 0.
 double significant(double v) {
     if (v == 0.0 || !std::isfinite(v)) return v == 0.0 ? 0.0 : v;
@@ -55,20 +41,6 @@ double significant(double v) {
 // A finite number as it is, infinity (and NaN) as null: JSON has no infinity.
 Json finiteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
-void checkOutput(const char* option, const std::string& path) {
-    try {
-        checkOutputDirectory(path);
-    } catch (const InputError& e) {
-        throw InputError(std::string(option) + ": " + e.what(), option);
-    }
-}
-
-template <int D>
-Json pointJson(const typename Grid<D>::Vec& p, int decimals) {
-    Json a = Json::array();
-    for (int k = 0; k < D; ++k) a.push_back(rounded(p[k], decimals));
-    return a;
-}
 template <int D>
 Json velocityJson(const typename Grid<D>::Vec& v) {
     Json a = Json::array();
