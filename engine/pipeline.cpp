@@ -93,22 +93,13 @@ bool sameOptions(const TrackOptions& a, const TrackOptions& b) {
            a.advectTerminators == b.advectTerminators && a.autoStatic == b.autoStatic;
 }
 
-// The visible contours only (the tracker may track only those: TrackOptions::visibleOnly).
-template <class C>
-C visiblePart(const C& c) {
-    C out;
-    for (const auto& x : c.horizons)
-        if (x.visible) out.horizons.push_back(x);
-    for (const auto& x : c.terminators)
-        if (x.visible) out.terminators.push_back(x);
-    return out;
-}
-
 // The visible contours' distance from the static ones' in cells (contourDistance over the
-// horizons and the terminators; +inf when one side has curves the other lacks).
+// horizons and the terminators; +inf when one side has curves the other lacks). Visible only:
+// the tracker may track only those (TrackOptions::visibleOnly).
 template <class C>
-double driftCells(const C& advected, const C& fixed, double h) {
-    const C a = visiblePart(advected), b = visiblePart(fixed);
+double driftCells(C a, C b, double h) {
+    keepVisible(a);
+    keepVisible(b);
     return std::max(contourDistance(a.horizons, b.horizons), contourDistance(a.terminators, b.terminators)) / h;
 }
 

@@ -151,6 +151,17 @@ double contourDistance(const std::vector<ContourCurve3>& a, const std::vector<Co
     }
 }
 
+void keepVisible(Contours2& c) {
+    auto hidden = [](const ContourPoint2& p) { return !p.visible; };
+    std::erase_if(c.horizons, hidden);
+    std::erase_if(c.terminators, hidden);
+}
+void keepVisible(Contours3& c) {
+    auto hidden = [](const ContourCurve3& k) { return !k.visible; };
+    std::erase_if(c.horizons, hidden);
+    std::erase_if(c.terminators, hidden);
+}
+
 // ---- the tracker -----------------------------------------------------------------------------
 
 namespace {
@@ -258,20 +269,8 @@ void forBlocks(std::size_t n, int threads, F&& fn) {
 // autoStatic: frames recomputed after advection was found the costlier, before it is tried again.
 constexpr int kStaticFrames = 120;
 
-// Drops the hidden contours (visibleOnly).
-void keepVisible(Contours2& c) {
-    auto hidden = [](const ContourPoint2& p) { return !p.visible; };
-    std::erase_if(c.horizons, hidden);
-    std::erase_if(c.terminators, hidden);
-}
-void keepVisible(Contours3& c) {
-    auto hidden = [](const ContourCurve3& k) { return !k.visible; };
-    std::erase_if(c.horizons, hidden);
-    std::erase_if(c.terminators, hidden);
-}
-
 // Per terminator-band node: how it moves.
-enum class TildeMode : std::uint8_t { Terminator, OwnHorizon, None };
+enum class TildeMode : std::uint8_t { Terminator, OwnHorizon };
 
 }  // namespace
 
@@ -824,57 +823,44 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
 
         // 3. Advection, the velocity at each stage from x_o(s).
         const double rnMin = m.options.rDotNMin, vMax = m.options.maxSpeedRatio * glm::length(xoDot);
-        auto kappaAt = [&](const Vec& sv) { return m.kappaMinAt(sv); };
-        std::atomic<std::size_t> singularH{0}, singularT{0};
-        BandVelocity<D> vH = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
-            const Vec xo = x0 + s * (x1 - x0);
-            const std::size_t nb = band.size();
-            const int th = threadsFor(nb, threadsAll);
+        // One stage's velocities: law(b) sets band node b's and says whether it is singular; the
+        // singular count of the stage is returned (the advection calls back on this thread).
+        auto stage = [&](std::size_t nb, auto&& law) {
             std::atomic<std::size_t> count{0};
-            forBlocks(nb, th, [&](int, std::size_t b0, std::size_t b1) {
+            forBlocks(nb, threadsFor(nb, threadsAll), [&](int, std::size_t b0, std::size_t b1) {
                 std::size_t local = 0;
-                for (std::size_t b = b0; b < b1; ++b) {
-                    const Vec& x = m.posH[b];
-                    const HorizonVelocity<D> hv = horizonLaw<D>(m.gradH[b], m.projH[b], x - xo, xoDot, kappaAt(x - xo));
-                    local += hv.singular;
-                    v[b] = hv.velocity;
-                }
+                for (std::size_t b = b0; b < b1; ++b) local += law(b);
                 count += local;
             });
-            singularH = count.load();
+            return count.load();
+        };
+        std::size_t singularH = 0, singularT = 0;
+        BandVelocity<D> vH = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
+            const Vec xo = x0 + s * (x1 - x0);
+            singularH = stage(band.size(), [&](std::size_t b) {
+                const Vec sx = m.posH[b] - xo;
+                const HorizonVelocity<D> hv = horizonLaw<D>(m.gradH[b], m.projH[b], sx, xoDot, m.kappaMinAt(sx));
+                v[b] = hv.velocity;
+                return hv.singular;
+            });
         };
         BandVelocity<D> vT = [&](double s, const NarrowBand<D>& band, std::vector<Vec>& v) {
             const Vec xo = x0 + s * (x1 - x0);
-            const std::size_t nb = band.size();
-            const int th = threadsFor(nb, threadsAll);
-            std::atomic<std::size_t> count{0};
-            forBlocks(nb, th, [&](int, std::size_t b0, std::size_t b1) {
-                std::size_t local = 0;
-                for (std::size_t b = b0; b < b1; ++b) {
-                    const Vec& x = m.posT[b];
-                    switch (m.modeT[b]) {
-                        case TildeMode::OwnHorizon: {
-                            const HorizonVelocity<D> hv = horizonLaw<D>(m.gradT[b], m.genProj[b], x - xo, xoDot, kappaAt(x - xo));
-                            local += hv.singular;
-                            v[b] = hv.velocity;
-                            break;
-                        }
-                        case TildeMode::Terminator: {
-                            const Vec sGen = m.genPos[b] - xo;
-                            const HorizonVelocity<D> gv = horizonLaw<D>(m.genGrad[b], m.genProj[b], sGen, xoDot, kappaAt(sGen));
-                            const TerminatorVelocity<D> tv =
-                                terminatorLaw<D>(m.gradT[b], x - xo, sGen, gv.singular ? Vec(0.0) : gv.velocity, xoDot, rnMin);
-                            const bool jump = glm::length(tv.velocity) > vMax;
-                            local += tv.singular || jump;
-                            v[b] = jump ? Vec(0.0) : tv.velocity;
-                            break;
-                        }
-                        case TildeMode::None: v[b] = Vec(0.0); break;
-                    }
+            singularT = stage(band.size(), [&](std::size_t b) {
+                const Vec sx = m.posT[b] - xo;
+                if (m.modeT[b] == TildeMode::OwnHorizon) {
+                    const HorizonVelocity<D> hv = horizonLaw<D>(m.gradT[b], m.genProj[b], sx, xoDot, m.kappaMinAt(sx));
+                    v[b] = hv.velocity;
+                    return hv.singular;
                 }
-                count += local;
+                const Vec sGen = m.genPos[b] - xo;
+                const HorizonVelocity<D> gv = horizonLaw<D>(m.genGrad[b], m.genProj[b], sGen, xoDot, m.kappaMinAt(sGen));
+                const TerminatorVelocity<D> tv =
+                    terminatorLaw<D>(m.gradT[b], sx, sGen, gv.singular ? Vec(0.0) : gv.velocity, xoDot, rnMin);
+                const bool jump = glm::length(tv.velocity) > vMax;
+                v[b] = jump ? Vec(0.0) : tv.velocity;
+                return tv.singular || jump;
             });
-            singularT = count.load();
         };
         t0 = SteadyClock::now();
         const AdvectionStats sh = m.advectH.advect(m.hbar, m.bandH, vH, dt);
@@ -882,8 +868,8 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         if (tilde && sh.ok) st = m.advectT.advect(m.psiTilde, m.bandT, vT, dt);
         m.stats.advectMs = msSince(t0);
         m.stats.substeps = std::max(sh.substeps, st.substeps);
-        m.stats.singularHorizon = singularH.load();
-        m.stats.singularTerminator = singularT.load();
+        m.stats.singularHorizon = singularH;
+        m.stats.singularTerminator = singularT;
         if (!sh.ok || !st.ok) {
             m.reseed(x1, ReseedCause::Speed, m.lastDrift);
             done = true;

@@ -140,6 +140,11 @@ struct TrackStats {
 double contourDistance(const std::vector<ContourPoint2>& a, const std::vector<ContourPoint2>& b);
 double contourDistance(const std::vector<ContourCurve3>& a, const std::vector<ContourCurve3>& b);
 
+// Drops the hidden contours (points, curves) in place: TrackOptions::visibleOnly's filter, for
+// callers comparing other contours with the tracker's.
+void keepVisible(Contours2& c);
+void keepVisible(Contours3& c);
+
 template <int D>
 class ContourTracker {
 public:
