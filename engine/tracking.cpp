@@ -266,6 +266,27 @@ void forBlocks(std::size_t n, int threads, F&& fn) {
     });
 }
 
+// The minimum of f on [lo, hi] (unimodal there) by golden-section search: the midpoint of the
+// bracket after `iterations` steps (each shrinks it by 0.618).
+template <class F>
+double goldenMinimum(F&& f, double lo, double hi, int iterations) {
+    constexpr double kGolden = 0.6180339887498949;
+    double c1 = hi - kGolden * (hi - lo), c2 = lo + kGolden * (hi - lo);
+    double f1 = f(c1), f2 = f(c2);
+    for (int it = 0; it < iterations; ++it) {
+        if (f1 <= f2) {
+            hi = c2, c2 = c1, f2 = f1;
+            c1 = hi - kGolden * (hi - lo);
+            f1 = f(c1);
+        } else {
+            lo = c1, c1 = c2, f1 = f2;
+            c2 = lo + kGolden * (hi - lo);
+            f2 = f(c2);
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
 // autoStatic: frames recomputed after advection was found the costlier, before it is tried again.
 constexpr int kStaticFrames = 120;
 
@@ -298,6 +319,7 @@ struct ContourTracker<D>::Impl {
     // autoStatic bookkeeping.
     double advectedSum = 0.0;
     int advectedFrames = 0, staticFramesLeft = 0;
+    bool staticOutrun = false;  // the static frames are for outrun terminators (else for cost)
     double advectedMean = -1.0, staticCost = -1.0;
 
     // Bands and their per-node data.
@@ -308,6 +330,7 @@ struct ContourTracker<D>::Impl {
     std::vector<MatOf<D>> genProj;
     std::vector<TildeMode> modeT;
     Field<D> rho;  // the generator field P as the distance along the ray (generatorSweep)
+    bool rhoCurrent = false;  // rho is this step's (false after a static frame: the contour points' generators by rayGenerator)
     std::vector<std::uint8_t> mark;  // band building scratch
     std::vector<std::uint32_t> front;
     std::vector<Vec> seeds;
@@ -328,12 +351,16 @@ struct ContourTracker<D>::Impl {
     void reseed(const Vec& x, ReseedCause cause, double drift);
     void generatorSweep(const Vec& xo);
     bool generatorOf(const Vec& x, const Vec& xo, std::ptrdiff_t atNode, Vec& out, bool refine = true) const;
+    bool rayGenerator(const Vec& x, const Vec& xo, Vec& out) const;
     void prepareHorizonBand();
     void buildTildeBand();
     void prepareTildeBand(const Vec& xo);
-    void contourVelocities(const Vec& xo, const Vec& xoDot);
+    // The velocities at the contour points; returns the terminator points whose law moves them
+    // farther than `reach` over dt (the band cannot carry them).
+    std::size_t contourVelocities(const Vec& xo, const Vec& xoDot, double dt = 0.0);
     Vec horizonVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot) const;
-    Vec terminatorVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot) const;
+    // lawSpeed: |v~| before the jump rule (0 where singular or without a generator).
+    Vec terminatorVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot, double* lawSpeed = nullptr) const;
 };
 
 template <int D>
@@ -347,6 +374,7 @@ void ContourTracker<D>::Impl::reseed(const Vec& x, ReseedCause cause, double dri
     contours = staticContours;
     if (options.visibleOnly) keepVisible(contours);
     staticPsi = true;
+    rhoCurrent = false;
     stats.reseeded = true;
     stats.cause = cause;
     stats.staticMs += msSince(t0);
@@ -370,6 +398,7 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
     // Only the box around the terminator band and the horizons is swept (a ray from a band node to
     // its generator lies in it: both ends do, and the box is convex); the rest is "none".
     rho.values.assign(g.count(), std::numeric_limits<float>::quiet_NaN());
+    rhoCurrent = true;
     float* R = rho.values.data();
     int lo[D], hi[D];
     {
@@ -496,8 +525,34 @@ void ContourTracker<D>::Impl::generatorSweep(const Vec& xo) {
 // within (a + 2) h of it (golden section, 10 steps: the bracket shrinks to 1 % of the window;
 // refine false: rho's point only, as the bands use it), never closer to x than 2 h. False when
 // there is none.
+// The generator of a contour point x without a current P (a static frame: a re-seed, autoStatic):
+// the minimum of phi along the ray from xo to x, sampled every cell up to 2 h from x and refined
+// by golden section over the samples on either side. x is on a shadow boundary, so the ray stays
+// in free space and grazes its generator there (phi about 0); none when the minimum exceeds the
+// horizon tube (tubeCells + 1 cells).
+template <int D>
+bool ContourTracker<D>::Impl::rayGenerator(const Vec& x, const Vec& xo, Vec& out) const {
+    const Vec seg = x - xo;
+    const double L = glm::length(seg), hh = h();
+    if (!(L > 3.0 * hh)) return false;
+    const double tEnd = 1.0 - 2.0 * hh / L;
+    const int n = int(std::ceil(L / hh));
+    auto f = [&](double t) { return phi->sample(xo + t * seg); };
+    double bestT = 0.0, bestF = std::numeric_limits<double>::infinity();
+    for (int k = 1; k <= n; ++k) {
+        const double t = std::min(tEnd, double(k) / n);
+        const double v = f(t);
+        if (v < bestF) bestF = v, bestT = t;
+        if (t >= tEnd) break;
+    }
+    if (!(bestF <= (options.tubeCells + 1.0) * hh)) return false;
+    out = xo + goldenMinimum(f, std::max(0.0, bestT - 1.0 / n), std::min(tEnd, bestT + 1.0 / n), 12) * seg;
+    return true;
+}
+
 template <int D>
 bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, std::ptrdiff_t atNode, Vec& out, bool refine) const {
+    if (atNode < 0 && !rhoCurrent) return rayGenerator(x, xo, out);
     if (rho.values.empty()) return false;
     double r = 0.0;
     if (atNode >= 0) {
@@ -543,25 +598,7 @@ bool ContourTracker<D>::Impl::generatorOf(const Vec& x, const Vec& xo, std::ptrd
         return true;
     }
     auto f = [&](double t) { return phi->sample(xo + t * seg); };
-    constexpr double kGolden = 0.6180339887498949;
-    double c1 = hi - kGolden * (hi - lo), c2 = lo + kGolden * (hi - lo);
-    double f1 = f(c1), f2 = f(c2);
-    for (int it = 0; it < 10; ++it) {
-        if (f1 <= f2) {
-            hi = c2;
-            c2 = c1;
-            f2 = f1;
-            c1 = hi - kGolden * (hi - lo);
-            f1 = f(c1);
-        } else {
-            lo = c1;
-            c1 = c2;
-            f1 = f2;
-            c2 = lo + kGolden * (hi - lo);
-            f2 = f(c2);
-        }
-    }
-    out = xo + (0.5 * (lo + hi)) * seg;
+    out = xo + goldenMinimum(f, lo, hi, 10) * seg;
     return true;
 }
 
@@ -653,27 +690,39 @@ typename ContourTracker<D>::Vec ContourTracker<D>::Impl::horizonVelocityAt(const
 
 template <int D>
 typename ContourTracker<D>::Vec ContourTracker<D>::Impl::terminatorVelocityAt(const Vec& p, const Vec& xo,
-                                                                              const Vec& xoDot) const {
+                                                                              const Vec& xoDot, double* lawSpeed) const {
+    if (lawSpeed) *lawSpeed = 0.0;
     Vec gen;
     if (!generatorOf(p, xo, -1, gen)) return Vec(0.0);
     const HorizonVelocity<D> gv = horizonVelocity<D>(*phi, gen, xo, xoDot, kappaMinAt(gen - xo));
     const TerminatorVelocity<D> tv =
         terminatorVelocity<D>(*phi, p, gen, gv.singular ? Vec(0.0) : gv.velocity, xo, xoDot, options.rDotNMin);
-    if (tv.singular || glm::length(tv.velocity) > options.maxSpeedRatio * glm::length(xoDot)) return Vec(0.0);
+    if (tv.singular) return Vec(0.0);
+    if (lawSpeed) *lawSpeed = glm::length(tv.velocity);
     return tv.velocity;
 }
 
 template <int D>
-void ContourTracker<D>::Impl::contourVelocities(const Vec& xo, const Vec& xoDot) {
+std::size_t ContourTracker<D>::Impl::contourVelocities(const Vec& xo, const Vec& xoDot, double dt) {
     const bool moving = glm::length(xoDot) > 0.0;
+    // The farthest a contour can move in one frame and stay in its band (the band reaches
+    // bandCells cells from the contour; the extraction reads the cell around it).
+    const double reach = (options.bandCells - 1.0) * h();
+    std::atomic<std::size_t> outrun{0};
+    auto terminator = [&](const Vec& p) {
+        double speed = 0.0;
+        const Vec v = terminatorVelocityAt(p, xo, xoDot, &speed);
+        if (dt > 0.0 && speed * dt > reach) outrun.fetch_add(1, std::memory_order_relaxed);
+        return v;
+    };
     if constexpr (D == 2) {
         velocities.horizons.assign(contours.horizons.size(), glm::dvec2(0.0));
         velocities.terminators.assign(contours.terminators.size(), glm::dvec2(0.0));
-        if (!moving) return;
+        if (!moving) return 0;
         for (std::size_t i = 0; i < contours.horizons.size(); ++i)
             velocities.horizons[i] = horizonVelocityAt(contours.horizons[i].point, xo, xoDot);
         for (std::size_t i = 0; i < contours.terminators.size(); ++i)
-            velocities.terminators[i] = terminatorVelocityAt(contours.terminators[i].point, xo, xoDot);
+            velocities.terminators[i] = terminator(contours.terminators[i].point);
     } else {
         // The curves split between the threads (each point's velocity is independent).
         auto fill = [&](const std::vector<ContourCurve3>& curves, std::vector<std::vector<glm::dvec3>>& out, bool horizon) {
@@ -689,12 +738,13 @@ void ContourTracker<D>::Impl::contourVelocities(const Vec& xo, const Vec& xoDot)
                 for (std::size_t c = std::size_t(tid); c < curves.size(); c += std::size_t(th))
                     for (std::size_t k = 0; k < curves[c].points.size(); ++k)
                         out[c][k] = horizon ? horizonVelocityAt(curves[c].points[k], xo, xoDot)
-                                            : terminatorVelocityAt(curves[c].points[k], xo, xoDot);
+                                            : terminator(curves[c].points[k]);
             });
         };
         fill(contours.horizons, velocities.horizons, true);
         fill(contours.terminators, velocities.terminators, false);
     }
+    return outrun.load();
 }
 
 template <int D>
@@ -749,6 +799,7 @@ const ContoursOf<D>& ContourTracker<D>::start(const Field<D>& phi, const Vec& ob
     }
     m.staticCost = -1.0;
     m.rho = Field<D>();
+    m.rhoCurrent = false;
     m.stats = {};
     m.reseed(observer, ReseedCause::Start, 0.0);
     m.stats.t = t;
@@ -801,7 +852,9 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         m.contours = m.staticContours;
         if (m.options.visibleOnly) keepVisible(m.contours);
         m.staticPsi = true;
+        m.rhoCurrent = false;
         m.stats.staticMode = true;
+        m.stats.staticOutrun = m.staticOutrun;
         m.stats.staticMs = msSince(s0);
         m.staticCost = m.stats.staticMs;
         done = true;
@@ -822,7 +875,11 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         m.stats.tildeBandNodes = tilde ? m.bandT.size() : 0;
 
         // 3. Advection, the velocity at each stage from x_o(s).
-        const double rnMin = m.options.rDotNMin, vMax = m.options.maxSpeedRatio * glm::length(xoDot);
+        // A terminator band node the law would move farther than the band reaches in this frame
+        // (a generator close to the observer: |s| / |s*| large) is held (zero velocity, flagged):
+        // it bounds the CFL sub-steps, and a visible contour point that fast re-seeds the next
+        // frame (outrunTerminators).
+        const double rnMin = m.options.rDotNMin, vMax = (m.options.bandCells - 1.0) * m.h() / dt;
         // One stage's velocities: law(b) sets band node b's and says whether it is singular; the
         // singular count of the stage is returned (the advection calls back on this thread).
         auto stage = [&](std::size_t nb, auto&& law) {
@@ -925,7 +982,22 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
             }
         }
     }
-    m.contourVelocities(x1, xoDot);
+    m.stats.outrunTerminators = m.contourVelocities(x1, xoDot, dt);
+    // Terminators that would leave their band in a frame at this speed (a shadow cast far behind
+    // its edge moves |s| / |s*| times as fast as the observer): the advection cannot carry them,
+    // so the next frame re-seeds (unless the caller asked for another cause).
+    // With autoStatic the tracker recomputes for the next kStaticFrames frames instead.
+    if (m.stats.outrunTerminators > 0 && tilde && !m.stats.staticMode && !m.reseedPending) {
+        if (m.options.autoStatic) {
+            m.staticFramesLeft = kStaticFrames;
+            m.staticOutrun = true;
+            m.advectedSum = 0.0;
+            m.advectedFrames = 0;
+        } else {
+            m.reseedPending = true;
+            m.pendingCause = ReseedCause::Speed;
+        }
+    }
     m.stats.totalMs = msSince(start);
     if (advected && !m.stats.reseeded) {
         m.advectedSum += m.stats.totalMs - m.stats.checkMs;  // the check (its static solve) is not advection
@@ -937,6 +1009,7 @@ const ContoursOf<D>& ContourTracker<D>::advance(const Vec& x1, double t1) {
         const bool decide = m.advectedFrames >= 2 || (m.options.driftCheckEvery > 0 && m.frame % m.options.driftCheckEvery == 0);
         if (decide && m.options.autoStatic && m.staticCost > 0.0 && m.advectedMean > m.staticCost) {
             m.staticFramesLeft = kStaticFrames;
+            m.staticOutrun = false;
             m.advectedSum = 0.0;
             m.advectedFrames = 0;
         }
@@ -964,6 +1037,10 @@ template <int D>
 const Field<D>& ContourTracker<D>::psi() const { return impl_->psi(); }
 template <int D>
 const Field<D>& ContourTracker<D>::generatorDistance() const { return impl_->rho; }
+template <int D>
+const NarrowBand<D>& ContourTracker<D>::horizonBand() const { return impl_->bandH; }
+template <int D>
+const NarrowBand<D>& ContourTracker<D>::terminatorBand() const { return impl_->bandT; }
 template <int D>
 typename ContourTracker<D>::Vec ContourTracker<D>::observer() const { return impl_->observer; }
 template <int D>

@@ -35,8 +35,11 @@
 //               the surface is flat along the ray (an inflection, a face of a box), where eq. 3.3's
 //               speed |x_o' . n| / (kappa |x - x_o|) would exceed maxSpeedRatio times the observer's:
 //               the horizon point jumps (on a box it stays on an edge, then jumps to the next);
-//   terminator  |r . n| <= rDotNMin: the terminator meets its horizon (eq. 3.6's 1 / (r . n)), or
-//               |v~| > maxSpeedRatio |x_o'| (the generator close to the observer, |s| / |s*| large).
+//   terminator  |r . n| <= rDotNMin: the terminator meets its horizon (eq. 3.6's 1 / (r . n)).
+//               A terminator band node whose |v~| dt exceeds (bandCells - 1) h (the generator
+//               close to the observer, or a shadow cast far behind its edge: |s| / |s*| large) is
+//               held for the step, and a visible terminator point that fast re-seeds (Speed below);
+//               the velocities reported are the law's.
 // A point moving many times faster than the observer is a jump, not a motion: on a city of boxes
 // the horizons sit on the edges (eq. 3.3 gives them almost no speed there) and jump from edge to
 // edge when the observer crosses the plane of a face; the jump shows as drift and is re-seeded.
@@ -50,7 +53,10 @@
 //   Drift       the advected contours are farther than driftToleranceCells h from the static ones
 //               (the static solve every driftCheckEvery frames: its cost is that of not advecting);
 //   Speed       a frame would need more than maxSubsteps CFL sub-steps (a jump: the observer
-//               crossing the plane of a face);
+//               crossing the plane of a face), or a visible terminator point moves more than
+//               bandCells - 1 cells in a frame by its law (its band cannot carry it: on the default
+//               city the shadows cast far behind the roof edges move several times as fast as the
+//               observer); the next frame re-seeds;
 //   Emergence   requested by the caller (requestReseed) when a hidden occluder emerges (§3.6:
 //               the advection cannot create the contours of a body that had none);
 //   Request     any other caller's request.
@@ -79,9 +85,9 @@ struct TrackOptions {
     double bandCells = 3.0;           // narrow band half-width (>= 2) around {hbar = 0} / {psi~ = 0} on {|phi| <= bandCells h}
     double tubeCells = 1.5;           // a of §3.5: the horizon tube where P = z
     double flatRadiusCells = 400.0;   // horizon singular where the radius of curvature along the ray exceeds this (cells)
-    double maxSpeedRatio = 2.5;       // singular where a contour point would move faster than this times the
-                                      // observer (horizon: |II r| |x - x_o| <= 1 / maxSpeedRatio, since eq. 3.3's
-                                      // speed is |x_o' . n| / (kappa |x - x_o|); terminator: |v~| > ratio |x_o'|)
+    double maxSpeedRatio = 2.5;       // a horizon point is singular where it would move faster than this times
+                                      // the observer: |II r| |x - x_o| <= 1 / maxSpeedRatio, since eq. 3.3's speed
+                                      // is |x_o' . n| / (kappa |x - x_o|) (terminators: see outrunTerminators)
     bool visibleOnly = true;          // advect only near the visible contours (psi >= -(bandCells + 8) h at
                                       // the step's start): the hidden ones are not tracked and not returned
     double rDotNMin = 0.05;           // terminator singular where |r . n| <= this
@@ -92,7 +98,9 @@ struct TrackOptions {
                                       // average than the latest static solve (measured after two frames and
                                       // at each check), recompute the static answer for the next 120 frames,
                                       // then advect again from it (TrackStats::staticMode; the viewer); a
-                                      // start() on the same phi keeps the decision
+                                      // start() on the same phi keeps the decision. Also when visible
+                                      // terminators outrun their bands (TrackStats::outrunTerminators),
+                                      // instead of re-seeding every frame
 };
 
 // InputError naming the field for a bad option (and the checks of ContourOptions, AdvectionOptions).
@@ -125,12 +133,16 @@ struct TrackStats {
     int substeps = 0;              // CFL sub-steps of this frame (max of the two fields)
     std::size_t bandNodes = 0, tildeBandNodes = 0;
     std::size_t singularHorizon = 0, singularTerminator = 0;  // band nodes flagged (last stage)
+    // Visible terminator points whose law (before the jump rule) moves them more than bandCells - 1
+    // cells over this frame's dt: the band cannot carry them, and the next frame re-seeds (Speed).
+    std::size_t outrunTerminators = 0;
     double advectMs = 0, generatorMs = 0, psiMs = 0, extractMs = 0, checkMs = 0, staticMs = 0;
     double totalMs = 0;
     // autoStatic: this frame recomputed (not a re-seed), and the comparison that decided it: the
     // mean cost of the advected frames before the last check and that check's static solve (-1:
     // none yet).
     bool staticMode = false;
+    bool staticOutrun = false;     // staticMode because terminators outran their bands (else: cost)
     double advectedFrameMs = -1, staticFrameMs = -1;
 };
 
@@ -180,6 +192,11 @@ public:
     // the ray or away from the shadow boundaries (see above). Computed at the start of each step,
     // from the observer then (observer() before the step).
     const Field<D>& generatorDistance() const;
+    // The narrow bands of the last advected step: around the visible horizons (hbar's) and around
+    // the terminators and horizons (psi~'s); those of an earlier step after a static frame, empty
+    // before the first advected one (benchmarks time the advection kernel alone on them).
+    const NarrowBand<D>& horizonBand() const;
+    const NarrowBand<D>& terminatorBand() const;
     Vec observer() const;
     Vec observerVelocity() const;  // of the last step
     double time() const;

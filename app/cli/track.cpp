@@ -111,7 +111,7 @@ std::vector<glm::dvec3> horizonPointsOf(const Contours3& c) {
 
 // The singular rules are the tracker's (engine/tracking.h): a horizon point is singular where
 // |II r| <= max(1 / (flatRadiusCells h), 1 / (maxSpeedRatio |x - x_o|)), a terminator point where
-// |r . n| <= rDotNMin or it would move faster than maxSpeedRatio times the observer.
+// |r . n| <= rDotNMin (a fast terminator is reported at the law's speed).
 template <int D>
 struct StaticVelocities {
     using Vec = typename Grid<D>::Vec;
@@ -144,8 +144,7 @@ struct StaticVelocities {
         if (!gen) return Vec(0.0);
         const Vec gv = horizon(*gen);
         const TerminatorVelocity<D> tv = terminatorVelocity<D>(phi, p, *gen, gv, xo, xoDot, options.rDotNMin);
-        if (tv.singular || glm::length(tv.velocity) > options.maxSpeedRatio * glm::length(xoDot)) return Vec(0.0);
-        return tv.velocity;
+        return tv.singular ? Vec(0.0) : tv.velocity;
     }
 };
 

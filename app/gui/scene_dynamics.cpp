@@ -244,6 +244,8 @@ void SceneDynamics::drawPanel(const FrameResult* f, int dimension) {
     }
     const TrackStats& st = f->track;
     if (st.reseeded) ImGui::Text("frame %d: re-seeded (%s)", st.frame, f->reseedCause.c_str());
+    else if (st.staticMode && st.staticOutrun)
+        ImGui::Text("frame %d: recomputed (shadows too fast to advect)", st.frame);
     else if (st.staticMode) ImGui::Text("frame %d: recomputed (cheaper than advecting)", st.frame);
     else ImGui::Text("frame %d: advected, %d sub-steps", st.frame, st.substeps);
     if (st.advectedFrameMs >= 0.0 && st.staticFrameMs >= 0.0)

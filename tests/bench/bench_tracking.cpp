@@ -9,6 +9,7 @@
 // Counters (ms, mean per frame): the stages of TrackStats; reseeds over the run; band sizes.
 // Tracked: drift checked every frame for the horizons (its cost included), the terminators'
 // full static check off (driftCheckEvery = 0), as the viewer runs it between checks.
+#include "engine/advection.h"
 #include "engine/contours.h"
 #include "engine/default_scene.h"
 #include "engine/pipeline.h"
@@ -16,6 +17,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace vantage;
@@ -94,6 +96,7 @@ void trackedCity(benchmark::State& state) {
     state.counters["band_tilde"] = double(sum.tildeBandNodes) / it;
     state.counters["reseeds"] = double(tracker.reseeds().size() - 1);
     state.counters["frames"] = double(f);
+    state.counters["substeps"] = double(tracker.stats().substeps);
 }
 
 // The reference in the same run: the static contours recomputed every frame on the same path.
@@ -121,7 +124,61 @@ void sweepCity(benchmark::State& state) {
     }
 }
 
+// The advection kernel's floor on the city: the bands of the tracker at the smallest band it
+// allows (bandCells 2) after its first advected frame, hbar and psi~ advected on them with a
+// constant velocity (no law to evaluate, no generators, no band building, no extraction) and the
+// same CFL sub-step count as that frame, so the kernel alone (WENO5 + TVD RK3 over the band
+// nodes). active_floor_ms: the same with only the band nodes whose velocity the laws do not set to
+// zero (a singular node's update is u_t = 0: a kernel could skip it), the least an advected frame
+// with this scheme can cost before the sweep of psi (SweepCity) it also needs. Compare with
+// StaticCity, the whole recompute, in the same run.
+void kernelFloorCity(benchmark::State& state) {
+    City& c = city();
+    TrackOptions o;
+    o.contours.sweep.threads = int(state.range(0));
+    o.advection.threads = int(state.range(0));
+    o.driftCheckEvery = 0;
+    o.bandCells = 2.0;
+    ContourTracker<3> tracker(o);
+    tracker.start(c.model.phi3, c.start, 0.0, &c.model.occluderMesh);
+    const double dt = 1.0 / 60.0;
+    tracker.advance(pathPoint(c, 1), dt);
+    const TrackStats frame = tracker.stats();
+    const NarrowBand<3> bandH = tracker.horizonBand(), bandT = tracker.terminatorBand();
+    Field<3> uH = tracker.hbar(), uT = tracker.psiTilde();
+    // sum_a |v_a| / h = n - 1/2 CFL units over dt: the advector takes exactly n sub-steps.
+    const int n = std::max(frame.substeps, 1);
+    const double h = c.model.phi3.grid.minSpacing();
+    const double speed = (n - 0.5) * o.advection.cfl * h / (std::sqrt(3.0) * dt);
+    Advector<3> advector(o.advection);
+    double sign = 1.0, msH = 0.0, msT = 0.0;
+    int substeps = 0;
+    for (auto _ : state) {
+        const glm::dvec3 v = sign * speed / std::sqrt(3.0) * glm::dvec3(1.0);
+        const BandVelocity<3> constant = [&](double, const NarrowBand<3>&, std::vector<glm::dvec3>& out) {
+            std::fill(out.begin(), out.end(), v);
+        };
+        const AdvectionStats a = advector.advect(uH, bandH, constant, dt);
+        const AdvectionStats b = advector.advect(uT, bandT, constant, dt);
+        msH += a.ms, msT += b.ms;
+        substeps = std::max(a.substeps, b.substeps);
+        sign = -sign;
+    }
+    const double it = double(state.iterations());
+    const auto active = [](std::size_t nodes, std::size_t singular) {
+        return nodes ? double(nodes - std::min(nodes, singular)) / double(nodes) : 0.0;
+    };
+    state.counters["substeps"] = substeps;
+    state.counters["band"] = double(bandH.size());
+    state.counters["band_tilde"] = double(bandT.size());
+    state.counters["floor_ms"] = (msH + msT) / it;
+    state.counters["active_floor_ms"] =
+        (msH * active(frame.bandNodes, frame.singularHorizon) + msT * active(frame.tildeBandNodes, frame.singularTerminator)) / it;
+    state.counters["tracked_frame_ms"] = frame.totalMs;
+}
+
 void TrackedCity(benchmark::State& s) { trackedCity(s); }
+void KernelFloorCity(benchmark::State& s) { kernelFloorCity(s); }
 void StaticCity(benchmark::State& s) { staticCity(s); }
 void SweepCity(benchmark::State& s) { sweepCity(s); }
 
@@ -129,6 +186,7 @@ void SweepCity(benchmark::State& s) { sweepCity(s); }
 
 BENCHMARK(SweepCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(80);
 BENCHMARK(StaticCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(80);
+BENCHMARK(KernelFloorCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(40);
 BENCHMARK(TrackedCity)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(80);
 
 BENCHMARK_MAIN();

@@ -273,6 +273,82 @@ TEST_CASE("tracking: a jump re-seeds, a request re-seeds with its cause, the sta
     CHECK(reseedCauseName(ReseedCause::Emergence) == "emergence");
 }
 
+TEST_CASE("tracking: a terminator outrunning its band re-seeds (Speed), or recomputes with autoStatic; a slower one is advected") {
+    // A small circle near the observer casts its shadow on a large one far behind: the terminator
+    // moves about 4 times as fast as the observer (|s| / |s*|). The band reaches bandCells - 1 = 2
+    // cells from it: at 0.002 per frame (0.6 cells of terminator motion) it is advected and stays
+    // within 1 h of the closed form; at 0.01 per frame (3.2 cells) it would leave its band, so the
+    // next frame re-seeds and gives the static answer.
+    const glm::dvec2 cA(-0.55, 0.0), cB(0.55, 0.2);
+    const double RA = 0.08, RB = 0.3;
+    const Grid2 g = Grid2::fromDomain({-1.0, -1.0}, {1.0, 1.0}, {161, 161});
+    const double h = g.minSpacing();
+    const Field2 phi = circles(g, {{cA, RA}, {cB, RB}});
+    const glm::dvec2 x0(-0.85, -0.1), dir(0.0, -1.0);
+    auto terminator = [&](glm::dvec2 o) { return rayEntry(o, tangentPoint(cA, RA, o, 1), cB, RB); };
+    const double ratio = glm::length(terminator(x0 + 1e-6 * dir) - terminator(x0 - 1e-6 * dir)) / 2e-6;
+    REQUIRE(ratio > 3.5);
+    TrackOptions o = noReseedOptions();
+    const double reach = (o.bandCells - 1.0) * h;
+    SUBCASE("slow: advected, within 1 h") {
+        const double step = 0.002;
+        REQUIRE(ratio * step < 0.5 * reach);
+        ContourTracker<2> tracker(o);
+        tracker.start(phi, x0, 0.0);
+        double worst = 0.0;
+        for (int f = 1; f <= 20; ++f) {
+            const glm::dvec2 xo = x0 + (f * step) * dir;
+            const Contours2& cs = tracker.advance(xo, f * 0.01);
+            CHECK(tracker.stats().outrunTerminators == 0);
+            REQUIRE_FALSE(tracker.stats().reseeded);
+            worst = std::max(worst, nearestDistance(cs.terminators, terminator(xo)) / h);
+        }
+        MESSAGE("slow terminator: error " << worst << " h after 20 advected frames");
+        CHECK(worst <= 1.0);
+        CHECK(tracker.reseeds().size() == 1);
+    }
+    SUBCASE("fast: outrun, the next frame re-seeds with cause Speed") {
+        const double step = 0.01;
+        REQUIRE(ratio * step > 1.2 * reach);
+        ContourTracker<2> tracker(o);
+        tracker.start(phi, x0, 0.0);
+        tracker.advance(x0 + step * dir, 0.01);
+        CHECK_FALSE(tracker.stats().reseeded);
+        CHECK(tracker.stats().outrunTerminators > 0);
+        const glm::dvec2 x2 = x0 + 2.0 * step * dir;
+        tracker.advance(x2, 0.02);
+        CHECK(tracker.stats().reseeded);
+        CHECK(tracker.stats().cause == ReseedCause::Speed);
+        CHECK(tracker.reseeds().back().cause == ReseedCause::Speed);
+        Contours2 fresh = computeContours<2>(phi, x2, o.contours);
+        keepVisible(fresh);
+        CHECK(contourDistance(tracker.contours().terminators, fresh.terminators) == 0.0);
+        std::size_t k = 0;
+        CHECK(nearestDistance(tracker.contours().terminators, terminator(x2), &k) <= h);
+        // The velocity of a re-seeded frame: its generator found along the ray (no current P).
+        const glm::dvec2 xoDot = (step / 0.01) * dir;
+        const glm::dvec2 dExact = (terminator(x2 + 1e-6 * xoDot) - terminator(x2 - 1e-6 * xoDot)) / 2e-6;
+        const double velError = glm::length(tracker.velocities().terminators.at(k) - dExact) / glm::length(dExact);
+        MESSAGE("re-seeded frame: terminator velocity error " << 100.0 * velError << " %");
+        CHECK(velError <= 0.05);
+    }
+    SUBCASE("fast with autoStatic: recomputed frames, flagged, no re-seed") {
+        const double step = 0.01;
+        o.autoStatic = true;
+        ContourTracker<2> tracker(o);
+        tracker.start(phi, x0, 0.0);
+        tracker.advance(x0 + step * dir, 0.01);
+        REQUIRE(tracker.stats().outrunTerminators > 0);
+        for (int f = 2; f <= 4; ++f) {
+            tracker.advance(x0 + (f * step) * dir, f * 0.01);
+            CHECK(tracker.stats().staticMode);
+            CHECK(tracker.stats().staticOutrun);
+            CHECK_FALSE(tracker.stats().reseeded);
+        }
+        CHECK(tracker.reseeds().size() == 1);
+    }
+}
+
 TEST_CASE("tracking: contourDistance is the Hausdorff distance of shifted sets") {
     std::vector<ContourPoint2> a(3), b(3);
     for (int i = 0; i < 3; ++i) {
