@@ -273,7 +273,7 @@ TEST_CASE("tracking: a jump re-seeds, a request re-seeds with its cause, the sta
     CHECK(reseedCauseName(ReseedCause::Emergence) == "emergence");
 }
 
-TEST_CASE("tracking: a terminator outrunning its band re-seeds (Speed), or recomputes with autoStatic; a slower one is advected") {
+TEST_CASE("tracking: a terminator outrunning its band re-seeds (Speed), or recomputes with autoStatic, while a slower one is advected") {
     // A small circle near the observer casts its shadow on a large one far behind: the terminator
     // moves about 4 times as fast as the observer (|s| / |s*|). The band reaches bandCells - 1 = 2
     // cells from it: at 0.002 per frame (0.6 cells of terminator motion) it is advected and stays
