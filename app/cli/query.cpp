@@ -1,5 +1,7 @@
 #include "app/cli/query.h"
 
+#include "app/cli/observers_cli.h"
+
 #include "engine/error.h"
 #include "engine/level_set.h"
 #include "engine/visibility.h"
@@ -88,14 +90,16 @@ std::string answer(const LoadedScene& ls, VisibilityMethod method, const std::ve
 
 }  // namespace
 
-std::vector<PointLine> readPointsFile(const std::string& path, std::istream& in, int dim) {
+std::vector<PointLine> readPointsFile(const std::string& path, std::istream& in, int dim, std::string_view kind) {
     if (path == "-") return readPoints(in, "<stdin>", dim);
     std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, expected a points file");
+    if (std::filesystem::is_directory(path, ec))
+        throw InputError(path + ": is a directory, expected " + (kind == "observers" ? "an " : "a ") + std::string(kind) +
+                         " file");
     std::ifstream file(path);
     if (!file) {
         int e = errno;
-        throw InputError(path + ": cannot open points file: " + std::strerror(e));
+        throw InputError(path + ": cannot open " + std::string(kind) + " file: " + std::strerror(e));
     }
     return readPoints(file, path, dim);
 }
@@ -109,6 +113,9 @@ CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts) {
                     "or - for stdin")
         ->required()
         ->type_name("FILE");
+    addObserversOption(*cmd, opts.observers,
+                       "Several observers (one point per line): prints \"all any count\" per point instead (all = 1 "
+                       "when every observer sees it, any = 1 when one does, count = how many)");
     cmd->footer(
         "Methods sweep and pde solve psi on the grid and interpolate it at each point (bilinear/trilinear); "
         "method exact evaluates min of phi on the segment from the observer to the point directly.");
@@ -123,7 +130,9 @@ int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std:
 
     const std::vector<Point> points = readPointsFile(opts.points, in, D);
     const std::string pointsName = opts.points == "-" ? "<stdin>" : opts.points;
-    std::string text = D == 2 ? answer<2>(ls, method, points, pointsName) : answer<3>(ls, method, points, pointsName);
+    std::string text = !opts.observers.empty() ? answerObservers(ls, method, points, pointsName, opts.observers)
+                       : D == 2            ? answer<2>(ls, method, points, pointsName)
+                                           : answer<3>(ls, method, points, pointsName);
     out << text;
     out.flush();
     return kExitOk;

@@ -8,12 +8,16 @@
 // separated by spaces, tabs or commas; blank lines and "#" comments are skipped (and produce no
 // output line). Any other malformed line, or a point outside the domain, is an error naming the
 // line; errors print nothing on stdout (all output is written at the end).
+//
+// With --observers FILE (instead of --observer): one line "all any count" per point, over the
+// observers of FILE (app/cli/observers_cli.h).
 #pragma once
 
 #include "app/cli/common.h"
 
 #include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace vantage::cli {
@@ -21,6 +25,7 @@ namespace vantage::cli {
 struct QueryOptions {
     SceneOptions scene;
     std::string points;  // file name, or "-" for stdin
+    std::string observers;  // --observers FILE: "all any count" per point (app/cli/observers_cli.h)
 };
 
 CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts);
@@ -33,8 +38,10 @@ struct PointLine {
 // The points of a points file as this command reads them (the format above; the first `dim`
 // components of p are set): "-" reads `in` (named <stdin> in messages). Every line is parsed
 // first: InputError "FILE:LINE: ..." for a malformed one, naming FILE when it cannot be opened or
-// is a directory. `vantage track --points` reads its points with it.
-std::vector<PointLine> readPointsFile(const std::string& path, std::istream& in, int dim);
+// is a directory. `vantage track --points` reads its points with it, and solve/query
+// --observers their observers (kind "observers": the word in the messages about the file).
+std::vector<PointLine> readPointsFile(const std::string& path, std::istream& in, int dim,
+                                      std::string_view kind = "points");
 
 // Runs the command; throws InputError on bad input (nothing written to `out` then).
 int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std::ostream& err);

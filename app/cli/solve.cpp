@@ -1,5 +1,7 @@
 #include "app/cli/solve.h"
 
+#include "app/cli/observers_cli.h"
+
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/volume_io.h"
@@ -164,6 +166,9 @@ CLI::App* addSolveCommand(CLI::App& parent, SolveOptions& opts) {
     cmd->add_option("--out", opts.out, "Write psi to FILE.vtk (VTK legacy) or FILE.raw (+ FILE.json header)")
         ->type_name("FILE");
     cmd->add_option("--stats", opts.stats, "Write timings and statistics as JSON")->type_name("FILE.json");
+    addObserversOption(*cmd, opts.observers,
+                       "Several observers, one point per line: --out writes the count field (how many see each "
+                       "node, same volume format as psi), the stats the fractions seen by all / at least one / none");
     return cmd;
 }
 
@@ -195,6 +200,7 @@ int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
 
     LoadedScene ls = loadSceneWithOverrides(opts.scene);
     warnIfHuge(ls.scene.nodeCount(), err);
+    if (!opts.observers.empty()) return runSolveObservers(opts, ls, method, start, out);
     return ls.scene.dimension == 2 ? solveD<2>(opts, ls, method, start, out) : solveD<3>(opts, ls, method, start, out);
 }
 

@@ -12,6 +12,10 @@
 // number of psi values solved), h, domain_min, domain_max, observer, occluders, solve_ms,
 // solve_ms_all, phi_ms, write_ms, total_ms, hidden_fraction, hidden_nodes, psi_min, psi_max,
 // peak_rss_mb, out.
+//
+// --observers FILE (instead of --observer): several observers at once; --out writes the count
+// field (observers seeing each node) in the same volume format, and the stats add observers,
+// fraction_all, fraction_any, fraction_none (app/cli/observers_cli.h).
 #pragma once
 
 #include "app/cli/common.h"
@@ -27,6 +31,7 @@ struct SolveOptions {
     int repeat = 1;
     std::string out;    // .vtk or .raw; empty: no volume output
     std::string stats;  // stats JSON; empty: none
+    std::string observers;  // --observers FILE: several observers, the count field (app/cli/observers_cli.h)
 };
 
 CLI::App* addSolveCommand(CLI::App& parent, SolveOptions& opts);
