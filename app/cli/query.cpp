@@ -1,5 +1,6 @@
 #include "app/cli/query.h"
 
+#include "app/cli/multilevel_cli.h"
 #include "app/cli/observers_cli.h"
 
 #include "engine/error.h"
@@ -116,6 +117,7 @@ CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts) {
     addObserversOption(*cmd, opts.observers,
                        "Several observers (one point per line): prints \"all any count\" per point instead (all = 1 "
                        "when every observer sees it, any = 1 when one does, count = how many)");
+    addMultilevelOptions(*cmd, opts.levels);
     cmd->footer(
         "Methods sweep and pde solve psi on the grid and interpolate it at each point (bilinear/trilinear); "
         "method exact evaluates min of phi on the segment from the observer to the point directly.");
@@ -123,14 +125,18 @@ CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts) {
 }
 
 int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std::ostream& err) {
-    const VisibilityMethod method = parseMethod(opts.scene.method);
+    checkLevelsOption(opts.scene.method, opts.levels);
+    const bool multilevel = isMultilevelMethod(opts.scene.method);  // app/cli/multilevel_cli.h
+    const VisibilityMethod method = multilevel ? VisibilityMethod::Sweep : parseMethod(opts.scene.method);
+    if (multilevel && !opts.observers.empty()) throw InputError("--observers: not with --method multilevel (one observer)");
     LoadedScene ls = loadSceneWithOverrides(opts.scene);
     const int D = ls.scene.dimension;
-    if (method != VisibilityMethod::Exact) warnIfHuge(ls.scene.nodeCount(), err);
+    if (method != VisibilityMethod::Exact && !multilevel) warnIfHuge(ls.scene.nodeCount(), err);
 
     const std::vector<Point> points = readPointsFile(opts.points, in, D);
     const std::string pointsName = opts.points == "-" ? "<stdin>" : opts.points;
-    std::string text = !opts.observers.empty() ? answerObservers(ls, method, points, pointsName, opts.observers)
+    std::string text = multilevel ? answerMultilevel(ls, opts.levels, points, pointsName)
+                       : !opts.observers.empty() ? answerObservers(ls, method, points, pointsName, opts.observers)
                        : D == 2            ? answer<2>(ls, method, points, pointsName)
                                            : answer<3>(ls, method, points, pointsName);
     out << text;

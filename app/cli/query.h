@@ -26,6 +26,7 @@ struct QueryOptions {
     SceneOptions scene;
     std::string points;  // file name, or "-" for stdin
     std::string observers;  // --observers FILE: "all any count" per point (app/cli/observers_cli.h)
+    int levels = 0;  // --levels K of --method multilevel (app/cli/multilevel_cli.h); 0: from the grid
 };
 
 CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts);

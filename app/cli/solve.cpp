@@ -1,5 +1,7 @@
 #include "app/cli/solve.h"
 
+#include "app/cli/multilevel_cli.h"
+
 #include "app/cli/observers_cli.h"
 
 #include "engine/error.h"
@@ -169,12 +171,15 @@ CLI::App* addSolveCommand(CLI::App& parent, SolveOptions& opts) {
     addObserversOption(*cmd, opts.observers,
                        "Several observers, one point per line: --out writes the count field (how many see each "
                        "node, same volume format as psi), the stats the fractions seen by all / at least one / none");
+    addMultilevelOptions(*cmd, opts.levels);
     return cmd;
 }
 
 int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
     const auto start = SteadyClock::now();
-    const VisibilityMethod method = parseMethod(opts.scene.method);
+    checkLevelsOption(opts.scene.method, opts.levels);
+    const bool multilevel = isMultilevelMethod(opts.scene.method);  // app/cli/multilevel_cli.h
+    const VisibilityMethod method = multilevel ? VisibilityMethod::Sweep : parseMethod(opts.scene.method);
     try {
         checkOptions(SweepOptions{method, opts.threads});
     } catch (const InputError& e) {
@@ -199,6 +204,7 @@ int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
     }
 
     LoadedScene ls = loadSceneWithOverrides(opts.scene);
+    if (multilevel) return runSolveMultilevel(opts, ls, start, out);
     warnIfHuge(ls.scene.nodeCount(), err);
     if (!opts.observers.empty()) return runSolveObservers(opts, ls, method, start, out);
     return ls.scene.dimension == 2 ? solveD<2>(opts, ls, method, start, out) : solveD<3>(opts, ls, method, start, out);

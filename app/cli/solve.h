@@ -1,4 +1,5 @@
 // `vantage solve [SCENE] [--observer X,Y[,Z]] [--resolution N] [--method M] [--threads T]
+//                [--levels K] (method multilevel: app/cli/multilevel_cli.h)
 //                [--repeat K] [--out FILE.vtk|FILE.raw] [--stats FILE.json]`
 //
 // Solves psi on the scene's grid (the built-in city scene when SCENE is omitted), prints a short
@@ -32,6 +33,7 @@ struct SolveOptions {
     std::string out;    // .vtk or .raw; empty: no volume output
     std::string stats;  // stats JSON; empty: none
     std::string observers;  // --observers FILE: several observers, the count field (app/cli/observers_cli.h)
+    int levels = 0;  // --levels K of --method multilevel (app/cli/multilevel_cli.h); 0: from the grid
 };
 
 CLI::App* addSolveCommand(CLI::App& parent, SolveOptions& opts);
