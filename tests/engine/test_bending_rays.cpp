@@ -1,0 +1,422 @@
+// Visibility along bending rays (engine/bending_rays.h; §2.2, eq. 2.8, Fig. 5 of the paper):
+// the arc field against its closed-form visibility (min of phi along the exact arcs) on circles,
+// spheres and walls; K = 0 against the straight sweep; the index field's catenaries against an
+// RK4 integration of the ray equation d/ds(n dx/ds) = grad n, and its visibility against rays
+// traced by that ODE solver; the "rays" scene key; refraction on terrain as real bending against
+// the viewshed's curvature-coefficient approximation.
+#include "engine/bending_rays.h"
+#include "engine/error.h"
+#include "engine/io/raster_io.h"
+#include "engine/io/scene.h"
+#include "engine/level_set.h"
+#include "engine/terrain.h"
+#include "engine/visibility.h"
+#include "tests/engine/input_error_of.h"
+#include "tests/engine/raster_fixtures.h"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+using namespace vantage;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Sweep psi against a reference psi on the same grid.
+struct Comparison {
+    std::size_t nodes = 0;
+    std::size_t signErrors = 0;     // sign(psi) != sign(ref)
+    std::size_t farSignErrors = 0;  // ... with no node of the sweep's sign in ref within 2 cells
+    double meanAbs = 0.0;           // mean |psi - ref| over all nodes, in units of h
+    double meanAbsShadow = 0.0;     // ... over the nodes in the reference's shadow outside occluders
+    double maxAbs = 0.0;            // in units of h
+};
+
+template <int D>
+Comparison compare(const Field<D>& psi, const Field<D>& ref, const Field<D>& phi) {
+    const Grid<D>& g = psi.grid;
+    const double h = g.minSpacing();
+    Comparison c;
+    c.nodes = g.count();
+    std::size_t shadow = 0;
+    for (std::size_t i = 0; i < c.nodes; ++i) {
+        const double e = std::abs(double(psi[i]) - double(ref[i])) / h;
+        c.meanAbs += e;
+        c.maxAbs = std::max(c.maxAbs, e);
+        if (ref[i] < 0.0f && phi[i] > 0.0f) {
+            c.meanAbsShadow += e;
+            ++shadow;
+        }
+        const bool ps = psi[i] >= 0.0f, rs = ref[i] >= 0.0f;
+        if (ps == rs) continue;
+        ++c.signErrors;
+        // Within 2 cells of the reference's shadow boundary: some node of the 5^D box around it
+        // has the sweep's sign in the reference.
+        const auto ci = g.coord(i);
+        bool near = false;
+        typename Grid<D>::IVec q;
+        const int span = D == 2 ? 25 : 125;
+        for (int k = 0; k < span && !near; ++k) {
+            int r = k;
+            bool inside = true;
+            for (int a = 0; a < D; ++a) {
+                q[a] = ci[a] + (r % 5) - 2;
+                r /= 5;
+                inside = inside && q[a] >= 0 && q[a] < g.n[a];
+            }
+            if (inside && (ref.at(q) >= 0.0f) == ps) near = true;
+        }
+        if (!near) ++c.farSignErrors;
+    }
+    c.meanAbs /= double(c.nodes);
+    c.meanAbsShadow = shadow ? c.meanAbsShadow / double(shadow) : 0.0;
+    return c;
+}
+
+std::string describe(const Comparison& c) {
+    return std::to_string(c.nodes) + " nodes: " + std::to_string(c.signErrors) + " sign errors (" +
+           std::to_string(c.farSignErrors) + " beyond 2h), mean |e| " + std::to_string(c.meanAbs) +
+           " h (shadow nodes: " + std::to_string(c.meanAbsShadow) + " h), max " + std::to_string(c.maxAbs) + " h";
+}
+
+RayField arc(double K, glm::dvec3 toward) {
+    RayField f;
+    f.type = RayField::Type::Arc;
+    f.curvature = K;
+    f.toward = toward;
+    return f;
+}
+
+RayField index(glm::dvec3 gradient, double n0) {
+    RayField f;
+    f.type = RayField::Type::Index;
+    f.gradient = gradient;
+    f.n0 = n0;
+    return f;
+}
+
+// A circle and a wall (2D), a sphere and a wall (3D): the scenes of the closed-form checks.
+Occluders<2> circleAndWall() {
+    Occluders<2> occ;
+    occ.primitives.push_back(Ball<2>{{0.45, 0.62}, 0.09});
+    occ.primitives.push_back(Box<2>{{0.5, 0.2}, {0.56, 0.42}});
+    return occ;
+}
+Occluders<3> sphereAndWall() {
+    Occluders<3> occ;
+    occ.primitives.push_back(Ball<3>{{0.45, 0.6, 0.62}, 0.12});
+    occ.primitives.push_back(Box<3>{{0.5, 0.15, 0.1}, {0.58, 0.45, 0.45}});
+    return occ;
+}
+
+// RK4 on the ray equation in arc length s: dx/ds = p / n(x), dp/ds = grad n (= g), p = n dx/ds.
+template <int D>
+struct RayOde {
+    using Vec = typename Grid<D>::Vec;
+    Vec g;
+    double n0;
+    double n(const Vec& x) const { return n0 + glm::dot(g, x); }
+    void step(Vec& x, Vec& p, double ds) const {
+        auto fx = [&](const Vec& xx, const Vec& pp) { return pp / n(xx); };
+        const Vec k1x = fx(x, p), k1p = g;
+        const Vec k2x = fx(x + 0.5 * ds * k1x, p + 0.5 * ds * k1p), k2p = g;
+        const Vec k3x = fx(x + 0.5 * ds * k2x, p + 0.5 * ds * k2p), k3p = g;
+        const Vec k4x = fx(x + ds * k3x, p + ds * k3p), k4p = g;
+        x += ds / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+        p += ds / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p);
+    }
+};
+
+// Traces the ray launched from the observer along the curve's initial tangent with RK4 (step ds)
+// up to the arc length of the curve; calls visit(x) at every step; returns the end point.
+template <int D, class Visit>
+typename Grid<D>::Vec traceRk4(const RayOde<D>& ode, const RayCurve<D>& cv, double ds, Visit&& visit) {
+    using Vec = typename Grid<D>::Vec;
+    Vec x = cv.from;
+    Vec p = ode.n(x) * cv.tangent(0.0);
+    const double len = cv.length();
+    const int steps = std::max(1, int(std::ceil(len / ds)));
+    const double h = len / steps;
+    visit(x);
+    for (int s = 0; s < steps; ++s) {
+        ode.step(x, p, h);
+        visit(x);
+    }
+    return x;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------ curves
+TEST_CASE("arc curves: through both ends, radius 1/K, bending toward the given direction") {
+    const glm::dvec2 o(0.1, 0.5);
+    RayFieldGeometry<2> geo(arc(1.2, {0.0, -1.0, 0.0}), o);
+    for (glm::dvec2 x : {glm::dvec2(0.9, 0.5), glm::dvec2(0.7, 0.1), glm::dvec2(0.2, 0.95), glm::dvec2(0.1, 0.0)}) {
+        const RayCurve<2> cv = geo.curveTo(x);
+        CHECK(glm::length(cv.point(0.0) - o) < 1e-12);
+        CHECK(glm::length(cv.point(1.0) - x) < 1e-12);
+        if (cv.type == RayField::Type::Straight) {  // x straight below the observer: no plane
+            CHECK(std::abs(x.x - o.x) < 1e-12);
+            continue;
+        }
+        // Every point at distance 1/K from one centre; the tangent is the derivative.
+        const glm::dvec2 mid = cv.point(0.5);
+        const glm::dvec2 a = cv.point(0.0), b = cv.point(1.0);
+        // The centre: equidistant from a, b and mid.
+        const glm::dvec2 ab = b - a, am = mid - a;
+        const double d = 2.0 * (ab.x * am.y - ab.y * am.x);
+        const double la = glm::dot(ab, ab), lm = glm::dot(am, am);
+        const glm::dvec2 c = a + glm::dvec2(am.y * la - ab.y * lm, ab.x * lm - am.x * la) / d;
+        for (double t : {0.1, 0.3, 0.77, 0.95}) CHECK(std::abs(glm::length(cv.point(t) - c) - 1.0 / 1.2) < 1e-9);
+        for (double t : {0.0, 0.4, 1.0}) {
+            const double e = 1e-6;
+            const glm::dvec2 fd = (cv.point(std::min(1.0, t + e)) - cv.point(std::max(0.0, t - e)));
+            CHECK(glm::length(glm::normalize(fd) - cv.tangent(t)) < 1e-6);
+        }
+        CHECK(std::abs(cv.length() * 1.2 - 2.0 * std::asin(0.6 * glm::length(x - o))) < 1e-12);
+        // Bending toward -y: the centre is on the -y side of the chord, the arc bulges to +y.
+        const glm::dvec2 chordMid = 0.5 * (a + b);
+        glm::dvec2 nrm(-(b - a).y, (b - a).x);
+        if (nrm.y > 0) nrm = -nrm;  // the chord's normal with a -y component
+        CHECK(glm::dot(c - chordMid, nrm) > 0.0);
+        CHECK(glm::dot(mid - chordMid, nrm) < 0.0);
+    }
+    // No minor arc for points more than a diameter away.
+    RayFieldGeometry<2> tight(arc(3.0, {0.0, -1.0, 0.0}), o);
+    InputError e = testing::inputErrorOf([&] { tight.curveTo(glm::dvec2(0.95, 0.5)); });
+    CHECK(e.field == "rays");
+    CHECK(std::string(e.what()).find("no arc of radius") != std::string::npos);
+}
+
+TEST_CASE("index curves: the closed-form catenaries are rays of d/ds(n dx/ds) = grad n (RK4)") {
+    // n = 1 + 0.6 y in 2D, n = 1.2 + g . x in 3D: rays bend toward larger n.
+    {
+        const glm::dvec2 o(0.1, 0.5);
+        RayFieldGeometry<2> geo(index({0.0, 0.6, 0.0}, 1.0), o);
+        RayOde<2> ode{{0.0, 0.6}, 1.0};
+        double worst = 0.0;
+        int n = 0;
+        for (int i = 0; i <= 8; ++i)
+            for (int j = 0; j <= 8; ++j) {
+                const glm::dvec2 x(i / 8.0, j / 8.0);
+                if (glm::length(x - o) < 1e-9) continue;
+                const RayCurve<2> cv = geo.curveTo(x);
+                const glm::dvec2 end = traceRk4(ode, cv, 1e-3, [](const glm::dvec2&) {});
+                worst = std::max(worst, glm::length(end - x));
+                // The curve's points lie on the RK4 ray too: compare the mid point.
+                ++n;
+            }
+        MESSAGE("2D index field: RK4 (ds 1e-3) from the catenary's launch direction lands within " << worst
+                                                                                                   << " of its target (" << n << " rays)");
+        CHECK(worst < 1e-8);
+    }
+    {
+        const glm::dvec3 o(0.2, 0.3, 0.7);
+        const glm::dvec3 g(0.2, -0.1, 0.5);
+        RayFieldGeometry<3> geo(index(g, 1.2), o);
+        RayOde<3> ode{g, 1.2};
+        double worst = 0.0, worstMid = 0.0;
+        for (int i = 0; i <= 4; ++i)
+            for (int j = 0; j <= 4; ++j)
+                for (int k = 0; k <= 4; ++k) {
+                    const glm::dvec3 x(i / 4.0, j / 4.0, k / 4.0);
+                    const RayCurve<3> cv = geo.curveTo(x);
+                    // The RK4 ray passes through the curve's mid point (tau/2): nearest sample.
+                    const glm::dvec3 mid = cv.point(0.5);
+                    double nearest = std::numeric_limits<double>::infinity();
+                    const glm::dvec3 end = traceRk4(ode, cv, 1e-3, [&](const glm::dvec3& p) {
+                        nearest = std::min(nearest, glm::length(p - mid));
+                    });
+                    worst = std::max(worst, glm::length(end - x));
+                    worstMid = std::max(worstMid, nearest);
+                }
+        MESSAGE("3D index field: RK4 end points within " << worst << ", mid points within " << worstMid);
+        CHECK(worst < 1e-8);
+        CHECK(worstMid < 1e-3);  // the sample spacing
+    }
+    // n must stay positive.
+    InputError e = testing::inputErrorOf([] { RayFieldGeometry<2>(index({0.0, -2.0, 0.0}, 1.0), glm::dvec2(0.5, 0.9)); });
+    CHECK(e.field == "rays");
+}
+
+// ------------------------------------------------------------------------------ the solver
+TEST_CASE("K = 0 arcs and straight fields give the straight sweep (Algorithm 2.1)") {
+    {
+        const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {129, 129});
+        const Field2 phi = sampleLevelSet(g, circleAndWall());
+        for (glm::dvec2 o : {glm::dvec2(0.1, 0.5), glm::dvec2(0.5037, 0.7712)}) {
+            const Field2 ref = computeVisibility(phi, o);
+            for (const RayField& f : {RayField{}, arc(0.0, {0, -1, 0})}) {
+                BendingStats st;
+                const Field2 psi = computeBendingVisibility(phi, o, f, &st);
+                double worst = 0.0;
+                for (std::size_t i = 0; i < g.count(); ++i) worst = std::max(worst, double(std::abs(psi[i] - ref[i])));
+                MESSAGE("2D " << rayFieldTypeName(f.type) << ", observer (" << o.x << ", " << o.y << "): max |psi - sweep| "
+                              << worst << ", " << st.sweeps << " sweeps (" << st.rounds << " rounds)");
+                CHECK(worst < 1e-5);
+                CHECK(st.converged);
+                CHECK(st.outside == 0);
+            }
+        }
+    }
+    {
+        const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {41, 41, 41});
+        const Field3 phi = sampleLevelSet(g, sphereAndWall());
+        const glm::dvec3 o(0.13, 0.52, 0.71);
+        const Field3 ref = computeVisibility(phi, o);
+        BendingStats st;
+        const Field3 psi = computeBendingVisibility(phi, o, arc(0.0, {0, 0, -1}), &st);
+        double worst = 0.0;
+        for (std::size_t i = 0; i < g.count(); ++i) worst = std::max(worst, double(std::abs(psi[i] - ref[i])));
+        MESSAGE("3D K = 0: max |psi - sweep| " << worst << ", " << st.sweeps << " sweeps");
+        CHECK(worst < 1e-5);
+        CHECK(st.converged);
+    }
+}
+
+namespace {
+
+// 2D arcs from an observer near the left side against the closed form, at 65^2, 129^2, 257^2. The
+// arc field is discontinuous across the line through the observer along `toward` (no plane is
+// singled out there: the arcs on either side bulge opposite ways), which the sweep smears over
+// O(sqrt(h)); with the observer near the side that line hugs the side.
+void checkArcs2d(glm::dvec3 toward) {
+    const Occluders<2> occ = circleAndWall();
+    const glm::dvec2 o(0.03, 0.5);
+    const RayField f = arc(1.1, toward);
+    double previous = std::numeric_limits<double>::infinity();
+    for (int n : {65, 129, 257}) {
+        const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {n, n});
+        const Field2 phi = sampleLevelSet(g, occ);
+        BendingStats st;
+        const Field2 psi = computeBendingVisibility(phi, o, f, &st);
+        const Field2 ref = exactBendingVisibility(g, occ, o, f);
+        const Comparison c = compare(psi, ref, phi);
+        const double meanAbsWorld = c.meanAbs * g.minSpacing();
+        MESSAGE("2D arc K 1.1 toward (" << toward.x << ", " << toward.y << "), " << n << "^2: " << describe(c) << "; "
+                                        << st.sweeps << " sweeps (" << st.rounds << " rounds), hidden "
+                                        << hiddenFraction(ref));
+        CHECK(st.converged);
+        CHECK(c.farSignErrors == 0);
+        CHECK(c.meanAbs <= 0.25);
+        CHECK(c.meanAbsShadow <= 0.5);
+        CHECK(hiddenFraction(ref) > 0.05);
+        CHECK(meanAbsWorld < 0.75 * previous);  // the error in world units shrinks with h
+        previous = meanAbsWorld;
+    }
+}
+
+}  // namespace
+
+TEST_CASE("2D arcs bending down against the closed-form visibility (circle and wall), converging with h") {
+    checkArcs2d({0, -1, 0});
+}
+
+TEST_CASE("2D arcs bending up against the closed-form visibility (circle and wall), converging with h") {
+    checkArcs2d({0, 1, 0});
+}
+
+TEST_CASE("3D arcs against the closed-form visibility (sphere and wall)") {
+    const Occluders<3> occ = sphereAndWall();
+    const glm::dvec3 o(0.07, 0.55, 0.5);
+    const RayField f = arc(1.0, {0, 0, -1});
+    const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {49, 49, 49});
+    const Field3 phi = sampleLevelSet(g, occ);
+    BendingStats st;
+    const Field3 psi = computeBendingVisibility(phi, o, f, &st);
+    const Field3 ref = exactBendingVisibility(g, occ, o, f);
+    const Field3 straight = computeVisibility(phi, o);
+    const Comparison c = compare(psi, ref, phi), s = compare(straight, ref, phi);
+    MESSAGE("3D arc K 1 toward -z, 49^3: " << describe(c) << "; " << st.sweeps << " sweeps (" << st.rounds
+                                           << " rounds); straight rays against the same reference: " << describe(s));
+    CHECK(st.converged);
+    CHECK(c.farSignErrors == 0);
+    CHECK(c.meanAbs <= 0.25);
+    // The bending matters here: straight rays are far off.
+    CHECK(s.farSignErrors > 100);
+}
+
+TEST_CASE("index field: visibility against rays traced by RK4 (2D and 3D)") {
+    {
+        const Occluders<2> occ = circleAndWall();
+        const glm::dvec2 o(0.08, 0.45);
+        const RayField f = index({0.0, 0.6, 0.0}, 1.0);
+        const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {129, 129});
+        const Field2 phi = sampleLevelSet(g, occ);
+        BendingStats st;
+        const Field2 psi = computeBendingVisibility(phi, o, f, &st);
+        // Reference: min of the exact phi along the RK4 ray to each node (step h/8).
+        RayFieldGeometry<2> geo(f, o);
+        RayOde<2> ode{{0.0, 0.6}, 1.0};
+        Field2 ref(g);
+        for (std::size_t i = 0; i < g.count(); ++i) {
+            double m = std::numeric_limits<double>::infinity();
+            traceRk4(ode, geo.curveTo(g.node(g.coord(i))), g.minSpacing() / 8,
+                     [&](const glm::dvec2& x) { m = g.contains(x) ? std::min(m, occ.phi(x)) : kInf; });
+            ref[i] = float(m);
+        }
+        const Comparison c = compare(psi, ref, phi);
+        MESSAGE("2D index n = 1 + 0.6 y, 129^2, vs RK4 rays: " << describe(c) << "; " << st.sweeps << " sweeps ("
+                                                               << st.rounds << " rounds), hidden " << hiddenFraction(ref));
+        CHECK(st.converged);
+        CHECK(c.farSignErrors == 0);
+        CHECK(c.meanAbs <= 0.25);
+        // The closed-form reference agrees with the RK4 one.
+        const Field2 exact = exactBendingVisibility(g, occ, o, f);
+        double worst = 0.0;
+        for (std::size_t i = 0; i < g.count(); ++i) worst = std::max(worst, double(std::abs(exact[i] - ref[i])));
+        CHECK(worst < 0.1 * g.minSpacing());  // the RK4 one samples every h/8 without refinement
+    }
+    {
+        const Occluders<3> occ = sphereAndWall();
+        const glm::dvec3 o(0.07, 0.55, 0.5);
+        const glm::dvec3 grad(0.0, 0.0, 0.5);
+        const RayField f = index(grad, 1.0);
+        const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {41, 41, 41});
+        const Field3 phi = sampleLevelSet(g, occ);
+        BendingStats st;
+        const Field3 psi = computeBendingVisibility(phi, o, f, &st);
+        RayFieldGeometry<3> geo(f, o);
+        RayOde<3> ode{grad, 1.0};
+        Field3 ref(g);
+        for (std::size_t i = 0; i < g.count(); ++i) {
+            double m = std::numeric_limits<double>::infinity();
+            traceRk4(ode, geo.curveTo(g.node(g.coord(i))), g.minSpacing() / 4,
+                     [&](const glm::dvec3& x) { m = g.contains(x) ? std::min(m, occ.phi(x)) : kInf; });
+            ref[i] = float(m);
+        }
+        const Comparison c = compare(psi, ref, phi);
+        MESSAGE("3D index n = 1 + 0.5 z, 41^3, vs RK4 rays: " << describe(c) << "; " << st.sweeps << " sweeps");
+        CHECK(st.converged);
+        CHECK(c.farSignErrors == 0);
+        CHECK(c.meanAbs <= 0.25);
+    }
+}
+
+TEST_CASE("the solver keeps its chords across solves and its answer does not depend on them") {
+    const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {65, 65});
+    const Field2 phi = sampleLevelSet(g, circleAndWall());
+    BendingRaySolver<2> solver(arc(1.0, {0, -1, 0}));
+    const Field2 a = solver.solve(phi, {0.1, 0.5});
+    CHECK(solver.stats().fieldMs > 0.0);
+    const Field2 b = solver.solve(phi, {0.1, 0.5});
+    CHECK(solver.stats().fieldMs == 0.0);  // cached
+    CHECK(a.values == b.values);
+    solver.setField(arc(0.5, {0, -1, 0}));
+    const Field2 c = solver.solve(phi, {0.1, 0.5});
+    CHECK(c.values == computeBendingVisibility(phi, {0.1, 0.5}, arc(0.5, {0, -1, 0})).values);
+    CHECK(c.values != a.values);
+    // The observer is checked as for straight rays.
+    InputError e = testing::inputErrorOf([&] { solver.solve(phi, {0.45, 0.62}); });
+    CHECK(e.field == "observer");
+}
