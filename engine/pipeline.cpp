@@ -188,6 +188,10 @@ void subsampleField(const Field3& src, int s, Field3& dst) {
 struct FramePipeline::Impl {
     VisibilitySolver<2> solver2;  // buffers reused between frames
     VisibilitySolver<3> solver3;
+    MultiObserverSolver<2> multi2;  // FrameRequest::otherObservers
+    MultiObserverSolver<3> multi3;
+    std::vector<glm::dvec2> observers2;
+    std::vector<glm::dvec3> observers3;
     ContourSolver<2> contours2;   // §3.1: hbar, phi~, psi~, the horizons and terminators
     ContourSolver<3> contours3;
     MarchingCubes mesher;         // edge -> vertex scratch reused between frames
@@ -398,6 +402,17 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         if (!std::isfinite(request.jumpCells))
             throw InputError("frame: jumpCells must be finite (<= 0: never)", "jumpCells");
     }
+    // The other observers, checked like the frame's own (which the solve checks) before any work.
+    for (std::size_t k = 0; k < request.otherObservers.size(); ++k) {
+        const std::string which =
+            "observer " + std::to_string(k + 2) + " of " + std::to_string(request.otherObservers.size() + 1);
+        try {
+            if (model.dimension == 2) checkObserver<2>(model.phi2, glm::dvec2(request.otherObservers[k]));
+            else checkObserver<3>(model.phi3, request.otherObservers[k]);
+        } catch (const InputError& e) {
+            throw InputError("observers", which, e.what());
+        }
+    }
     FrameTimings timings;
     out.haveContours = request.contours;
 
@@ -456,6 +471,20 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
 
         copyField(psi, out.psi2);
         clearField(out.psi3);
+        // 4. Several observers: the frame's psi counted, one sweep per other observer.
+        clearField(out.seenCount3);
+        if (!request.otherObservers.empty()) {
+            t0 = Clock::now();
+            impl_->observers2.assign(1, glm::dvec2(observer));
+            for (const auto& o : request.otherObservers) impl_->observers2.push_back(glm::dvec2(o));
+            if (impl_->multi2.options().method != options.method || impl_->multi2.options().threads != options.threads)
+                impl_->multi2.setOptions(options);
+            copyField(impl_->multi2.solve(model.phi2, impl_->observers2, &psi), out.seenCount2);
+            out.multi = impl_->multi2.stats();
+            timings.observersMs = msSince(t0);
+        } else {
+            clearField(out.seenCount2);
+        }
         out.shadowBoundary.clear();
         out.contours3 = {};
         out.shadowTilde.clear();
@@ -520,6 +549,21 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
 
         copyField(psi, out.psi3);
         clearField(out.psi2);
+        // 4. Several observers, as in 2D.
+        clearField(out.seenCount2);
+        if (!request.otherObservers.empty()) {
+            t0 = Clock::now();
+            impl_->observers3.assign(1, observer);
+            impl_->observers3.insert(impl_->observers3.end(), request.otherObservers.begin(),
+                                     request.otherObservers.end());
+            if (impl_->multi3.options().method != options.method || impl_->multi3.options().threads != options.threads)
+                impl_->multi3.setOptions(options);
+            copyField(impl_->multi3.solve(model.phi3, impl_->observers3, &psi), out.seenCount3);
+            out.multi = impl_->multi3.stats();
+            timings.observersMs = msSince(t0);
+        } else {
+            clearField(out.seenCount3);
+        }
         out.visibleContours.lines.clear();
         out.contours2 = {};
         out.shadowTildeLines.lines.clear();
@@ -530,6 +574,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         impl_->tracking = false;  // the next advected frame starts the tracker again
         clearAdvection(out);
     }
+    out.observers = 1 + int(request.otherObservers.size());
+    if (request.otherObservers.empty()) out.multi = {};
     out.dimension = model.dimension;
     out.timings = timings;
 }

@@ -41,6 +41,7 @@
 #include "engine/grid.h"
 #include "engine/io/scene.h"
 #include "engine/meshing.h"
+#include "engine/multi_observer.h"
 #include "engine/tracking.h"
 #include "engine/visibility.h"
 
@@ -48,6 +49,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace vantage {
 
@@ -94,6 +96,11 @@ struct FrameRequest {
                                   // occluder is predicted to emerge; advection cannot create its contours)
     TrackOptions track;           // advect: the tracker's options; its contours.sweep, contours.
                                   // orthogonalizeCells and advection.threads are the request's
+    // Several observers (engine/multi_observer.h): the observers besides the frame's own. When
+    // there are any, FrameResult::seenCount is how many of all 1 + size() observers see each
+    // node: the frame's psi counted as it is, one more sweep per other observer (K observers,
+    // K sweeps). Each is checked like the frame's observer (InputError "observer K of N: ...").
+    std::vector<glm::dvec3> otherObservers;
 };
 
 struct FrameTimings {
@@ -103,7 +110,10 @@ struct FrameTimings {
                             // extraction, drift checks, re-seeds; and {psi~ = 0})
     double advectMs = 0;    // advect: the advection of hbar and psi~ and the generator field P
     double staticMs = 0;    // advect with staticOverlay: the static contours (ContourSolver::solve)
-    double engineMs() const { return solveMs + contoursMs + meshingMs + horizonsMs + advectMs + staticMs; }
+    double observersMs = 0; // otherObservers: their sweeps and the count
+    double engineMs() const {
+        return solveMs + contoursMs + meshingMs + horizonsMs + advectMs + staticMs + observersMs;
+    }
 };
 
 struct FrameResult {
@@ -114,6 +124,12 @@ struct FrameResult {
     MeshBuffers shadowBoundary;  // 3D: {psi = 0} where phi > 0 (free space), on the requested stride
     Polylines visibleContours;   // 2D: {psi = 0}
     double hiddenFraction = 0;   // fraction of nodes with psi < 0
+    // FrameRequest::otherObservers (empty fields without): per node, how many of the `observers`
+    // (the frame's first, then the others in order) see it, and the fractions seen by all / any.
+    int observers = 1;
+    Field2 seenCount2;
+    Field3 seenCount3;
+    MultiObserverStats multi;
     bool haveContours = false;   // FrameRequest::contours was set
     Contours2 contours2;         // 2D horizons and terminators (points)
     Contours3 contours3;         // 3D horizons and terminators (curves on {phi = 0})

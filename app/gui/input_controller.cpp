@@ -47,6 +47,18 @@ void InputController::mouseDown(MouseButton b, glm::dvec2 px, bool shift, InputC
             Ray ray = pickRay(ctx.camera->orbit, px, ctx.viewport);
             // A slightly larger pick radius makes a small sphere easy to grab.
             auto t = intersectSphere(ray, ctx.observer, 1.35 * ctx.observerRadius);
+            if (!t) {  // another observer's marker: the nearest one hit becomes the current one
+                int picked = -1;
+                for (std::size_t k = 0; k < ctx.otherObservers.size(); ++k)
+                    if (auto tk = intersectSphere(ray, ctx.otherObservers[k], 1.35 * ctx.observerRadius))
+                        if (!t || *tk < *t) t = tk, picked = int(k);
+                if (t && ctx.selectObserver) {
+                    ctx.observer = ctx.otherObservers[std::size_t(picked)];
+                    ctx.selectObserver(picked);
+                } else {
+                    t.reset();
+                }
+            }
             if (t) {
                 glm::dvec3 hit = ray.origin + *t * ray.dir;
                 mode_ = Mode::DragObserver;
@@ -71,7 +83,16 @@ void InputController::mouseDown(MouseButton b, glm::dvec2 px, bool shift, InputC
             }
         } else {
             glm::dvec2 op = ctx.camera->planar.toPixel(glm::dvec2(ctx.observer), ctx.viewport);
-            if (glm::length(op - px) <= 1.6 * ctx.discRadiusPixels + 2.0) {
+            bool hit = glm::length(op - px) <= 1.6 * ctx.discRadiusPixels + 2.0;
+            for (std::size_t k = 0; !hit && ctx.selectObserver && k < ctx.otherObservers.size(); ++k) {
+                glm::dvec2 ok = ctx.camera->planar.toPixel(glm::dvec2(ctx.otherObservers[k]), ctx.viewport);
+                if (glm::length(ok - px) <= 1.6 * ctx.discRadiusPixels + 2.0) {
+                    hit = true;
+                    ctx.observer = ctx.otherObservers[k];
+                    ctx.selectObserver(int(k));
+                }
+            }
+            if (hit) {
                 mode_ = Mode::DragObserver;
                 glm::dvec2 w = ctx.camera->planar.toWorld(px, ctx.viewport);
                 grabOffset_ = glm::dvec3(ctx.observer.x - w.x, ctx.observer.y - w.y, 0.0);

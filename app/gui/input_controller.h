@@ -9,6 +9,8 @@
 // height, H home view, F fit to the scene.
 // 2D: a left press on the disc drags the observer in the plane; elsewhere it pans; the wheel
 // zooms about the cursor; arrows / WASD move the observer.
+// Several observers (InputContext::otherObservers): a press on another observer's marker selects
+// it (InputContext::selectObserver) and drags it.
 //
 // Pixels are window coordinates with (0, 0) at the top-left. The controller is GL-free: the
 // viewer feeds it events (from ImGui's IO when ImGui does not want the mouse/keyboard, or from
@@ -23,6 +25,7 @@
 
 #include <functional>
 #include <optional>
+#include <vector>
 
 namespace vantage::gui {
 
@@ -38,6 +41,11 @@ struct InputContext {
     const SceneModel* model = nullptr;
     DragMode dragMode = DragMode::CameraPlane;  // 3D scenes: how a dragged observer moves
     std::function<bool(const glm::dvec3&)> moveObserver;  // true if accepted
+    // Several observers (scene mode): the other observers' markers. A press on one that misses
+    // the current observer's calls selectObserver(k) (the mode makes observer k of this list the
+    // current one, moveObserver then moves it) and drags it like the current one.
+    std::vector<glm::dvec3> otherObservers;
+    std::function<void(int)> selectObserver;
     std::function<void()> homeView, fitView;
     // Terrain mode: the observer is dragged over this surface (the ray's first hit), and arrow
     // keys move it by `step` world units (0: the scene grid's spacing).

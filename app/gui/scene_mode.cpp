@@ -10,15 +10,41 @@
 
 #include <imgui.h>
 
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace vantage::gui {
 
 static_assert(kSceneLoad == kLoadLane && kSceneFrame == kFrameLane);
 
 namespace {
+
+constexpr std::uint8_t kObserverNoClass = 3;  // not drawn (cumulative_quad.frag discards it)
+
+// The layer of several observers: seen by none (class 0), seen by all (class 2); the nodes seen by
+// some but not all (class 1) are left out (kNoClass), so the psi slice shows through there.
+render::FieldClassStyle observersStyle() {
+    render::FieldClassStyle s;
+    s.name = "observers {seen by all / by none}";
+    s.description =
+        "Several observers (Insert / the Observer section's \"add observer\"): the nodes every observer sees "
+        "(cyan) and those no observer sees (magenta); the others, seen by some, are left clear. 3D: in the plane of "
+        "the psi slice";
+    s.colors = {glm::vec3(0.78f, 0.10f, 0.52f), glm::vec3(0.5f), glm::vec3(0.20f, 0.86f, 0.96f)};
+    s.labels = {"seen by none", "", "seen by all"};
+    return s;
+}
+
+std::uint8_t observerClass(float count, float phi, std::size_t observers) {
+    if (phi < 0.0f) return kObserverNoClass;  // inside an occluder
+    if (!seenByAny(count)) return 0;
+    return seenByAll(count, observers) ? 2 : kObserverNoClass;
+}
 
 template <int D>
 glm::vec2 minMax(const Field<D>& f) {
@@ -106,6 +132,7 @@ FrameRequest SceneMode::frameRequest() const {
     r.shadowTilde = shadowTilde_ ? shadowTilde_->visible : shadowTildeLines_->visible;
     r.contours = contourLayers_->anyShown() || r.shadowTilde;
     dynamics_->fillRequest(r);  // advect, the frame's time, the static overlay
+    r.otherObservers = others_;  // several observers: one more sweep each
     return r;
 }
 
@@ -159,6 +186,7 @@ void SceneMode::upload(const FrameResult& f, FrameSample& sample) {
                           std::max(0.008 * glm::length(glm::dvec2(sc.domainMax - sc.domainMin)), 1.5 * f.psi2.grid.minSpacing()));
     }
     marker_->setPosition(f.observer);
+    uploadObserverClasses(f);
     sample.uploadMs = msSince(t0);
     sample.newResult = true;
     sample.engine = f.timings;
@@ -207,6 +235,10 @@ void SceneMode::poll(FrameSample& sample) {
             r.advect != posted_.advect || r.staticOverlay != posted_.staticOverlay)
             post();
         dynamics_->tick(model_->scene);
+        // The slice moved: the seen-by-all / none classes are cut in its new plane.
+        if (observersLayer_ && slice_ && result_ &&
+            (slice_->options.axis != observersAxis_ || slice_->options.fraction != observersFraction_))
+            uploadObserverClasses(result_->frame);
     }
 }
 
@@ -247,6 +279,148 @@ bool SceneMode::moveObserver(const glm::dvec3& requested) {
     dynamics_->observerMoved(p);  // the drag velocity
     post();
     return true;
+}
+
+// ---- several observers -------------------------------------------------------------------------
+
+bool SceneMode::key(int k, bool /*shift*/) {
+    if (k == GLFW_KEY_INSERT) return addObserverNearby(), true;
+    if (k == GLFW_KEY_DELETE) return removeCurrentObserver(), true;
+    return false;
+}
+
+bool SceneMode::addObserver(const glm::dvec3& requested) {
+    if (!model_) return false;
+    const int dim = model_->dimension;
+    glm::dvec3 p = requested;
+    if (dim == 2) p.z = 0.0;
+    try {
+        if (dim == 3) checkObserver<3>(model_->phi3, p);
+        else checkObserver<2>(model_->phi2, glm::dvec2(p));
+    } catch (const InputError& e) {
+        observerStatus_ = std::string(e.what()) + "; no observer added";
+        return false;
+    }
+    observerStatus_.clear();
+    others_.push_back(p);
+    othersChanged();
+    return true;
+}
+
+bool SceneMode::addObserverNearby() {
+    if (!model_) return false;
+    const int dim = model_->dimension;
+    const double h = dim == 3 ? model_->phi3.grid.minSpacing() : model_->phi2.grid.minSpacing();
+    const Scene& s = model_->scene;
+    const double diag = glm::length(s.domainMax - s.domainMin);
+    // Rings of candidates around the current observer, nearest first: a few marker radii away
+    // (so the new marker is seen apart), in the horizontal directions, then up and down.
+    for (double r : {0.08 * diag, 0.15 * diag, 0.25 * diag, 0.04 * diag, 6.0 * h})
+        for (int dir = 0; dir < 10; ++dir) {
+            glm::dvec3 d(0.0);
+            if (dir < 8) d = glm::dvec3(std::cos(dir * 0.785398163), std::sin(dir * 0.785398163), 0.0);
+            else if (dim == 3) d = glm::dvec3(0.0, 0.0, dir == 8 ? 1.0 : -1.0);
+            else continue;
+            const glm::dvec3 p = observer_ + r * d;
+            bool free = true;
+            try {
+                if (dim == 3) checkObserver<3>(model_->phi3, p);
+                else checkObserver<2>(model_->phi2, glm::dvec2(p));
+                // A little clear of the occluders, so it does not sit on a wall.
+                const double phi = dim == 3 ? model_->phi3.sample(p) : model_->phi2.sample(glm::dvec2(p));
+                free = phi > 1.5 * h;
+            } catch (const InputError&) {
+                free = false;
+            }
+            bool apart = true;
+            for (const auto& o : others_) apart = apart && glm::length(o - p) > 0.5 * r;
+            if (free && apart) return addObserver(p);
+        }
+    observerStatus_ = "no free space found near the current observer for another one";
+    return false;
+}
+
+void SceneMode::selectObserver(int k) {
+    if (k < 0 || k >= int(others_.size())) return;
+    std::swap(observer_, others_[std::size_t(k)]);
+    marker_->setPosition(observer_);
+    othersChanged();
+}
+
+void SceneMode::removeObserver(int k) {
+    if (k < 0 || k >= int(others_.size())) return;
+    others_.erase(others_.begin() + k);
+    othersChanged();
+}
+
+bool SceneMode::removeCurrentObserver() {
+    if (others_.empty()) return false;
+    observer_ = others_.front();
+    others_.erase(others_.begin());
+    marker_->setPosition(observer_);
+    othersChanged();
+    return true;
+}
+
+void SceneMode::othersChanged() {
+    marker_->setOthers(others_);
+    if (!others_.empty() && !observersLayer_) {  // the layer exists once there are several observers
+        observersLayer_ = &layers_.insertBefore<render::CumulativeFieldLayer>(layers_.findKey("observer"),
+                                                                              observersStyle());
+        observersLayer_->options.alpha = 0.85f;
+    }
+    post();
+}
+
+void SceneMode::uploadObserverClasses(const FrameResult& f) {
+    if (!observersLayer_ || !model_) return;
+    const SceneModel& m = *model_;
+    const std::size_t k = std::size_t(f.observers);
+    if (f.dimension == 2) {
+        const Field2& count = f.seenCount2;
+        if (count.values.empty() || m.phi2.values.size() != count.values.size()) return observersLayer_->clear();
+        const Grid2& g = count.grid;
+        std::vector<std::uint8_t> c(g.count());
+        for (std::size_t i = 0; i < c.size(); ++i) c[i] = observerClass(count[i], m.phi2[i], k);
+        const glm::vec3 lo(float(g.origin.x), float(g.origin.y), 0.0f);
+        const glm::vec3 hi(float(g.maxCorner().x), float(g.maxCorner().y), 0.0f);
+        observersLayer_->setClasses(c, g.n, {0, 1}, lo, glm::vec3(glm::vec2(g.spacing), 1.0f),
+                                    {lo, glm::vec3(hi.x, lo.y, 0.0f), hi, glm::vec3(lo.x, hi.y, 0.0f)});
+        return;
+    }
+    // 3D: the grid plane nearest to the psi slice, drawn in the slice's plane (as the trajectory's
+    // cumulative layer).
+    const Field3& count = f.seenCount3;
+    if (count.values.empty() || !slice_ || m.phi3.values.size() != count.values.size())
+        return observersLayer_->clear();
+    const int a = std::clamp(slice_->options.axis, 0, 2);
+    const float fraction = std::clamp(slice_->options.fraction, 0.0f, 1.0f);
+    observersAxis_ = slice_->options.axis;
+    observersFraction_ = slice_->options.fraction;
+    const Grid3& g = count.grid;
+    const int s = a == 0 ? 1 : 0, t = a == 2 ? 1 : 2;
+    const int plane = int(std::lround(double(fraction) * double(g.n[a] - 1)));
+    std::vector<std::uint8_t> c(std::size_t(g.n[s]) * std::size_t(g.n[t]));
+    for (int j = 0; j < g.n[t]; ++j)
+        for (int i = 0; i < g.n[s]; ++i) {
+            glm::ivec3 node(0);
+            node[a] = plane;
+            node[s] = i;
+            node[t] = j;
+            const std::size_t idx = g.index(node);
+            c[std::size_t(i) + std::size_t(g.n[s]) * std::size_t(j)] = observerClass(count[idx], m.phi3[idx], k);
+        }
+    const glm::vec3 lo(m.scene.domainMin), hi(m.scene.domainMax);
+    const float at = lo[a] + fraction * (hi[a] - lo[a]);
+    auto corner = [&](float u, float v) {
+        glm::vec3 p;
+        p[a] = at;
+        p[s] = u;
+        p[t] = v;
+        return p;
+    };
+    observersLayer_->setClasses(c, {g.n[s], g.n[t]}, {s, t}, glm::vec3(g.origin), glm::vec3(g.spacing),
+                                {corner(lo[s], lo[t]), corner(hi[s], lo[t]), corner(hi[s], hi[t]), corner(lo[s], hi[t])});
 }
 
 // ---- view --------------------------------------------------------------------------------------
@@ -298,6 +472,8 @@ void SceneMode::fillInput(InputContext& c) {
     c.discRadiusPixels = render::ObserverMarkerLayer::kDiscRadiusPixels;
     c.model = model_.get();
     c.dragMode = dragMode_;
+    c.otherObservers = others_;
+    c.selectObserver = [this](int k) { selectObserver(k); };
 }
 
 render::ViewSetup SceneMode::viewSetup(const render::RenderSettings& s) const {
@@ -365,6 +541,37 @@ void SceneMode::drawPanel(ModeRequests& requests) {
         if (!engineError_.empty()) wrappedColored(kErrorColor, engineError_);
         wrappedColored(kDimColor, dim == 3 ? "drag the green sphere; arrows/WASD move, PgUp/PgDn height, shift x10"
                                            : "drag the green disc; arrows/WASD move, shift x10");
+        // Several observers: the list (current first), add / select / remove, and what they see.
+        const int decimals = decimalsForSpacing(dim == 3 ? m->phi3.grid.minSpacing() : m->phi2.grid.minSpacing());
+        if (ImGui::Button("add observer")) addObserverNearby();
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("Another observer in free space near the current one (Insert)");
+        if (!others_.empty()) {
+            ImGui::SameLine();
+            if (ImGui::Button("remove current")) removeCurrentObserver();
+            if (ImGui::IsItemHovered()) ImGui::SetTooltip("Drop the current observer; the next one becomes current (Delete)");
+            ImGui::Text("%d observers; 1 (current): %s", observerCount(), formatPoint(observer_, dim, decimals).c_str());
+            int remove = -1, select = -1;
+            for (std::size_t k = 0; k < others_.size(); ++k) {
+                ImGui::PushID(int(k));
+                if (ImGui::SmallButton("x")) remove = int(k);
+                if (ImGui::IsItemHovered()) ImGui::SetTooltip("remove this observer");
+                ImGui::SameLine();
+                if (ImGui::SmallButton("select")) select = int(k);
+                ImGui::SameLine();
+                ImGui::Text("%zu: %s", k + 2, formatPoint(others_[k], dim, decimals).c_str());
+                ImGui::PopID();
+            }
+            if (remove >= 0) removeObserver(remove);
+            else if (select >= 0) selectObserver(select);
+            if (result_ && result_->frame.observers > 1) {
+                const MultiObserverStats& ms = result_->frame.multi;
+                ImGui::Text("seen by all %.1f %%, by one or more %.1f %%, by none %.1f %%", 100.0 * ms.fractionAll,
+                            100.0 * ms.fractionAny, 100.0 * ms.fractionNone);
+                ImGui::Text("%d sweeps: %.1f ms", result_->frame.observers,
+                            result_->frame.timings.solveMs + result_->frame.timings.observersMs);
+            }
+            wrappedColored(kDimColor, "click a marker to make it current and drag it");
+        }
     }
     if (ImGui::CollapsingHeader("Visibility", ImGuiTreeNodeFlags_DefaultOpen)) {
         int method = options_.request.method == VisibilityMethod::Pde ? 1 : 0;

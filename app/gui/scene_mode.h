@@ -5,6 +5,14 @@
 // The UI thread posts the current observer (latest request wins), keeps drawing the last
 // completed frame, uploads a new one when it is ready and shows "solving..." while the picture
 // is older than the observer, so a slow solve never freezes the window.
+//
+// Several observers (engine/multi_observer.h): the panel's "Add observer" (or Insert) places
+// another one in free space near the current one; a press on any marker makes it the current
+// one (its psi is the slice's, its contours the contour layers') and drags it; "remove" in the
+// panel's list (or Delete) drops one. With more than one, every frame also sweeps the others
+// (FrameRequest::otherObservers: K observers, K sweeps) and the layer "observers {seen by all /
+// by none}" colours the nodes every observer sees and those none sees (on the psi slice in 3D,
+// over the domain in 2D). With one observer nothing of this is there.
 #pragma once
 
 #include "app/gui/scene_dynamics.h"
@@ -12,6 +20,7 @@
 #include "app/gui/view_mode.h"
 #include "app/gui/worker_mode.h"
 #include "app/render/contour_layers.h"
+#include "app/render/cumulative_layers.h"
 #include "app/render/field_texture.h"
 #include "app/render/marker_layer.h"
 #include "app/render/scene_layers.h"
@@ -22,6 +31,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace vantage::gui {
 
@@ -53,6 +63,22 @@ public:
 
     glm::dvec3 observer() const override { return observer_; }
     bool moveObserver(const glm::dvec3& p) override;
+    bool key(int glfwKey, bool shift) override;
+
+    // ---- several observers ----
+    // The observers besides the current one (in the order they were added).
+    const std::vector<glm::dvec3>& otherObservers() const { return others_; }
+    int observerCount() const { return 1 + int(others_.size()); }
+    // Adds an observer at p (false, with observerStatus() saying why, when p is outside the
+    // domain or inside an occluder).
+    bool addObserver(const glm::dvec3& p);
+    // Adds one in free space near the current observer (a few cells away; false if none found).
+    bool addObserverNearby();
+    // Makes other observer k the current one (the current one takes its place in the list).
+    void selectObserver(int k);
+    void removeObserver(int k);  // drops other observer k
+    bool removeCurrentObserver();  // the first other one becomes current; false with one observer
+    render::CumulativeFieldLayer* observersLayer() { return observersLayer_; }  // null until added
 
     void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
     void fitView(render::CameraState& camera, glm::ivec2 viewport) const override;
@@ -82,6 +108,8 @@ private:
     void applyModel(const SceneJobResult& r);
     void upload(const FrameResult& f, FrameSample& sample);
     FrameRequest frameRequest() const;
+    void othersChanged();                          // markers, layer, a new frame
+    void uploadObserverClasses(const FrameResult& f);  // the seen-by-all / none layer
 
     int dimension_ = 3;
     SceneModeOptions options_;
@@ -111,6 +139,10 @@ private:
     render::ShadowBoundaryLayer* shadowTilde_ = nullptr;    // 3D {psi~ = 0}
     render::SegmentsLayer* shadowTildeLines_ = nullptr;     // 2D {psi~ = 0}
     std::unique_ptr<SceneDynamics> dynamics_;               // issue #10: advected contours and their layers
+    std::vector<glm::dvec3> others_;                        // issue #11: the other observers
+    render::CumulativeFieldLayer* observersLayer_ = nullptr;  // seen by all / by none (with others)
+    int observersAxis_ = -1;                                // the slice its classes were cut at
+    float observersFraction_ = -1.0f;
 };
 
 }  // namespace vantage::gui

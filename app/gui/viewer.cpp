@@ -227,7 +227,8 @@ void Viewer::handleInput() {
         if (e.key == GLFW_KEY_TAB && !e.repeat) panelVisible_ = !panelVisible_;
         static constexpr int kViewKeys[] = {GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_UP, GLFW_KEY_DOWN,
                                             GLFW_KEY_PAGE_UP, GLFW_KEY_PAGE_DOWN, GLFW_KEY_W, GLFW_KEY_A,
-                                            GLFW_KEY_S, GLFW_KEY_D, GLFW_KEY_Q, GLFW_KEY_E, GLFW_KEY_H, GLFW_KEY_F};
+                                            GLFW_KEY_S, GLFW_KEY_D, GLFW_KEY_Q, GLFW_KEY_E, GLFW_KEY_H, GLFW_KEY_F,
+                                            GLFW_KEY_INSERT, GLFW_KEY_DELETE};  // (scene: add / remove an observer)
         if (std::find(std::begin(kViewKeys), std::end(kViewKeys), e.key) == std::end(kViewKeys)) continue;
         if (!(active_ && active_->key(e.key, e.shift))) {
             ctx = inputContext();  // the previous key may have moved the observer

@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <string>
+#include <utility>
 
 namespace vantage::render {
 
@@ -22,9 +23,8 @@ void uploadClasses(GLuint tex, const std::vector<std::uint8_t>& classes, int w, 
     glBindTexture(GL_TEXTURE_2D, 0);
 }
 
-void setColors(const ShaderProgram& p) {
-    for (int c = 0; c < 3; ++c)
-        p.set(("uClassColor[" + std::to_string(c) + "]").c_str(), kCumulativeColors[std::size_t(c)]);
+void setColors(const ShaderProgram& p, const std::array<glm::vec3, 3>& colors = kCumulativeColors) {
+    for (int c = 0; c < 3; ++c) p.set(("uClassColor[" + std::to_string(c) + "]").c_str(), colors[std::size_t(c)]);
 }
 
 // Drawn over a surface already in the depth buffer (the terrain, the slice, the 2D field): the
@@ -41,13 +41,14 @@ struct OverlayState {
     }
 };
 
-void legend() {
-    static const char* kNames[3] = {"hidden for all time", "visible at some time", "visible for all time"};
+void legend(const FieldClassStyle& style = {}) {
     for (int c = 0; c < 3; ++c) {
-        const glm::vec3 k = kCumulativeColors[std::size_t(c)];
-        ImGui::ColorButton(kNames[c], ImVec4(k.r, k.g, k.b, 1.0f), ImGuiColorEditFlags_NoTooltip, ImVec2(12, 12));
+        const std::string& label = style.labels[std::size_t(c)];
+        if (label.empty()) continue;
+        const glm::vec3 k = style.colors[std::size_t(c)];
+        ImGui::ColorButton(label.c_str(), ImVec4(k.r, k.g, k.b, 1.0f), ImGuiColorEditFlags_NoTooltip, ImVec2(12, 12));
         ImGui::SameLine();
-        ImGui::TextUnformatted(kNames[c]);
+        ImGui::TextUnformatted(label.c_str());
     }
 }
 
@@ -128,8 +129,9 @@ void CumulativeTerrainLayer::drawOptions() {
 
 // ---- scene -------------------------------------------------------------------------------------
 
-CumulativeFieldLayer::CumulativeFieldLayer()
-    : program_(ShaderProgram::fromEmbedded("cumulative_quad.vert", "cumulative_quad.frag")),
+CumulativeFieldLayer::CumulativeFieldLayer(FieldClassStyle style)
+    : style_(std::move(style)),
+      program_(ShaderProgram::fromEmbedded("cumulative_quad.vert", "cumulative_quad.frag")),
       vao_(makeVertexArray()),
       vbo_(makeBuffer()),
       classes_(makeTexture()) {
@@ -170,7 +172,7 @@ void CumulativeFieldLayer::draw(const ViewContext& ctx) {
     glUniform2i(p.location("uAxes"), axes_.x, axes_.y);
     glUniform2i(p.location("uSize"), size_.x, size_.y);
     p.set("uAlpha", options.alpha);
-    setColors(p);
+    setColors(p, style_.colors);
     glActiveTexture(GL_TEXTURE0 + kUnitClasses);
     glBindTexture(GL_TEXTURE_2D, classes_.id());
     p.set("uClasses", kUnitClasses);
@@ -182,7 +184,7 @@ void CumulativeFieldLayer::draw(const ViewContext& ctx) {
 }
 
 void CumulativeFieldLayer::drawOptions() {
-    legend();
+    legend(style_);
     ImGui::SetNextItemWidth(-1.0f);
     ImGui::SliderFloat("##cumfalpha", &options.alpha, 0.1f, 1.0f, "opacity %.2f");
 }

@@ -24,6 +24,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace vantage::render {
@@ -70,6 +71,18 @@ private:
     bool haveClasses_ = false;
 };
 
+// What a CumulativeFieldLayer shows: its name, description, and the three classes' colours and
+// legend labels (a class without a label is left out of the legend). The default is the trajectory's.
+struct FieldClassStyle {
+    std::string name = "cumulative {hidden always / sometimes / always visible}";
+    std::string description =
+        "Visibility along the trajectory (paper Fig. 13), from min and max of psi over the frames recorded "
+        "or played back: hidden for all time (violet), visible at some time (amber), visible for all time "
+        "(green); 3D: in the plane of the psi slice";
+    std::array<glm::vec3, 3> colors = kCumulativeColors;
+    std::array<std::string, 3> labels{"hidden for all time", "visible at some time", "visible for all time"};
+};
+
 class CumulativeFieldLayer : public ViewLayer {
 public:
     struct Options {
@@ -77,7 +90,7 @@ public:
     };
     Options options;
 
-    CumulativeFieldLayer();
+    explicit CumulativeFieldLayer(FieldClassStyle style = {});
     // The plane's nodes' classes (s along world axis axes.x, t along axes.y, s fastest), the
     // grid's node 0 and spacing (world), and the quad's corners (world).
     void setClasses(const std::vector<std::uint8_t>& classes, glm::ivec2 size, glm::ivec2 axes, glm::vec3 origin,
@@ -85,12 +98,9 @@ public:
     void clear() { haveClasses_ = false; }
     bool haveClasses() const { return haveClasses_; }
 
-    std::string_view name() const override { return "cumulative {hidden always / sometimes / always visible}"; }
-    std::string_view description() const override {
-        return "Visibility along the trajectory (paper Fig. 13), from min and max of psi over the frames recorded "
-               "or played back: hidden for all time (violet), visible at some time (amber), visible for all time "
-               "(green); 3D: in the plane of the psi slice";
-    }
+    std::string_view name() const override { return style_.name; }
+    std::string_view description() const override { return style_.description; }
+    const FieldClassStyle& style() const { return style_; }
     // Opaque (blended by its own alpha): drawn before the observer's marker (the tool inserts it
     // before that layer), so the marker stays on top of it.
     LayerPass pass() const override { return LayerPass::Opaque; }
@@ -99,6 +109,7 @@ public:
     void drawOptions() override;
 
 private:
+    FieldClassStyle style_;
     ShaderProgram program_;
     VertexArrayName vao_;
     BufferName vbo_;

@@ -17,11 +17,17 @@ void ObserverMarkerLayer::setPosition(const glm::dvec3& eye, const glm::dvec3& g
 }
 
 void ObserverMarkerLayer::draw(const ViewContext& ctx) {
+    drawOne(ctx, eye_, options.color);
+    if (shape_ != Shape::Mast)
+        for (const glm::dvec3& o : others_) drawOne(ctx, o, options.otherColor);
+}
+
+void ObserverMarkerLayer::drawOne(const ViewContext& ctx, const glm::dvec3& eyePos, const glm::vec3& color) {
     if (shape_ == Shape::Disc) {
         const float rWorld = float(kDiscRadiusPixels * ctx.pixelScale / ctx.pixelsPerUnit);
-        const glm::vec3 c(float(eye_.x), float(eye_.y), 0.0f);
+        const glm::vec3 c(float(eyePos.x), float(eyePos.y), 0.0f);
         MeshStyle st;
-        st.color = options.color * 0.8f;
+        st.color = color * 0.8f;
         st.specular = 0.0f;
         disc_.setStyle(st);
         disc_.setModel(glm::translate(glm::mat4(1.0f), c) * glm::scale(glm::mat4(1.0f), glm::vec3(rWorld)));
@@ -31,12 +37,12 @@ void ObserverMarkerLayer::draw(const ViewContext& ctx) {
         ring_.draw(ctx);
         return;
     }
-    const glm::vec3 eye(eye_);
+    const glm::vec3 eye(eyePos);
     const float r = float(radius_);
     if (shape_ == Shape::Mast)  // a little above the eye, so a 2 m eye on a 10 km terrain is found
         mast_.upload({glm::vec3(ground_), eye + glm::vec3(0.0f, 0.0f, 4.0f * r)});
     MeshStyle st;
-    st.color = options.color;
+    st.color = color;
     st.specular = 0.35f;
     sphere_.setModel(glm::translate(glm::mat4(1.0f), eye) * glm::scale(glm::mat4(1.0f), glm::vec3(r)));
     // Then where it is hidden behind geometry: a faint see-through copy.
@@ -59,6 +65,10 @@ void ObserverMarkerLayer::draw(const ViewContext& ctx) {
 
 void ObserverMarkerLayer::drawOptions() {
     ImGui::ColorEdit3("colour##observer", &options.color.x, ImGuiColorEditFlags_NoInputs);
+    if (!others_.empty()) {
+        ImGui::SameLine();
+        ImGui::ColorEdit3("others##observer", &options.otherColor.x, ImGuiColorEditFlags_NoInputs);
+    }
 }
 
 }  // namespace vantage::render

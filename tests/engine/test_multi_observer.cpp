@@ -2,8 +2,10 @@
 // solves (exactly) and against exact and analytic visibility of spheres (away from the shadow
 // boundaries, where a grid solve may differ by its O(h) error).
 #include "engine/error.h"
+#include "engine/io/scene.h"
 #include "engine/level_set.h"
 #include "engine/multi_observer.h"
+#include "engine/pipeline.h"
 #include "engine/visibility.h"
 
 #include <doctest/doctest.h>
@@ -208,4 +210,53 @@ TEST_CASE("multi-observer: bad observers are refused before any sweep, naming th
     }
     CHECK_THROWS_AS(solver.solve(phi, {{0.1, 0.1, 0.1}, {1.5, 0.5, 0.5}}), InputError);
     CHECK(solver.count().values.empty());  // nothing solved
+}
+
+TEST_CASE("multi-observer: the frame pipeline counts its observer and the others (K observers, K sweeps)") {
+    const Scene scene = parseScene(R"({
+      "dimension": 3, "domain": {"min": [0, 0, 0], "max": [1, 1, 1]}, "resolution": 33,
+      "occluders": [{"type": "sphere", "center": [0.5, 0.5, 0.5], "radius": 0.15}],
+      "observer": [0.1, 0.5, 0.5]
+    })",
+                                   "sphere.json");
+    const SceneModel model = buildSceneModel(scene);
+    FramePipeline pipeline;
+    FrameRequest request;
+    request.shadowBoundary = false;
+    FrameResult single = pipeline.run(model, scene.observer, request);
+    CHECK(single.observers == 1);
+    CHECK(single.seenCount3.values.empty());
+
+    request.otherObservers = {{0.9, 0.5, 0.5}, {0.5, 0.9, 0.8}};
+    FrameResult multi = pipeline.run(model, scene.observer, request);
+    CHECK(multi.observers == 3);
+    const Field3 expected =
+        computeObserverCount<3>(model.phi3, {scene.observer, request.otherObservers[0], request.otherObservers[1]});
+    CHECK(multi.seenCount3.values == expected.values);
+    CHECK(multi.psi3.values == single.psi3.values);  // the frame's psi is still its own observer's
+    CHECK(multi.multi.fractionAll == doctest::Approx(countStats<3>(expected, 3).fractionAll));
+    CHECK(multi.multi.observerMs.size() == 3);
+    CHECK(multi.timings.observersMs > 0.0);
+
+    // A bad other observer: refused before anything changes, named by its place.
+    request.otherObservers = {{0.5, 0.5, 0.5}};
+    try {
+        pipeline.run(model, scene.observer, request, multi);
+        FAIL("no error");
+    } catch (const InputError& e) {
+        CHECK(std::string(e.what()).find("observer 2 of 2") != std::string::npos);
+    }
+    CHECK(multi.observers == 3);  // unchanged
+
+    // 2D as well.
+    const Scene s2 = parseScene(R"({"dimension": 2, "resolution": 65,
+      "occluders": [{"type": "circle", "center": [0.5, 0.5], "radius": 0.2}], "observer": [0.1, 0.5]})",
+                                "circle.json");
+    const SceneModel m2 = buildSceneModel(s2);
+    FrameRequest r2;
+    r2.otherObservers = {{0.9, 0.5, 0.0}};
+    const FrameResult f2 = pipeline.run(m2, s2.observer, r2);
+    CHECK(f2.seenCount2.values ==
+          computeObserverCount<2>(m2.phi2, {glm::dvec2(s2.observer), glm::dvec2(0.9, 0.5)}).values);
+    CHECK(f2.seenCount3.values.empty());
 }
