@@ -340,7 +340,7 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
         RayFieldGeometry<D> geo(field_, observer);
         im.dir.assign(N * D, 0.0f);
         im.flags.assign(N, 0);
-        const int T = parallel::resolveThreads(0);
+        const int T = parallel::resolveThreads(options_.threads);
         std::vector<std::size_t> outsideCount(static_cast<std::size_t>(T), 0);
         std::vector<std::string> errors(static_cast<std::size_t>(T));
         parallel::runThreads(T, [&](int tid) {

@@ -138,6 +138,7 @@ struct BendingStats {
 
 struct BendingOptions {
     int maxRounds = 200;  // a round is 2^D sweeps
+    int threads = 0;      // for the per-node curves (0: all hardware threads); the sweeps run on one
 };
 
 // Repeated solves reuse the buffers; the per-node curves (the chord directions) are kept while
@@ -158,6 +159,7 @@ public:
     const BendingStats& stats() const { return stats_; }
     const RayField& field() const { return field_; }
     void setField(const RayField& f);
+    void setOptions(const BendingOptions& o) { options_ = o; }
 
 private:
     struct Impl;

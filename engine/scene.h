@@ -3,6 +3,7 @@
 // (engine/io/scene.h, which also writes it back).
 #pragma once
 
+#include "engine/bending_rays.h"
 #include "engine/grid.h"
 #include "engine/level_set.h"
 
@@ -22,6 +23,7 @@ struct Scene {
     glm::dvec3 observer{0.5};                   // z unused in 2D
     std::string source = "<default>";           // file name (or "<default>") for messages
     std::string description;                    // free text from the file, may be empty
+    RayField rays;                              // "rays": straight unless the file bends them
 
     // Grid<D>::fromDomain(domain, resolution). D must equal `dimension`; throws InputError
     // (prefixed with `source`) on a degenerate domain or resolution.

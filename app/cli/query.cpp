@@ -3,6 +3,7 @@
 #include "app/cli/multilevel_cli.h"
 #include "app/cli/observers_cli.h"
 
+#include "engine/bending_rays.h"
 #include "engine/error.h"
 #include "engine/level_set.h"
 #include "engine/visibility.h"
@@ -67,7 +68,20 @@ std::string answer(const LoadedScene& ls, VisibilityMethod method, const std::ve
     }
 
     std::vector<double> psi(pts.size());
-    if (method == VisibilityMethod::Exact) {
+    const bool bent = !scene.rays.straight();  // the scene's "rays" (engine/bending_rays.h)
+    if (method == VisibilityMethod::Exact && bent) {
+        // min of phi along each point's curve from the observer (h/8 samples, refined).
+        checkObserverExact<D>(grid, occ, observer, ls.observerOrigin);
+        RayFieldGeometry<D> geo(scene.rays, observer);
+        for (std::size_t i = 0; i < pts.size(); ++i)
+            psi[i] = minAlongCurve<D>(occ, geo.curveTo(pts[i]), grid.minSpacing() / 8.0);
+    } else if (bent) {
+        Field<D> phi = sampleLevelSet<D>(grid, occ);
+        checkObserverFrom<D>(phi, observer, ls.observerOrigin);
+        BendingRaySolver<D> solver(scene.rays);
+        const Field<D>& field = solver.solve(phi, observer);
+        for (std::size_t i = 0; i < pts.size(); ++i) psi[i] = field.sample(pts[i]);
+    } else if (method == VisibilityMethod::Exact) {
         checkObserverExact<D>(grid, occ, observer, ls.observerOrigin);
         for (std::size_t i = 0; i < pts.size(); ++i) {
             double m = occ.minOnSegment(observer, pts[i]);
@@ -130,6 +144,13 @@ int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std:
     const VisibilityMethod method = multilevel ? VisibilityMethod::Sweep : parseMethod(opts.scene.method);
     if (multilevel && !opts.observers.empty()) throw InputError("--observers: not with --method multilevel (one observer)");
     LoadedScene ls = loadSceneWithOverrides(opts.scene);
+    if (!ls.scene.rays.straight()) {
+        if (multilevel || method == VisibilityMethod::Pde)
+            throw InputError("--method " + opts.scene.method + ": " + ls.scene.source +
+                             " bends the rays (\"rays\"), which only methods sweep and exact follow");
+        if (!opts.observers.empty())
+            throw InputError("--observers: " + ls.scene.source + " bends the rays (\"rays\"); several observers need straight rays");
+    }
     const int D = ls.scene.dimension;
     if (method != VisibilityMethod::Exact && !multilevel) warnIfHuge(ls.scene.nodeCount(), err);
 

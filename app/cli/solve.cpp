@@ -4,6 +4,7 @@
 
 #include "app/cli/observers_cli.h"
 
+#include "engine/bending_rays.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/volume_io.h"
@@ -51,13 +52,18 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     Field<D> exactPsi;
     const Field<D>* psi = nullptr;
     VisibilitySolver<D> solver;
+    // A scene with "rays" (engine/bending_rays.h): the bending-ray sweep, or the exact min of phi
+    // along each node's curve.
+    const bool bent = !scene.rays.straight();
+    BendingRaySolver<D> bender(scene.rays, BendingOptions{200, opts.threads});
 
     if (method == VisibilityMethod::Exact) {
         checkObserverExact<D>(grid, occ, observer, ls.observerOrigin);
         r.threads = parallel::resolveThreads(opts.threads);
         for (int k = 0; k < opts.repeat; ++k) {
             auto t0 = SteadyClock::now();
-            exactPsi = exactVisibility<D>(grid, occ, observer, r.threads);
+            exactPsi = bent ? exactBendingVisibility<D>(grid, occ, observer, scene.rays, r.threads)
+                            : exactVisibility<D>(grid, occ, observer, r.threads);
             r.solveMs.push_back(msSince(t0));
         }
         psi = &exactPsi;
@@ -73,10 +79,11 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         r.threads = solver.threadCount();
         for (int k = 0; k < opts.repeat; ++k) {
             auto t1 = SteadyClock::now();
-            solver.solve(phi, observer);
+            if (bent) bender.solve(phi, observer);
+            else solver.solve(phi, observer);
             r.solveMs.push_back(msSince(t1));
         }
-        psi = &solver.psi();
+        psi = bent ? &bender.psi() : &solver.psi();
     }
 
     r.hiddenFraction = hiddenFraction<D>(*psi);
@@ -112,6 +119,12 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         s["domain_max"] = vecJson<D>(grid.maxCorner());
         s["observer"] = vecJson<D>(observer);
         s["occluders"] = occ.count();
+        s["rays"] = std::string(rayFieldTypeName(scene.rays.type));
+        if (bent && method != VisibilityMethod::Exact) {
+            s["sweeps"] = bender.stats().sweeps;
+            s["rounds"] = bender.stats().rounds;
+            s["converged"] = bender.stats().converged;
+        }
         s["solve_ms"] = bestMs;
         s["solve_ms_all"] = r.solveMs;
         s["phi_ms"] = r.phiMs;
@@ -137,6 +150,13 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     text += format("observer  %s\n", formatPoint(obs, D).c_str());
     text += format("method    %s, %d thread%s\n", std::string(methodName(method)).c_str(), r.threads,
                    r.threads == 1 ? "" : "s");
+    if (bent) {
+        text += format("rays      %s", std::string(rayFieldTypeName(scene.rays.type)).c_str());
+        if (method != VisibilityMethod::Exact)
+            text += format(": %d sweeps (%d rounds)%s", bender.stats().sweeps, bender.stats().rounds,
+                           bender.stats().converged ? "" : ", not converged");
+        text += "\n";
+    }
     text += format("solve     %.3f ms (best of %d)", bestMs, opts.repeat);
     if (method != VisibilityMethod::Exact) text += format("; phi %.3f ms", r.phiMs);
     text += format("; total %.3f ms; peak RSS %.1f MiB\n", totalMs, rss);
@@ -204,6 +224,15 @@ int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
     }
 
     LoadedScene ls = loadSceneWithOverrides(opts.scene);
+    if (!ls.scene.rays.straight()) {
+        // Bent rays (the scene's "rays"): the sweep and the exact method follow them; the others
+        // assume straight rays.
+        if (multilevel || method == VisibilityMethod::Pde)
+            throw InputError("--method " + opts.scene.method + ": " + ls.scene.source +
+                             " bends the rays (\"rays\"), which only methods sweep and exact follow");
+        if (!opts.observers.empty())
+            throw InputError("--observers: " + ls.scene.source + " bends the rays (\"rays\"); several observers need straight rays");
+    }
     if (multilevel) return runSolveMultilevel(opts, ls, start, out);
     warnIfHuge(ls.scene.nodeCount(), err);
     if (!opts.observers.empty()) return runSolveObservers(opts, ls, method, start, out);

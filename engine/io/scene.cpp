@@ -3,6 +3,7 @@
 #include "engine/error.h"
 #include "engine/io/scene_json.h"
 #include "engine/io/scene_occluders.h"
+#include "engine/io/scene_rays.h"
 
 #include <cerrno>
 #include <cstdint>
@@ -25,7 +26,7 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
     Context ctx{src};
     if (!root.is_object()) ctx.fail("", "expected a JSON object at the top level, got " + describe(root));
     ObjectReader top(ctx, root, "",
-                     {"dimension", "description", "domain", "resolution", "occluders", "observer"},
+                     {"dimension", "description", "domain", "resolution", "occluders", "observer", "rays"},
                      "a scene object");
 
     Scene scene;
@@ -100,6 +101,7 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
 
     const std::string observerWhat = std::string("the vantage point, an array of ") + std::to_string(D) + " numbers";
     scene.observer = ctx.vector(top.required("observer", observerWhat), "observer", "the vantage point");
+    if (const json* rays = top.optional("rays")) parseRays(ctx, *rays, "rays", scene);  // engine/io/scene_rays.h
     return scene;
 }
 

@@ -1,6 +1,7 @@
 #include "engine/io/scene.h"
 
 #include "engine/io/scene_json.h"
+#include "engine/io/scene_rays.h"
 
 #include <sstream>
 #include <stdexcept>
@@ -34,6 +35,7 @@ std::string sceneToJson(const Scene& s) {
     }
     o << ",\n";
     o << "  \"observer\": " << vec(s.observer) << ",\n";
+    o << scene_json::raysJsonLine(s.rays, D);
     o << "  \"occluders\": [";
     auto writePrims = [&](const auto& prims) {
         for (std::size_t i = 0; i < prims.size(); ++i) {

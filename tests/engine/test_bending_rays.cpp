@@ -286,7 +286,7 @@ TEST_CASE("K = 0 arcs and straight fields give the straight sweep (Algorithm 2.1
 
 namespace {
 
-// 2D arcs from an observer near the left side against the closed form, at 65^2, 129^2, 257^2. The
+// 2D arcs from an observer near the left side against the closed form, at 49^2, 97^2, 193^2. The
 // arc field is discontinuous across the line through the observer along `toward` (no plane is
 // singled out there: the arcs on either side bulge opposite ways), which the sweep smears over
 // O(sqrt(h)); with the observer near the side that line hugs the side.
@@ -295,7 +295,7 @@ void checkArcs2d(glm::dvec3 toward) {
     const glm::dvec2 o(0.03, 0.5);
     const RayField f = arc(1.1, toward);
     double previous = std::numeric_limits<double>::infinity();
-    for (int n : {65, 129, 257}) {
+    for (int n : {49, 97, 193}) {
         const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {n, n});
         const Field2 phi = sampleLevelSet(g, occ);
         BendingStats st;
@@ -419,4 +419,57 @@ TEST_CASE("the solver keeps its chords across solves and its answer does not dep
     // The observer is checked as for straight rays.
     InputError e = testing::inputErrorOf([&] { solver.solve(phi, {0.45, 0.62}); });
     CHECK(e.field == "observer");
+}
+
+// ------------------------------------------------------------------------------ scene files
+TEST_CASE("scene key rays: arc, index, straight, defaults, round trip, errors name the key") {
+    const std::string base2 = R"({"dimension": 2, "observer": [0.1, 0.5], "occluders": [{"type": "circle", "center": [0.5, 0.5], "radius": 0.1}])";
+    const std::string base3 = R"({"dimension": 3, "observer": [0.1, 0.5, 0.5])";
+    {
+        Scene s = parseScene(base3 + R"(, "rays": {"type": "arc", "curvature": 0.25, "toward": [0, 1, -1]}})", "a.json");
+        CHECK(s.rays.type == RayField::Type::Arc);
+        CHECK(s.rays.curvature == 0.25);
+        CHECK(s.rays.toward == glm::dvec3(0, 1, -1));
+        Scene back = parseScene(sceneToJson(s), "b.json");
+        CHECK(back.rays == s.rays);
+    }
+    {
+        Scene s = parseScene(base2 + R"(, "rays": {"type": "arc", "curvature": 2}})", "a.json");
+        CHECK(s.rays.toward == glm::dvec3(0, -1, 0));  // down in 2D: -y
+        CHECK(parseScene(sceneToJson(s), "b.json").rays == s.rays);
+        Scene s3 = parseScene(base3 + R"(, "rays": {"type": "arc", "curvature": 2}})", "a.json");
+        CHECK(s3.rays.toward == glm::dvec3(0, 0, -1));
+    }
+    {
+        Scene s = parseScene(base3 + R"(, "rays": {"type": "index", "gradient": [0, 0, 0.5], "n0": 1.5}})", "a.json");
+        CHECK(s.rays.type == RayField::Type::Index);
+        CHECK(s.rays.gradient == glm::dvec3(0, 0, 0.5));
+        CHECK(s.rays.n0 == 1.5);
+        CHECK(parseScene(sceneToJson(s), "b.json").rays == s.rays);
+        CHECK(parseScene(base2 + R"(, "rays": {"type": "index", "gradient": [0, 1]}})", "a.json").rays.n0 == 1.0);
+    }
+    {
+        Scene s = parseScene(base2 + R"(, "rays": {"type": "straight"}})", "a.json");
+        CHECK(s.rays.straight());
+        CHECK(parseScene(base2 + "}", "a.json").rays.straight());
+        CHECK(sceneToJson(s).find("rays") == std::string::npos);  // the default is not written
+    }
+    auto err = [&](const std::string& rays, int dim = 2) {
+        return testing::inputErrorOf([&] { parseScene((dim == 2 ? base2 : base3) + R"(, "rays": )" + rays + "}", "s.json"); });
+    };
+    InputError e = err(R"({"type": "arc", "curvature": 1, "bend": 2})");
+    CHECK(e.field == "rays.bend");
+    CHECK(std::string(e.what()).find("s.json: rays.bend: unknown key") == 0);
+    CHECK(err(R"({"type": "index", "gradient": [0, 1], "curvature": 1})").field == "rays.curvature");
+    CHECK(err(R"({"type": "straight", "n0": 1})").field == "rays.n0");
+    CHECK(err(R"({"type": "arc", "curvature": -1})").field == "rays.curvature");
+    CHECK(err(R"({"type": "arc"})").field == "rays");
+    CHECK(std::string(err(R"({"type": "arc"})").what()).find("missing required key \"curvature\"") != std::string::npos);
+    CHECK(err(R"({"type": "arc", "curvature": 1, "toward": [0, 0]})").field == "rays.toward");
+    CHECK(err(R"({"type": "arc", "curvature": 1, "toward": [0, 0, 1]})").field == "rays.toward");  // 3 numbers in 2D
+    CHECK(err(R"({"type": "index", "gradient": [0, 1], "n0": 0})").field == "rays.n0");
+    CHECK(err(R"({"type": "index"})").field == "rays");
+    CHECK(err(R"({"type": "bent"})").field == "rays.type");
+    CHECK(err(R"({"curvature": 1})").field == "rays");
+    CHECK(err(R"("arc")").field == "rays");
 }
