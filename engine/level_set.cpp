@@ -179,8 +179,10 @@ double primitivesPhi(const Occluders<D>& occ, const typename Grid<D>::Vec& p) {
 template <int D>
 double Occluders<D>::phi(const typename Grid<D>::Vec& p) const {
     double d = primitivesPhi(*this, p);
-    if constexpr (D == 3)
+    if constexpr (D == 3) {
         for (const auto& hf : heightfields) d = std::min(d, hf.phi(p));
+        for (const auto& mesh : meshes) d = std::min(d, mesh.phi(p));
+    }
     return d;
 }
 
@@ -197,8 +199,10 @@ double Occluders<D>::minOnSegment(const typename Grid<D>::Vec& a,
                                   const typename Grid<D>::Vec& b) const {
     double m = std::numeric_limits<double>::infinity();
     for (const auto& prim : primitives) m = std::min(m, primitiveMinOnSegment<D>(prim, a, b));
-    if constexpr (D == 3)
+    if constexpr (D == 3) {
         for (const auto& hf : heightfields) m = std::min(m, hf.minGapOnSegment(a, b));
+        for (const auto& mesh : meshes) m = std::min(m, mesh.minOnSegment(a, b));
+    }
     return m;
 }
 
@@ -238,6 +242,8 @@ Field<D> sampleLevelSet(const Grid<D>& grid, const Occluders<D>& occ) {
     if constexpr (D == 2)
         if (!occ.heightfields.empty())
             throw std::invalid_argument("sampleLevelSet: heightfield occluders exist in 3D only");
+    if constexpr (D == 2)
+        if (!occ.meshes.empty()) throw std::invalid_argument("sampleLevelSet: mesh occluders are 3D");
     Field<D> phi(grid);
     const std::size_t N = grid.count();
     const int T = int(std::min<std::size_t>(std::size_t(parallel::resolveThreads(0)),
@@ -254,7 +260,12 @@ Field<D> sampleLevelSet(const Grid<D>& grid, const Occluders<D>& occ) {
             Field<3> h = heightfieldLevelSet(grid, hf);
             for (std::size_t idx = 0; idx < N; ++idx) phi[idx] = std::min(phi[idx], h[idx]);
         }
+        for (const auto& mesh : occ.meshes) {
+            Field<3> m = meshLevelSet(grid, mesh);
+            for (std::size_t idx = 0; idx < N; ++idx) phi[idx] = std::min(phi[idx], m[idx]);
+        }
     }
+    if (occ.grouping.enabled()) phi = groupByScale(phi, occ.grouping);
     return phi;
 }
 

@@ -6,7 +6,9 @@
 #pragma once
 
 #include "engine/grid.h"
+#include "engine/grouping.h"
 #include "engine/heightfield.h"
+#include "engine/mesh_occluder.h"
 
 #include <array>
 #include <memory>
@@ -109,21 +111,26 @@ struct HeightfieldOccluder {
     double minGapOnSegment(const glm::dvec3& a, const glm::dvec3& b) const;
 };
 
-// A set of occluders: phi = min over primitives and heightfields (union). An empty set has phi =
-// +infinity. Heightfields exist in 3D only (sampleLevelSet<2> rejects them).
+// A set of occluders: phi = min over primitives, heightfields and meshes (union). An empty set has
+// phi = +infinity. Heightfields and meshes exist in 3D only (sampleLevelSet<2> rejects them).
+// Occluder j of count() is primitives[j], then the heightfields, then the meshes.
 template <int D>
 struct Occluders {
     std::vector<Primitive<D>> primitives;
     std::vector<HeightfieldOccluder> heightfields = {};  // 3D only
+    std::vector<MeshOccluder> meshes = {};               // 3D only (engine/mesh_occluder.h)
+    GroupingOptions grouping = {};  // §2.5: applied to the sampled phi only (sampleLevelSet, engine/grouping.h)
 
-    std::size_t count() const { return primitives.size() + heightfields.size(); }
+    std::size_t count() const { return primitives.size() + heightfields.size() + meshes.size(); }
 
-    // Primitives: exact signed distance; heightfields: HeightfieldOccluder::phi.
+    // Primitives: exact signed distance; heightfields: HeightfieldOccluder::phi; meshes:
+    // MeshOccluder::phi (exact distance, sign by the winding number).
     double phi(const typename Grid<D>::Vec& p) const;
     // Min over the segment [a, b]. Primitives: exact min of phi (each primitive's distance is
     // convex along a line, so the min of each is found to ~1e-12 by golden-section search; closed
     // form for balls). Heightfields: HeightfieldOccluder::minGapOnSegment, the min vertical gap,
-    // whose sign (not magnitude) agrees with the min of phi. The sign of the result is exact.
+    // whose sign (not magnitude) agrees with the min of phi. Meshes: MeshOccluder::minOnSegment
+    // (exact when positive). The sign of the result is exact.
     double minOnSegment(const typename Grid<D>::Vec& a, const typename Grid<D>::Vec& b) const;
 };
 
@@ -131,7 +138,10 @@ struct Occluders {
 // initialised with HeightfieldOccluder::phi (the slope-normalised vertical gap) and then
 // redistanced by fast sweeping (engine/redistance.h), so that the heightfield part is the signed
 // distance to the grid's (trilinear) picture of the surface to first order, |grad phi| = 1;
-// the union is the min of the parts. Throws std::invalid_argument for a heightfield in 2D.
+// meshes by meshLevelSet (engine/mesh_occluder.h: exact distance in a band, fast sweeping beyond,
+// winding-number sign; InputError for a mesh that encloses nothing; 3D only, like heightfields);
+// the union is the min of the parts; then grouped by scale when occ.grouping is on
+// (groupByScale). Throws std::invalid_argument for a heightfield in 2D.
 template <int D>
 Field<D> sampleLevelSet(const Grid<D>& grid, const Occluders<D>& occ);
 

@@ -347,6 +347,12 @@ void checkObserver(const Field<D>& phi, const typename Grid<D>::Vec& observer) {
 
 template <int D>
 void checkObserver(const Grid<D>& grid, const Occluders<D>& occluders, const typename Grid<D>::Vec& observer) {
+    // The continuous phi is the ungrouped one (engine/grouping.h): refuse rather than answer for
+    // other occluders than the sampled solves see.
+    if (occluders.grouping.enabled())
+        throw InputError("group_scale", "group_scale",
+                         "grouping by scale applies to the sampled phi; the exact method uses the occluders' "
+                         "continuous phi (use the sweep or pde method)");
     checkObserverWith<D>(grid, observer, [&occluders](const typename Grid<D>::Vec& x) { return occluders.phi(x); });
 }
 

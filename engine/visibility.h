@@ -45,6 +45,8 @@ struct SweepOptions {
 // precision (engine/format.h: a hundredth of the smallest spacing), e.g.
 //   "observer (1.5, 0.5) is outside the domain (0, 0) .. (1, 1)"
 //   "observer (0.6087, 0.3629, 0.0137) is inside an occluder (phi = -0.0082 < 0); move it into free space"
+// The occluders' form (the exact method) also refuses occluders grouped by scale (InputError
+// "group_scale": the grouping is of the sampled phi, engine/grouping.h).
 // (A raster observer cell: checkObserverCell in engine/terrain.h.)
 template <int D>
 void checkObserver(const Field<D>& phi, const typename Grid<D>::Vec& observer);

@@ -26,6 +26,11 @@ void addSceneOptions(CLI::App& cmd, SceneOptions& opts, bool sceneRequired) {
     cmd.add_option("--resolution", opts.resolution,
                    "Nodes per axis: N (every axis) or NX,NY[,NZ], overriding the scene's")
         ->type_name("N");
+    cmd.add_option("--group-scale", opts.groupScale,
+                   "Group occluders by scale S (paper §2.5): dilate and erode by S so that objects closer than "
+                   "2 S merge, and drop what an erosion by S more leaves nothing of (isolated objects thinner "
+                   "than 2 S); overrides the scene's group_scale (0: none)")
+        ->type_name("S");
     cmd.add_option("--method", opts.method, "Visibility method: sweep (Algorithm 2.1), pde (Algorithm 2.4) or exact")
         ->check(CLI::IsMember({"sweep", "pde", "exact"}))
         ->type_name("METHOD")
@@ -45,6 +50,13 @@ LoadedScene loadSceneWithOverrides(const SceneOptions& opts) {
         s.resolution = parseResolutionOption("--resolution", opts.resolution, s.dimension);
         if (s.dimension == 2) s.resolution.z = 1;
     }
+    if (!opts.groupScale.empty()) {
+        const double v = parseNumberOption("--group-scale", opts.groupScale);
+        if (!(v >= 0.0)) throw InputError("--group-scale: expected a length >= 0, got " + opts.groupScale, "groupScale");
+        s.occluders2.grouping.scale = s.occluders3.grouping.scale = v;
+    }
+    // The scale grows with the distance from the observer the command uses.
+    s.occluders2.grouping.origin = s.occluders3.grouping.origin = s.observer;
     return out;
 }
 

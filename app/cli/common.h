@@ -59,6 +59,7 @@ struct SceneOptions {
     std::string observer;    // "X,Y[,Z]"; empty: the scene's
     std::string resolution;  // "N" (all axes) or "NX,NY[,NZ]"; empty: the scene's
     std::string method = "sweep";
+    std::string groupScale;  // --group-scale S; empty: the scene's (engine/grouping.h)
 };
 
 // Adds SCENE (positional; required or optional), --observer, --resolution and --method.

@@ -60,6 +60,7 @@ FrameRequest frameRequest(const SceneOptions& scene) {
 // Reads the raster now (a bad file fails before any window opens) and checks the options.
 TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
     if (!s.resolution.empty()) throw InputError("--resolution: not for rasters (the viewshed uses every cell)");
+    if (!s.groupScale.empty()) throw InputError("--group-scale: not for rasters (it groups a scene's occluders)");
     ViewshedOptions vo;
     vo.observerHeight = t.observerHeight;
     vo.targetHeight = t.targetHeight;

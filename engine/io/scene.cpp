@@ -26,7 +26,7 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
     Context ctx{src};
     if (!root.is_object()) ctx.fail("", "expected a JSON object at the top level, got " + describe(root));
     ObjectReader top(ctx, root, "",
-                     {"dimension", "description", "domain", "resolution", "occluders", "observer", "rays"},
+                     {"dimension", "description", "domain", "resolution", "occluders", "observer", "rays", "group_scale"},
                      "a scene object");
 
     Scene scene;
@@ -102,6 +102,29 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
     const std::string observerWhat = std::string("the vantage point, an array of ") + std::to_string(D) + " numbers";
     scene.observer = ctx.vector(top.required("observer", observerWhat), "observer", "the vantage point");
     if (const json* rays = top.optional("rays")) parseRays(ctx, *rays, "rays", scene);  // engine/io/scene_rays.h
+
+    // Grouping by scale (§2.5, engine/grouping.h): "group_scale": S, or {"scale": S, "vanish": V,
+    // "per_distance": A}; the scale grows with the distance from this observer.
+    if (const json* gs = top.optional("group_scale")) {
+        GroupingOptions g;
+        auto length = [&](const json& j, const std::string& path) {
+            const double v = ctx.number(j, path, "a length >= 0");
+            if (v < 0.0) ctx.fail(path, "expected a length >= 0, got " + describe(j));
+            return v;
+        };
+        if (gs->is_object()) {
+            ObjectReader group(ctx, *gs, "group_scale", {"scale", "vanish", "per_distance"},
+                               "a length or an object {\"scale\": S, \"vanish\": V, \"per_distance\": A}");
+            g.scale = length(group.required("scale", "the dilation S, a length"), "group_scale.scale");
+            if (const json* v = group.optional("vanish")) g.vanish = length(*v, "group_scale.vanish");
+            if (const json* a = group.optional("per_distance")) g.perDistance = length(*a, "group_scale.per_distance");
+        } else {
+            g.scale = length(*gs, "group_scale");
+        }
+        g.origin = scene.observer;
+        scene.occluders2.grouping = g;
+        scene.occluders3.grouping = g;
+    }
     return scene;
 }
 

@@ -36,6 +36,12 @@ std::string sceneToJson(const Scene& s) {
     o << ",\n";
     o << "  \"observer\": " << vec(s.observer) << ",\n";
     o << scene_json::raysJsonLine(s.rays, D);
+    if (const GroupingOptions& g = D == 2 ? s.occluders2.grouping : s.occluders3.grouping; g.enabled()) {
+        o << "  \"group_scale\": {\"scale\": " << numberText(g.scale);
+        if (g.vanish >= 0.0) o << ", \"vanish\": " << numberText(g.vanish);
+        if (g.perDistance > 0.0) o << ", \"per_distance\": " << numberText(g.perDistance);
+        o << "},\n";
+    }
     o << "  \"occluders\": [";
     auto writePrims = [&](const auto& prims) {
         for (std::size_t i = 0; i < prims.size(); ++i) {
@@ -54,7 +60,8 @@ std::string sceneToJson(const Scene& s) {
                 },
                 prims[i]);
         }
-        if (!prims.empty() && !(D == 3 && !s.occluders3.heightfields.empty())) o << "\n  ";
+        if (!prims.empty() && !(D == 3 && (!s.occluders3.heightfields.empty() || !s.occluders3.meshes.empty())))
+            o << "\n  ";
     };
     if (D == 2) writePrims(s.occluders2.primitives);
     else writePrims(s.occluders3.primitives);
@@ -72,6 +79,30 @@ std::string sceneToJson(const Scene& s) {
                 o << ", \"crop\": [" << src.crop[0] << ", " << src.crop[1] << ", " << src.crop[2] << ", "
                   << src.crop[3] << "]";
             if (src.stride != 1) o << ", \"stride\": " << src.stride;
+            o << "}";
+        }
+        if (s.occluders3.meshes.empty()) o << "\n  ";
+    }
+    if (D == 3 && !s.occluders3.meshes.empty()) {
+        bool first = s.occluders3.primitives.empty() && s.occluders3.heightfields.empty();
+        auto vec3 = [](const glm::dvec3& v) {
+            std::string t("[");
+            t += numberText(v.x);
+            t += ", ";
+            t += numberText(v.y);
+            t += ", ";
+            t += numberText(v.z);
+            t += "]";
+            return t;
+        };
+        for (const MeshOccluder& m : s.occluders3.meshes) {
+            const auto& src = m.source;
+            if (src.file.empty()) throw std::invalid_argument("sceneToJson: a mesh built in code has no file to write");
+            o << (first ? "\n    " : ",\n    ") << "{\"type\": \"mesh\", \"file\": " << json(src.file).dump();
+            first = false;
+            if (src.scale != 1.0) o << ", \"scale\": " << numberText(src.scale);
+            if (src.translate != glm::dvec3(0.0)) o << ", \"translate\": " << vec3(src.translate);
+            if (src.rotate != glm::dvec3(0.0)) o << ", \"rotate\": " << vec3(src.rotate);
             o << "}";
         }
         o << "\n  ";
