@@ -473,3 +473,179 @@ TEST_CASE("scene key rays: arc, index, straight, defaults, round trip, errors na
     CHECK(err(R"({"curvature": 1})").field == "rays");
     CHECK(err(R"("arc")").field == "rays");
 }
+
+// ------------------------------------------------------------------------------ terrain
+namespace {
+
+constexpr double kEarthRadius = 12741994.0 / 2.0;  // gdal_viewshed's earth diameter / 2
+
+// The 3D shadow altitude above node column (i, j): scanning down from the top, the first node
+// with psi < 0 and the one above bracket psi = 0 (linear). NaN when the top node is hidden.
+double shadowAltitude(const Field3& psi, int i, int j) {
+    const Grid3& g = psi.grid;
+    const int nz = g.n[2];
+    if (psi.at({i, j, nz - 1}) < 0.0f) return std::numeric_limits<double>::quiet_NaN();
+    for (int k = nz - 2; k >= 0; --k) {
+        const double a = psi.at({i, j, k}), b = psi.at({i, j, k + 1});
+        if (a < 0.0) return g.origin.z + g.spacing.z * (k + (-a) / (b - a));
+    }
+    return g.origin.z;
+}
+
+// Refraction on a terrain two ways. Physically: the earth's curvature lowers the terrain by
+// d^2 / (2 R) seen from the observer (d the horizontal distance) and light bends along arcs of
+// curvature k / R toward the ground (refraction coefficient k): a 3D heightfield scene of the
+// lowered terrain solved with arc rays (engine/bending_rays.h), against the same scene with
+// straight rays. The usual approximation (gdal_viewshed's -cc): straight rays over the terrain
+// lowered by (1 - k) d^2 / (2 R), i.e. the viewshed (engine/terrain.h) with curvature
+// coefficient 1 - k, against coefficient 1 (curvature, no refraction).
+struct RefractionFigures {
+    std::size_t cells = 0;              // valid cells compared (more than 2.5 cells from the observer)
+    std::size_t changed3 = 0;           // cells whose visibility refraction changes: 3D straight -> arcs
+    std::size_t changed2 = 0;           // ... 2D cc = 1 -> cc = 1 - k
+    std::size_t differBent = 0;         // 3D arcs vs 2D cc = 1 - k: the real bending vs the approximation
+    std::size_t differStraight = 0;     // 3D straight vs 2D cc = 1: the same without refraction (discretisation)
+    std::size_t changedOnlyOne = 0;     // cells that refraction changes in one model only
+    double meanLift3 = 0, meanLift2 = 0;  // mean lowering of the shadow by refraction (m), hidden columns
+    double meanAbsLiftDiff = 0;         // mean |lift3 - lift2| (m)
+    std::size_t liftColumns = 0;
+    double dz = 0, sag = 0;             // the grid's dz; the largest refraction lift k d^2 / (2 R)
+    int sweeps = 0;
+};
+
+RefractionFigures compareRefraction(const Heightfield& dem, glm::ivec2 obs, double eye, double target, double k,
+                                    int nz) {
+    RefractionFigures f;
+    const double cell = dem.cellX;
+    // The terrain lowered by the earth's curvature (exact sphere to second order: d^2 / 2R).
+    Heightfield low = dem;
+    double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin, dmax = 0.0;
+    for (int r = 0; r < dem.ny; ++r)
+        for (int c = 0; c < dem.nx; ++c) {
+            if (!dem.valid(c, r)) continue;
+            const double d = cell * std::hypot(c - obs.x, r - obs.y);
+            dmax = std::max(dmax, d);
+            const double z = dem.z[dem.index(c, r)] - d * d / (2.0 * kEarthRadius);
+            low.z[low.index(c, r)] = float(z);
+            zmin = std::min(zmin, z);
+            zmax = std::max(zmax, z);
+        }
+    f.sag = k * dmax * dmax / (2.0 * kEarthRadius);
+    const double zo = double(low.z[low.index(obs.x, obs.y)]) + eye;
+    const double range = std::max(zmax, zo) - zmin;
+    Occluders<3> occ;
+    HeightfieldOccluder hf;
+    hf.field = std::make_shared<Heightfield>(low);
+    occ.heightfields.push_back(hf);
+    const Grid3 g = Grid3::fromDomain({0.0, 0.0, zmin - range / 16}, {(dem.nx - 1) * cell, (dem.ny - 1) * cell,
+                                                                      std::max(zmax, zo) + range / 2},
+                                      {dem.nx, dem.ny, nz});
+    f.dz = g.spacing.z;
+    const glm::dvec3 o(obs.x * cell, (dem.ny - 1 - obs.y) * cell, zo);
+    const Field3 phi = sampleLevelSet(g, occ);
+    const Field3 straight = computeVisibility(phi, o);
+    BendingStats st;
+    const Field3 bent = computeBendingVisibility(phi, o, arc(k / kEarthRadius, {0, 0, -1}), &st);
+    f.sweeps = st.sweeps;
+    ViewshedOptions vo;
+    vo.observerHeight = eye;
+    vo.targetHeight = target;
+    vo.curvatureCoefficient = 1.0;
+    const Viewshed v1 = computeViewshed(dem, obs, vo);
+    vo.curvatureCoefficient = 1.0 - k;
+    const Viewshed vk = computeViewshed(dem, obs, vo);
+    double sumAbs = 0.0;
+    for (int r = 0; r < dem.ny; ++r)
+        for (int c = 0; c < dem.nx; ++c) {
+            if (!dem.valid(c, r) || std::hypot(c - obs.x, r - obs.y) <= 2.5) continue;
+            ++f.cells;
+            const std::size_t i = dem.index(c, r);
+            const glm::dvec3 p(c * cell, (dem.ny - 1 - r) * cell, double(low.z[i]) + target);
+            const bool s3 = straight.sample(p) >= 0.0, b3 = bent.sample(p) >= 0.0;
+            const bool s2 = v1.state[i] == CellState::Visible, b2 = vk.state[i] == CellState::Visible;
+            f.changed3 += s3 != b3;
+            f.changed2 += s2 != b2;
+            f.differBent += b3 != b2;
+            f.differStraight += s3 != s2;
+            f.changedOnlyOne += (s3 != b3) != (s2 != b2);
+            // Lifts: clearances above the ground, straight minus refracted, where both models
+            // hide the ground in both cases and the 3D shadows lie inside the volume.
+            if (s2 || b2) continue;
+            const double a3s = shadowAltitude(straight, c, dem.ny - 1 - r), a3b = shadowAltitude(bent, c, dem.ny - 1 - r);
+            if (!(a3s < g.maxCorner().z - 2 * g.spacing.z) || !std::isfinite(a3b)) continue;
+            const double lift3 = a3s - a3b;
+            const double lift2 = double(v1.lowestVisible[i]) - double(vk.lowestVisible[i]);
+            f.meanLift3 += lift3;
+            f.meanLift2 += lift2;
+            sumAbs += std::abs(lift3 - lift2);
+            ++f.liftColumns;
+        }
+    if (f.liftColumns) {
+        f.meanLift3 /= double(f.liftColumns);
+        f.meanLift2 /= double(f.liftColumns);
+        f.meanAbsLiftDiff = sumAbs / double(f.liftColumns);
+    }
+    return f;
+}
+
+std::string describe(const RefractionFigures& f) {
+    return std::to_string(f.cells) + " cells; refraction changes " + std::to_string(f.changed3) + " (3D arcs) / " +
+           std::to_string(f.changed2) + " (2D cc) cells, " + std::to_string(f.changedOnlyOne) +
+           " in one model only; 3D arcs vs 2D cc = 1 - k differ on " + std::to_string(f.differBent) +
+           " cells, 3D straight vs 2D cc = 1 on " + std::to_string(f.differStraight) +
+           "; shadow lowered by refraction: mean " + std::to_string(f.meanLift3) + " m (3D arcs) vs " +
+           std::to_string(f.meanLift2) + " m (2D cc), mean |difference| " + std::to_string(f.meanAbsLiftDiff) +
+           " m over " + std::to_string(f.liftColumns) + " hidden columns (dz " + std::to_string(f.dz) +
+           " m, largest refraction lift k d^2/2R " + std::to_string(f.sag) + " m); " + std::to_string(f.sweeps) +
+           " sweeps";
+}
+
+}  // namespace
+
+TEST_CASE("refraction on a synthetic terrain: arcs of curvature k/R against the curvature-coefficient viewshed") {
+    // 97 x 97 cells of 1 km (96 km), ridges and hills up to ~1000 m; observer 30 m above a cell
+    // near the west edge; k = 1/7 (gdal's cc = 0.85714 = 1 - k): refraction lifts sight lines
+    // by up to k d^2 / 2R ~ 110 m at the far corners.
+    auto z = [](double x, double y) {
+        return 400.0 + 350.0 * std::sin(x / 7750.0) * std::cos(y / 11750.0) + 250.0 * std::sin((x + 2 * y) / 5750.0) +
+               300.0 * std::exp(-((x - 50000) * (x - 50000) + (y - 45000) * (y - 45000)) / (2 * 7500.0 * 7500.0));
+    };
+    const Heightfield dem = testing::makeRaster(97, 97, 1000.0, z);
+    const RefractionFigures f = compareRefraction(dem, {6, 48}, 30.0, 0.0, 1.0 / 7.0, 65);
+    MESSAGE("synthetic terrain 97 x 97 x 65: " << describe(f));
+    // Refraction lowers the shadows by ~15 m on average here, but the ground's visibility changes
+    // on a handful of cells only (where the shadow's edge runs along a gentle slope); so the
+    // checks are on the shadow altitudes.
+    CHECK(f.liftColumns > 1000);
+    CHECK(f.meanLift2 > 0.1 * f.dz);
+    // Real bending lowers the shadows as the approximation does: the mean lifts agree to 10 %,
+    // column by column to a fraction of dz; and the two models' visibility differs on about as
+    // many cells as without refraction (3D vs 2D discretisation, not the approximation).
+    CHECK(std::abs(f.meanLift3 - f.meanLift2) < 0.1 * f.meanLift2);
+    CHECK(f.meanAbsLiftDiff < 0.25 * f.dz);
+    CHECK(double(f.differBent) < 1.2 * double(f.differStraight) + 20.0);
+}
+
+TEST_CASE("refraction on a real DEM (../shared N42E001, 720 m cells): arcs against the curvature coefficient") {
+    const std::string path = std::string(VANTAGE_SHARED_DIR) + "/data/dems/N42E001_filled_utm31n_90m.tif";
+    if (!fs::exists(path)) {
+        MESSAGE("skipped: " << path << " not found (the shared DEMs are not part of a fresh clone)");
+        return;
+    }
+    const Dem full = readDemOrHeightmap(path, 1.0, 1.0);
+    // Every 8th cell of a 769 x 769 crop: 97 x 97 cells of 720 m (69 km).
+    Heightfield dem;
+    dem.nx = dem.ny = 97;
+    dem.cellX = dem.cellY = 8 * full.field.cellX;
+    dem.z.resize(dem.count());
+    for (int r = 0; r < dem.ny; ++r)
+        for (int c = 0; c < dem.nx; ++c) dem.z[dem.index(c, r)] = full.field.z[full.field.index(100 + 8 * c, 300 + 8 * r)];
+    REQUIRE(dem.valid(48, 48));
+    const RefractionFigures f = compareRefraction(dem, {48, 48}, 20.0, 0.0, 1.0 / 7.0, 65);
+    MESSAGE("N42E001 97 x 97 x 65: " << describe(f));
+    CHECK(f.liftColumns > 500);
+    CHECK(f.meanLift2 > 0.0);
+    CHECK(std::abs(f.meanLift3 - f.meanLift2) < 0.05 * f.dz);
+    CHECK(f.meanAbsLiftDiff < 0.25 * f.dz);
+    CHECK(double(f.differBent) < 1.2 * double(f.differStraight) + 20.0);
+}
