@@ -237,7 +237,11 @@ private:
     }
 
     double heightfieldGap(int h, const Vec& x, const Vec& y) const {
-        if constexpr (D == 3) return occ_.heightfields[std::size_t(h)].minGapOnSegment(x, y);
+        if constexpr (D == 3) {
+            const std::size_t nh = occ_.heightfields.size();  // then the meshes (Occluders::count)
+            if (std::size_t(h) < nh) return occ_.heightfields[std::size_t(h)].minGapOnSegment(x, y);
+            return occ_.meshes[std::size_t(h) - nh].minOnSegment(x, y);
+        }
         (void)h, (void)x, (void)y;
         return kInf;
     }

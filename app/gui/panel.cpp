@@ -30,11 +30,11 @@ namespace {
 void fileSection(const PanelInfo& info, PanelActions& act, std::string& path) {
     if (!ImGui::CollapsingHeader("Open", ImGuiTreeNodeFlags_DefaultOpen)) return;
     ImGui::SetNextItemWidth(-60.0f);
-    bool enter = ImGui::InputTextWithHint("##file", "scene.json or DEM (.tif .hgt .asc .png)", &path,
+    bool enter = ImGui::InputTextWithHint("##file", "scene.json, DEM (.tif .hgt .asc .png) or mesh (.obj .ply .stl .off)", &path,
                                           ImGuiInputTextFlags_EnterReturnsTrue);
     ImGui::SameLine();
     if ((ImGui::Button("Open") || enter) && !path.empty()) act.openFile = path;
-    ImGui::TextColored(kDimColor, "or drop a scene or raster file on the window");
+    ImGui::TextColored(kDimColor, "or drop a scene, raster or mesh file on the window");
     if (ImGui::Button("3D city")) act.loadDefault3D = true;
     ImGui::SameLine();
     if (ImGui::Button("2D")) act.loadDefault2D = true;

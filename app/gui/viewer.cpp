@@ -3,6 +3,7 @@
 #include "app/render/offscreen_target.h"
 #include "engine/default_scene.h"
 #include "engine/error.h"
+#include "engine/io/mesh_source.h"
 #include "engine/io/scene.h"
 #include "engine/timing.h"
 
@@ -88,6 +89,18 @@ void Viewer::open(std::unique_ptr<ViewMode> mode, bool keepCamera) {
 
 void Viewer::openFile(const std::string& path) {
     panel_.setFilePath(path);
+    if (isMeshFile(path)) {
+        // A mesh (.obj .ply .stl .off): a scene with it as the only occluder (meshScene).
+        try {
+            Scene s = meshScene(path);
+            SceneModeOptions so{request_, options_.fullShadowDetail};
+            if (SceneMode* m = sceneMode()) so.request = m->request();
+            open(std::make_unique<SceneMode>(std::move(s), so, host(), wake()));
+        } catch (const std::exception& e) {
+            openError_ = e.what();  // the current mode stays
+        }
+        return;
+    }
     if (!isScenePath(path)) {
         ViewshedOptions o;
         if (TerrainMode* t = terrainMode()) o = t->viewshedOptions();

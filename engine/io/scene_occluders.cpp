@@ -1,6 +1,7 @@
 #include "engine/io/scene_occluders.h"
 
 #include "engine/io/heightfield_source.h"
+#include "engine/io/mesh_source.h"
 
 #include <algorithm>
 #include <cmath>
@@ -105,6 +106,33 @@ void parseHeightfield(const Context& ctx, const ObjectReader& obj, Occluders<3>&
     out.heightfields.push_back(std::move(hf));
 }
 
+// {"type": "mesh", "file": ..., "scale", "translate", "rotate"} (see scene.h). The file is
+// resolved against the scene file's directory and read here (OBJ, PLY, STL, OFF).
+void parseMesh(const Context& ctx, const ObjectReader& obj, Occluders<3>& out) {
+    namespace fs = std::filesystem;
+    MeshOccluder::Source src;
+    const json& file = obj.required("file", "the mesh file (OBJ, PLY, STL or OFF), a path relative to the scene file");
+    if (!file.is_string() || file.get<std::string>().empty())
+        ctx.fail(obj.path("file"), "expected the mesh file name (a non-empty string), got " + describe(file));
+    fs::path rel(file.get<std::string>());
+    fs::path full = rel.is_absolute() ? rel : fs::path(ctx.source).parent_path() / rel;
+    std::error_code ec;
+    fs::path abs = fs::absolute(full, ec);
+    src.file = (ec ? full : abs).lexically_normal().string();
+    if (const json* v = obj.optional("scale")) {
+        src.scale = ctx.number(*v, obj.path("scale"), "a positive number");
+        if (!(src.scale > 0.0)) ctx.fail(obj.path("scale"), "expected a positive number, got " + describe(*v));
+    }
+    if (const json* v = obj.optional("translate"))
+        src.translate = ctx.vector(*v, obj.path("translate"), "the translation");
+    if (const json* v = obj.optional("rotate"))
+        src.rotate = ctx.vector(*v, obj.path("rotate"), "the rotation about x, y and z in degrees");
+    try {
+        out.meshes.push_back(loadMeshOccluder(src));
+    } catch (const InputError& e) {
+        ctx.fail(obj.path(e.field.empty() ? std::string("file") : e.field), e.what());
+    }
+}
 
 struct OccluderType {
     std::string_view name;
@@ -123,6 +151,7 @@ const OccluderType kOccluderTypes[] = {
      nullptr,
      &parseHeightfield,
      ""},
+    {"mesh", {"type", "file", "scale", "translate", "rotate"}, nullptr, &parseMesh, ""},
 };
 
 }  // namespace
@@ -140,6 +169,10 @@ void defaultHeightfieldGrid(const Context& ctx, Scene& scene, bool domainGiven, 
         hy = std::min(hy, hf.field->cellY);
         lo = glm::min(lo, hf.boundsMin());
         hi = glm::max(hi, hf.boundsMax());
+    }
+    for (const auto& mesh : occ.meshes) {
+        lo = glm::min(lo, mesh.boundsMin());
+        hi = glm::max(hi, mesh.boundsMax());
     }
     for (const auto& prim : occ.primitives)
         std::visit(
@@ -202,6 +235,7 @@ void parseOccluder(const Context& ctx, const json& j, const std::string& path, S
             std::string msg = "\"" + type + "\" is not available in a " + std::to_string(ctx.dimension) +
                               "D scene";
             if (!t.otherDimension.empty()) msg += " (use \"" + std::string(t.otherDimension) + "\")";
+            if (type == "mesh") msg += " (mesh occluders are 3D)";
             ctx.fail(joinPath(path, "type"), msg);
         }
         ObjectReader obj(ctx, j, path, t.keys, "an occluder object");
