@@ -296,6 +296,7 @@ struct BendingRaySolver<D>::Impl {
     // is +-1 (the weights of App. A.1 are then the other components' magnitudes), and flags.
     std::vector<float> dir;
     std::vector<std::uint16_t> flags;
+    std::vector<std::vector<std::uint32_t>> lists;  // per sweep order: its nodes, in its order
     // What the cached chords were computed for.
     bool valid = false;
     Grid<D> grid;
@@ -433,6 +434,36 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
             }
             if (seam) im.flags[idx] |= kAll;
         }
+        // The nodes of each sweep order, in that order. Order `ord`: axis a ascending where bit a
+        // is set; a node fits it when each axis with a non-zero weight has its upwind node
+        // earlier in it (seam nodes fit every order).
+        im.lists.resize(std::size_t(1) << D);
+        for (int ord = 0; ord < (1 << D); ++ord) {
+            auto& list = im.lists[std::size_t(ord)];
+            list.clear();
+            const std::uint16_t want = std::uint16_t(ord);
+            auto fits = [&](std::uint16_t fl) {
+                if (fl & (kNear | kOutside)) return false;
+                if (fl & kAll) return true;
+                const std::uint16_t pos = fl & 7, zero = (fl >> 3) & 7;
+                return ((pos ^ want) & ~zero & ((1 << D) - 1)) == 0;
+            };
+            int lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, st[3] = {1, 1, 1};
+            for (int a = 0; a < D; ++a) {
+                const bool up = (ord >> a) & 1;
+                lo[a] = up ? 0 : g.n[a] - 1;
+                hi[a] = up ? g.n[a] : -1;
+                st[a] = up ? 1 : -1;
+            }
+            for (int k = lo[2]; k != hi[2]; k += st[2])
+                for (int j = lo[1]; j != hi[1]; j += st[1])
+                    for (int i = lo[0]; i != hi[0]; i += st[0]) {
+                        std::size_t idx;
+                        if constexpr (D == 2) idx = g.index(i, j);
+                        else idx = g.index(i, j, k);
+                        if (fits(im.flags[idx])) list.push_back(std::uint32_t(idx));
+                    }
+        }
         im.grid = g;
         im.observer = observer;
         im.field = field_;
@@ -499,32 +530,9 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
     while (changed && rounds < options_.maxRounds) {
         changed = false;
         ++rounds;
-        for (int ord = 0; ord < orders; ++ord) {
-            // Order `ord`: axis a ascending where bit a is set. A node fits the order when each
-            // axis with a non-zero weight has its upwind node earlier in it.
-            const std::uint16_t want = std::uint16_t(ord);
-            auto fits = [&](std::uint16_t fl) {
-                if (fl & (kNear | kOutside)) return false;
-                if (fl & kAll) return true;
-                const std::uint16_t pos = fl & 7, zero = (fl >> 3) & 7;
-                return ((pos ^ want) & ~zero & ((1 << D) - 1)) == 0;
-            };
-            int lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, st[3] = {1, 1, 1};
-            for (int a = 0; a < D; ++a) {
-                const bool up = (ord >> a) & 1;
-                lo[a] = up ? 0 : g.n[a] - 1;
-                hi[a] = up ? g.n[a] : -1;
-                st[a] = up ? 1 : -1;
-            }
-            for (int k = lo[2]; k != hi[2]; k += st[2])
-                for (int j = lo[1]; j != hi[1]; j += st[1])
-                    for (int i = lo[0]; i != hi[0]; i += st[0]) {
-                        std::size_t idx;
-                        if constexpr (D == 2) idx = g.index(i, j);
-                        else idx = g.index(i, j, k);
-                        if (fits(flags[idx]) && update(idx)) changed = true;
-                    }
-        }
+        for (int ord = 0; ord < orders; ++ord)
+            for (const std::uint32_t idx : im.lists[std::size_t(ord)])
+                if (update(idx)) changed = true;
     }
     stats_.rounds = rounds;
     stats_.sweeps = rounds * orders;
