@@ -12,6 +12,9 @@
 //       {"type": "heightfield", "file": "dem.tif"}                         3D only, see below
 //     ],
 //     "observer": [0.1, 0.5, 0.5],                      required
+//     "rays": {"type": "arc", "curvature": 2,           optional, default straight rays; or
+//              "toward": [0, 0, -1]},                   {"type": "index", "gradient": [...], "n0": 1}
+//                                                       (engine/io/scene_rays.h, engine/bending_rays.h)
 //     "description": "free text"                        optional, ignored
 //   }
 //
