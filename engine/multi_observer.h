@@ -16,6 +16,7 @@
 #include "engine/visibility.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace vantage {
@@ -60,8 +61,11 @@ public:
     void setOptions(const SweepOptions& o) { solver_.setOptions(o); }
     int threadCount() const { return solver_.threadCount(); }
 
+    static constexpr std::size_t kMaxObservers = 65535;  // (16-bit counters)
+
 private:
     VisibilitySolver<D> solver_;
+    std::vector<std::uint16_t> counts_;  // accumulated per sweep, copied into count_ at the end
     Field<D> count_;
     MultiObserverStats stats_;
 };

@@ -33,9 +33,11 @@ render::FieldClassStyle observersStyle() {
     s.name = "observers {seen by all / by none}";
     s.description =
         "Several observers (Insert / the Observer section's \"add observer\"): the nodes every observer sees "
-        "(cyan) and those no observer sees (magenta); the others, seen by some, are left clear. 3D: in the plane of "
-        "the psi slice";
-    s.colors = {glm::vec3(0.78f, 0.10f, 0.52f), glm::vec3(0.5f), glm::vec3(0.20f, 0.86f, 0.96f)};
+        "(teal) and those no observer sees (dark brown); the others, seen by some, are left clear. 3D: in the plane "
+        "of the psi slice";
+    // Colours no other layer uses (horizons are cyan, velocity arrows magenta, the trajectory's
+    // classes violet / amber / green, psi blue-white-red).
+    s.colors = {glm::vec3(0.36f, 0.18f, 0.06f), glm::vec3(0.5f), glm::vec3(0.0f, 0.62f, 0.56f)};
     s.labels = {"seen by none", "", "seen by all"};
     return s;
 }
@@ -565,8 +567,10 @@ void SceneMode::drawPanel(ModeRequests& requests) {
             else if (select >= 0) selectObserver(select);
             if (result_ && result_->frame.observers > 1) {
                 const MultiObserverStats& ms = result_->frame.multi;
-                ImGui::Text("seen by all %.1f %%, by one or more %.1f %%, by none %.1f %%", 100.0 * ms.fractionAll,
+                ImGui::Text("seen by all %.1f %%, any %.1f %%, none %.1f %%", 100.0 * ms.fractionAll,
                             100.0 * ms.fractionAny, 100.0 * ms.fractionNone);
+                if (ImGui::IsItemHovered())
+                    ImGui::SetTooltip("Of the grid's nodes: seen by every observer, by at least one, by none");
                 ImGui::Text("%d sweeps: %.1f ms", result_->frame.observers,
                             result_->frame.timings.solveMs + result_->frame.timings.observersMs);
             }
