@@ -32,6 +32,21 @@ struct BvhNode {
     double radius = 0.0;     // max distance from centre to the box's corners
     std::uint32_t first = 0, count = 0;  // leaf: triangles [first, first + count)
     std::uint32_t right = 0;             // inner node: right child (the left one is this + 1)
+    // The node's boundary: edges of its triangles whose directed uses do not cancel (corners
+    // welded by position), MeshData::bedges[edgeFirst, + edgeCount); kNoEdges when there are more
+    // than the node's triangles or kMaxFanEdges (descending is then cheaper).
+    std::uint32_t edgeFirst = 0, edgeCount = 0;
+};
+
+constexpr std::uint32_t kNoEdges = 0xffffffffu;
+// Longest boundary summed as a fan: a longer one costs more than descending, where far parts are
+// summed by their dipoles.
+constexpr std::uint32_t kMaxFanEdges = 24;
+
+// A boundary edge a -> b (welded corner indices) used `net` more times than b -> a.
+struct BoundaryEdge {
+    std::uint32_t a = 0, b = 0;
+    std::int32_t net = 0;
 };
 
 // Distance from p to the box [lo, hi] (0 inside).
@@ -147,6 +162,79 @@ struct MeshData {
     std::vector<BvhNode> nodes;           // nodes[0]: the root
     bool closed = false;                  // every directed edge matched by its reverse
     std::vector<std::array<V3, 2>> boundary;  // the unmatched edges (empty when closed)
+    std::vector<V3> welded;                   // distinct corner positions
+    std::vector<BoundaryEdge> bedges;         // the nodes' boundaries (BvhNode::edgeFirst)
+
+    // Boundaries of every node, bottom-up (sorted (min, max) keys with their net count of
+    // min -> max uses; a parent sums its children's and drops the zeros).
+    using EdgeList = std::vector<std::pair<std::uint64_t, std::int32_t>>;
+    EdgeList nodeBoundary(std::uint32_t id, const std::vector<std::uint32_t>& corner) {
+        EdgeList out;
+        BvhNode& n = nodes[id];
+        if (n.count > 0) {
+            for (std::uint32_t t = n.first; t < n.first + n.count; ++t)
+                for (int e = 0; e < 3; ++e) {
+                    const std::uint64_t a = corner[3 * t + e], b = corner[3 * t + (e + 1) % 3];
+                    out.emplace_back(std::min(a, b) << 32 | std::max(a, b), a < b ? 1 : -1);
+                }
+            std::sort(out.begin(), out.end());
+            EdgeList merged;
+            for (const auto& e : out) {
+                if (!merged.empty() && merged.back().first == e.first) merged.back().second += e.second;
+                else merged.push_back(e);
+            }
+            out.clear();
+            for (const auto& e : merged)
+                if (e.second != 0) out.push_back(e);
+        } else {
+            const EdgeList l = nodeBoundary(id + 1, corner), r = nodeBoundary(n.right, corner);
+            std::size_t i = 0, j = 0;
+            while (i < l.size() || j < r.size()) {
+                if (j == r.size() || (i < l.size() && l[i].first < r[j].first)) out.push_back(l[i++]);
+                else if (i == l.size() || r[j].first < l[i].first) out.push_back(r[j++]);
+                else {
+                    const std::int32_t sum = l[i].second + r[j].second;
+                    if (sum != 0) out.emplace_back(l[i].first, sum);
+                    ++i, ++j;
+                }
+            }
+        }
+        BvhNode& node = nodes[id];
+        node.edgeFirst = std::uint32_t(bedges.size());
+        node.edgeCount = std::uint32_t(out.size());
+        for (const auto& [key, net] : out)
+            bedges.push_back({std::uint32_t(key >> 32), std::uint32_t(key & 0xffffffffu), net});
+        return out;
+    }
+
+    void buildBoundaries() {
+        std::vector<V3> pts;
+        pts.reserve(3 * tris.size());
+        for (const auto& t : tris) pts.insert(pts.end(), t.begin(), t.end());
+        auto less = [](const V3& a, const V3& b) {
+            return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
+        };
+        welded = pts;
+        std::sort(welded.begin(), welded.end(), less);
+        welded.erase(std::unique(welded.begin(), welded.end()), welded.end());
+        std::vector<std::uint32_t> corner(pts.size());
+        for (std::size_t i = 0; i < pts.size(); ++i)
+            corner[i] = std::uint32_t(std::lower_bound(welded.begin(), welded.end(), pts[i], less) - welded.begin());
+        const EdgeList root = nodeBoundary(0, corner);
+        for (const auto& [key, net] : root) boundary.push_back({welded[key >> 32], welded[key & 0xffffffffu]});
+        closed = root.empty();
+        // Nodes whose boundary is too long to be summed as a fan: descend instead.
+        triangleCounts(0);
+    }
+
+    // Marks the nodes whose boundary is too long (kNoEdges); returns the node's triangle count.
+    std::uint32_t triangleCounts(std::uint32_t id) {
+        BvhNode& n = nodes[id];
+        const std::uint32_t c = n.count > 0 ? n.count : triangleCounts(id + 1) + triangleCounts(nodes[id].right);
+        BvhNode& m = nodes[id];
+        if (m.edgeCount > std::min<std::uint32_t>(c, kMaxFanEdges)) m.edgeCount = kNoEdges;
+        return c;
+    }
 
     std::uint32_t build(std::uint32_t first, std::uint32_t count, std::vector<V3>& centroids) {
         const std::uint32_t id = std::uint32_t(nodes.size());
@@ -239,12 +327,27 @@ struct MeshData {
         while (sp > 0) {
             const std::uint32_t id = stack[--sp];
             const BvhNode& n = nodes[id];
+            const bool outside = q.x < n.lo.x || q.y < n.lo.y || q.z < n.lo.z || q.x > n.hi.x || q.y > n.hi.y ||
+                                 q.z > n.hi.z;
+            // Outside the box of a cluster with no boundary (closed surfaces): w = 0 exactly.
+            if (outside && n.edgeCount == 0) continue;
             const V3 d = n.centre - q;
             const double r2 = glm::dot(d, d);
             if (r2 > kBeta * kBeta * n.radius * n.radius) {
                 // Dipole term: the solid angle of an area element dA with normal n at p is
                 // n.(p - q) dA / |p - q|^3.
                 omega += glm::dot(n.areaNormal, d) / (r2 * std::sqrt(r2));
+                continue;
+            }
+            if (outside && n.edgeCount != kNoEdges) {
+                // Jacobson et al. 2013, §3.3: the cluster S and the fan P from a point c of its box
+                // over its boundary (reversed) form closed surfaces inside the box, whose winding
+                // number at q outside the box is 0, so w_S(q) = -w_P(q) = sum_e net_e Omega(c, a, b).
+                const V3 c = 0.5 * (n.lo + n.hi);
+                for (std::uint32_t e = n.edgeFirst; e < n.edgeFirst + n.edgeCount; ++e) {
+                    const BoundaryEdge& be = bedges[e];
+                    omega += be.net * solidAngle(q, {c, welded[be.a], welded[be.b]});
+                }
                 continue;
             }
             if (n.count > 0) {
@@ -317,49 +420,6 @@ struct MeshData {
 
 // ---- MeshOccluder ------------------------------------------------------------------------------
 
-namespace {
-
-// The boundary edges of the triangles: with coincident corners welded (by exact position), the
-// undirected edges whose directed uses a -> b and b -> a do not balance. None: the surfaces are
-// closed and w is an integer off them.
-std::vector<std::array<V3, 2>> boundaryEdges(const std::vector<std::array<V3, 3>>& tris) {
-    std::vector<V3> pts;
-    pts.reserve(3 * tris.size());
-    for (const auto& t : tris) pts.insert(pts.end(), t.begin(), t.end());
-    auto less = [](const V3& a, const V3& b) {
-        return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
-    };
-    std::vector<V3> uniq = pts;
-    std::sort(uniq.begin(), uniq.end(), less);
-    uniq.erase(std::unique(uniq.begin(), uniq.end()), uniq.end());
-    auto id = [&](const V3& p) {
-        return std::uint64_t(std::lower_bound(uniq.begin(), uniq.end(), p, less) - uniq.begin());
-    };
-    // Undirected edge key (min, max) with +1 for min -> max and -1 for max -> min: closed iff
-    // every key sums to 0.
-    std::vector<std::pair<std::uint64_t, int>> edges;
-    edges.reserve(3 * tris.size());
-    for (std::size_t t = 0; t < tris.size(); ++t) {
-        const std::uint64_t v[3] = {id(pts[3 * t]), id(pts[3 * t + 1]), id(pts[3 * t + 2])};
-        for (int e = 0; e < 3; ++e) {
-            const std::uint64_t a = v[e], b = v[(e + 1) % 3];
-            edges.emplace_back(std::min(a, b) << 32 | std::max(a, b), a < b ? 1 : -1);
-        }
-    }
-    std::sort(edges.begin(), edges.end());
-    std::vector<std::array<V3, 2>> out;
-    for (std::size_t i = 0; i < edges.size();) {
-        int sum = 0;
-        std::size_t j = i;
-        for (; j < edges.size() && edges[j].first == edges[i].first; ++j) sum += edges[j].second;
-        if (sum != 0) out.push_back({uniq[edges[i].first >> 32], uniq[edges[i].first & 0xffffffffu]});
-        i = j;
-    }
-    return out;
-}
-
-}  // namespace
-
 MeshOccluder MeshOccluder::fromTriangles(const std::vector<V3>& vertices,
                                          const std::vector<std::array<std::uint32_t, 3>>& triangles,
                                          const std::string& name) {
@@ -390,13 +450,12 @@ MeshOccluder MeshOccluder::fromTriangles(const std::vector<V3>& vertices,
     // Inward-facing meshes (negative volume) are flipped, so that w = +1 inside either way.
     if (volume6 < 0.0)
         for (auto& tr : data->tris) std::swap(tr[1], tr[2]);
-    data->boundary = boundaryEdges(data->tris);
-    data->closed = data->boundary.empty();
     std::vector<V3> centroids(data->tris.size());
     for (std::size_t t = 0; t < data->tris.size(); ++t)
         centroids[t] = (data->tris[t][0] + data->tris[t][1] + data->tris[t][2]) / 3.0;
     data->nodes.reserve(2 * data->tris.size() / kLeafSize + 2);
     data->build(0, std::uint32_t(data->tris.size()), centroids);
+    data->buildBoundaries();
     MeshOccluder m;
     m.data = std::move(data);
     return m;

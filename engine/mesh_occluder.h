@@ -8,9 +8,11 @@
 // with Omega_t the signed solid angle of triangle t seen from q (Van Oosterom & Strackee 1983).
 // For a closed, outward-oriented mesh w is 1 inside and 0 outside; for meshes with holes, gaps or
 // duplicated faces (most scanned and downloaded city models) it degrades gracefully: the w = 1/2
-// surface closes the holes. Far clusters of triangles are summed by their first-order (dipole)
-// expansion through a bounding volume hierarchy (Barill et al., "Fast winding numbers for soups and
-// clouds", SIGGRAPH 2018), near ones exactly. A mesh with negative signed volume (triangles facing
+// surface closes the holes. It is summed through a bounding volume hierarchy: far clusters by
+// their first-order (dipole) expansion (Barill et al., "Fast winding numbers for soups and
+// clouds", SIGGRAPH 2018); a cluster whose box does not hold the query point by its boundary
+// (Jacobson et al. 2013, §3.3: 0 for closed pieces, a fan of solid angles over its open edges
+// otherwise, up to 24 edges); the rest triangle by triangle. A mesh with negative signed volume (triangles facing
 // inward) is flipped on construction, so both orientations give the same solid.
 //
 // phi is the signed distance to the triangles: |phi| = exact Euclidean distance to the nearest
@@ -66,8 +68,8 @@ struct MeshOccluder {
 
     // Exact distance from p to the nearest triangle.
     double unsignedDistance(const glm::dvec3& p) const;
-    // Generalised winding number at p (hierarchical: far clusters by their dipole term, error
-    // about 1e-2 at worst, exact for the triangles near p).
+    // Generalised winding number at p (hierarchical, see the top of this file: exact except for
+    // the far clusters' dipole terms; error below 1e-2 in the tests).
     double windingNumber(const glm::dvec3& p) const;
     // Signed distance: -unsignedDistance inside (windingNumber >= 1/2), +unsignedDistance outside.
     double phi(const glm::dvec3& p) const;

@@ -10,6 +10,7 @@
 //       {"type": "circle", "center": [0.5, 0.5], "radius": 0.2},           2D only
 //       {"type": "box", "min": [0.1, 0.1, 0.0], "max": [0.3, 0.2, 0.4]},   2D and 3D
 //       {"type": "heightfield", "file": "dem.tif"}                         3D only, see below
+//       {"type": "mesh", "file": "city.obj"}                               3D only, see below
 //     ],
 //     "observer": [0.1, 0.5, 0.5],                      required
 //     "rays": {"type": "arc", "curvature": 2,           optional, default straight rays; or
@@ -48,6 +49,20 @@
 //     Without a domain the top is moved up to make dz exact. Over Grid::kMaxNodes nodes is an
 //     error asking for a "resolution" or a "stride".
 // sceneToJson writes the resolved absolute file path and the explicit domain and resolution.
+//
+// Mesh occluders (MeshOccluder in engine/mesh_occluder.h, docs/meshes.md): the solid a triangle
+// mesh bounds, inside by the generalised winding number (meshes with holes work; one that
+// encloses nothing on the grid is an error when phi is sampled).
+//
+//   {"type": "mesh",
+//    "file": "city.obj",         required: OBJ, PLY, STL or OFF (OpenMesh's IO), relative to the
+//                                scene file's directory
+//    "scale": 1,                 optional, > 0: file coordinates are multiplied by it
+//    "rotate": [rx, ry, rz],     optional, degrees about the scene axes, x first (R = Rz Ry Rx)
+//    "translate": [x, y, z]}     optional, added last: scene point = translate + R (scale p)
+//
+// The file is read by the parser; missing, empty, unreadable or faceless files are errors at
+// occluders[i].file naming the mesh file. The domain is not fitted to meshes (give "domain").
 //
 // The parser is strict: unknown or duplicate keys, wrong types, vectors whose length is not the
 // dimension, non-finite numbers, radius <= 0, box or domain with max <= min on an axis, fewer

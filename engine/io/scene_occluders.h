@@ -1,5 +1,5 @@
 // The occluder table of the scene parser (one entry per "type" of engine/io/scene.h: sphere,
-// circle, box, heightfield) and the default grid of a scene with heightfields. A new kind of
+// circle, box, heightfield, mesh) and the default grid of a scene with heightfields. A new kind of
 // occluder adds a parse function and a row in kOccluderTypes (scene_occluders.cpp). Internal to
 // engine/io.
 #pragma once

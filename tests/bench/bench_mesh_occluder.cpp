@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
         }
     }
     const City city = makeCity(lots, open);
-    if (!obj.empty()) {
+    if (!obj.empty()) {  // (the floors are left out with --open)
         std::ofstream f(obj);
         f << "# bench_mesh_occluder city: " << lots << " x " << lots << " buildings, " << city.t.size()
           << " triangles\n";

@@ -189,6 +189,46 @@ TEST_CASE("a cube with its top face removed: the winding number still finds the 
     CHECK(wrong == 0);
 }
 
+TEST_CASE("hierarchical winding number against the direct sum of solid angles (open and closed)") {
+    MeshOccluder::Source src;
+    src.file = kMeshes + "icosphere.off";
+    const MeshOccluder sphere = loadMeshOccluder(src);
+    // The sphere with a cap cut off (z > 0.6): an open mesh with a boundary loop of many edges.
+    std::vector<glm::dvec3> v;
+    std::vector<std::array<std::uint32_t, 3>> t;
+    for (std::size_t k = 0; k < sphere.triangleCount(); ++k) {
+        auto tr = sphere.triangle(k);
+        if ((tr[0].z + tr[1].z + tr[2].z) / 3.0 > 0.6) continue;
+        for (int c = 0; c < 3; ++c) v.push_back(tr[c]);
+        t.push_back({std::uint32_t(v.size() - 3), std::uint32_t(v.size() - 2), std::uint32_t(v.size() - 1)});
+    }
+    const MeshOccluder cut = MeshOccluder::fromTriangles(v, t);
+    CHECK(sphere.closed());
+    CHECK(!cut.closed());  // (the copied corners are welded by position)
+    // Direct sum (Van Oosterom & Strackee).
+    auto direct = [](const MeshOccluder& m, const glm::dvec3& q) {
+        double omega = 0.0;
+        for (std::size_t k = 0; k < m.triangleCount(); ++k) {
+            auto tr = m.triangle(k);
+            const glm::dvec3 a = tr[0] - q, b = tr[1] - q, c = tr[2] - q;
+            const double la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
+            omega += 2.0 * std::atan2(glm::dot(a, glm::cross(b, c)),
+                                      la * lb * lc + glm::dot(a, b) * lc + glm::dot(a, c) * lb + glm::dot(b, c) * la);
+        }
+        return omega / (4.0 * 3.14159265358979323846);
+    };
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1.6, 1.6);
+    double worst = 0.0;
+    for (int k = 0; k < 400; ++k) {
+        const glm::dvec3 q(u(rng), u(rng), u(rng));
+        if (std::abs(glm::length(q) - 1.0) < 0.02) continue;  // on the surface w jumps
+        worst = std::max(worst, std::abs(cut.windingNumber(q) - direct(cut, q)));
+        worst = std::max(worst, std::abs(sphere.windingNumber(q) - direct(sphere, q)));
+    }
+    CHECK(worst < 0.01);
+}
+
 TEST_CASE("inward-facing triangles give the same solid") {
     const MeshOccluder m = cubeMesh(glm::dvec3(0.2), glm::dvec3(0.6));
     std::vector<glm::dvec3> v;
