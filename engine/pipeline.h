@@ -28,6 +28,10 @@
 //                                                  when the frame's time does not increase, and
 //                                                  after a frame without advection; a jump of the
 //                                                  observer (more than jumpCells) re-seeds
+//                                      4. observers (FrameRequest::otherObservers): the count per
+//                                                  node of the observers seeing it, this frame's
+//                                                  psi counted and one sweep per other observer
+//                                                  (engine/multi_observer.h)
 //
 // The display subgrid. The shadow boundary is translucent, so every frame all of its triangles
 // are drawn; with a software rasteriser its triangle count, not the solve, bounds the frame

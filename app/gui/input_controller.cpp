@@ -50,8 +50,11 @@ void InputController::mouseDown(MouseButton b, glm::dvec2 px, bool shift, InputC
             if (!t) {  // another observer's marker: the nearest one hit becomes the current one
                 int picked = -1;
                 for (std::size_t k = 0; k < ctx.otherObservers.size(); ++k)
-                    if (auto tk = intersectSphere(ray, ctx.otherObservers[k], 1.35 * ctx.observerRadius))
-                        if (!t || *tk < *t) t = tk, picked = int(k);
+                    if (auto tk = intersectSphere(ray, ctx.otherObservers[k], 1.35 * ctx.observerRadius);
+                        tk && (!t || *tk < *t)) {
+                        t = tk;
+                        picked = int(k);
+                    }
                 if (t && ctx.selectObserver) {
                     ctx.observer = ctx.otherObservers[std::size_t(picked)];
                     ctx.selectObserver(picked);

@@ -286,8 +286,14 @@ bool SceneMode::moveObserver(const glm::dvec3& requested) {
 // ---- several observers -------------------------------------------------------------------------
 
 bool SceneMode::key(int k, bool /*shift*/) {
-    if (k == GLFW_KEY_INSERT) return addObserverNearby(), true;
-    if (k == GLFW_KEY_DELETE) return removeCurrentObserver(), true;
+    if (k == GLFW_KEY_INSERT) {
+        addObserverNearby();  // (a refusal is said in the Observer section)
+        return true;
+    }
+    if (k == GLFW_KEY_DELETE) {
+        removeCurrentObserver();
+        return true;
+    }
     return false;
 }
 
