@@ -137,21 +137,49 @@ struct MultilevelSolver<D>::Impl {
     std::vector<Level<D>> levels;
     MultilevelStats stats;
     float phiObs = 0.0f;
-    double errorFactor = 2.0;
+    double errorFactor = 0.5;
     bool solved = false;
 
     // ---- values ------------------------------------------------------------------------------
 
-    // psi at node c of level m: stored, or interpolated from level m - 1 (the boundary data
-    // psi_int^{2h} of eq. 2.11). Level 0 is solved whole.
+    // psi at node c of level m: stored, or else the boundary data psi_int^{2h} of eq. (2.11): the
+    // multilinear interpolant of the finest coarser level whose cell around the point has all its
+    // corners stored (that cell is conclusive: an inconclusive one would have been refined, and
+    // its refinement covers the point). Level 0 is solved whole, so the search ends there; at
+    // most K levels of 2^D look-ups, no recursion.
     float nodeValue(int m, const int* c) const {
         const Level<D>& L = levels[std::size_t(m)];
         int local;
         const std::int32_t s = L.locate(c, local);
         if (s >= 0) return L.psi[std::size_t(s) * tileNodes<D>() + std::size_t(local)];
-        double q[D];
-        for (int a = 0; a < D; ++a) q[a] = 0.5 * c[a];
-        return float(sampleAt(m - 1, q));
+        for (int mm = m - 1; mm >= 0; --mm) {
+            const Level<D>& C = levels[std::size_t(mm)];
+            const int f = 1 << (m - mm);
+            int base[D];
+            double t[D];
+            for (int a = 0; a < D; ++a) {
+                base[a] = std::min(c[a] / f, C.n[a] - 2);
+                t[a] = double(c[a] - base[a] * f) / f;
+            }
+            double acc = 0.0;
+            bool complete = true;
+            for (int corner = 0; corner < (1 << D) && complete; ++corner) {
+                int q[D];
+                double w = 1.0;
+                for (int a = 0; a < D; ++a) {
+                    const int bit = (corner >> a) & 1;
+                    q[a] = base[a] + bit;
+                    w *= bit ? t[a] : 1.0 - t[a];
+                }
+                if (w == 0.0) continue;
+                int lq;
+                const std::int32_t sq = C.locate(q, lq);
+                if (sq < 0) complete = false;
+                else acc += w * double(C.psi[std::size_t(sq) * tileNodes<D>() + std::size_t(lq)]);
+            }
+            if (complete) return float(acc);
+        }
+        return kNaN;  // not reached: level 0 is whole
     }
     // Multilinear interpolation of level m at q (level index units), corners through nodeValue.
     double sampleAt(int m, const double* q) const {
@@ -215,7 +243,9 @@ struct MultilevelSolver<D>::Impl {
 
     // Eq. (2.3) at node c of level m, with the upwind point of App. A.1 (the same arithmetic as
     // the single-level sweep's generic update, engine/visibility.cpp).
-    float update(int m, const int* c, float phi) const {
+    // `tile` / `org`: the psi of the tile being swept and the node at its local index 0 (reads
+    // inside it skip the slot table).
+    float update(int m, const int* c, float phi, const float* tile, const int* org) const {
         const Level<D>& L = levels[std::size_t(m)];
         double d[D], ad[D];
         for (int a = 0; a < D; ++a) {
@@ -241,7 +271,15 @@ struct MultilevelSolver<D>::Impl {
                 for (int a = 0; a < D; ++a) q[a] = base[a];
                 q[b] += db;
                 if (e >= 0) q[e] += de;
-                return double(nodeValue(m, q));
+                int local = 0, mul = 1;
+                bool inside = true;
+                for (int a = 0; a < D; ++a) {
+                    const unsigned r = unsigned(q[a] - org[a]);
+                    inside &= r < unsigned(kTile);
+                    local += int(r) * mul;
+                    mul *= kTile;
+                }
+                return inside ? double(tile[local]) : double(nodeValue(m, q));
             };
             if constexpr (D == 2) {
                 double acc = (1.0 - wb) * at(0, 0, -1);
@@ -282,6 +320,14 @@ struct MultilevelSolver<D>::Impl {
         for (int a = 0; a < D; ++a) loC[a] = lo[a], hiC[a] = hi[a];
         candidates(worldOf(L, loC), worldOf(L, hiC), cand);
         float* psi = L.psi.data() + std::size_t(L.slot[tile]) * tileNodes<D>();
+        int org[D];
+        {
+            std::size_t rest = tile;
+            for (int a = 0; a < D; ++a) {
+                org[a] = int(rest % std::size_t(L.tn[a])) * kTile - L.off[a];
+                rest /= std::size_t(L.tn[a]);
+            }
+        }
         // Regions of the star-shaped order by their number of far axes (App. A.2): inside the
         // tile this is an upwind order; reads outside it hit earlier tiles or coarser levels.
         static const std::vector<star::Region<D>> regions = [] {
@@ -296,7 +342,7 @@ struct MultilevelSolver<D>::Impl {
                     local += ((c[a] + L.off[a]) & (kTile - 1)) * mul;
                     mul *= kTile;
                 }
-                psi[local] = update(m, c, phiAt(worldOf(L, c), cand));
+                psi[local] = update(m, c, phiAt(worldOf(L, c), cand), psi, org);
             });
         }
     }
@@ -438,10 +484,11 @@ MultilevelSolver<D>& MultilevelSolver<D>::operator=(MultilevelSolver&&) noexcept
 template <int D>
 const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occluders<D>& occ,
                                                   const Vec& observer) {
-    if constexpr (D == 3)
-        if (!occ.heightfields.empty())
-            throw InputError("method multilevel: heightfield occluders are not supported yet (use sweep)",
-                             "method");
+    // Balls and boxes only: heightfields (and any other occluder kind) have no on-demand phi here.
+    if (occ.count() != occ.primitives.size())
+        throw InputError("method multilevel: only balls and boxes are supported (the scene has heightfield or "
+                         "other occluders; use sweep)",
+                         "method");
     checkOptions<D>(options_, grid);
     checkObserver<D>(grid, occ, observer);  // finite, inside, continuous phi >= 0
     Impl& I = *impl_;
@@ -531,6 +578,14 @@ const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occ
         I.stats.perLevel.push_back(std::move(st));
         std::vector<unsigned char>().swap(L.mark);
     }
+    // psi's range over the finest level's nodes inside the grid (tiles may reach past it: NaN).
+    {
+        const Level<D>& L = I.levels.back();
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (float v : L.psi)
+            if (v == v) lo = std::min(lo, double(v)), hi = std::max(hi, double(v));
+        if (lo <= hi) I.stats.psiMin = lo, I.stats.psiMax = hi;
+    }
     I.solved = true;
     return I.stats;
 }
@@ -579,9 +634,11 @@ const Grid<D>& MultilevelSolver<D>::grid() const {
     return impl_->grid;
 }
 
+namespace {
+
+// The classification grid: every stride-th node of the solver's grid.
 template <int D>
-MultilevelClassification<D> classify(const MultilevelSolver<D>& solver, int stride) {
-    const Grid<D>& g = solver.grid();
+Grid<D> classificationGrid(const Grid<D>& g, int& stride) {
     if (stride <= 0) {
         stride = 1;
         for (int a = 0; a < D; ++a)
@@ -592,6 +649,36 @@ MultilevelClassification<D> classify(const MultilevelSolver<D>& solver, int stri
         out.n[a] = std::max(2, (g.n[a] - 1) / stride + 1);
         out.spacing[a] = g.spacing[a] * stride;
     }
+    return out;
+}
+
+}  // namespace
+
+template <int D>
+MultilevelCounts countClasses(const MultilevelSolver<D>& solver, int stride) {
+    const Grid<D>& g = solver.grid();
+    const Grid<D> out = classificationGrid(g, stride);
+    const std::size_t N = out.count();
+    const int T = int(std::min<std::size_t>(std::size_t(parallel::resolveThreads(0)), std::max<std::size_t>(1, N / 4096)));
+    std::vector<std::size_t> hidden(static_cast<std::size_t>(T), 0);
+    parallel::runThreads(T, [&](int t) {
+        for (std::size_t idx = N * t / T; idx < N * (t + 1) / T; ++idx) {
+            typename Grid<D>::IVec c = out.coord(idx);
+            for (int a = 0; a < D; ++a) c[a] = std::min(c[a] * stride, g.n[a] - 1);
+            hidden[std::size_t(t)] += !(solver.psiAt(g.node(c)) >= 0.0);
+        }
+    });
+    MultilevelCounts r;
+    r.nodes = N;
+    r.stride = stride;
+    for (std::size_t h : hidden) r.hidden += h;
+    return r;
+}
+
+template <int D>
+MultilevelClassification<D> classify(const MultilevelSolver<D>& solver, int stride) {
+    const Grid<D>& g = solver.grid();
+    const Grid<D> out = classificationGrid(g, stride);
     MultilevelClassification<D> r;
     r.stride = stride;
     r.classification = Field<D>(out);
@@ -651,6 +738,7 @@ void writeClassificationVtk(const std::string& path, const MultilevelClassificat
     template void checkOptions<D>(const MultilevelOptions&, const Grid<D>&);                    \
     template class MultilevelSolver<D>;                                                         \
     template MultilevelClassification<D> classify<D>(const MultilevelSolver<D>&, int);          \
+    template MultilevelCounts countClasses<D>(const MultilevelSolver<D>&, int);                 \
     template void writeClassificationVtk<D>(const std::string&, const MultilevelClassification<D>&);
 VANTAGE_MULTILEVEL(2)
 VANTAGE_MULTILEVEL(3)

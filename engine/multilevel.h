@@ -13,8 +13,8 @@
 //
 // The next level is solved only over the inconclusive cells (plus a margin of one node), with the
 // boundary data of (2.11): where the upwind point of a node falls outside the refined region, psi
-// there is the multilinear interpolant psi_int^{2H} of the coarser level (which is conclusive
-// there, so its sign is certain). Why (2.11) and not the source-voxel map M of (2.12): (2.11)
+// there is the multilinear interpolant psi_int^{2H} of the finest coarser level that solved the
+// cell around it (a conclusive cell, so its sign is certain). Why (2.11) and not the source-voxel map M of (2.12): (2.11)
 // runs the very update of the single-level sweep inside the refined band, so wherever the band
 // holds a node's whole domain of dependence the result is the single-level one, and elsewhere
 // it differs only through inflow values whose sign is known; the map M carries only a
@@ -23,11 +23,15 @@
 //
 // Cost. phi is never sampled on the whole fine grid: it is evaluated on demand, node by node, from
 // the primitives (each tile keeps only the primitives that can be its minimum: |grad phi| <= 1),
-// and every level is stored sparsely, as tiles of 8^D nodes (2D: 8 x 8) that hold psi. The
+// and every level is stored sparsely, as tiles of 4^D nodes that hold psi. The
 // refined band of a level is the neighbourhood of the zero set of psi (visible occluder surfaces
 // and shadow boundaries, codimension one), so a level of spacing H holds O(H^{1-d}) nodes and the
-// whole hierarchy O(N^{d-1} log N) nodes (§2.4). Heightfield occluders are not supported by this
-// method yet (InputError).
+// whole hierarchy O(N^{d-1} log N) nodes (§2.4). Only balls and boxes: heightfield occluders are
+// not supported by this method yet (InputError).
+//
+// A limit of Case 2: psi <= phi(x_o) everywhere (x_o is on every segment), so no cell is surely
+// visible on a level where E + the half diagonal exceeds phi(x_o); with the observer close to an
+// occluder the coarse levels decide only hidden cells.
 //
 // Tiles of one level are swept in order of their tile distance to the observer's tile (the sum
 // over axes of |t_a - t_o,a|): the upwind point of a node never moves away from the observer on
@@ -50,7 +54,10 @@ namespace vantage {
 
 struct MultilevelOptions {
     int levels = 0;             // K >= 1 grids (K = 1: the single-level sweep); 0: defaultLevels()
-    double errorFactor = 2.0;   // E(V; psi^H) = errorFactor * H, the error bound of Cases 1-2
+    // E(V; psi^H) = errorFactor * H, the error bound of Cases 1-2. The paper leaves E to an a
+    // priori / a posteriori estimate; 0.5 is an empirical choice: the tests find no disagreement
+    // with the single-level sweep (|psi| > 2h) even at 0, the Lipschitz term alone.
+    double errorFactor = 0.5;
     int threads = 0;            // 0: all hardware threads; results are identical for any count
 };
 
@@ -71,6 +78,7 @@ struct MultilevelStats {
     std::vector<MultilevelLevelStats> perLevel;
     std::size_t nodesTouched = 0;  // all levels
     std::size_t storedValues = 0;  // psi values held (all levels)
+    double psiMin = 0.0, psiMax = 0.0;  // over the nodes of the grid the finest level solved
 };
 
 // Default level count for a grid: the most levels whose coarsest grid still has at least 16
@@ -103,7 +111,8 @@ public:
 
     // After solve(): psi at a world point from the finest level whose solved tiles hold the
     // point's cell (multilinear there; where a corner lies outside that level's tiles, its value
-    // is interpolated from the next coarser level, down to the coarsest, which is whole).
+    // is the boundary data of (2.11): the interpolant of the finest coarser level whose cell
+    // around it is solved; the coarsest level is whole).
     double psiAt(const Vec& p) const;
     // The finest level that solved the node `c` of the finest grid (K-1 when it lies in a finest
     // tile), i.e. where psiAt(node) comes from; -1 before a solve.
@@ -135,6 +144,13 @@ struct MultilevelClassification {
 // stride 0: the smallest power of two giving at most 256 nodes per axis.
 template <int D>
 MultilevelClassification<D> classify(const MultilevelSolver<D>& solver, int stride = 0);
+// The same grid's node count and hidden nodes (class -1), without storing the fields.
+struct MultilevelCounts {
+    std::size_t nodes = 0, hidden = 0;
+    int stride = 1;
+};
+template <int D>
+MultilevelCounts countClasses(const MultilevelSolver<D>& solver, int stride = 0);
 
 // Writes a classification as a VTK legacy STRUCTURED_POINTS file (ParaView/VisIt) with three
 // point fields, "class", "psi" and "level" (big-endian float32), atomically. InputError naming

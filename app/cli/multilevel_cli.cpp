@@ -68,21 +68,19 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, SteadyClock::time_po
     }
     const MultilevelStats& st = solver.stats();
 
+    // The classification grid's counts; its fields are stored only for --out (they would
+    // otherwise dominate the peak memory of a large solve).
     auto tc = SteadyClock::now();
-    const MultilevelClassification<D> cls = classify(solver);
+    const MultilevelCounts counts = countClasses(solver);
     const double classifyMs = msSince(tc);
-    std::size_t hidden = 0;
-    for (float v : cls.classification.values) hidden += v < 0.0f;
-    const double hiddenFraction = double(hidden) / double(cls.classification.values.size());
-    double psiMin = std::numeric_limits<double>::infinity(), psiMax = -psiMin;
-    for (float v : cls.psi.values)
-        if (!std::isnan(v)) psiMin = std::min(psiMin, double(v)), psiMax = std::max(psiMax, double(v));
-    if (!(psiMin <= psiMax)) psiMin = psiMax = 0.0;
+    const std::size_t hidden = counts.hidden;
+    const double hiddenFraction = double(hidden) / double(counts.nodes);
+    const double psiMin = st.psiMin, psiMax = st.psiMax;
 
     double writeMs = 0.0;
     if (!opts.out.empty()) {
         auto t0 = SteadyClock::now();
-        writeClassificationVtk<D>(opts.out, cls);
+        writeClassificationVtk<D>(opts.out, classify(solver, counts.stride));
         writeMs = msSince(t0);
     }
     const double bestMs = *std::min_element(solveMs.begin(), solveMs.end());
@@ -122,7 +120,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, SteadyClock::time_po
         s["error_factor"] = mo.errorFactor;
         s["nodes_touched"] = st.nodesTouched;
         s["stored_values"] = st.storedValues;
-        s["classification_stride"] = cls.stride;
+        s["classification_stride"] = counts.stride;
         auto levels = nlohmann::ordered_json::array();
         for (const MultilevelLevelStats& l : st.perLevel) {
             nlohmann::ordered_json j;
@@ -153,8 +151,8 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, SteadyClock::time_po
                    bestMs, opts.repeat, totalMs, rss);
     text += format("touched   %zu nodes (%.2f %% of the grid); finest level %zu\n", st.nodesTouched,
                    100.0 * double(st.nodesTouched) / double(grid.count()), st.perLevel.back().nodesTouched);
-    text += format("hidden    %.4f (%.2f %% of the classification grid, every %d%s node)\n", hiddenFraction,
-                   100.0 * hiddenFraction, cls.stride, cls.stride == 1 ? "st" : "th");
+    text += format("hidden    %.4f (%.2f %% of the classification grid, node stride %d)\n", hiddenFraction,
+                   100.0 * hiddenFraction, counts.stride);
     if (!opts.out.empty()) text += "wrote     " + opts.out + "\n";
     if (!opts.stats.empty()) text += "stats     " + opts.stats + "\n";
     out << text;

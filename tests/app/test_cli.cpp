@@ -284,7 +284,7 @@ TEST_CASE("bad input: non-zero exit, a clear message, no output file") {
         {"query circle.json --points missing.txt", "", "vantage: error: missing.txt: cannot open points file", 1},
         {"solve missing.json --out o.vtk", "", "vantage: error: missing.json: scene file not found", 1},
         {"query missing.json --points pts.txt", "", "vantage: error: missing.json: scene file not found", 1},
-        {"solve circle.json --method fast --out o.vtk", "", "vantage: error: --method: fast not in {sweep,pde,exact}", 2},
+        {"solve circle.json --method fast --out o.vtk", "", "vantage: error: --method: fast not in {sweep,pde,exact,multilevel}", 2},
         {"solve circle.json --observer 1,abc --out o.vtk", "", "vantage: error: --observer: \"abc\" is not a finite number", 1},
         {"solve circle.json --observer 0.2,0.5,0.5 --out o.vtk", "",
          "vantage: error: --observer: expected 2 comma-separated numbers (the scene is 2D)", 1},
