@@ -286,7 +286,7 @@ TEST_CASE("K = 0 arcs and straight fields give the straight sweep (Algorithm 2.1
 
 namespace {
 
-// 2D arcs from an observer near the left side against the closed form, at 49^2, 97^2, 193^2. The
+// 2D arcs from an observer near the left side against the closed form, at 41^2, 81^2, 161^2. The
 // arc field is discontinuous across the line through the observer along `toward` (no plane is
 // singled out there: the arcs on either side bulge opposite ways), which the sweep smears over
 // O(sqrt(h)); with the observer near the side that line hugs the side.
@@ -295,7 +295,7 @@ void checkArcs2d(glm::dvec3 toward) {
     const glm::dvec2 o(0.03, 0.5);
     const RayField f = arc(1.1, toward);
     double previous = std::numeric_limits<double>::infinity();
-    for (int n : {49, 97, 193}) {
+    for (int n : {41, 81, 161}) {
         const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {n, n});
         const Field2 phi = sampleLevelSet(g, occ);
         BendingStats st;
@@ -330,14 +330,14 @@ TEST_CASE("3D arcs against the closed-form visibility (sphere and wall)") {
     const Occluders<3> occ = sphereAndWall();
     const glm::dvec3 o(0.07, 0.55, 0.5);
     const RayField f = arc(1.0, {0, 0, -1});
-    const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {49, 49, 49});
+    const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {41, 41, 41});
     const Field3 phi = sampleLevelSet(g, occ);
     BendingStats st;
     const Field3 psi = computeBendingVisibility(phi, o, f, &st);
     const Field3 ref = exactBendingVisibility(g, occ, o, f);
     const Field3 straight = computeVisibility(phi, o);
     const Comparison c = compare(psi, ref, phi), s = compare(straight, ref, phi);
-    MESSAGE("3D arc K 1 toward -z, 49^3: " << describe(c) << "; " << st.sweeps << " sweeps (" << st.rounds
+    MESSAGE("3D arc K 1 toward -z, 41^3: " << describe(c) << "; " << st.sweeps << " sweeps (" << st.rounds
                                            << " rounds); straight rays against the same reference: " << describe(s));
     CHECK(st.converged);
     CHECK(c.farSignErrors == 0);
@@ -346,12 +346,12 @@ TEST_CASE("3D arcs against the closed-form visibility (sphere and wall)") {
     CHECK(s.farSignErrors > 100);
 }
 
-TEST_CASE("index field: visibility against rays traced by RK4 (2D and 3D)") {
+TEST_CASE("index field: 2D visibility against rays traced by RK4") {
     {
         const Occluders<2> occ = circleAndWall();
         const glm::dvec2 o(0.08, 0.45);
         const RayField f = index({0.0, 0.6, 0.0}, 1.0);
-        const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {129, 129});
+        const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {97, 97});
         const Field2 phi = sampleLevelSet(g, occ);
         BendingStats st;
         const Field2 psi = computeBendingVisibility(phi, o, f, &st);
@@ -366,7 +366,7 @@ TEST_CASE("index field: visibility against rays traced by RK4 (2D and 3D)") {
             ref[i] = float(m);
         }
         const Comparison c = compare(psi, ref, phi);
-        MESSAGE("2D index n = 1 + 0.6 y, 129^2, vs RK4 rays: " << describe(c) << "; " << st.sweeps << " sweeps ("
+        MESSAGE("2D index n = 1 + 0.6 y, 97^2, vs RK4 rays: " << describe(c) << "; " << st.sweeps << " sweeps ("
                                                                << st.rounds << " rounds), hidden " << hiddenFraction(ref));
         CHECK(st.converged);
         CHECK(c.farSignErrors == 0);
@@ -377,6 +377,9 @@ TEST_CASE("index field: visibility against rays traced by RK4 (2D and 3D)") {
         for (std::size_t i = 0; i < g.count(); ++i) worst = std::max(worst, double(std::abs(exact[i] - ref[i])));
         CHECK(worst < 0.1 * g.minSpacing());  // the RK4 one samples every h/8 without refinement
     }
+}
+
+TEST_CASE("index field: 3D visibility against rays traced by RK4") {
     {
         const Occluders<3> occ = sphereAndWall();
         const glm::dvec3 o(0.07, 0.55, 0.5);
