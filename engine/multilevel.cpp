@@ -348,7 +348,7 @@ struct MultilevelSolver<D>::Impl {
     }
 
     // Cases 1-2 of §2.3 on the cells (min corner in the tile) of a solved tile of level m; the
-    // inconclusive ones mark the tiles of level m + 1 that cover them (plus one node).
+    // inconclusive ones mark the tiles of level m + 1 that cover them (kMarkMargin more nodes).
     void classifyTile(int m, std::size_t tile, MultilevelLevelStats& st) {
         const Level<D>& L = levels[std::size_t(m)];
         Level<D>* next = m + 1 < int(levels.size()) ? &levels[std::size_t(m) + 1] : nullptr;
@@ -447,6 +447,7 @@ struct MultilevelSolver<D>::Impl {
                 L.slot[t] = std::int32_t(pos);
             }
         L.psi.assign(active * tileNodes<D>(), kNaN);
+        std::vector<unsigned char>().swap(L.mark);  // read only here
     }
 
     void buildLevels(int K, const Vec& observer) {
@@ -576,7 +577,6 @@ const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occ
         I.stats.nodesTouched += st.nodesTouched;
         I.stats.storedValues += L.psi.size();
         I.stats.perLevel.push_back(std::move(st));
-        std::vector<unsigned char>().swap(L.mark);
     }
     // psi's range over the finest level's nodes inside the grid (tiles may reach past it: NaN).
     {

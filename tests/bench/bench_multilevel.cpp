@@ -9,7 +9,7 @@
 //                                  touched_per_N2 (nodes_touched / N^2: flat for N^2 growth).
 //   Single{City,SphereBox}/N       the single level: sampleLevelSet (phi on every node) + the sweep
 //                                  (N = 128 .. 512); counter sweep_ms (the sweep alone).
-//   Agreement{City,SphereBox}/N    one run of both: compared = nodes with single-level |psi| > 2h,
+//   Agreement{City,SphereBox}/N    one run of both (N = 256, 512): compared = nodes with single-level |psi| > 2h,
 //                                  disagree = those where the multilevel sign differs (must be 0).
 //
 // Peak memory is a property of a whole process, so it is measured by separate `vantage solve
@@ -110,5 +110,5 @@ BENCHMARK(MultilevelCity)->Arg(128)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchma
 BENCHMARK(MultilevelSphereBox)->Arg(128)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(SingleCity)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(SingleSphereBox)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(AgreementCity)->Arg(256)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(AgreementSphereBox)->Arg(256)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(AgreementCity)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(AgreementSphereBox)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
