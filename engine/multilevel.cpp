@@ -490,6 +490,11 @@ const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occ
         throw InputError("method multilevel: only balls and boxes are supported (the scene has heightfield or "
                          "other occluders; use sweep)",
                          "method");
+    // phi on demand is the occluders' own: the grouping by scale is of a sampled field.
+    if (occ.grouping.enabled())
+        throw InputError("group_scale", "method multilevel",
+                         "evaluates phi on demand from the primitives, without the grouping by scale (group_scale); "
+                         "use sweep or pde");
     checkOptions<D>(options_, grid);
     checkObserver<D>(grid, occ, observer);  // finite, inside, continuous phi >= 0
     Impl& I = *impl_;

@@ -80,9 +80,13 @@ TEST_CASE("cli --group-scale: bad values and the exact method are refused, namin
         CHECK(r.code == 1);
         CHECK(r.err.find("--group-scale") != std::string::npos);
     }
-    const Result exact = box.run("solve cluster.json --group-scale 0.03 --method exact");
-    CHECK(exact.code == 1);
-    CHECK(exact.err.find("group_scale") != std::string::npos);
+    // The methods that evaluate the occluders' own phi (not the grouped samples) refuse.
+    for (const char* method : {"exact", "multilevel"}) {
+        CAPTURE(method);
+        const Result r = box.run(std::string("solve cluster.json --group-scale 0.03 --method ") + method);
+        CHECK(r.code == 1);
+        CHECK(r.err.find("group_scale") != std::string::npos);
+    }
     writeText(box / "bad.json", clusterScene(R"("group_scale": {"scale": 0.03, "size": 1}, )"));
     const Result key = box.run("solve bad.json");
     CHECK(key.code == 1);
