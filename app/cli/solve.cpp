@@ -200,6 +200,7 @@ int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
     checkLevelsOption(opts.scene.method, opts.levels);
     const bool multilevel = isMultilevelMethod(opts.scene.method);  // app/cli/multilevel_cli.h
     const VisibilityMethod method = multilevel ? VisibilityMethod::Sweep : parseMethod(opts.scene.method);
+    if (multilevel && !opts.observers.empty()) throw InputError("--observers: not with --method multilevel (one observer)");
     try {
         checkOptions(SweepOptions{method, opts.threads});
     } catch (const InputError& e) {

@@ -197,6 +197,10 @@ TEST_CASE("--observers errors name the file and the line, and nothing is written
          "vantage: error: inside.txt:3: observer (0.5, 0.5, 0.5) is inside an occluder", 1},
         {"query spheres.json --points pts.txt --observers empty.txt", "vantage: error: empty.txt: no observers", 1},
         {"solve spheres.json --observers inside.txt --observer 0.1,0.1,0.1", "--observer excludes --observers", 2},
+        {"solve spheres.json --observers short.txt --method multilevel",
+         "vantage: error: --observers: not with --method multilevel", 1},
+        {"query spheres.json --points pts.txt --observers short.txt --method multilevel",
+         "vantage: error: --observers: not with --method multilevel", 1},
     };
     for (const Case& c : cases) {
         CAPTURE(c.args);
