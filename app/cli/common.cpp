@@ -61,6 +61,16 @@ LoadedScene loadSceneWithOverrides(const SceneOptions& opts) {
 }
 
 template <int D>
+std::string sceneSummaryLines(const Scene& scene, const Grid<D>& grid, std::size_t occluders) {
+    std::string dims;
+    for (int a = 0; a < D; ++a) dims += (a ? " x " : "") + std::to_string(grid.n[a]);
+    return format("scene     %s (%dD, %zu occluders)\n", scene.source.c_str(), D, occluders) +
+           format("grid      %s = %zu nodes, h = %.6g\n", dims.c_str(), grid.count(), grid.minSpacing());
+}
+template std::string sceneSummaryLines<2>(const Scene&, const Grid<2>&, std::size_t);
+template std::string sceneSummaryLines<3>(const Scene&, const Grid<3>&, std::size_t);
+
+template <int D>
 void checkObserverFrom(const Field<D>& phi, const typename Grid<D>::Vec& observer, const std::string& origin) {
     try {
         checkObserver<D>(phi, observer);

@@ -65,6 +65,11 @@ struct SceneOptions {
 // Adds SCENE (positional; required or optional), --observer, --resolution and --method.
 void addSceneOptions(CLI::App& cmd, SceneOptions& opts, bool sceneRequired);
 
+// The first lines of a solve's summary: "scene ... (ND, K occluders)" and "grid NX x NY = N
+// nodes, h = ..." (solve, solve --observers, solve --method multilevel).
+template <int D>
+std::string sceneSummaryLines(const Scene& scene, const Grid<D>& grid, std::size_t occluders);
+
 // Where the observer came from, for messages: "--observer" or the scene's source name.
 struct LoadedScene {
     Scene scene;

@@ -1,5 +1,6 @@
 #include "app/cli/multilevel_cli.h"
 
+#include "app/cli/contour_json.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/volume_io.h"
@@ -17,13 +18,6 @@
 namespace vantage::cli {
 
 namespace {
-
-template <int D>
-nlohmann::ordered_json vecJson(const typename Grid<D>::Vec& v) {
-    auto a = nlohmann::ordered_json::array();
-    for (int k = 0; k < D; ++k) a.push_back(v[k]);
-    return a;
-}
 
 // The engine's option and observer errors in the command's terms.
 template <int D>
@@ -99,10 +93,10 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, SteadyClock::time_po
         for (int a = 0; a < D; ++a) s["resolution"].push_back(grid.n[a]);
         s["nodes"] = grid.count();
         s["cells"] = grid.count();
-        s["h"] = vecJson<D>(grid.spacing);
-        s["domain_min"] = vecJson<D>(grid.origin);
-        s["domain_max"] = vecJson<D>(grid.maxCorner());
-        s["observer"] = vecJson<D>(observer);
+        s["h"] = pointJson<D>(grid.spacing, -1);
+        s["domain_min"] = pointJson<D>(grid.origin, -1);
+        s["domain_max"] = pointJson<D>(grid.maxCorner(), -1);
+        s["observer"] = pointJson<D>(observer, -1);
         s["occluders"] = occ.count();
         s["solve_ms"] = bestMs;
         s["solve_ms_all"] = solveMs;
@@ -138,13 +132,9 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, SteadyClock::time_po
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
     }
 
-    std::string dims;
-    for (int a = 0; a < D; ++a) dims += (a ? " x " : "") + std::to_string(grid.n[a]);
     glm::dvec3 obs(0.0);
     for (int a = 0; a < D; ++a) obs[a] = observer[a];
-    std::string text;
-    text += format("scene     %s (%dD, %zu occluders)\n", scene.source.c_str(), D, occ.count());
-    text += format("grid      %s = %zu nodes, h = %.6g\n", dims.c_str(), grid.count(), grid.minSpacing());
+    std::string text = sceneSummaryLines<D>(scene, grid, occ.count());
     text += format("observer  %s\n", formatPoint(obs, D).c_str());
     text += format("method    multilevel, %d levels, %d thread%s\n", st.levels, threads, threads == 1 ? "" : "s");
     text += format("solve     %.3f ms (best of %d, phi on demand included); total %.3f ms; peak RSS %.1f MiB\n",

@@ -1,5 +1,6 @@
 #include "app/cli/observers_cli.h"
 
+#include "app/cli/contour_json.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/volume_io.h"
@@ -20,13 +21,6 @@
 namespace vantage::cli {
 
 namespace {
-
-template <int D>
-nlohmann::ordered_json vecJson(const typename Grid<D>::Vec& v) {
-    auto a = nlohmann::ordered_json::array();
-    for (int k = 0; k < D; ++k) a.push_back(v[k]);
-    return a;
-}
 
 template <int D>
 typename Grid<D>::Vec toVec(const glm::dvec3& p) {
@@ -136,11 +130,11 @@ int solveObserversD(const SolveOptions& opts, const LoadedScene& ls, VisibilityM
         for (int a = 0; a < D; ++a) s["resolution"].push_back(grid.n[a]);
         s["nodes"] = grid.count();
         s["cells"] = grid.count();
-        s["h"] = vecJson<D>(grid.spacing);
-        s["domain_min"] = vecJson<D>(grid.origin);
-        s["domain_max"] = vecJson<D>(grid.maxCorner());
+        s["h"] = pointJson<D>(grid.spacing, -1);
+        s["domain_min"] = pointJson<D>(grid.origin, -1);
+        s["domain_max"] = pointJson<D>(grid.maxCorner(), -1);
         s["observer"] = nlohmann::ordered_json::array();
-        for (const auto& o : observers) s["observer"].push_back(vecJson<D>(o));
+        for (const auto& o : observers) s["observer"].push_back(pointJson<D>(o, -1));
         s["occluders"] = occ.count();
         s["solve_ms"] = bestMs;
         s["solve_ms_all"] = solveMs;
@@ -165,11 +159,7 @@ int solveObserversD(const SolveOptions& opts, const LoadedScene& ls, VisibilityM
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
     }
 
-    std::string dims;
-    for (int a = 0; a < D; ++a) dims += (a ? " x " : "") + std::to_string(grid.n[a]);
-    std::string text;
-    text += format("scene     %s (%dD, %zu occluders)\n", scene.source.c_str(), D, occ.count());
-    text += format("grid      %s = %zu nodes, h = %.6g\n", dims.c_str(), grid.count(), grid.minSpacing());
+    std::string text = sceneSummaryLines<D>(scene, grid, occ.count());
     text += format("observers %zu from %s\n", observers.size(), opts.observers.c_str());
     text += format("method    %s, %d thread%s\n", std::string(methodName(method)).c_str(), threads,
                    threads == 1 ? "" : "s");

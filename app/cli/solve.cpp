@@ -5,6 +5,7 @@
 #include "app/cli/observers_cli.h"
 
 #include "engine/bending_rays.h"
+#include "app/cli/contour_json.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/volume_io.h"
@@ -32,13 +33,6 @@ struct SolveResult {
     std::size_t hiddenNodes = 0;
     double psiMin = 0.0, psiMax = 0.0;
 };
-
-template <int D>
-nlohmann::ordered_json vecJson(const typename Grid<D>::Vec& v) {
-    auto a = nlohmann::ordered_json::array();
-    for (int k = 0; k < D; ++k) a.push_back(v[k]);
-    return a;
-}
 
 template <int D>
 int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod method, SteadyClock::time_point start,
@@ -114,10 +108,10 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         for (int a = 0; a < D; ++a) s["resolution"].push_back(grid.n[a]);
         s["nodes"] = grid.count();
         s["cells"] = grid.count();
-        s["h"] = vecJson<D>(grid.spacing);
-        s["domain_min"] = vecJson<D>(grid.origin);
-        s["domain_max"] = vecJson<D>(grid.maxCorner());
-        s["observer"] = vecJson<D>(observer);
+        s["h"] = pointJson<D>(grid.spacing, -1);
+        s["domain_min"] = pointJson<D>(grid.origin, -1);
+        s["domain_max"] = pointJson<D>(grid.maxCorner(), -1);
+        s["observer"] = pointJson<D>(observer, -1);
         s["occluders"] = occ.count();
         s["rays"] = std::string(rayFieldTypeName(scene.rays.type));
         if (bent && method != VisibilityMethod::Exact) {
@@ -140,13 +134,9 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     }
 
     // Summary.
-    std::string dims;
-    for (int a = 0; a < D; ++a) dims += (a ? " x " : "") + std::to_string(grid.n[a]);
     glm::dvec3 obs(0.0);
     for (int a = 0; a < D; ++a) obs[a] = observer[a];
-    std::string text;
-    text += format("scene     %s (%dD, %zu occluders)\n", scene.source.c_str(), D, occ.count());
-    text += format("grid      %s = %zu nodes, h = %.6g\n", dims.c_str(), grid.count(), grid.minSpacing());
+    std::string text = sceneSummaryLines<D>(scene, grid, occ.count());
     text += format("observer  %s\n", formatPoint(obs, D).c_str());
     text += format("method    %s, %d thread%s\n", std::string(methodName(method)).c_str(), r.threads,
                    r.threads == 1 ? "" : "s");
