@@ -1,5 +1,7 @@
 #include "engine/pipeline.h"
 
+#include "engine/bending_rays.h"
+
 #include "engine/error.h"
 #include "engine/level_set.h"
 #include "engine/timing.h"
@@ -188,6 +190,17 @@ void subsampleField(const Field3& src, int s, Field3& dst) {
 struct FramePipeline::Impl {
     VisibilitySolver<2> solver2;  // buffers reused between frames
     VisibilitySolver<3> solver3;
+    BendingRaySolver<2> bend2;    // scenes with bent rays (its curves cached between frames)
+    BendingRaySolver<3> bend3;
+    template <int D>
+    BendingRaySolver<D>& bent(const RayField& field) {
+        BendingRaySolver<D>& b = [this]() -> BendingRaySolver<D>& {
+            if constexpr (D == 2) return bend2;
+            else return bend3;
+        }();
+        if (!(b.field() == field)) b.setField(field);
+        return b;
+    }
     MultiObserverSolver<2> multi2;  // FrameRequest::otherObservers
     MultiObserverSolver<3> multi3;
     std::vector<glm::dvec2> observers2;
@@ -394,8 +407,17 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         throw InputError("frame: shadow stride must be >= 0 (0: the display stride), got " +
                          std::to_string(request.shadowStride));
     const SweepOptions options{request.method, request.threads};
-    if (request.contours) checkOptions(contourOptions(options, request));
-    const bool advect = request.contours && request.advect;
+    // Bent rays (scene key "rays", §2.2 eq. 2.8 with a general r(x)): psi by the bending-ray sweep
+    // (engine/bending_rays.h) whatever the method; the contours and their dynamics (§3) are those
+    // of straight rays, so they are off.
+    const bool bent = !model.scene.rays.straight();
+    const bool contours = request.contours && !bent;
+    if (contours) checkOptions(contourOptions(options, request));
+    const bool advect = contours && request.advect;
+    if (bent && !request.otherObservers.empty())
+        throw InputError("observers", "observers",
+                         "several observers follow straight rays; the scene bends them (rays: " +
+                             std::string(rayFieldTypeName(model.scene.rays.type)) + ")");
     if (advect) {
         checkOptions(trackOptions(options, request));
         if (!std::isfinite(request.time)) throw InputError("frame: time must be finite", "time");
@@ -414,7 +436,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
         }
     }
     FrameTimings timings;
-    out.haveContours = request.contours;
+    out.haveContours = contours;
 
     if (model.dimension == 2) {
         VisibilitySolver<2>& solver = impl_->solver2;
@@ -442,7 +464,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
             } else {
                 out.shadowTildeLines.lines.clear();
             }
-        } else if (request.contours) {
+        } else if (contours) {
             ContourSolver<2>& cs = impl_->contours2;
             out.contours2 = solveContours(cs, contourOptions(options, request), model.phi2, glm::dvec2(observer),
                                           nullptr, timings);
@@ -456,7 +478,8 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
                 out.shadowTildeLines.lines.clear();
             }
         } else {
-            psiOut = &solver.solve(model.phi2, glm::dvec2(observer));
+            psiOut = bent ? &impl_->bent<2>(model.scene.rays).solve(model.phi2, glm::dvec2(observer))
+                          : &solver.solve(model.phi2, glm::dvec2(observer));
             timings.solveMs = msSince(t0);
             out.contours2 = {};
             out.shadowTildeLines.lines.clear();
@@ -514,7 +537,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
             } else {
                 out.shadowTilde.clear();
             }
-        } else if (request.contours) {
+        } else if (contours) {
             ContourSolver<3>& cs = impl_->contours3;
             out.contours3 = solveContours(cs, contourOptions(options, request), model.phi3, observer,
                                           &model.occluderMesh, timings);
@@ -528,7 +551,7 @@ void FramePipeline::run(const SceneModel& model, const glm::dvec3& observer,
                 out.shadowTilde.clear();
             }
         } else {
-            psiOut = &solver.solve(model.phi3, observer);
+            psiOut = bent ? &impl_->bent<3>(model.scene.rays).solve(model.phi3, observer) : &solver.solve(model.phi3, observer);
             timings.solveMs = msSince(t0);
             out.contours3 = {};
             out.shadowTilde.clear();

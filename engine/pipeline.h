@@ -134,7 +134,7 @@ struct FrameResult {
     Field2 seenCount2;
     Field3 seenCount3;
     MultiObserverStats multi;
-    bool haveContours = false;   // FrameRequest::contours was set
+    bool haveContours = false;   // FrameRequest::contours was set (and the scene's rays are straight: §3 is for them)
     Contours2 contours2;         // 2D horizons and terminators (points)
     Contours3 contours3;         // 3D horizons and terminators (curves on {phi = 0})
     MeshBuffers shadowTilde;     // 3D, FrameRequest::shadowTilde: {psi~ = 0} (shadowSurfaceTilde), display stride

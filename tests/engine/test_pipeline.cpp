@@ -3,6 +3,7 @@
 // meshes it on the display subgrid, extracts 2D contours, and rejects bad observers and requests with InputError.
 #include "engine/pipeline.h"
 
+#include "engine/bending_rays.h"
 #include "engine/error.h"
 #include "engine/io/scene.h"
 
@@ -497,4 +498,29 @@ TEST_CASE("advect: the static overlay equals ContourSolver's answer, and its dri
             if (k == 0) CHECK(f.staticDriftCells == 0.0);  // the seed is the static answer
         }
     }
+}
+
+TEST_CASE("frame with bent rays: psi is the bending-ray sweep's, the straight-ray contours are off, several observers refused") {
+    const Scene s = parseScene(R"({"dimension": 2, "resolution": 97, "observer": [0.15, 0.45],
+        "rays": {"type": "arc", "curvature": 1.5, "toward": [0, -1]},
+        "occluders": [{"type": "circle", "center": [0.5, 0.52], "radius": 0.12}]})", "arc.json");
+    const SceneModel model = buildSceneModel(s);
+    FramePipeline pipeline;
+    const glm::dvec2 o(0.15, 0.45);
+    FrameRequest req;
+    req.contours = true;
+    req.advect = true;
+    const FrameResult res = pipeline.run(model, glm::dvec3(o, 0.0), req);
+    const Field2 bent = computeBendingVisibility<2>(model.phi2, o, s.rays);
+    const Field2 straight = computeVisibility(model.phi2, o);
+    CHECK(res.psi2.values == bent.values);
+    CHECK(res.psi2.values != straight.values);  // the arcs see other nodes than the straight rays
+    CHECK_FALSE(res.haveContours);
+    CHECK(res.contours2.horizons.empty());
+    // A second frame reuses the solver (its cached curves) and gives the same answer.
+    const FrameResult again = pipeline.run(model, glm::dvec3(o, 0.0), req);
+    CHECK(again.psi2.values == bent.values);
+    FrameRequest several;
+    several.otherObservers.push_back(glm::dvec3(0.2, 0.8, 0.0));
+    CHECK_THROWS_WITH_AS(pipeline.run(model, glm::dvec3(o, 0.0), several), doctest::Contains("straight rays"), InputError);
 }
