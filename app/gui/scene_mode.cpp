@@ -511,6 +511,18 @@ void SceneMode::drawPanel(ModeRequests& requests) {
         else
             ImGui::Text("2D, %d x %d nodes, h = %.4g", m->phi2.grid.n.x, m->phi2.grid.n.y, m->phi2.grid.minSpacing());
         ImGui::Text("%zu occluders", s.occluderCount());
+        if (!s.rays.straight()) {
+            // engine/pipeline.h: psi by the bending-ray sweep; §3's contours are laws of straight rays.
+            if (s.rays.type == RayField::Type::Arc)
+                ImGui::Text("rays: arcs of curvature %.4g", s.rays.curvature);
+            else
+                ImGui::Text("rays: index n0 = %.4g, |grad n| = %.4g", s.rays.n0, glm::length(s.rays.gradient));
+            wrappedColored(kDimColor, "bent rays: psi by the bending-ray sweep; horizons, terminators and "
+                                      "several observers are for straight rays (off)");
+        }
+        if (s.occluders3.grouping.enabled() || s.occluders2.grouping.enabled())
+            ImGui::Text("grouped by scale S = %.4g (paper, section 2.5)",
+                        dim == 3 ? s.occluders3.grouping.scale : s.occluders2.grouping.scale);
         if (dim == 3)
             ImGui::Text("mesh: %zu occluder, %zu shadow triangles", occluders_->triangleCount(), shadow_->triangleCount());
         ImGui::Text("scene built in %.0f ms", m->buildMs);
