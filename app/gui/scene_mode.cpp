@@ -387,13 +387,7 @@ void SceneMode::uploadObserverClasses(const FrameResult& f) {
     if (f.dimension == 2) {
         const Field2& count = f.seenCount2;
         if (count.values.empty() || m.phi2.values.size() != count.values.size()) return observersLayer_->clear();
-        const Grid2& g = count.grid;
-        std::vector<std::uint8_t> c(g.count());
-        for (std::size_t i = 0; i < c.size(); ++i) c[i] = observerClass(count[i], m.phi2[i], k);
-        const glm::vec3 lo(float(g.origin.x), float(g.origin.y), 0.0f);
-        const glm::vec3 hi(float(g.maxCorner().x), float(g.maxCorner().y), 0.0f);
-        observersLayer_->setClasses(c, g.n, {0, 1}, lo, glm::vec3(glm::vec2(g.spacing), 1.0f),
-                                    {lo, glm::vec3(hi.x, lo.y, 0.0f), hi, glm::vec3(lo.x, hi.y, 0.0f)});
+        observersLayer_->setGridClasses(count.grid, [&](std::size_t i) { return observerClass(count[i], m.phi2[i], k); });
         return;
     }
     // 3D: the grid plane nearest to the psi slice, drawn in the slice's plane (as the trajectory's
@@ -401,34 +395,12 @@ void SceneMode::uploadObserverClasses(const FrameResult& f) {
     const Field3& count = f.seenCount3;
     if (count.values.empty() || !slice_ || m.phi3.values.size() != count.values.size())
         return observersLayer_->clear();
-    const int a = std::clamp(slice_->options.axis, 0, 2);
-    const float fraction = std::clamp(slice_->options.fraction, 0.0f, 1.0f);
     observersAxis_ = slice_->options.axis;
     observersFraction_ = slice_->options.fraction;
-    const Grid3& g = count.grid;
-    const int s = a == 0 ? 1 : 0, t = a == 2 ? 1 : 2;
-    const int plane = int(std::lround(double(fraction) * double(g.n[a] - 1)));
-    std::vector<std::uint8_t> c(std::size_t(g.n[s]) * std::size_t(g.n[t]));
-    for (int j = 0; j < g.n[t]; ++j)
-        for (int i = 0; i < g.n[s]; ++i) {
-            glm::ivec3 node(0);
-            node[a] = plane;
-            node[s] = i;
-            node[t] = j;
-            const std::size_t idx = g.index(node);
-            c[std::size_t(i) + std::size_t(g.n[s]) * std::size_t(j)] = observerClass(count[idx], m.phi3[idx], k);
-        }
-    const glm::vec3 lo(m.scene.domainMin), hi(m.scene.domainMax);
-    const float at = lo[a] + fraction * (hi[a] - lo[a]);
-    auto corner = [&](float u, float v) {
-        glm::vec3 p;
-        p[a] = at;
-        p[s] = u;
-        p[t] = v;
-        return p;
-    };
-    observersLayer_->setClasses(c, {g.n[s], g.n[t]}, {s, t}, glm::vec3(g.origin), glm::vec3(g.spacing),
-                                {corner(lo[s], lo[t]), corner(hi[s], lo[t]), corner(hi[s], hi[t]), corner(lo[s], hi[t])});
+    observersLayer_->setSliceClasses(count.grid, std::clamp(slice_->options.axis, 0, 2),
+                                     std::clamp(slice_->options.fraction, 0.0f, 1.0f), glm::vec3(m.scene.domainMin),
+                                     glm::vec3(m.scene.domainMax),
+                                     [&](std::size_t idx) { return observerClass(count[idx], m.phi3[idx], k); });
 }
 
 // ---- view --------------------------------------------------------------------------------------

@@ -186,52 +186,25 @@ void TrajectoryTool::uploadClasses() {
     const SceneModel& m = *scene_->model();
     if (scene_->dimension() == 2) {
         if (acc2_.samples() == 0) return fieldLayer_->clear();
-        const Grid2& g = acc2_.psiMin().grid;
-        std::vector<std::uint8_t> c(g.count());
-        for (std::size_t i = 0; i < c.size(); ++i)
-            c[i] = m.phi2.values.size() == c.size() && m.phi2[i] < 0.0f
+        fieldLayer_->setGridClasses(acc2_.psiMin().grid, [&](std::size_t i) {
+            return m.phi2.values.size() == acc2_.psiMin().values.size() && m.phi2[i] < 0.0f
                        ? kNoClass
                        : std::uint8_t(classifyTrajectory(acc2_.psiMin()[i], acc2_.psiMax()[i]));
-        const glm::vec3 lo(float(g.origin.x), float(g.origin.y), 0.0f);
-        const glm::vec3 hi(float(g.maxCorner().x), float(g.maxCorner().y), 0.0f);
-        fieldLayer_->setClasses(c, g.n, {0, 1}, lo, glm::vec3(glm::vec2(g.spacing), 1.0f),
-                                {lo, glm::vec3(hi.x, lo.y, 0.0f), hi, glm::vec3(lo.x, hi.y, 0.0f)});
+        });
         return;
     }
     // 3D: the nodes of the grid plane nearest to the psi slice, drawn in the slice's plane.
     const render::PsiSliceLayer* slice = scene_->slice();
     if (acc3_.samples() == 0 || !slice) return fieldLayer_->clear();
-    const int a = std::clamp(slice->options.axis, 0, 2);
-    const float fraction = std::clamp(slice->options.fraction, 0.0f, 1.0f);
     sliceAxis_ = slice->options.axis;
     sliceFraction_ = slice->options.fraction;
     const Grid3& g = acc3_.psiMin().grid;
-    const int s = a == 0 ? 1 : 0, t = a == 2 ? 1 : 2;
-    const int k = int(std::lround(double(fraction) * double(g.n[a] - 1)));
-    std::vector<std::uint8_t> c(std::size_t(g.n[s]) * std::size_t(g.n[t]));
-    for (int j = 0; j < g.n[t]; ++j)
-        for (int i = 0; i < g.n[s]; ++i) {
-            glm::ivec3 node(0);
-            node[a] = k;
-            node[s] = i;
-            node[t] = j;
-            const std::size_t idx = g.index(node);
-            c[std::size_t(i) + std::size_t(g.n[s]) * std::size_t(j)] =
-                m.phi3.values.size() == g.count() && m.phi3[idx] < 0.0f
-                    ? kNoClass
-                    : std::uint8_t(classifyTrajectory(acc3_.psiMin()[idx], acc3_.psiMax()[idx]));
-        }
-    const glm::vec3 lo(m.scene.domainMin), hi(m.scene.domainMax);
-    const float at = lo[a] + fraction * (hi[a] - lo[a]);
-    auto corner = [&](float u, float v) {
-        glm::vec3 p;
-        p[a] = at;
-        p[s] = u;
-        p[t] = v;
-        return p;
-    };
-    fieldLayer_->setClasses(c, {g.n[s], g.n[t]}, {s, t}, glm::vec3(g.origin), glm::vec3(g.spacing),
-                            {corner(lo[s], lo[t]), corner(hi[s], lo[t]), corner(hi[s], hi[t]), corner(lo[s], hi[t])});
+    fieldLayer_->setSliceClasses(g, std::clamp(slice->options.axis, 0, 2), std::clamp(slice->options.fraction, 0.0f, 1.0f),
+                                 glm::vec3(m.scene.domainMin), glm::vec3(m.scene.domainMax), [&](std::size_t idx) {
+                                     return m.phi3.values.size() == g.count() && m.phi3[idx] < 0.0f
+                                                ? kNoClass
+                                                : std::uint8_t(classifyTrajectory(acc3_.psiMin()[idx], acc3_.psiMax()[idx]));
+                                 });
 }
 
 void TrajectoryTool::uploadPath() {

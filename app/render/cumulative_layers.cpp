@@ -2,6 +2,8 @@
 
 #include <imgui.h>
 
+#include <cmath>
+
 #include <string>
 #include <utility>
 
@@ -161,6 +163,40 @@ void CumulativeFieldLayer::setClasses(const std::vector<std::uint8_t>& classes, 
     origin_ = origin;
     spacing_ = spacing;
     haveClasses_ = true;
+}
+
+void CumulativeFieldLayer::setGridClasses(const Grid2& g, const std::function<std::uint8_t(std::size_t)>& classOf) {
+    std::vector<std::uint8_t> c(g.count());
+    for (std::size_t i = 0; i < c.size(); ++i) c[i] = classOf(i);
+    const glm::vec3 lo(float(g.origin.x), float(g.origin.y), 0.0f);
+    const glm::vec3 hi(float(g.maxCorner().x), float(g.maxCorner().y), 0.0f);
+    setClasses(c, g.n, {0, 1}, lo, glm::vec3(glm::vec2(g.spacing), 1.0f),
+               {lo, glm::vec3(hi.x, lo.y, 0.0f), hi, glm::vec3(lo.x, hi.y, 0.0f)});
+}
+
+void CumulativeFieldLayer::setSliceClasses(const Grid3& g, int a, float fraction, glm::vec3 lo, glm::vec3 hi,
+                                           const std::function<std::uint8_t(std::size_t)>& classOf) {
+    const int s = a == 0 ? 1 : 0, t = a == 2 ? 1 : 2;
+    const int plane = int(std::lround(double(fraction) * double(g.n[a] - 1)));
+    std::vector<std::uint8_t> c(std::size_t(g.n[s]) * std::size_t(g.n[t]));
+    for (int j = 0; j < g.n[t]; ++j)
+        for (int i = 0; i < g.n[s]; ++i) {
+            glm::ivec3 node(0);
+            node[a] = plane;
+            node[s] = i;
+            node[t] = j;
+            c[std::size_t(i) + std::size_t(g.n[s]) * std::size_t(j)] = classOf(g.index(node));
+        }
+    const float at = lo[a] + fraction * (hi[a] - lo[a]);
+    auto corner = [&](float u, float v) {
+        glm::vec3 p;
+        p[a] = at;
+        p[s] = u;
+        p[t] = v;
+        return p;
+    };
+    setClasses(c, {g.n[s], g.n[t]}, {s, t}, glm::vec3(g.origin), glm::vec3(g.spacing),
+               {corner(lo[s], lo[t]), corner(hi[s], lo[t]), corner(hi[s], hi[t]), corner(lo[s], hi[t])});
 }
 
 void CumulativeFieldLayer::draw(const ViewContext& ctx) {

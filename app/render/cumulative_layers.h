@@ -17,6 +17,7 @@
 #include "app/render/layer.h"
 #include "app/render/render_settings.h"
 #include "app/render/view_layer.h"
+#include "engine/grid.h"
 #include "engine/terrain.h"
 #include "engine/terrain_mesh.h"
 
@@ -24,6 +25,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -95,6 +97,12 @@ public:
     // grid's node 0 and spacing (world), and the quad's corners (world).
     void setClasses(const std::vector<std::uint8_t>& classes, glm::ivec2 size, glm::ivec2 axes, glm::vec3 origin,
                     glm::vec3 spacing, const std::array<glm::vec3, 4>& corners);
+    // Every node of a 2D grid, classOf(node index), drawn over the grid's domain.
+    void setGridClasses(const Grid2& grid, const std::function<std::uint8_t(std::size_t)>& classOf);
+    // 3D: the nodes of the grid plane nearest to `fraction` along `axis`, classOf(node index), drawn
+    // in the plane at that fraction of the box [lo, hi] (the psi slice's plane).
+    void setSliceClasses(const Grid3& grid, int axis, float fraction, glm::vec3 lo, glm::vec3 hi,
+                         const std::function<std::uint8_t(std::size_t)>& classOf);
     void clear() { haveClasses_ = false; }
     bool haveClasses() const { return haveClasses_; }
 
