@@ -98,19 +98,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     const double rss = peakRssMb();
 
     if (!opts.stats.empty()) {
-        nlohmann::ordered_json s;
-        s["scene"] = scene.source;
-        s["dimension"] = D;
-        s["method"] = std::string(methodName(method));
-        s["threads"] = r.threads;
-        s["repeat"] = opts.repeat;
-        s["resolution"] = nlohmann::ordered_json::array();
-        for (int a = 0; a < D; ++a) s["resolution"].push_back(grid.n[a]);
-        s["nodes"] = grid.count();
-        s["cells"] = grid.count();
-        s["h"] = pointJson<D>(grid.spacing, -1);
-        s["domain_min"] = pointJson<D>(grid.origin, -1);
-        s["domain_max"] = pointJson<D>(grid.maxCorner(), -1);
+        nlohmann::ordered_json s = solveStatsHeader<D>(scene.source, grid, std::string(methodName(method)), r.threads, opts.repeat);
         s["observer"] = pointJson<D>(observer, -1);
         s["occluders"] = occ.count();
         s["rays"] = std::string(rayFieldTypeName(scene.rays.type));
