@@ -25,20 +25,21 @@ void checkOptions(const GroupingOptions& o) {
 
 namespace {
 
-// u <- u + sign * factor(x) * amount at every node (factor = 1 + perDistance |x - origin|).
+// The scale factor at node idx: 1 + perDistance |x - origin| (1 without growth).
 template <int D>
-void offset(Field<D>& u, double amount, const GroupingOptions& o) {
-    const Grid<D>& g = u.grid;
+double factorAt(const Grid<D>& g, std::size_t idx, const GroupingOptions& o) {
+    if (!(o.perDistance > 0.0)) return 1.0;
     typename Grid<D>::Vec origin;
-    for (int k = 0; k < D; ++k) origin[k] = o.origin[k];
-    for (std::size_t idx = 0; idx < g.count(); ++idx) {
-        const double factor = o.perDistance > 0.0 ? 1.0 + o.perDistance * glm::length(g.node(g.coord(idx)) - origin) : 1.0;
-        u.values[idx] = float(double(u.values[idx]) + amount * factor);
-    }
+    for (int a = 0; a < D; ++a) origin[a] = o.origin[a];
+    return 1.0 + o.perDistance * glm::length(g.node(g.coord(idx)) - origin);
 }
 
-
-}  // namespace
+// u <- u + amount * factor(x) at every node.
+template <int D>
+void offset(Field<D>& u, double amount, const GroupingOptions& o) {
+    for (std::size_t idx = 0; idx < u.grid.count(); ++idx)
+        u.values[idx] = float(double(u.values[idx]) + amount * factorAt(u.grid, idx, o));
+}
 
 // The face-connected components of {f < 0}: label per node (0 outside), the count returned.
 template <int D>
@@ -71,6 +72,8 @@ std::size_t labelComponents(const Field<D>& f, float level, std::vector<std::uin
     return components;
 }
 
+}  // namespace
+
 template <int D>
 Field<D> groupByScale(const Field<D>& phi, const GroupingOptions& o) {
     checkOptions(o);
@@ -90,11 +93,10 @@ Field<D> groupByScale(const Field<D>& phi, const GroupingOptions& o) {
     // no node deeper than V vanishes; the others stay whole (an opening by reconstruction).
     std::vector<std::uint32_t> label;
     const std::size_t count = labelComponents(u, 0.0f, label);
-    Field<D> core = u;
-    offset(core, V, o);
     std::vector<std::uint8_t> keep(count + 1, 0);
     for (std::size_t idx = 0; idx < u.grid.count(); ++idx)
-        if (label[idx] && core.values[idx] < 0.0f) keep[label[idx]] = 1;
+        if (label[idx] && !keep[label[idx]] && float(double(u.values[idx]) + V * factorAt(u.grid, idx, o)) < 0.0f)
+            keep[label[idx]] = 1;
     bool dropped = false;
     const float outside = float(u.grid.minSpacing());
     for (std::size_t idx = 0; idx < u.grid.count(); ++idx)
