@@ -359,7 +359,7 @@ struct ContourTracker<D>::Impl {
     // farther than `reach` over dt (the band cannot carry them).
     std::size_t contourVelocities(const Vec& xo, const Vec& xoDot, double dt = 0.0);
     Vec horizonVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot) const;
-    // lawSpeed: |v~| before the jump rule (0 where singular or without a generator).
+    // lawSpeed: the law's |v~| (0 where singular or without a generator).
     Vec terminatorVelocityAt(const Vec& p, const Vec& xo, const Vec& xoDot, double* lawSpeed = nullptr) const;
 };
 

@@ -133,7 +133,7 @@ struct TrackStats {
     int substeps = 0;              // CFL sub-steps of this frame (max of the two fields)
     std::size_t bandNodes = 0, tildeBandNodes = 0;
     std::size_t singularHorizon = 0, singularTerminator = 0;  // band nodes flagged (last stage)
-    // Visible terminator points whose law (before the jump rule) moves them more than bandCells - 1
+    // Visible terminator points whose law moves them more than bandCells - 1
     // cells over this frame's dt: the band cannot carry them, and the next frame re-seeds (Speed).
     std::size_t outrunTerminators = 0;
     double advectMs = 0, generatorMs = 0, psiMs = 0, extractMs = 0, checkMs = 0, staticMs = 0;
