@@ -14,6 +14,7 @@
 #include "engine/error.h"
 #include "engine/format.h"
 #include "engine/io/atomic_file.h"
+#include "engine/minmax_pyramid.h"
 #include "engine/parallel.h"
 #include "engine/star_order.h"
 #include "engine/visibility.h"
@@ -134,6 +135,7 @@ struct MultilevelSolver<D>::Impl {
     using IVec = typename Grid<D>::IVec;
     Grid<D> grid;
     const Occluders<D>* occ = nullptr;
+    std::vector<MinMaxPyramid> pyramids;  // one per heightfield occluder (3D)
     std::vector<Level<D>> levels;
     MultilevelStats stats;
     float phiObs = 0.0f;
@@ -216,7 +218,8 @@ struct MultilevelSolver<D>::Impl {
     // The primitives that can be the minimum of phi in the box [lo, hi] (world): phi is the min of
     // 1-Lipschitz distances, so with the box centre x_c and half diagonal r a primitive whose
     // distance at x_c exceeds min_p (d_p(x_c)) + 2r is never the minimum in the box.
-    void candidates(const Vec& lo, const Vec& hi, std::vector<int>& out) const {
+    // Returns min_p d_p(x_c) + r, an upper bound of the primitives' phi in the box.
+    double candidates(const Vec& lo, const Vec& hi, std::vector<int>& out) const {
         out.clear();
         const Vec c = 0.5 * (lo + hi);
         const double r = 0.5 * glm::length(hi - lo);
@@ -230,12 +233,60 @@ struct MultilevelSolver<D>::Impl {
         }
         for (std::size_t i = 0; i < prims.size(); ++i)
             if (d[i] - r <= best) out.push_back(int(i));
+        return best;
+    }
+
+    // The heightfields that can be the minimum of phi in the box [lo, hi] of level m (bit k:
+    // heightfield k), from the min/max pyramid alone: a heightfield whose phi in the box is
+    // surely >= `primUpper` (the primitives' upper bound there) never is. Above the surface
+    // (z_lo > max H over the footprint) phi_hf = (z - H) / sqrt(1 + |grad H|^2) >=
+    // (z_lo - max H) / sqrt(1 + max |grad H|^2); on coarse levels phi_hf is also clamped by the
+    // distance bound (terrainPhi), which is 1-Lipschitz: >= its value at x_c minus r.
+    std::uint64_t terrainCandidates(int m, const Vec& lo, const Vec& hi, double primUpper) const {
+        std::uint64_t mask = 0;
+        if constexpr (D == 3) {
+            const bool finest = m + 1 == int(levels.size());
+            const Vec c = 0.5 * (lo + hi);
+            const double r = 0.5 * glm::length(hi - lo);
+            for (std::size_t k = 0; k < pyramids.size(); ++k) {
+                const MinMaxPyramid::Bounds b = pyramids[k].bounds(lo.x, hi.x, lo.y, hi.y);
+                bool needed = true;
+                if (lo.z > b.hi && std::isfinite(primUpper)) {
+                    double lower = (lo.z - b.hi) / std::sqrt(1.0 + b.slope2);
+                    if (!finest) lower = std::min(lower, pyramids[k].distanceLowerBound(c, primUpper + r) - r);
+                    needed = !(lower >= primUpper);
+                }
+                if (needed) mask |= std::uint64_t(1) << k;
+            }
+        }
+        return mask;
+    }
+    // Heightfield k's part of phi at p on level m. The finest level takes the value the single
+    // level samples before redistancing, HeightfieldOccluder::phi (exact sign). That value is not
+    // 1-Lipschitz (a vertical gap: a node next to a narrow peak may see the low ground below
+    // it), and the Lipschitz bounds of Cases 1-2 assume phi is; so coarser levels clamp its
+    // magnitude by the pyramid's lower bound of the distance to the surface (a 1-Lipschitz
+    // function, <= the true distance), which keeps every feature narrower than a coarse cell
+    // within the classification margin. A negative value stays negative.
+    double terrainPhi(std::size_t k, bool coarse, const Vec& p) const {
+        if constexpr (D == 3) {
+            const double g = occ->heightfields[k].phi(p);
+            if (!coarse || g == 0.0) return g;
+            const double b = pyramids[k].distanceLowerBound(p, std::abs(g));
+            return g < 0.0 ? -std::max(b, 1e-30) : b;
+        } else {
+            (void)k, (void)coarse, (void)p;
+            return std::numeric_limits<double>::infinity();
+        }
     }
     // phi at a world point over the candidate primitives: the value sampleLevelSet gives a node
     // (min of the exact distances in double, rounded to float; no occluder: 1e30).
-    float phiAt(const Vec& p, const std::vector<int>& cand) const {
+    // Heightfields (mask bit k) through terrainPhi (coarse: a level above the finest).
+    float phiAt(const Vec& p, const std::vector<int>& cand, bool coarse = false, std::uint64_t terrain = 0) const {
         double v = std::numeric_limits<double>::infinity();
         for (int i : cand) v = std::min(v, primitiveDistance<D>(occ->primitives[std::size_t(i)], p));
+        for (std::size_t k = 0; k < pyramids.size(); ++k)
+            if ((terrain >> k) & 1) v = std::min(v, terrainPhi(k, coarse, p));
         return std::isfinite(v) ? float(v) : 1e30f;
     }
 
@@ -318,7 +369,10 @@ struct MultilevelSolver<D>::Impl {
             if (lo[a] > hi[a]) return;
         int loC[D] = {}, hiC[D] = {};
         for (int a = 0; a < D; ++a) loC[a] = lo[a], hiC[a] = hi[a];
-        candidates(worldOf(L, loC), worldOf(L, hiC), cand);
+        const Vec wlo = worldOf(L, loC), whi = worldOf(L, hiC);
+        const double primUpper = candidates(wlo, whi, cand);
+        const std::uint64_t terrain = terrainCandidates(m, wlo, whi, primUpper);
+        const bool coarse = m + 1 < int(levels.size());
         float* psi = L.psi.data() + std::size_t(L.slot[tile]) * tileNodes<D>();
         int org[D];
         {
@@ -342,7 +396,7 @@ struct MultilevelSolver<D>::Impl {
                     local += ((c[a] + L.off[a]) & (kTile - 1)) * mul;
                     mul *= kTile;
                 }
-                psi[local] = update(m, c, phiAt(worldOf(L, c), cand), psi, org);
+                psi[local] = update(m, c, phiAt(worldOf(L, c), cand, coarse, terrain), psi, org);
             });
         }
     }
@@ -485,11 +539,14 @@ MultilevelSolver<D>& MultilevelSolver<D>::operator=(MultilevelSolver&&) noexcept
 template <int D>
 const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occluders<D>& occ,
                                                   const Vec& observer) {
-    // Balls and boxes only: heightfields (and any other occluder kind) have no on-demand phi here.
-    if (occ.count() != occ.primitives.size())
-        throw InputError("method multilevel: only balls and boxes are supported (the scene has heightfield or "
-                         "other occluders; use sweep)",
-                         "method");
+    // Balls, boxes and heightfields: meshes have no cheap on-demand phi (docs/multilevel.md).
+    if constexpr (D == 3)
+        if (!occ.meshes.empty())
+            throw InputError("method multilevel: mesh occluders are not supported (their phi is a winding number and a "
+                             "nearest-triangle search per node; use sweep)",
+                             "method");
+    if (occ.heightfields.size() > 64)
+        throw InputError("method multilevel: at most 64 heightfield occluders", "method");
     // phi on demand is the occluders' own: the grouping by scale is of a sampled field.
     if (occ.grouping.enabled())
         throw InputError("group_scale", "method multilevel",
@@ -501,6 +558,9 @@ const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occ
     I.solved = false;
     I.grid = grid;
     I.occ = &occ;
+    I.pyramids.clear();
+    if constexpr (D == 3)
+        for (const auto& hf : occ.heightfields) I.pyramids.emplace_back(hf);
     I.errorFactor = options_.errorFactor;
     const int K = options_.levels == 0 ? defaultLevels(grid) : options_.levels;
 
@@ -516,6 +576,8 @@ const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occ
             t[a] = qa - base[a];
         }
         std::vector<int> all(occ.primitives.size());
+        const std::uint64_t allTerrain =
+            I.pyramids.empty() ? 0 : ~std::uint64_t(0) >> (64 - I.pyramids.size());
         for (std::size_t i = 0; i < all.size(); ++i) all[i] = int(i);
         double acc = 0.0;
         for (int corner = 0; corner < (1 << D); ++corner) {
@@ -526,7 +588,7 @@ const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occ
                 c[a] = base[a] + bit;
                 w *= bit ? t[a] : 1.0 - t[a];
             }
-            if (w != 0.0) acc += w * double(I.phiAt(grid.node(c), all));
+            if (w != 0.0) acc += w * double(I.phiAt(grid.node(c), all, false, allTerrain));
         }
         if (!(acc >= 0.0))
             throw InputError("observer " + formatPoint(glm::dvec3(observer[0], observer[1], D == 3 ? observer[D - 1] : 0.0), D,

@@ -22,12 +22,17 @@
 // of its source voxels, which does not give psi itself (query and --out need psi).
 //
 // Cost. phi is never sampled on the whole fine grid: it is evaluated on demand, node by node, from
-// the primitives (each tile keeps only the primitives that can be its minimum: |grad phi| <= 1),
-// and every level is stored sparsely, as tiles of 4^D nodes that hold psi. The
+// the primitives (each tile keeps only the primitives that can be its minimum: |grad phi| <= 1)
+// and from the heightfields (HeightfieldOccluder::phi, the value the single level samples before
+// redistancing; on coarse levels clamped by the distance bound of a min/max pyramid of the
+// heights, engine/minmax_pyramid.h, so that phi there is no larger than the distance to the
+// surface: the Lipschitz bounds of Cases 1-2 then hold for features narrower than a coarse cell;
+// a tile surely above a terrain by more than the primitives' bound drops it), and every level is
+// stored sparsely, as tiles of 4^D nodes that hold psi. The
 // refined band of a level is the neighbourhood of the zero set of psi (visible occluder surfaces
 // and shadow boundaries, codimension one), so a level of spacing H holds O(H^{1-d}) nodes and the
-// whole hierarchy O(N^{d-1} log N) nodes (§2.4). Only balls and boxes: heightfield occluders are
-// not supported by this method yet (InputError).
+// whole hierarchy O(N^{d-1} log N) nodes (§2.4). Balls, boxes and heightfields: mesh occluders
+// and scenes grouped by scale are refused (InputError; see docs/multilevel.md).
 //
 // A limit of Case 2: psi <= phi(x_o) everywhere (x_o is on every segment), so no cell is surely
 // visible on a level where E + the half diagonal exceeds phi(x_o); with the observer close to an
@@ -104,8 +109,8 @@ public:
     MultilevelSolver(MultilevelSolver&&) noexcept;
     MultilevelSolver& operator=(MultilevelSolver&&) noexcept;
 
-    // Solves the hierarchy on `grid` (the finest level). Throws InputError for a heightfield
-    // occluder, bad options, or an observer outside the grid or inside an occluder (phi at the
+    // Solves the hierarchy on `grid` (the finest level). Throws InputError for a mesh occluder, a
+    // scene grouped by scale, bad options, or an observer outside the grid or inside an occluder (phi at the
     // observer interpolated from the node values, as the single-level sweep does).
     const MultilevelStats& solve(const Grid<D>& grid, const Occluders<D>& occ, const Vec& observer);
 

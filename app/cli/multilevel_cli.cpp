@@ -187,7 +187,7 @@ void addMultilevelOptions(CLI::App& cmd, int& levels) {
         m->check(CLI::IsMember({"sweep", "pde", "exact", "multilevel"}));
         m->description(
             "Visibility method: sweep (Algorithm 2.1), pde (Algorithm 2.4), exact, or multilevel (the "
-            "multi-resolution algorithm of §2.4, scenes of balls and boxes)");
+            "multi-resolution algorithm of §2.4, scenes of balls, boxes and heightfields)");
     }
     cmd.add_option("--levels", levels,
                    "Grids of the multilevel method, the coarsest with 2^(K-1) h (0: chosen from the grid; "

@@ -1,5 +1,5 @@
 // `--method multilevel [--levels K]` of `vantage solve` and `vantage query`: the multi-resolution
-// algorithm of §2.3-2.4 (engine/multilevel.h). Scenes of primitives only (balls and boxes).
+// algorithm of §2.3-2.4 (engine/multilevel.h). Scenes of balls, boxes and heightfields (no meshes).
 //
 //   solve   solves the hierarchy; --out FILE.vtk writes the classification on a coarse grid (every
 //           2^s-th node, at most 256 per axis) as VTK legacy STRUCTURED_POINTS with the point

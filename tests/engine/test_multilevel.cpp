@@ -5,14 +5,18 @@
 // results do not depend on the thread count, and bad options are InputErrors naming the option.
 #include "engine/default_scene.h"
 #include "engine/error.h"
+#include "engine/io/scene.h"
 #include "engine/multilevel.h"
 #include "engine/visibility.h"
 #include "tests/engine/input_error_of.h"
+#include "tests/engine/raster_fixtures.h"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 
 using namespace vantage;
 
@@ -38,6 +42,34 @@ Occluders<2> circlesScene() {
     return occ;
 }
 const glm::dvec2 kObs2{0.1234, 0.4567};
+
+// A terrain of 49 x 49 cells of 10 m: a hill, a ridge, a one-cell spike 70 m high (narrower than
+// a coarse cell: the coarse levels must not miss its shadow) and a nodata hole; optionally three
+// boxes standing on it (a mixed scene: the tiles above the terrain drop it, from the pyramid).
+Occluders<3> terrainScene(bool boxes) {
+    Heightfield h = testing::makeRaster(49, 49, 10.0, [](double x, double y) {
+        double z = 90.0 * std::exp(-((x - 300) * (x - 300) + (y - 260) * (y - 260)) / (2 * 60.0 * 60.0));
+        z += 40.0 * std::exp(-(x - 180) * (x - 180) / (2 * 15.0 * 15.0)) * (y > 120 && y < 400 ? 1.0 : 0.2);
+        z += 6.0 * std::sin(x / 37.0) * std::cos(y / 23.0);
+        if (std::abs(x - 250) < 1 && std::abs(y - 100) < 1) z += 70.0;
+        return z;
+    });
+    h.z[h.index(40, 30)] = std::numeric_limits<float>::quiet_NaN();
+    h.z[h.index(41, 30)] = std::numeric_limits<float>::quiet_NaN();
+    Occluders<3> occ;
+    HeightfieldOccluder hf;
+    hf.field = std::make_shared<Heightfield>(h);
+    occ.heightfields.push_back(hf);
+    if (boxes) {
+        occ.primitives.push_back(Box<3>{{60.0, 300.0, -10.0}, {90.0, 330.0, 45.0}});
+        occ.primitives.push_back(Box<3>{{380.0, 150.0, -10.0}, {395.0, 200.0, 60.0}});
+        occ.primitives.push_back(Ball<3>{{420.0, 400.0, 20.0}, 15.0});
+    }
+    return occ;
+}
+Grid3 terrainGrid() { return Grid3::fromDomain(glm::dvec3(0.0, 0.0, -10.0), glm::dvec3(480.0, 480.0, 190.0), glm::ivec3(97, 97, 41)); }
+// 50-60 m above the ground: Case 2 needs E + the half diagonal below phi(x_o) (docs/multilevel.md).
+const glm::dvec3 kTerrainObs{100.0, 240.0, 60.0};
 
 struct Agreement {
     std::size_t compared = 0;    // nodes with |psi_single| > 2h
@@ -119,6 +151,50 @@ TEST_CASE("multilevel: 2D circles agree with the single-level sweep where |psi| 
         CHECK(a.nan == 0);
         CHECK(a.disagree == 0);
         if (K > 2) CHECK(a.finestSolved < g.count() / 3);
+    }
+}
+
+TEST_CASE("multilevel: heightfield scenes agree with the single-level sweep where |psi| > 2h") {
+    // phi on demand from the heightfield (the slope-normalised gap the single level samples before
+    // redistancing; coarse levels clamped by the pyramid's distance bound), never on a grid.
+    const Grid3 g = terrainGrid();
+    for (bool boxes : {false, true})
+        for (int K : {2, 3, 4}) {
+            MultilevelOptions mo;
+            mo.levels = K;
+            mo.threads = 2;
+            const Occluders<3> occ = terrainScene(boxes);
+            REQUIRE(occ.phi(kTerrainObs) > 0.0);
+            const Agreement a = agreement(g, occ, kTerrainObs, mo);
+            CAPTURE(boxes);
+            CAPTURE(K);
+            MESSAGE(std::string(boxes ? "terrain + boxes" : "terrain") << " K = " << K << ": compared " << a.compared << " of "
+                              << g.count() << ", finest solved " << a.finestSolved << ", disagree " << a.disagree);
+            CHECK(a.nan == 0);
+            CHECK(a.compared > g.count() / 2);
+            CHECK(a.disagree == 0);
+            if (K > 2) CHECK(a.finestSolved < g.count() / 2);
+        }
+}
+
+TEST_CASE("multilevel: the shipped heightfield scene agrees with the single-level sweep where |psi| > 2h") {
+    const std::filesystem::path file = std::filesystem::path(VANTAGE_SOURCE_DIR) / "assets/scenes/heightfield_terrain.json";
+    Scene s = loadScene(file.string());
+    s.resolution = {129, 129, 49};
+    const Grid3 g = s.grid<3>();
+    for (int K : {2, 3}) {
+        MultilevelOptions mo;
+        mo.levels = K;
+        mo.threads = 2;
+        const Agreement a = agreement(g, s.occluders3, s.observerVec<3>(), mo);
+        CAPTURE(K);
+        MESSAGE("shipped terrain K = " << K << ": compared " << a.compared << " of " << g.count() << ", finest solved "
+                                       << a.finestSolved << ", disagree " << a.disagree);
+        CHECK(a.nan == 0);
+        // The observer stands 20 m (about one dz) above the ground and psi <= phi(x_o): no visible
+        // node has psi > 2h, only the hidden ones are compared (46%).
+        CHECK(a.compared > g.count() / 3);
+        CHECK(a.disagree == 0);
     }
 }
 
