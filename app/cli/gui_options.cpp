@@ -1,5 +1,6 @@
 #include "app/cli/gui_options.h"
 
+#include "app/cli/observers_cli.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/raster_io.h"
@@ -42,6 +43,14 @@ void addCommonViewerOptions(CLI::App& cmd, SceneOptions& scene, std::string& siz
 }
 
 bool isTerrain(const SceneOptions& s) { return !s.scenePath.empty() && !isScenePath(s.scenePath); }
+
+// --observers: several observers are a scene mode's (the terrain mode has one; a raster's
+// cumulative viewshed is `vantage viewshed DEM --observers FILE`).
+void refuseObserversOnTerrain(const SceneOptions& s, const std::string& observers) {
+    if (isTerrain(s) && !observers.empty())
+        throw InputError("--observers: only for scenes (the viewer's terrain mode has one observer; for a raster's "
+                         "cumulative viewshed use `vantage viewshed DEM --observers FILE`)");
+}
 
 void refuseTerrainOptions(const SceneOptions& s, const TerrainCliOptions& t) {
     if (isTerrain(s)) return;
@@ -163,6 +172,8 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     g.stateOut = o.stateOut;
     g.trajectory = o.trajectory;
     g.scene = o.scene;
+    refuseObserversOnTerrain(o.scene, o.observers);
+    g.observers = o.observers;
     if (isTerrain(o.scene)) g.terrain = checkTerrain(o.scene, o.terrain);
     else g.request = frameRequest(o.scene);
     return g;
@@ -206,6 +217,8 @@ RenderLaunch checkRenderOptions(const RenderOptions& o) {
     r.lowestVisibleMaxDepth = o.terrain.lowestVisibleMaxDepth;
     r.scene = o.scene;
     checkObserverPath(o, r);
+    refuseObserversOnTerrain(o.scene, o.observers);
+    r.observers = o.observers;
     if (isTerrain(o.scene)) r.terrain = checkTerrain(o.scene, o.terrain);
     else r.request = frameRequest(o.scene);
     return r;
@@ -232,6 +245,10 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     const char* trajectoryHelp = "Load a trajectory (one \"t x y [z]\" per line; terrain: \"t X Y [height]\", "
                                  "georeferenced) into the Trajectory section";
     gui->add_option("--trajectory", cmds.gui.trajectory, trajectoryHelp)->type_name("FILE");
+    const char* observersHelp = "Scenes: several observers, one point per line (the format of solve --observers): the "
+                                "first is the current observer, the others the Observer section's list (layer observers: "
+                                "seen by all / by none)";
+    addObserversOption(*gui, cmds.gui.observers, observersHelp);
 
     CLI::App* render = app.add_subcommand("render", "Render one frame offscreen and write a PNG");
     addCommonViewerOptions(*render, cmds.render.scene, cmds.render.size, cmds.render.terrain);
@@ -261,6 +278,7 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     render->add_option("--frames", cmds.render.pathFrames, "Frames of --observer-path")
         ->type_name("N")
         ->check(CLI::Range(1, 100000));
+    addObserversOption(*render, cmds.render.observers, observersHelp);
     cmds.renderCommand = render;
 
     // `vantage` without a command opens the GUI; these let `vantage --bench-frames N` (and so

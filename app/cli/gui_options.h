@@ -1,8 +1,8 @@
 // The command lines of `gui` and `render` (and of `vantage` without a command, which opens the GUI):
 //
-//   vantage gui [SCENE] [--observer X,Y[,Z]] [--resolution N] [--method sweep|pde]
+//   vantage gui [SCENE] [--observer X,Y[,Z] | --observers FILE] [--resolution N] [--method sweep|pde]
 //               [--size WxH] [--bench-frames N [--bench-out FILE.json]] [--state-out FILE.json]
-//   vantage render [SCENE] [--observer X,Y[,Z]] [--camera ...] --screenshot OUT.png
+//   vantage render [SCENE] [--observer X,Y[,Z] | --observers FILE] [--camera ...] --screenshot OUT.png
 //                  [--size WxH] [--transparent] [--ui] [--resolution N] [--method M]
 //   SCENE: a scene file (.json) or a raster (.tif .hgt .asc .png ...: terrain mode, with the
 //   --observer-cell/--observer-height/... options).
@@ -55,6 +55,7 @@ struct GuiOptions {
     std::string benchOut;
     std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
     std::string trajectory;  // --trajectory FILE: loaded into the trajectory tools (app/gui/trajectory_tool.h)
+    std::string observers;   // --observers FILE: several observers (scenes; app/cli/observers_cli.h)
 };
 
 struct RenderOptions {
@@ -71,6 +72,7 @@ struct RenderOptions {
     // over N frames (the contours advected) before the picture.
     std::string observerPath;
     int pathFrames = 0;
+    std::string observers;  // --observers FILE: several observers (scenes; app/cli/observers_cli.h)
 };
 
 struct GuiCommands {
@@ -108,6 +110,7 @@ struct GuiLaunch {
     std::optional<TerrainLaunch> terrain;  // terrain mode; otherwise a scene (loaded by the runner)
     SceneOptions scene;
     FrameRequest request;  // scene mode
+    std::string observers;  // --observers FILE (scenes): read with the scene (applyViewerObservers)
 };
 
 struct RenderLaunch {
@@ -123,6 +126,7 @@ struct RenderLaunch {
     FrameRequest request;
     std::optional<std::pair<glm::dvec3, glm::dvec3>> observerPath;  // --observer-path (2D: z = 0)
     int pathFrames = 0;                                             // --frames (>= 1 with a path)
+    std::string observers;  // --observers FILE (scenes): read with the scene (applyViewerObservers)
 };
 
 // Throw InputError naming the option (nothing written, no window opened).

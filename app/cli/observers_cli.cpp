@@ -217,7 +217,48 @@ std::string answerObserversD(const LoadedScene& ls, VisibilityMethod method, con
     return text;
 }
 
+template <int D>
+ViewerObservers applyViewerObserversD(LoadedScene& ls, const std::string& path) {
+    Scene& scene = ls.scene;
+    if (!scene.rays.straight())
+        throw InputError("--observers: " + scene.source + " bends the rays (\"rays\"); several observers need straight rays");
+    const Grid<D> grid = scene.grid<D>();
+    const Occluders<D>& occ = scene.occluders<D>();
+    const std::vector<PointLine> lines = readObserversFile(path, D);
+    const bool grouped = occ.grouping.enabled();
+    const int decimals = decimalsForSpacing(grid.minSpacing());
+    glm::dvec3 lo3(0.0), hi3(0.0);
+    for (int a = 0; a < D; ++a) lo3[a] = grid.origin[a], hi3[a] = grid.maxCorner()[a];
+    ViewerObservers out;
+    for (const PointLine& l : lines) {
+        const typename Grid<D>::Vec v = toVec<D>(l.p);
+        if (!grouped) {
+            checkObserverExact<D>(grid, occ, v, whereOf(path, l));
+        } else if (!grid.contains(v)) {  // (the grouped phi exists on the grid only)
+            throw InputError(whereOf(path, l) + ": observer " + formatPoint(l.p, D, decimals) + " is outside the domain " +
+                                 formatPoint(lo3, D, decimals) + " .. " + formatPoint(hi3, D, decimals),
+                             "observer");
+        }
+        glm::dvec3 p = l.p;
+        if (D == 2) p.z = 0.0;
+        if (&l == &lines.front()) {
+            scene.observer = p;
+            ls.observerOrigin = whereOf(path, l);
+            // The grouping scale grows with the distance from the command's observer (as --observer).
+            scene.occluders2.grouping.origin = scene.occluders3.grouping.origin = p;
+        } else {
+            out.others.push_back(p);
+            out.origins.push_back(whereOf(path, l));
+        }
+    }
+    return out;
+}
+
 }  // namespace
+
+ViewerObservers applyViewerObservers(LoadedScene& ls, const std::string& path) {
+    return ls.scene.dimension == 2 ? applyViewerObserversD<2>(ls, path) : applyViewerObserversD<3>(ls, path);
+}
 
 CLI::Option* addObserversOption(CLI::App& cmd, std::string& path, const std::string& help) {
     CLI::Option* o = cmd.add_option("--observers", path, help)->type_name("FILE");

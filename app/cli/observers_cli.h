@@ -21,6 +21,9 @@
 //   query --observers FILE   prints "all any count" per point: count = the observers whose psi,
 //                            interpolated at the point as query does, is >= 0; all = 1 when
 //                            count = K, any = 1 when count > 0 (0/1 as query's visible column).
+//   gui / render --observers FILE   the same file in the viewer (applyViewerObservers): the first
+//                            point is the current observer, the rest the other observers of the
+//                            scene mode (app/gui/scene_mode.h).
 #pragma once
 
 #include "app/cli/common.h"
@@ -42,6 +45,20 @@ CLI::Option* addObserversOption(CLI::App& cmd, std::string& path, const std::str
 
 // The observers of FILE (not "-": stdin is for query's points), every line parsed first.
 std::vector<PointLine> readObserversFile(const std::string& path, int dim);
+
+// `vantage gui SCENE --observers FILE` and `vantage render ... --observers FILE`: reads FILE for
+// the loaded scene and checks every point before any window opens (the lines, the domain, the
+// occluders' continuous phi; scenes grouped by scale have their phi on the grid only, so for them
+// the viewer's check once the grid is sampled is the one), each error naming FILE:LINE. The first
+// point becomes the scene's observer (ls.observerOrigin = "FILE:LINE", the grouping's origin
+// with it, as --observer does); the others are returned for SceneMode::addObservers, which
+// checks them again against the sampled phi. Refused for scenes that bend their rays (several
+// observers follow straight rays, as in solve).
+struct ViewerObservers {
+    std::vector<glm::dvec3> others;    // the points after the first (2D: z = 0)
+    std::vector<std::string> origins;  // "FILE:LINE" of each
+};
+ViewerObservers applyViewerObservers(LoadedScene& ls, const std::string& path);
 
 // `vantage solve SCENE --observers FILE` (the options' other members as solve has them).
 int runSolveObservers(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod method,

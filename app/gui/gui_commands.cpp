@@ -1,5 +1,6 @@
 #include "app/gui/gui_commands.h"
 
+#include "app/cli/observers_cli.h"
 #include "app/gui/bench.h"
 #include "app/gui/gl_window.h"
 #include "app/gui/viewer.h"
@@ -91,6 +92,19 @@ TerrainSource terrainSource(const cli::TerrainLaunch& t) {
 
 nlohmann::json jsonVec(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 
+// --observers FILE: waits for the scene (an error about its observer, the file's first point,
+// named by that line), then the file's other points join the scene mode, checked against its
+// sampled phi (SceneMode::addObservers: "FILE:LINE: ..." errors, exit 1).
+void startObservers(Viewer& viewer, const cli::ViewerObservers& observers, const std::string& firstOrigin) {
+    try {
+        viewer.waitUntilReady();
+    } catch (const InputError& e) {
+        const std::string msg = e.what();
+        throw InputError(msg.find("observer") != std::string::npos ? firstOrigin + ": " + msg : msg);
+    }
+    viewer.sceneMode()->addObservers(observers.others, observers.origins);
+}
+
 // Where the observer is drawn, in window pixels (origin top-left): the inverse of pickRay (3D) or
 // PlanarView::toPixel (2D) in the scene's part of the window. Lets a script press on the marker.
 glm::dvec2 observerPixel(Viewer& viewer) {
@@ -129,8 +143,17 @@ void writeState(const std::string& path, Viewer& viewer) {
         if (const FrameResult* r = scene->result()) {
             j["result_observer"] = jsonVec(r->observer);
             j["hidden_fraction"] = r->hiddenFraction;
+            if (r->observers > 1)  // several observers: what the result drawn counted
+                j["observers_seen"] = {{"observers", r->observers},
+                                       {"fraction_all", r->multi.fractionAll},
+                                       {"fraction_any", r->multi.fractionAny},
+                                       {"fraction_none", r->multi.fractionNone}};
         }
     }
+    // Every observer, the current one first (the order of an --observers file).
+    j["observers"] = nlohmann::json::array({jsonVec(viewer.observer())});
+    if (SceneMode* scene = viewer.sceneMode())
+        for (const glm::dvec3& o : scene->otherObservers()) j["observers"].push_back(jsonVec(o));
     j["frames"] = ImGui::GetFrameCount();  // ImGui frames begun: one per frame drawn
     j["results_applied"] = viewer.resultsApplied();  // engine results uploaded (loads and frames)
     const Viewer::Rect rect = viewer.sceneRect();
@@ -182,6 +205,9 @@ int runGui(const GuiOptions& o, std::ostream& out) {
     cli::GuiLaunch g = cli::checkGuiOptions(o);  // a bad option or file fails here, before any window
     std::optional<cli::LoadedScene> ls;
     if (!g.terrain) ls = loadViewerScene(g.scene);
+    std::optional<cli::ViewerObservers> observers;  // --observers: read and checked before the window
+    if (ls && !g.observers.empty()) observers = cli::applyViewerObservers(*ls, g.observers);
+    const std::string firstObserverOrigin = ls ? ls->observerOrigin : std::string();
 
     WindowOptions wo;
     wo.size = g.size;
@@ -191,6 +217,7 @@ int runGui(const GuiOptions& o, std::ostream& out) {
     std::unique_ptr<Viewer> owned = g.terrain ? std::make_unique<Viewer>(window, terrainSource(*g.terrain), g.request)
                                               : std::make_unique<Viewer>(window, std::move(ls->scene), g.request);
     Viewer& viewer = *owned;
+    if (observers) startObservers(viewer, *observers, firstObserverOrigin);
     if (!g.show.empty() || !g.hide.empty() || !g.trajectory.empty()) {
         viewer.waitUntilReady();
         if (!applyLayerChoices(viewer, g.show, g.hide, out)) return 0;
@@ -216,8 +243,10 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     cli::RenderLaunch r = cli::checkRenderOptions(o);
     std::optional<cli::LoadedScene> ls;
     std::string origin;
+    std::optional<cli::ViewerObservers> observers;  // --observers: read and checked before the window
     if (!r.terrain) {
         ls = loadViewerScene(r.scene);
+        if (!r.observers.empty()) observers = cli::applyViewerObservers(*ls, r.observers);
         origin = ls->observerOrigin;
     }
 
@@ -234,6 +263,7 @@ int runRender(const RenderOptions& o, std::ostream& out) {
     std::unique_ptr<Viewer> owned = r.terrain ? std::make_unique<Viewer>(window, terrainSource(*r.terrain), r.request, vo)
                                               : std::make_unique<Viewer>(window, std::move(ls->scene), r.request, vo);
     Viewer& viewer = *owned;
+    if (observers) startObservers(viewer, *observers, origin);
     try {
         viewer.waitUntilReady();
     } catch (const InputError& e) {

@@ -12,7 +12,11 @@
 //    drawn, "scene_rect": [x, y, w, h] (the scene's part of the window; x = 0: the panel is hidden),
 //    "observer_pixel": [x, y] (where the marker is drawn, window pixels from the top-left),
 //    "camera": {"yaw", "pitch", "distance", "target", "planar_center", "pixels_per_unit"},
-//    "observer_status", "engine_error", "scene_error", "screenshot_status"}
+//    "observer_status", "engine_error", "scene_error", "screenshot_status",
+//    "observers": [[x, y, z], ...] (every observer, the current one first: the order of an
+//    --observers file; one entry with a single observer), "observers_seen": {"observers": K,
+//    "fraction_all", "fraction_any", "fraction_none"} (scene, only when the result drawn counted
+//    K > 1 observers: engine/multi_observer.h)}
 #pragma once
 
 #include "app/cli/gui_options.h"

@@ -1,5 +1,6 @@
 #include "app/gui/scene_mode.h"
 
+#include "app/common/format.h"
 #include "app/gui/panel_widgets.h"
 #include "app/gui/view_fit.h"
 #include "engine/default_scene.h"
@@ -213,6 +214,7 @@ void SceneMode::apply(const Outcome& o, FrameSample& sample) {
         observer_ = result_->frame.observer;
         advance(o);
         upload(result_->frame, sample);
+        applyCarriedObservers();
         return;
     }
     if (!advance(o)) return;
@@ -346,6 +348,74 @@ bool SceneMode::addObserverNearby() {
         }
     observerStatus_ = "no free space found near the current observer for another one";
     return false;
+}
+
+void SceneMode::addObservers(const std::vector<glm::dvec3>& points, const std::vector<std::string>& origins) {
+    if (!model_) throw InputError("observers: the scene is not loaded yet");
+    const int dim = model_->dimension;
+    std::vector<glm::dvec3> checked;
+    checked.reserve(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        glm::dvec3 p = points[i];
+        if (dim == 2) p.z = 0.0;
+        try {
+            if (dim == 3) checkObserver<3>(model_->phi3, p);
+            else checkObserver<2>(model_->phi2, glm::dvec2(p));
+        } catch (const InputError& e) {
+            throw InputError((i < origins.size() ? origins[i] : "observer " + std::to_string(i + 2)) + ": " + e.what(),
+                             e.field);
+        }
+        checked.push_back(p);
+    }
+    if (checked.empty()) return;
+    others_.insert(others_.end(), checked.begin(), checked.end());
+    observerStatus_.clear();
+    othersChanged();
+}
+
+std::unique_ptr<SceneMode> SceneMode::resolved(glm::ivec3 resolution) const {
+    const Scene& s = model_->scene;
+    Scene next = s;
+    next.resolution = resolution;
+    if (dimension_ == 2) next.resolution.z = 1;
+    next.observer = observer_;
+    next.source = s.source;
+    auto mode = std::make_unique<SceneMode>(std::move(next), options_, host_, wake_);
+    mode->carried_ = others_;  // checked against the new grid's phi once it is loaded
+    return mode;
+}
+
+// The other observers of the mode this one was resolved() from, on this grid: those still in the
+// domain and in free space (phi >= 0 at the point, the check of addObserver) are kept in order,
+// the others dropped and named in the Observer section's status.
+void SceneMode::applyCarriedObservers() {
+    if (carried_.empty() || !model_) return;
+    const int dim = model_->dimension;
+    const double h = dim == 3 ? model_->phi3.grid.minSpacing() : model_->phi2.grid.minSpacing();
+    std::string dropped;
+    std::size_t droppedCount = 0;
+    for (std::size_t k = 0; k < carried_.size(); ++k) {
+        const glm::dvec3& p = carried_[k];
+        try {
+            if (dim == 3) checkObserver<3>(model_->phi3, p);
+            else checkObserver<2>(model_->phi2, glm::dvec2(p));
+            others_.push_back(p);
+        } catch (const InputError& e) {
+            // "observer 3 (x, y, z) is inside an occluder (phi = ... < 0)": numbered as the panel's
+            // list was before (the current one is 1).
+            std::string why = e.reason;
+            if (const std::size_t cut = why.find("; move it"); cut != std::string::npos) why.erase(cut);
+            if (why.rfind("observer ", 0) == 0) why.erase(0, 9);
+            dropped += (droppedCount ? "; " : "") + ("observer " + std::to_string(k + 2) + " " + why);
+            ++droppedCount;
+        }
+    }
+    const std::size_t total = carried_.size();
+    carried_.clear();
+    if (droppedCount > 0)
+        observerStatus_ = common::format("Resolve at h = %.4g: kept %zu of %zu other observers; dropped %s", h, total - droppedCount,
+                                 total, dropped.c_str());
+    if (!others_.empty()) othersChanged();
 }
 
 void SceneMode::selectObserver(int k) {
@@ -503,15 +573,12 @@ void SceneMode::drawPanel(ModeRequests& requests) {
         else ImGui::InputInt2("##res", &resolutionEdit_.x);
         ImGui::SameLine();
         if (ImGui::Button("Resolve")) {
-            Scene next = s;
-            next.resolution = resolutionEdit_;
-            if (dim == 2) next.resolution.z = 1;
-            next.observer = observer_;
-            next.source = s.source;
-            requests.replaceWith = std::make_unique<SceneMode>(std::move(next), options_, host_, wake_);
+            requests.replaceWith = resolved(resolutionEdit_);  // the other observers kept where still valid
             requests.keepCamera = true;
         }
-        if (ImGui::IsItemHovered()) ImGui::SetTooltip("Rebuild the scene on this grid (nodes per axis)");
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("Rebuild the scene on this grid (nodes per axis); the other observers are kept where "
+                              "they are still in free space");
     }
     if (ImGui::CollapsingHeader("Observer", ImGuiTreeNodeFlags_DefaultOpen)) {
         if (!editingObserver_)

@@ -13,6 +13,12 @@
 // (FrameRequest::otherObservers: K observers, K sweeps) and the layer "observers {seen by all /
 // by none}" colours the nodes every observer sees and those none sees (on the psi slice in 3D,
 // over the domain in 2D). With one observer nothing of this is there.
+//
+// They come from the command line too (`gui/render SCENE --observers FILE`: the file's first
+// point is the scene's observer, the rest addObservers once the grid is loaded), and they survive
+// the panel's "Resolve" (resolved(): the grid rebuilt): the new mode keeps every other observer
+// still in the domain and in free space on the new grid, and says in observerStatus() which it
+// dropped and why.
 #pragma once
 
 #include "app/gui/scene_dynamics.h"
@@ -74,11 +80,20 @@ public:
     bool addObserver(const glm::dvec3& p);
     // Adds one in free space near the current observer (a few cells away; false if none found).
     bool addObserverNearby();
+    // Adds several at once (`--observers FILE`: origins[i] = "FILE:LINE" of points[i]), each
+    // checked against the sampled phi: InputError "<origin>: observer ... is inside an occluder
+    // ..." for the first that cannot be one, and then none is added. Needs the model (ready()).
+    void addObservers(const std::vector<glm::dvec3>& points, const std::vector<std::string>& origins);
     // Makes other observer k the current one (the current one takes its place in the list).
     void selectObserver(int k);
     void removeObserver(int k);  // drops other observer k
     bool removeCurrentObserver();  // the first other one becomes current; false with one observer
     render::CumulativeFieldLayer* observersLayer() { return observersLayer_; }  // null until added
+    // The scene on another grid (the panel's "Resolve"; nodes per axis, 2D: z ignored), a new mode
+    // to open in this one's place: the same scene, method and current observer, and the other
+    // observers, which it checks against its own phi once loaded (those outside the domain or in
+    // an occluder there are dropped, named in its observerStatus()).
+    std::unique_ptr<SceneMode> resolved(glm::ivec3 resolution) const;
 
     void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
     void fitView(render::CameraState& camera, glm::ivec2 viewport) const override;
@@ -109,6 +124,7 @@ private:
     void upload(const FrameResult& f, FrameSample& sample);
     FrameRequest frameRequest() const;
     void othersChanged();                          // markers, layer, a new frame
+    void applyCarriedObservers();                  // the others kept through resolved()
     void uploadObserverClasses(const FrameResult& f);  // the seen-by-all / none layer
 
     int dimension_ = 3;
@@ -140,6 +156,7 @@ private:
     render::SegmentsLayer* shadowTildeLines_ = nullptr;     // 2D {psi~ = 0}
     std::unique_ptr<SceneDynamics> dynamics_;               // issue #10: advected contours and their layers
     std::vector<glm::dvec3> others_;                        // issue #11: the other observers
+    std::vector<glm::dvec3> carried_;                       // others of the mode resolved() from, until loaded
     render::CumulativeFieldLayer* observersLayer_ = nullptr;  // seen by all / by none (with others)
     int observersAxis_ = -1;                                // the slice its classes were cut at
     float observersFraction_ = -1.0f;
