@@ -8,6 +8,7 @@
 #include "engine/visibility.h"
 
 #include <algorithm>
+#include <barrier>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -286,7 +287,8 @@ constexpr std::uint16_t kZero = 1 << 3;      // bits 3..5: zero weight on axis a
 constexpr std::uint16_t kNear = 1 << 6;      // within one cell of the observer: psi(x') = phi(x_o)
 constexpr std::uint16_t kOutside = 1 << 7;   // the curve enters the cell from outside the grid
 constexpr int kAxisShift = 8;                // bits 8..9: the axis of the upwind face
-constexpr std::uint16_t kAll = 1 << 10;      // updated in every sweep (see markSeams)
+constexpr std::uint16_t kAll = 1 << 10;      // a seam node: updated in every sweep (see solve)
+constexpr int kBlock = 16;                   // block edge (nodes) of the parallel sweeps
 
 }  // namespace
 
@@ -296,7 +298,15 @@ struct BendingRaySolver<D>::Impl {
     // is +-1 (the weights of App. A.1 are then the other components' magnitudes), and flags.
     std::vector<float> dir;
     std::vector<std::uint16_t> flags;
-    std::vector<std::vector<std::uint32_t>> lists;  // per sweep order: its nodes, in its order
+    // Per sweep order: its nodes in blocks of kBlock^D, the blocks by wavefront level (see solve).
+    struct OrderPlan {
+        std::vector<std::uint32_t> nodes;       // the order's non-seam nodes, block after block
+        std::vector<std::uint32_t> blockStart;  // per block of the plan: its first entry in nodes (+ end)
+        std::vector<std::uint32_t> levelStart;  // per level: its first block (+ end)
+        std::vector<std::uint32_t> seams;       // the seam nodes swept after the blocks (see solve)
+    };
+    std::vector<OrderPlan> plans;
+    std::size_t seamCount = 0;
     // What the cached chords were computed for.
     bool valid = false;
     Grid<D> grid;
@@ -409,61 +419,131 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
         // Seams: a node whose upwind face has a node that fits another sweep order (the strips
         // around the observer's axis lines, where the face straddles them; with bent rays also
         // where the curves turn) is updated in every sweep, so that chains of such nodes along
-        // a seam settle by Gauss-Seidel within a round instead of one step per round.
-        for (std::size_t idx = 0; idx < N; ++idx) {
-            const std::uint16_t fl = im.flags[idx];
-            if (fl & (kNear | kOutside)) continue;
-            const float* dv = im.dir.data() + idx * D;
-            const int A = (fl >> kAxisShift) & 3;
-            const auto ci = g.coord(idx);
-            bool seam = false;
-            for (int corner = 0; corner < (1 << D) && !seam; ++corner) {
-                auto q = ci;
-                q[A] += dv[A] > 0.0f ? -1 : 1;
-                bool used = (corner >> A & 1) == 0;
-                for (int b = 0; b < D && used; ++b) {
-                    if (b == A || !((corner >> b) & 1)) continue;
-                    if (dv[b] == 0.0f) used = false;
-                    else q[b] += dv[b] > 0.0f ? -1 : 1;
-                }
-                if (!used) continue;
-                const std::uint16_t fq = im.flags[g.index(q)];
-                if (fq & kNear) continue;  // fixed values
-                const std::uint16_t free = ((fl >> 3) | (fq >> 3)) & 7;
-                if (((fl ^ fq) & 7 & ~free) != 0) seam = true;
-            }
-            if (seam) im.flags[idx] |= kAll;
-        }
-        // The nodes of each sweep order, in that order. Order `ord`: axis a ascending where bit a
-        // is set; a node fits it when each axis with a non-zero weight has its upwind node
-        // earlier in it (seam nodes fit every order).
-        im.lists.resize(std::size_t(1) << D);
-        for (int ord = 0; ord < (1 << D); ++ord) {
-            auto& list = im.lists[std::size_t(ord)];
-            list.clear();
-            const std::uint16_t want = std::uint16_t(ord);
-            auto fits = [&](std::uint16_t fl) {
-                if (fl & (kNear | kOutside)) return false;
-                if (fl & kAll) return true;
-                const std::uint16_t pos = fl & 7, zero = (fl >> 3) & 7;
-                return ((pos ^ want) & ~zero & ((1 << D) - 1)) == 0;
-            };
-            int lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, st[3] = {1, 1, 1};
-            for (int a = 0; a < D; ++a) {
-                const bool up = (ord >> a) & 1;
-                lo[a] = up ? 0 : g.n[a] - 1;
-                hi[a] = up ? g.n[a] : -1;
-                st[a] = up ? 1 : -1;
-            }
-            for (int k = lo[2]; k != hi[2]; k += st[2])
-                for (int j = lo[1]; j != hi[1]; j += st[1])
-                    for (int i = lo[0]; i != hi[0]; i += st[0]) {
-                        std::size_t idx;
-                        if constexpr (D == 2) idx = g.index(i, j);
-                        else idx = g.index(i, j, k);
-                        if (fits(im.flags[idx])) list.push_back(std::uint32_t(idx));
+        // a seam settle by Gauss-Seidel within a round instead of one step per round. (Marked in
+        // a separate array first: the test reads the neighbours' flags.)
+        std::vector<std::uint8_t> seam(N, 0);
+        parallel::runThreads(T, [&](int tid) {
+            const std::size_t lo = N * std::size_t(tid) / std::size_t(T), hi = N * std::size_t(tid + 1) / std::size_t(T);
+            for (std::size_t idx = lo; idx < hi; ++idx) {
+                const std::uint16_t fl = im.flags[idx];
+                if (fl & (kNear | kOutside)) continue;
+                const float* dv = im.dir.data() + idx * D;
+                const int A = (fl >> kAxisShift) & 3;
+                const auto ci = g.coord(idx);
+                bool isSeam = false;
+                for (int corner = 0; corner < (1 << D) && !isSeam; ++corner) {
+                    auto q = ci;
+                    q[A] += dv[A] > 0.0f ? -1 : 1;
+                    bool used = (corner >> A & 1) == 0;
+                    for (int b = 0; b < D && used; ++b) {
+                        if (b == A || !((corner >> b) & 1)) continue;
+                        if (dv[b] == 0.0f) used = false;
+                        else q[b] += dv[b] > 0.0f ? -1 : 1;
                     }
-        }
+                    if (!used) continue;
+                    const std::uint16_t fq = im.flags[g.index(q)];
+                    if (fq & kNear) continue;  // fixed values
+                    const std::uint16_t free = ((fl >> 3) | (fq >> 3)) & 7;
+                    if (((fl ^ fq) & 7 & ~free) != 0) isSeam = true;
+                }
+                seam[idx] = isSeam ? 1 : 0;
+            }
+        });
+        im.seamCount = 0;
+        for (std::size_t idx = 0; idx < N; ++idx)
+            if (seam[idx]) {
+                im.flags[idx] |= kAll;
+                ++im.seamCount;
+            }
+        // The nodes of each sweep order. Order `ord`: axis a ascending where bit a is set; a node
+        // fits it when each axis with a non-zero weight has its upwind node earlier in it (seam
+        // nodes fit every order). The grid is cut into blocks of kBlock^D nodes; with block
+        // coordinates counted in the order's directions, a fitting node's upwind face lies in its
+        // own block or in blocks of a smaller level (the sum of the block coordinates). So the
+        // blocks of one level can be swept at the same time (a wavefront), each block in the
+        // order's lexicographic order.
+        int nb[3] = {1, 1, 1};
+        for (int a = 0; a < D; ++a) nb[a] = (g.n[a] + kBlock - 1) / kBlock;
+        const int levels = nb[0] + nb[1] + nb[2] - 2;
+        im.plans.assign(std::size_t(1) << D, {});
+        parallel::runThreads(std::min(T, 1 << D), [&](int tid) {
+            const int TT = std::min(T, 1 << D);
+            for (int ord = tid; ord < (1 << D); ord += TT) {
+                auto& plan = im.plans[std::size_t(ord)];
+                const std::uint16_t want = std::uint16_t(ord);
+                auto fits = [&](std::uint16_t fl) {
+                    if (fl & (kNear | kOutside | kAll)) return false;
+                    const std::uint16_t pos = fl & 7, zero = (fl >> 3) & 7;
+                    return ((pos ^ want) & ~zero & ((1 << D) - 1)) == 0;
+                };
+                bool up[3] = {true, true, true};
+                for (int a = 0; a < D; ++a) up[a] = (ord >> a) & 1;
+                // Node coordinate along axis a at sweep position p (0 = first in the order).
+                auto at = [&](int a, int p) { return up[a] ? p : g.n[a] - 1 - p; };
+                // Block coordinates and level of a node, in the order's directions.
+                auto blockOf = [&](const auto& c, int (&bc)[3]) {
+                    int lv = 0;
+                    for (int a = 0; a < 3; ++a) {
+                        bc[a] = a < D ? (up[a] ? c[a] : g.n[a] - 1 - c[a]) / kBlock : 0;
+                        lv += bc[a];
+                    }
+                    return lv;
+                };
+                // A seam node may read a node downwind of the order. It can be swept in its block
+                // when none of its reads lies in another block of the same level (swept at the
+                // same time by another thread): reads in its own block come from the same thread,
+                // those in other blocks are finished (lower level) or untouched until the next
+                // level. The others are swept after the blocks, on one thread.
+                auto seamInBlock = [&](std::size_t idx, std::uint16_t fl, int level) {
+                    const float* dv = im.dir.data() + idx * D;
+                    const int A = (fl >> kAxisShift) & 3;
+                    const auto ci = g.coord(idx);
+                    int own[3];
+                    blockOf(ci, own);
+                    for (int corner = 0; corner < (1 << D); ++corner) {
+                        auto q = ci;
+                        q[A] += dv[A] > 0.0f ? -1 : 1;
+                        bool used = (corner >> A & 1) == 0;
+                        for (int b = 0; b < D && used; ++b) {
+                            if (b == A || !((corner >> b) & 1)) continue;
+                            if (dv[b] == 0.0f) used = false;
+                            else q[b] += dv[b] > 0.0f ? -1 : 1;
+                        }
+                        if (!used) continue;
+                        int bq[3];
+                        if (blockOf(q, bq) == level && (bq[0] != own[0] || bq[1] != own[1] || bq[2] != own[2])) return false;
+                    }
+                    return true;
+                };
+                for (int level = 0; level <= levels; ++level) {
+                    plan.levelStart.push_back(std::uint32_t(plan.blockStart.size()));
+                    for (int bk = 0; bk < nb[2]; ++bk)
+                        for (int bj = 0; bj < nb[1]; ++bj) {
+                            const int bi = level - bj - bk;
+                            if (bi < 0 || bi >= nb[0]) continue;
+                            const std::uint32_t first = std::uint32_t(plan.nodes.size());
+                            const int pe[3] = {std::min(g.n[0], (bi + 1) * kBlock), std::min(D > 1 ? g.n[1] : 1, (bj + 1) * kBlock),
+                                               D == 3 ? std::min(g.n[D - 1], (bk + 1) * kBlock) : 1};
+                            for (int pk = bk * kBlock; pk < pe[2]; ++pk)
+                                for (int pj = bj * kBlock; pj < pe[1]; ++pj)
+                                    for (int pi = bi * kBlock; pi < pe[0]; ++pi) {
+                                        std::size_t idx;
+                                        if constexpr (D == 2) idx = g.index(at(0, pi), at(1, pj));
+                                        else idx = g.index(at(0, pi), at(1, pj), at(2, pk));
+                                        const std::uint16_t fl = im.flags[idx];
+                                        if (fits(fl)) plan.nodes.push_back(std::uint32_t(idx));
+                                        else if (fl & kAll) {
+                                            if (seamInBlock(idx, fl, level)) plan.nodes.push_back(std::uint32_t(idx));
+                                            else plan.seams.push_back(std::uint32_t(idx));
+                                        }
+                                    }
+                            if (plan.nodes.size() > first) plan.blockStart.push_back(first);
+                        }
+                }
+                plan.levelStart.push_back(std::uint32_t(plan.blockStart.size()));
+                plan.blockStart.push_back(std::uint32_t(plan.nodes.size()));
+            }
+        });
         im.grid = g;
         im.observer = observer;
         im.field = field_;
@@ -471,6 +551,7 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
         stats_.fieldMs = msSince(t0);
     }
     stats_.outside = im.outside;
+    stats_.seams = im.seamCount;
 
     // ---- the sweeps
     auto t1 = SteadyClock::now();
@@ -524,15 +605,64 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
         return false;
     };
 
+    // Rounds of the 2^D orders until a round changes nothing. The update is monotone (a minimum
+    // of phi and non-negative combinations, rounded) and psi starts at phi, above every fixed
+    // point, so any order of updates that runs until nothing changes ends at the same values:
+    // the greatest fixed point. The answer therefore depends neither on the blocks nor on the
+    // thread count (tests check it); only the round count may.
     const int orders = 1 << D;
+    const int T = parallel::resolveThreads(options_.threads);
     bool changed = true;
     int rounds = 0;
+    std::vector<std::uint8_t> threadChanged(static_cast<std::size_t>(T));
     while (changed && rounds < options_.maxRounds) {
-        changed = false;
         ++rounds;
-        for (int ord = 0; ord < orders; ++ord)
-            for (const std::uint32_t idx : im.lists[std::size_t(ord)])
-                if (update(idx)) changed = true;
+        std::fill(threadChanged.begin(), threadChanged.end(), std::uint8_t(0));
+        auto sweepBlocks = [&](const typename Impl::OrderPlan& plan, std::uint32_t b0, std::uint32_t b1, bool& ch) {
+            for (std::uint32_t e = plan.blockStart[b0]; e < plan.blockStart[b1]; ++e)
+                if (update(plan.nodes[e])) ch = true;
+        };
+        if (T == 1) {
+            bool ch = false;
+            for (int ord = 0; ord < orders; ++ord) {
+                const auto& plan = im.plans[std::size_t(ord)];
+                sweepBlocks(plan, 0, std::uint32_t(plan.blockStart.size() - 1), ch);
+                for (const std::uint32_t idx : plan.seams)
+                    if (update(idx)) ch = true;
+            }
+            threadChanged[0] = ch;
+        } else {
+            std::barrier sync(T);
+            parallel::runThreads(T, [&](int tid) {
+                bool ch = false;
+                for (int ord = 0; ord < orders; ++ord) {
+                    const auto& plan = im.plans[std::size_t(ord)];
+                    for (std::size_t l = 0; l + 1 < plan.levelStart.size(); ++l) {
+                        // This level's blocks, split by entries so that threads get equal work.
+                        const std::uint32_t lb = plan.levelStart[l], le = plan.levelStart[l + 1];
+                        if (lb == le) continue;
+                        const std::uint64_t e0 = plan.blockStart[lb], e1 = plan.blockStart[le];
+                        const std::uint64_t want0 = e0 + (e1 - e0) * std::uint64_t(tid) / std::uint64_t(T);
+                        const std::uint64_t want1 = e0 + (e1 - e0) * std::uint64_t(tid + 1) / std::uint64_t(T);
+                        auto firstBlockAt = [&](std::uint64_t entry) {
+                            // the first block of the level starting at or after `entry`
+                            return std::uint32_t(std::lower_bound(plan.blockStart.begin() + lb, plan.blockStart.begin() + le,
+                                                                  std::uint32_t(entry)) - plan.blockStart.begin());
+                        };
+                        const std::uint32_t b0 = tid == 0 ? lb : firstBlockAt(want0);
+                        const std::uint32_t b1 = tid == T - 1 ? le : firstBlockAt(want1);
+                        if (b0 < b1) sweepBlocks(plan, b0, b1, ch);
+                        sync.arrive_and_wait();
+                    }
+                    if (tid == 0)
+                        for (const std::uint32_t idx : plan.seams)
+                            if (update(idx)) ch = true;
+                    sync.arrive_and_wait();
+                }
+                threadChanged[std::size_t(tid)] = ch;
+            });
+        }
+        changed = std::any_of(threadChanged.begin(), threadChanged.end(), [](std::uint8_t c) { return c != 0; });
     }
     stats_.rounds = rounds;
     stats_.sweeps = rounds * orders;

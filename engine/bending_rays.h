@@ -133,12 +133,14 @@ struct BendingStats {
     int rounds = 0;          // rounds of 2^D sweeps, the last one changing nothing
     bool converged = false;  // false: stopped at maxRounds with values still changing
     std::size_t outside = 0;  // nodes whose curve enters their cell from outside the grid
+    std::size_t seams = 0;    // seam nodes (updated in every sweep, one thread)
     double fieldMs = 0.0, sweepMs = 0.0;  // the per-node curves, the sweeps
 };
 
 struct BendingOptions {
     int maxRounds = 200;  // a round is 2^D sweeps
-    int threads = 0;      // for the per-node curves (0: all hardware threads); the sweeps run on one
+    int threads = 0;      // the per-node curves and the sweeps (0: all hardware threads); the answer
+                          // is the same for any count
 };
 
 // Repeated solves reuse the buffers; the per-node curves (the chord directions) are kept while

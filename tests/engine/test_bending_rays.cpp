@@ -424,6 +424,42 @@ TEST_CASE("the solver keeps its chords across solves and its answer does not dep
     CHECK(e.field == "observer");
 }
 
+// psi of one solve on each of 1, 2, 3 and 5 threads.
+template <int D>
+std::vector<Field<D>> solveOnThreads(const Field<D>& phi, const typename Grid<D>::Vec& observer, const RayField& f) {
+    std::vector<Field<D>> out;
+    for (int threads : {1, 2, 3, 5}) {
+        BendingOptions o;
+        o.threads = threads;
+        BendingRaySolver<D> solver(f, o);
+        out.push_back(solver.solve(phi, observer));
+        CHECK(solver.stats().converged);
+    }
+    return out;
+}
+
+TEST_CASE("the sweeps give the same psi, bit for bit, on any number of threads (blocked wavefront)") {
+    // The sweeps run block by block (16^D nodes) in wavefronts, the blocks of one level on several
+    // threads; psi is the iteration's greatest fixed point, whatever the order of the updates.
+    {
+        const Grid3 g = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {53, 47, 41});  // partial blocks on every axis
+        const Field3 phi = sampleLevelSet(g, sphereAndWall());
+        for (const RayField& f : {arc(1.0, {0, 0, -1}), arc(0.7, {0.3, -1, 0.2}), index({0.0, 0.0, -0.5}, 1.0), RayField{}}) {
+            const auto r = solveOnThreads<3>(phi, glm::dvec3(0.07, 0.55, 0.5), f);
+            for (std::size_t t = 1; t < r.size(); ++t) CHECK(r[t].values == r[0].values);
+        }
+    }
+    {
+        const Grid2 g = Grid2::fromDomain({0, 0}, {1, 1}, {161, 97});
+        const Field2 phi = sampleLevelSet(g, circleAndWall());
+        for (glm::dvec2 o : {glm::dvec2(0.1, 0.5), glm::dvec2(0.5037, 0.7712)})
+            for (const RayField& f : {arc(1.0, {0, -1, 0}), index({0.0, -0.4, 0.0}, 1.0), RayField{}}) {
+                const auto r = solveOnThreads<2>(phi, o, f);
+                for (std::size_t t = 1; t < r.size(); ++t) CHECK(r[t].values == r[0].values);
+            }
+    }
+}
+
 // ------------------------------------------------------------------------------ scene files
 TEST_CASE("scene key rays: arc, index, straight, defaults, round trip, errors name the key") {
     const std::string base2 = R"({"dimension": 2, "observer": [0.1, 0.5], "occluders": [{"type": "circle", "center": [0.5, 0.5], "radius": 0.1}])";
