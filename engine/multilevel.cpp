@@ -6,9 +6,10 @@
 // the primitives there too; the extra nodes are never upwind of a node of the domain, since every
 // upwind point lies between a node and the observer). The observer is at o / S in level units.
 //
-// Tiles. Level m stores psi in tiles of 8^D nodes: node x is in tile (x + off_a) >> 3 along axis
+// Tiles. Level m stores psi in tiles of 4^D nodes: node x is in tile (x + off_a) >> 2 along axis
 // a, with off_a chosen so that the observer's near pair (c_a, c_a + 1) of App. A.2 lies in one
-// tile. Unsolved tiles have slot -1.
+// tile. Unsolved tiles have slot -1; the slot table is sparse (blocks of 4^D tiles, allocated
+// where a tile is solved) and the tiles to solve are a bit per tile.
 #include "engine/multilevel.h"
 
 #include "engine/error.h"
@@ -43,6 +44,15 @@ template <int D>
 constexpr int tileNodes() {
     return D == 2 ? kTile * kTile : kTile * kTile * kTile;
 }
+// The slot table of a level is sparse: blocks of 4^D tiles, a block's table of slots allocated
+// only where one of its tiles is solved (a dense table would be one int per tile of the fine
+// grid: 8.6 MB at 512^3, 8% of the hierarchy's memory, for a band that fills few of them).
+constexpr int kBlockShift = 2;
+constexpr int kBlock = 1 << kBlockShift;  // tiles per block edge
+template <int D>
+constexpr int blockTiles() {
+    return D == 2 ? kBlock * kBlock : kBlock * kBlock * kBlock;
+}
 
 template <int D>
 struct Level {
@@ -52,9 +62,11 @@ struct Level {
     star::AxisSplit ax[D];
     int off[D] = {};
     int tn[D] = {};
-    std::vector<std::int32_t> slot;  // per tile: index into psi / kTileNodes, or -1
+    int bn[D] = {};                        // blocks of tiles per axis
+    std::vector<std::int32_t> block;       // per block: its first entry in `slots`, or -1
+    std::vector<std::int32_t> slots;       // per allocated block, per tile: index into psi / tileNodes, or -1
     std::vector<float> psi;
-    std::vector<unsigned char> mark;  // tiles to solve (level 0: all; else set by the coarser)
+    std::vector<std::uint64_t> mark;  // bit per tile: to solve (level 0: all; else set by the coarser)
     std::vector<int> order;           // solved tiles, by wave
     std::vector<int> waveStart;
     double hWorld[D] = {};            // spacing, world units
@@ -70,6 +82,24 @@ struct Level {
         for (int a = D - 2; a >= 0; --a) i = i * std::size_t(tn[a]) + std::size_t(t[a]);
         return i;
     }
+    // Slot of tile t (tile coordinates), -1 when it is not solved.
+    std::int32_t slotOf(const int* t) const {
+        std::size_t b = 0;
+        int local = 0;
+        for (int a = D - 1; a >= 0; --a) {
+            b = b * std::size_t(bn[a]) + std::size_t(t[a] >> kBlockShift);
+            local = local * kBlock + (t[a] & (kBlock - 1));
+        }
+        const std::int32_t first = block[b];
+        return first < 0 ? -1 : slots[std::size_t(first) + std::size_t(local)];
+    }
+    void tileCoords(std::size_t tile, int* t) const {
+        for (int a = 0; a < D; ++a) {
+            t[a] = int(tile % std::size_t(tn[a]));
+            tile /= std::size_t(tn[a]);
+        }
+    }
+    bool marked(std::size_t tile) const { return (mark[tile >> 6] >> (tile & 63)) & 1; }
     // Slot and local index of node c; slot -1 when its tile is not solved.
     std::int32_t locate(const int* c, int& local) const {
         int t[D];
@@ -81,7 +111,7 @@ struct Level {
             local += (x & (kTile - 1)) * mul;
             mul *= kTile;
         }
-        return slot[tileIndex(t)];
+        return slotOf(t);
     }
     // Node range [lo, hi] of tile t along axis a, clipped to the level's grid.
     void tileRange(int a, int t, int& lo, int& hi) const {
@@ -373,7 +403,9 @@ struct MultilevelSolver<D>::Impl {
         const double primUpper = candidates(wlo, whi, cand);
         const std::uint64_t terrain = terrainCandidates(m, wlo, whi, primUpper);
         const bool coarse = m + 1 < int(levels.size());
-        float* psi = L.psi.data() + std::size_t(L.slot[tile]) * tileNodes<D>();
+        int tc[D];
+        L.tileCoords(tile, tc);
+        float* psi = L.psi.data() + std::size_t(L.slotOf(tc)) * tileNodes<D>();
         int org[D];
         {
             std::size_t rest = tile;
@@ -445,7 +477,9 @@ struct MultilevelSolver<D>::Impl {
                     int t[D];
                     for (int a = 0; a < D; ++a) t[a] = tlo[a];
                     while (true) {
-                        std::atomic_ref<unsigned char>(next->mark[next->tileIndex(t)]).store(1, std::memory_order_relaxed);
+                        const std::size_t ti = next->tileIndex(t);
+                        std::atomic_ref<std::uint64_t>(next->mark[ti >> 6])
+                            .fetch_or(std::uint64_t(1) << (ti & 63), std::memory_order_relaxed);
                         int a = 0;
                         while (a < D && ++t[a] > thi[a]) {
                             t[a] = tlo[a];
@@ -484,7 +518,7 @@ struct MultilevelSolver<D>::Impl {
         };
         std::size_t active = 0;
         for (std::size_t t = 0; t < nt; ++t)
-            if (L.mark[t]) {
+            if (L.marked(t)) {
                 ++count[std::size_t(keyOf(t)) + 1];
                 ++active;
             }
@@ -493,15 +527,36 @@ struct MultilevelSolver<D>::Impl {
         for (std::size_t k = 0; k < count.size(); ++k) L.waveStart[k] = int(count[k]);
         L.order.assign(active, 0);
         std::vector<std::size_t> fill(count.begin(), count.end() - 1);
-        L.slot.assign(nt, -1);
+        // The sparse slot table: a block of slots for every block with a marked tile.
+        std::size_t nb = 1;
+        for (int a = 0; a < D; ++a) nb *= std::size_t(L.bn[a]);
+        L.block.assign(nb, -1);
+        auto blockOf = [&](const int* t) {
+            std::size_t b = 0;
+            for (int a = D - 1; a >= 0; --a) b = b * std::size_t(L.bn[a]) + std::size_t(t[a] >> kBlockShift);
+            return b;
+        };
+        std::size_t blocks = 0;
         for (std::size_t t = 0; t < nt; ++t)
-            if (L.mark[t]) {
+            if (L.marked(t)) {
+                int tc[D];
+                L.tileCoords(t, tc);
+                std::int32_t& b = L.block[blockOf(tc)];
+                if (b < 0) b = std::int32_t(blocks++ * blockTiles<D>());
+            }
+        L.slots.assign(blocks * blockTiles<D>(), -1);
+        for (std::size_t t = 0; t < nt; ++t)
+            if (L.marked(t)) {
                 std::size_t pos = fill[std::size_t(keyOf(t))]++;
                 L.order[pos] = int(t);
-                L.slot[t] = std::int32_t(pos);
+                int tc[D];
+                L.tileCoords(t, tc);
+                int local = 0;
+                for (int a = D - 1; a >= 0; --a) local = local * kBlock + (tc[a] & (kBlock - 1));
+                L.slots[std::size_t(L.block[blockOf(tc)]) + std::size_t(local)] = std::int32_t(pos);
             }
+        std::vector<std::uint64_t>().swap(L.mark);  // read only here
         L.psi.assign(active * tileNodes<D>(), kNaN);
-        std::vector<unsigned char>().swap(L.mark);  // read only here
     }
 
     void buildLevels(int K, const Vec& observer) {
@@ -520,8 +575,12 @@ struct MultilevelSolver<D>::Impl {
                 L.off[a] = ((kTile / 2 - 1 - L.ax[a].c) % kTile + kTile) % kTile;
                 L.tn[a] = ((L.n[a] - 1 + L.off[a]) >> kTileShift) + 1;
                 L.hWorld[a] = grid.spacing[a] * L.stride;
+                L.bn[a] = (L.tn[a] + kBlock - 1) >> kBlockShift;
             }
-            L.mark.assign(L.tileCount(), m == 0 ? 1 : 0);
+            const std::size_t nt = L.tileCount();
+            L.mark.assign((nt + 63) / 64, 0);
+            if (m == 0)
+                for (std::size_t t = 0; t < nt; ++t) L.mark[t >> 6] |= std::uint64_t(1) << (t & 63);
         }
     }
 };

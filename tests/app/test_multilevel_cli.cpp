@@ -95,6 +95,36 @@ TEST_CASE("query --method multilevel prints psi visible, the signs of the sweep 
     CHECK(compared > 20);
 }
 
+TEST_CASE("query --method multilevel on the shipped heightfield scene: the signs of the sweep away from the boundary") {
+    Sandbox box;
+    const std::string scene = std::string(VANTAGE_SOURCE_DIR) + "/assets/scenes/heightfield_terrain.json";
+    std::string pts;
+    for (int i = 0; i < 60; ++i) {  // domain 0 .. 10200 m in x and y, 108 .. 1066 m in z
+        const double x = 300 + 9600 * ((i * 7) % 60) / 59.0, y = 300 + 9600 * ((i * 13) % 60) / 59.0;
+        const double z = 150 + 700 * ((i * 17) % 60) / 59.0;
+        pts += std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(z) + "\n";
+    }
+    writeText(box / "p.txt", pts);
+    const std::string args = " --resolution 97 --points p.txt";
+    Result ml = box.run("query " + scene + args + " --method multilevel --levels 3");
+    Result sw = box.run("query " + scene + args + " --method sweep");
+    REQUIRE_MESSAGE(ml.code == 0, ml.err);
+    REQUIRE_MESSAGE(sw.code == 0, sw.err);
+    auto a = answers(ml.out), b = answers(sw.out);
+    REQUIRE(a.size() == 60);
+    REQUIRE(b.size() == 60);
+    const double h = (1066.3486 - 108.2115) / 96;  // dz, the smallest spacing
+    int compared = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        CHECK(a[i].second == (a[i].first >= 0 ? 1 : 0));
+        if (std::abs(b[i].first) > 2 * h) {
+            ++compared;
+            CHECK(a[i].second == b[i].second);
+        }
+    }
+    CHECK(compared > 15);
+}
+
 TEST_CASE("--levels: errors name the option") {
     Sandbox box;
     writeText(box / "s.json", kScene);

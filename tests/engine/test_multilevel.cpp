@@ -295,4 +295,12 @@ TEST_CASE("multilevel: bad options and inputs are InputErrors naming them") {
           "observer");
     CHECK(defaultLevels(g) == 2);
     CHECK(maxLevels(g) == 6);
+    // Meshes have no cheap phi on demand (docs/multilevel.md): refused, naming the method.
+    Occluders<3> withMesh = sphereBoxScene();
+    withMesh.meshes.push_back(MeshOccluder::fromTriangles(
+        {{0.6, 0.6, 0.6}, {0.8, 0.6, 0.6}, {0.6, 0.8, 0.6}, {0.6, 0.6, 0.8}}, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}}));
+    mo.levels = 0;
+    e = inputErrorOf([&] { MultilevelSolver<3>(mo).solve(g, withMesh, kObs3); });
+    CHECK(e.field == "method");
+    CHECK(std::string(e.what()).find("mesh") != std::string::npos);
 }
