@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <utility>
@@ -164,6 +166,10 @@ struct MeshData {
     std::vector<std::array<V3, 2>> boundary;  // the unmatched edges (empty when closed)
     std::vector<V3> welded;                   // distinct corner positions
     std::vector<BoundaryEdge> bedges;         // the nodes' boundaries (BvhNode::edgeFirst)
+    // Open meshes: the closure F, a fan over every connected piece of the boundary from the mean
+    // of its corners, oriented so that the mesh and F together form closed surfaces (every
+    // directed edge matched by its reverse); null when closed. Its own BVH, for w_F.
+    std::shared_ptr<const MeshData> closure;
 
     // Boundaries of every node, bottom-up (sorted (min, max) keys with their net count of
     // min -> max uses; a parent sums its children's and drops the zeros).
@@ -207,7 +213,8 @@ struct MeshData {
         return out;
     }
 
-    void buildBoundaries() {
+    // withClosure: also build the closure of an open mesh (not for the closure itself).
+    void buildBoundaries(bool withClosure = true) {
         std::vector<V3> pts;
         pts.reserve(3 * tris.size());
         for (const auto& t : tris) pts.insert(pts.end(), t.begin(), t.end());
@@ -225,6 +232,82 @@ struct MeshData {
         closed = root.empty();
         // Nodes whose boundary is too long to be summed as a fan: descend instead.
         triangleCounts(0);
+        if (!closed && withClosure) buildClosure(root);
+    }
+
+    // The closure F of an open mesh (see `closure`). The boundary is a 1-cycle (at every corner
+    // as many boundary edges come in as go out, counted with their net multiplicity), and so is
+    // each of its connected pieces: a fan (c, b, a) over every unmatched edge a -> b of a piece,
+    // from any apex c, cancels the piece and adds only edges through c, which cancel among
+    // themselves. The apex is the mean of the piece's corners (F stays local: a hole's fan spans the
+    // hole); it is moved off a degenerate position (apex on an edge's line) by a small generic
+    // offset. F's corners are the welded positions, bit-equal to the mesh's, so that the crossing
+    // counts of meshLevelSet see one closed surface.
+    void buildClosure(const EdgeList& root) {
+        std::vector<std::uint32_t> parent(welded.size());
+        for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
+        auto find = [&](std::uint32_t x) {
+            while (parent[x] != x) x = parent[x] = parent[parent[x]];
+            return x;
+        };
+        for (const auto& [key, net] : root) {
+            const std::uint32_t a = find(std::uint32_t(key >> 32)), b = find(std::uint32_t(key & 0xffffffffu));
+            if (a != b) parent[a] = b;
+        }
+        std::vector<V3> sum(welded.size(), V3(0.0)), lo(welded.size(), V3(kInf)), hi(welded.size(), V3(-kInf));
+        std::vector<std::uint32_t> count(welded.size(), 0);
+        std::vector<std::uint8_t> seen(welded.size(), 0);
+        for (const auto& [key, net] : root)
+            for (const std::uint32_t v : {std::uint32_t(key >> 32), std::uint32_t(key & 0xffffffffu)}) {
+                if (seen[v]) continue;
+                seen[v] = 1;
+                const std::uint32_t r = find(v);
+                sum[r] += welded[v];
+                lo[r] = glm::min(lo[r], welded[v]);
+                hi[r] = glm::max(hi[r], welded[v]);
+                ++count[r];
+            }
+        std::vector<V3> apex(welded.size(), V3(0.0));
+        for (std::uint32_t r = 0; r < welded.size(); ++r)
+            if (count[r] > 0) apex[r] = sum[r] / double(count[r]);
+        auto degenerate = [](const V3& c, const V3& a, const V3& b) {
+            const V3 n = glm::cross(b - c, a - c);
+            const double l2 = glm::dot(b - a, b - a);
+            return glm::dot(n, n) <= 1e-18 * l2 * l2;
+        };
+        // Generic offsets (irrational ratios) of a piece's apex, in units of its box diagonal.
+        const V3 kShift[3] = {V3(0.0), V3(0.0213, 0.0134, 0.0371), V3(-0.0297, 0.0418, -0.0113)};
+        std::vector<std::uint8_t> shift(welded.size(), 0);
+        for (int attempt = 0; attempt < 3; ++attempt) {
+            bool any = false;
+            std::vector<std::uint8_t> bad(welded.size(), 0);
+            for (const auto& [key, net] : root) {
+                const std::uint32_t a = std::uint32_t(key >> 32), b = std::uint32_t(key & 0xffffffffu), r = find(a);
+                if (degenerate(apex[r], welded[a], welded[b])) bad[r] = 1, any = true;
+            }
+            if (!any || attempt == 2) break;
+            for (std::uint32_t r = 0; r < welded.size(); ++r)
+                if (bad[r]) {
+                    const V3 base = sum[r] / double(count[r]);
+                    apex[r] = base + glm::length(hi[r] - lo[r]) * kShift[++shift[r] % 3];
+                }
+        }
+        auto fan = std::make_shared<MeshData>();
+        for (const auto& [key, net] : root) {
+            std::uint32_t a = std::uint32_t(key >> 32), b = std::uint32_t(key & 0xffffffffu);
+            if (net < 0) std::swap(a, b);  // the mesh uses a -> b |net| times more than b -> a
+            const V3 c = apex[find(a)];
+            if (degenerate(c, welded[a], welded[b])) continue;  // zero area: no surface
+            for (std::int32_t k = 0; k < std::abs(net); ++k) fan->tris.push_back({c, welded[b], welded[a]});
+        }
+        if (fan->tris.empty()) return;
+        std::vector<V3> centroids(fan->tris.size());
+        for (std::size_t t = 0; t < fan->tris.size(); ++t)
+            centroids[t] = (fan->tris[t][0] + fan->tris[t][1] + fan->tris[t][2]) / 3.0;
+        fan->nodes.reserve(2 * fan->tris.size() / kLeafSize + 2);
+        fan->build(0, std::uint32_t(fan->tris.size()), centroids);
+        fan->buildBoundaries(false);
+        closure = std::move(fan);
     }
 
     // Marks the nodes whose boundary is too long (kNoEdges); returns the node's triangle count.
@@ -581,8 +664,9 @@ constexpr double kNudge[3] = {0.7548776662466927e-6, 0.5698402909980532e-6, 0.32
 // Signed crossings of the grid lines parallel to axis a with the triangles: lines at u index
 // lu * su and v index lv * sv (u = a + 1, v = a + 2 mod 3), jumps[(lu * nLv + lv) * n_a + k]
 // += the change of w from node k - 1 to node k (crossing between them, or at node k).
-std::vector<std::int16_t> lineCrossings(const Grid<3>& g, const MeshData& m, int a, int su, int sv, int& nLu,
-                                        int& nLv) {
+// The triangles of every list in `meshes` are counted (the mesh and its closure).
+std::vector<std::int16_t> lineCrossings(const Grid<3>& g, std::initializer_list<const MeshData*> meshes, int a,
+                                        int su, int sv, int& nLu, int& nLv) {
     const int u = (a + 1) % 3, v = (a + 2) % 3;
     nLu = (g.n[u] - 1) / su + 1;
     nLv = (g.n[v] - 1) / sv + 1;
@@ -591,35 +675,38 @@ std::vector<std::int16_t> lineCrossings(const Grid<3>& g, const MeshData& m, int
     const double ou = g.origin[u] + kNudge[u] * g.spacing[u], ov = g.origin[v] + kNudge[v] * g.spacing[v];
     const double oa = g.origin[a] + kNudge[a] * g.spacing[a];
     const double hu = g.spacing[u] * su, hv = g.spacing[v] * sv, ha = g.spacing[a];
-    for (const auto& t : m.tris) {
-        const double pu[3] = {t[0][u], t[1][u], t[2][u]}, pv[3] = {t[0][v], t[1][v], t[2][v]};
-        const double A2 = (pu[1] - pu[0]) * (pv[2] - pv[0]) - (pv[1] - pv[0]) * (pu[2] - pu[0]);
-        if (A2 == 0.0) continue;  // parallel to the lines
-        const int lu0 = std::max(0, int(std::ceil((std::min({pu[0], pu[1], pu[2]}) - ou) / hu)));
-        const int lu1 = std::min(nLu - 1, int(std::floor((std::max({pu[0], pu[1], pu[2]}) - ou) / hu)));
-        const int lv0 = std::max(0, int(std::ceil((std::min({pv[0], pv[1], pv[2]}) - ov) / hv)));
-        const int lv1 = std::min(nLv - 1, int(std::floor((std::max({pv[0], pv[1], pv[2]}) - ov) / hv)));
-        const std::int16_t jump = A2 > 0.0 ? -1 : 1;  // n_a = A2 > 0: leaving the inside going +a
-        for (int lu = lu0; lu <= lu1; ++lu) {
-            const double qu = ou + lu * hu;
-            for (int lv = lv0; lv <= lv1; ++lv) {
-                const double qv = ov + lv * hv;
-                // Edge functions evaluated from the edge's lexicographically first end, so that
-                // the two triangles sharing an edge get exactly opposite values: a line through
-                // an edge or a vertex crosses exactly one triangle of a closed fan.
-                auto edge = [&](int p, int q) {
-                    const bool flip = pu[q] < pu[p] || (pu[q] == pu[p] && pv[q] < pv[p]);
-                    const int a0 = flip ? q : p, a1 = flip ? p : q;
-                    const double e = (pu[a1] - pu[a0]) * (qv - pv[a0]) - (pv[a1] - pv[a0]) * (qu - pu[a0]);
-                    return flip ? -e : e;
-                };
-                const double e0 = edge(0, 1), e1 = edge(1, 2), e2 = edge(2, 0);
-                const bool inside = A2 > 0.0 ? (e0 > 0.0 && e1 > 0.0 && e2 > 0.0) : (e0 < 0.0 && e1 < 0.0 && e2 < 0.0);
-                if (!inside) continue;
-                const double c = (e1 * t[0][a] + e2 * t[1][a] + e0 * t[2][a]) / A2;
-                const double kc = std::ceil((c - oa) / ha);
-                if (kc < 1.0 || kc > double(na - 1)) continue;  // before node 0 or after the last: no difference
-                jumps[(std::size_t(lu) * nLv + lv) * na + std::size_t(kc)] += jump;
+    for (const MeshData* m : meshes) {
+        if (!m) continue;
+        for (const auto& t : m->tris) {
+            const double pu[3] = {t[0][u], t[1][u], t[2][u]}, pv[3] = {t[0][v], t[1][v], t[2][v]};
+            const double A2 = (pu[1] - pu[0]) * (pv[2] - pv[0]) - (pv[1] - pv[0]) * (pu[2] - pu[0]);
+            if (A2 == 0.0) continue;  // parallel to the lines
+            const int lu0 = std::max(0, int(std::ceil((std::min({pu[0], pu[1], pu[2]}) - ou) / hu)));
+            const int lu1 = std::min(nLu - 1, int(std::floor((std::max({pu[0], pu[1], pu[2]}) - ou) / hu)));
+            const int lv0 = std::max(0, int(std::ceil((std::min({pv[0], pv[1], pv[2]}) - ov) / hv)));
+            const int lv1 = std::min(nLv - 1, int(std::floor((std::max({pv[0], pv[1], pv[2]}) - ov) / hv)));
+            const std::int16_t jump = A2 > 0.0 ? -1 : 1;  // n_a = A2 > 0: leaving the inside going +a
+            for (int lu = lu0; lu <= lu1; ++lu) {
+                const double qu = ou + lu * hu;
+                for (int lv = lv0; lv <= lv1; ++lv) {
+                    const double qv = ov + lv * hv;
+                    // Edge functions evaluated from the edge's lexicographically first end, so that
+                    // the two triangles sharing an edge get exactly opposite values: a line through
+                    // an edge or a vertex crosses exactly one triangle of a closed fan.
+                    auto edge = [&](int p, int q) {
+                        const bool flip = pu[q] < pu[p] || (pu[q] == pu[p] && pv[q] < pv[p]);
+                        const int a0 = flip ? q : p, a1 = flip ? p : q;
+                        const double e = (pu[a1] - pu[a0]) * (qv - pv[a0]) - (pv[a1] - pv[a0]) * (qu - pu[a0]);
+                        return flip ? -e : e;
+                    };
+                    const double e0 = edge(0, 1), e1 = edge(1, 2), e2 = edge(2, 0);
+                    const bool inside = A2 > 0.0 ? (e0 > 0.0 && e1 > 0.0 && e2 > 0.0) : (e0 < 0.0 && e1 < 0.0 && e2 < 0.0);
+                    if (!inside) continue;
+                    const double c = (e1 * t[0][a] + e2 * t[1][a] + e0 * t[2][a]) / A2;
+                    const double kc = std::ceil((c - oa) / ha);
+                    if (kc < 1.0 || kc > double(na - 1)) continue;  // before node 0 or after the last: no difference
+                    jumps[(std::size_t(lu) * nLv + lv) * na + std::size_t(kc)] += jump;
+                }
             }
         }
     }
@@ -708,14 +795,20 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
     cp = {};
     st.sweepMs = msSince(t0);
 
-    // 3. Sign: winding numbers at the anchors, carried along x, then y, then z.
+    // 3. Sign. The winding number of closed surfaces is an integer off them and jumps by exactly
+    // -+1 through a triangle: it is evaluated at a coarse lattice of anchors and carried along the
+    // grid lines (x, then y, then z), adding the signed crossings. An open mesh M is closed by its
+    // fans F (MeshData::closure): w_M = W - w_F, W the integer winding number of M + F (carried
+    // exactly like a closed mesh's) and w_F the fans' own, smooth away from F (it jumps through F
+    // and winds around the boundary edges, which lie on F): interpolated trilinearly from a lattice
+    // every kMeshFanStride nodes, and evaluated node by node (F's BVH: few, small triangles) in the
+    // lattice cells within one cell of a fan triangle and wherever the interpolated w_M is within
+    // kMeshFanDoubt of 1/2.
     t0 = SteadyClock::now();
-    // Closed meshes: w is an integer off the surface and the carried value is exact over any
-    // distance, so few anchors are needed (they bound how far a crossing miscounted by rounding
-    // could carry). Open meshes: the smooth part of w is dropped along the path, so anchors are
-    // dense.
-    const int s = mesh.closed() ? kMeshAnchorStrideClosed : kMeshAnchorStride;
+    const MeshData* fan = m.closure.get();  // null: closed (or a boundary of zero area)
+    const int s = kMeshAnchorStride;
     st.anchorStride = s;
+    st.closureTriangles = fan ? fan->tris.size() : 0;
     const int cx = (nx - 1) / s + 1, cy = (ny - 1) / s + 1, cz = (nz - 1) / s + 1;
     auto anchorOf = [s](int i, int c) { return std::min((i + s / 2) / s, c - 1); };
     const V3 nudge(kNudge[0] * grid.spacing.x, kNudge[1] * grid.spacing.y, kNudge[2] * grid.spacing.z);
@@ -725,32 +818,80 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
     parallel::runThreads(T, [&](int tid) {
         for (std::size_t q = nAnchors * tid / T; q < nAnchors * (tid + 1) / T; ++q) {
             const int I = int(q % cx), J = int((q / cx) % cy), K = int(q / (std::size_t(cx) * cy));
-            wAnchor[q] = float(m.winding(grid.node({I * s, J * s, K * s}) + nudge));
+            const V3 p = grid.node({I * s, J * s, K * s}) + nudge;
+            // M + F is closed: its w is an integer, here summed hierarchically (error < 1e-2).
+            wAnchor[q] = fan ? float(std::round(m.winding(p) + fan->winding(p))) : float(m.winding(p));
         }
     });
-    // Open meshes: w varies smoothly near the boundary edges (by up to L / (2 pi r) along a path of
-    // length L at distance r from an edge), so the blocks of nodes (those sharing an anchor) within
-    // one block of a boundary edge take the exact w node by node instead of the carried one.
-    std::vector<std::uint8_t> exactBlock(nAnchors, 0);
-    for (const auto& e : m.boundary) {
-        int b0[3], b1[3];
-        const int c[3] = {cx, cy, cz};
-        for (int a = 0; a < 3; ++a) {
-            const double lo = (std::min(e[0][a], e[1][a]) - grid.origin[a]) / grid.spacing[a] - s;
-            const double hi = (std::max(e[0][a], e[1][a]) - grid.origin[a]) / grid.spacing[a] + s;
-            b0[a] = anchorOf(int(std::clamp(std::floor(lo), 0.0, double(grid.n[a] - 1))), c[a]);
-            b1[a] = anchorOf(int(std::clamp(std::ceil(hi), 0.0, double(grid.n[a] - 1))), c[a]);
-            if (hi < 0.0 || lo > grid.n[a] - 1) b0[a] = 1, b1[a] = 0;  // off the grid
-        }
-        for (int K = b0[2]; K <= b1[2]; ++K)
-            for (int J = b0[1]; J <= b1[1]; ++J)
-                for (int I = b0[0]; I <= b1[0]; ++I) exactBlock[(std::size_t(K) * cy + J) * cx + I] = 1;
+
+    // The fans' lattice: points L = 0 .. fl[a] - 1 at node min(L fs, n - 1) on each axis; cell C
+    // spans the points C and C + 1.
+    const int fs = kMeshFanStride;
+    int fl[3], fc[3];
+    for (int a = 0; a < 3; ++a) {
+        fl[a] = (grid.n[a] - 2 + fs) / fs + 1;
+        fc[a] = std::max(1, fl[a] - 1);
     }
+    auto latNode = [&](int L, int a) { return std::min(L * fs, grid.n[a] - 1); };
+    auto cellOf = [&](int i, int a) { return std::min(i / fs, fc[a] - 1); };
+    std::vector<std::uint8_t> nearFan;
+    std::vector<float> wLat;
+    if (fan) {
+        nearFan.assign(std::size_t(fc[0]) * fc[1] * fc[2], 0);
+        for (const auto& t : fan->tris) {
+            const V3 lo = glm::min(glm::min(t[0], t[1]), t[2]), hi = glm::max(glm::max(t[0], t[1]), t[2]);
+            int c0[3], c1[3];
+            bool off = false;
+            for (int a = 0; a < 3; ++a) {
+                const double i0 = std::floor((lo[a] - grid.origin[a]) / grid.spacing[a]) - fs;
+                const double i1 = std::ceil((hi[a] - grid.origin[a]) / grid.spacing[a]) + fs;
+                if (i1 < 0.0 || i0 > grid.n[a] - 1) off = true;
+                c0[a] = cellOf(int(std::clamp(i0, 0.0, double(grid.n[a] - 1))), a);
+                c1[a] = cellOf(int(std::clamp(i1, 0.0, double(grid.n[a] - 1))), a);
+            }
+            if (off) continue;
+            for (int C = c0[2]; C <= c1[2]; ++C)
+                for (int B = c0[1]; B <= c1[1]; ++B)
+                    for (int A = c0[0]; A <= c1[0]; ++A) nearFan[(std::size_t(C) * fc[1] + B) * fc[0] + A] = 1;
+        }
+        // w_F at the corners of the cells away from the fans.
+        const std::size_t nLat = std::size_t(fl[0]) * fl[1] * fl[2];
+        std::vector<std::uint8_t> need(nLat, 0);
+        for (int C = 0; C < fc[2]; ++C)
+            for (int B = 0; B < fc[1]; ++B)
+                for (int A = 0; A < fc[0]; ++A) {
+                    if (nearFan[(std::size_t(C) * fc[1] + B) * fc[0] + A]) continue;
+                    for (int c = 0; c < 8; ++c) {
+                        const int La = std::min(A + (c & 1), fl[0] - 1), Lb = std::min(B + ((c >> 1) & 1), fl[1] - 1);
+                        const int Lc = std::min(C + ((c >> 2) & 1), fl[2] - 1);
+                        need[(std::size_t(Lc) * fl[1] + Lb) * fl[0] + La] = 1;
+                    }
+                }
+        std::vector<std::size_t> todo;
+        for (std::size_t q = 0; q < need.size(); ++q)
+            if (need[q]) todo.push_back(q);
+        st.fanLatticeNodes = todo.size();
+        wLat.assign(need.size(), 0.0f);
+        parallel::runThreads(T, [&](int tid) {
+            for (std::size_t u = todo.size() * tid / T; u < todo.size() * (tid + 1) / T; ++u) {
+                const std::size_t q = todo[u];
+                const int La = int(q % fl[0]), Lb = int((q / fl[0]) % fl[1]), Lc = int(q / (std::size_t(fl[0]) * fl[1]));
+                wLat[q] = float(fan->winding(grid.node({latNode(La, 0), latNode(Lb, 1), latNode(Lc, 2)}) + nudge));
+            }
+        });
+    }
+    // Cell and interpolation weight of node i on axis a.
+    auto cellWeight = [&](int i, int a, int& C) {
+        C = cellOf(i, a);
+        const int n0 = latNode(C, a), n1 = latNode(std::min(C + 1, fl[a] - 1), a);
+        return n1 > n0 ? float(i - n0) / float(n1 - n0) : 0.0f;
+    };
+
     int nLu = 0, nLv = 0;
     // Along x on the anchor rows (y and z on the anchor lattice).
     std::vector<float> wA(std::size_t(nx) * cy * cz);
     {
-        const auto jx = lineCrossings(grid, m, 0, s, s, nLu, nLv);  // lines (J, K)
+        const auto jx = lineCrossings(grid, {&m, fan}, 0, s, s, nLu, nLv);  // lines (J, K)
         std::vector<int> P(nx);
         for (int K = 0; K < cz; ++K)
             for (int J = 0; J < cy; ++J) {
@@ -767,7 +908,7 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
     // Along y on the anchor layers.
     std::vector<float> wB(std::size_t(nx) * ny * cz);
     {
-        const auto jy = lineCrossings(grid, m, 1, s, 1, nLu, nLv);  // lines (K, i)
+        const auto jy = lineCrossings(grid, {&m, fan}, 1, s, 1, nLu, nLv);  // lines (K, i)
         std::vector<int> P(ny);
         for (int K = 0; K < cz; ++K)
             for (int i = 0; i < nx; ++i) {
@@ -785,7 +926,10 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
     // Along z: every node.
     std::size_t inside = 0;
     {
-        const auto jz = lineCrossings(grid, m, 2, 1, 1, nLu, nLv);  // lines (i, j)
+        const auto jz = lineCrossings(grid, {&m, fan}, 2, 1, 1, nLu, nLv);  // lines (i, j)
+        std::vector<int> cellZ(nz);
+        std::vector<float> tZ(nz);
+        for (int k = 0; k < nz; ++k) tZ[k] = cellWeight(k, 2, cellZ[k]);
         std::vector<std::size_t> insideOf(std::size_t(T), 0), exactOf(std::size_t(T), 0);
         parallel::runThreads(T, [&](int tid) {
             std::vector<int> P(nz);
@@ -795,15 +939,35 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
                     const std::int16_t* jl = &jz[(std::size_t(i) * ny + j) * nz];
                     P[0] = 0;
                     for (int k = 1; k < nz; ++k) P[k] = P[k - 1] + jl[k];
-                    const int I = anchorOf(i, cx), J = anchorOf(j, cy);
+                    int ci = 0, cj = 0;
+                    const float ti = fan ? cellWeight(i, 0, ci) : 0.0f, tj = fan ? cellWeight(j, 1, cj) : 0.0f;
+                    const int li1 = std::min(ci + 1, fl[0] - 1), lj1 = std::min(cj + 1, fl[1] - 1);
                     for (int k = 0; k < nz; ++k) {
                         const int K = anchorOf(k, cz);
-                        float w;
-                        if (exactBlock[(std::size_t(K) * cy + J) * cx + I]) {
-                            w = float(m.winding(grid.node({i, j, k}) + nudge));
-                            ++exact;
-                        } else {
-                            w = wB[(std::size_t(K) * ny + j) * nx + i] + float(P[k] - P[K * s]);
+                        float w = wB[(std::size_t(K) * ny + j) * nx + i] + float(P[k] - P[K * s]);
+                        if (fan) {
+                            const int ck = cellZ[k];
+                            bool byNode = nearFan[(std::size_t(ck) * fc[1] + cj) * fc[0] + ci] != 0;
+                            float wf = 0.0f;
+                            if (!byNode) {
+                                const int lk1 = std::min(ck + 1, fl[2] - 1);
+                                auto at = [&](int a, int b, int c) {
+                                    return wLat[(std::size_t(c) * fl[1] + b) * fl[0] + a];
+                                };
+                                const float tk = tZ[k];
+                                const float x00 = at(ci, cj, ck) + ti * (at(li1, cj, ck) - at(ci, cj, ck));
+                                const float x10 = at(ci, lj1, ck) + ti * (at(li1, lj1, ck) - at(ci, lj1, ck));
+                                const float x01 = at(ci, cj, lk1) + ti * (at(li1, cj, lk1) - at(ci, cj, lk1));
+                                const float x11 = at(ci, lj1, lk1) + ti * (at(li1, lj1, lk1) - at(ci, lj1, lk1));
+                                const float y0 = x00 + tj * (x10 - x00), y1 = x01 + tj * (x11 - x01);
+                                wf = y0 + tk * (y1 - y0);
+                                byNode = std::abs(w - wf - 0.5f) < float(kMeshFanDoubt);
+                            }
+                            if (byNode) {
+                                wf = float(fan->winding(grid.node({i, j, k}) + nudge));
+                                ++exact;
+                            }
+                            w -= wf;
                         }
                         if (w >= 0.5f) {
                             float& v = f[grid.index(i, j, k)];
@@ -816,7 +980,7 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
             exactOf[std::size_t(tid)] = exact;
         });
         for (std::size_t c : insideOf) inside += c;
-        for (std::size_t c : exactOf) st.anchorNodes += c;
+        for (std::size_t c : exactOf) st.exactNodes += c;
     }
     st.insideNodes = inside;
     st.signMs = msSince(t0);

@@ -20,7 +20,8 @@
 // kMeshExactBand cells around the surface and extended beyond by fast sweeping of closest points
 // (the orderings of Zhao 2005, with the band held fixed); the sign comes from winding numbers evaluated
 // exactly on a coarse lattice of anchor nodes and carried to every node along grid lines, adding
-// the jump of +-1 at every triangle crossed (exact for closed meshes; see meshLevelSet).
+// the jump of +-1 at every triangle crossed (exact for closed meshes; open meshes are closed by
+// fans over their boundary loops, whose own smooth winding number is subtracted; see meshLevelSet).
 #pragma once
 
 #include "engine/grid.h"
@@ -89,8 +90,11 @@ inline constexpr double kMeshExactBand = 2.0;
 struct MeshLevelSetStats {
     std::size_t bandNodes = 0;     // nodes with an exact distance
     std::size_t insideNodes = 0;   // nodes with phi < 0
-    std::size_t anchorNodes = 0;   // nodes whose winding number was evaluated (anchors + exact blocks)
-    int anchorStride = 0;          // kMeshAnchorStride or kMeshAnchorStrideClosed
+    std::size_t anchorNodes = 0;   // anchors: w of the mesh (and its closure) evaluated, every anchorStride nodes
+    int anchorStride = 0;          // kMeshAnchorStride
+    std::size_t closureTriangles = 0;  // fan triangles closing an open mesh (0 when closed)
+    std::size_t fanLatticeNodes = 0;   // open: w_F evaluated on the lattice every kMeshFanStride nodes
+    std::size_t exactNodes = 0;        // open: nodes whose w_F was evaluated one by one
     int sweepIterations = 0;       // sweeping iterations (each 8 sweeps)
     double bandMs = 0.0, sweepMs = 0.0, signMs = 0.0;  // time of the three steps
 };
@@ -105,27 +109,31 @@ struct MeshLevelSetStats {
 //      to true surface points, exact for a box, off by a small fraction of h elsewhere (never
 //      below the exact distance). More accurate than a Godunov sweep of |grad d| = 1, whose
 //      first-order error grows to over 1 h at some 20 cells from a corner.
-//   3. Sign: w is evaluated (MeshOccluder::windingNumber) at anchor nodes, every
-//      kMeshAnchorStride-th node on each axis (kMeshAnchorStrideClosed for a closed mesh, where
-//      the carried value is exact); every other node takes the w of its nearest anchor
-//      plus the signed count of triangles crossed on the axis-parallel path from the anchor (first
-//      along x, then y, then z: triangles crossing every grid line are found by rasterising each
-//      triangle along the three axes). w jumps by exactly -+1 through a triangle (its solid angle
-//      jumps by 4 pi) and is otherwise continuous, so this is exact for closed meshes; for open
-//      ones it would drop the smooth variation of w along the path (at most 3 kMeshAnchorStride / 2
-//      cells), large only near the boundary edges (holes, open floors): the nodes of every block
-//      (the nodes sharing an anchor) within one block of a boundary edge get the exact w node by
-//      node instead (the cost of open meshes grows with the length of their boundary; farther,
-//      the dropped variation is below about 1/4). Points are nudged
-//      by a fixed generic offset of 1e-6 cells so that nodes and grid lines on the surface (a box
-//      aligned with the grid) are never exactly on a triangle.
+//   3. Sign: the winding number of closed surfaces is an integer off them and jumps by exactly
+//      -+1 through a triangle (its solid angle jumps by 4 pi). It is evaluated
+//      (MeshOccluder::windingNumber, rounded) at anchor nodes every kMeshAnchorStride-th node on
+//      each axis; every other node takes the w of its nearest anchor plus the signed count of
+//      triangles crossed on the axis-parallel path from the anchor (first along x, then y, then z:
+//      the triangles crossing every grid line are found by rasterising each triangle along the
+//      three axes). Exact for closed meshes. An open mesh M (holes, open floors) is first closed
+//      by fans F over its boundary (one fan per connected piece of the boundary, from the mean of
+//      its corners): w_M = W - w_F, where W is the integer winding number of M + F, carried as
+//      above through the crossings of both, and w_F the fans' own winding number. w_F is smooth
+//      away from F: it is interpolated trilinearly from a lattice every kMeshFanStride nodes, and
+//      evaluated node by node (a BVH over the fans, a few small triangles near each node) in the
+//      lattice cells within one cell of a fan triangle and at the nodes where the interpolated w_M
+//      is within kMeshFanDoubt of 1/2. So the cost of an open mesh grows with the area of its
+//      holes, not with the mesh near them. Points are nudged by a fixed generic offset of 1e-6
+//      cells so that nodes and grid lines on the surface (a box aligned with the grid) are never
+//      exactly on a triangle.
 //
 // Throws InputError naming source.file (or "mesh") when the mesh encloses nothing on the grid (no
 // node with w >= 1/2, checked against the exact winding number at the deepest nodes): an open
 // surface, a single sheet, a mesh outside the domain or thinner than a cell. `threads` 0: all
 // hardware threads.
-inline constexpr int kMeshAnchorStride = 4;         // open meshes
-inline constexpr int kMeshAnchorStrideClosed = 32;  // closed meshes (MeshOccluder::closed)
+inline constexpr int kMeshAnchorStride = 32;  // anchors of the carried (integer) winding number
+inline constexpr int kMeshFanStride = 4;      // open meshes: lattice of the fans' winding number
+inline constexpr double kMeshFanDoubt = 0.125;  // open meshes: |interpolated w - 1/2| below it: by node
 Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads = 0,
                       MeshLevelSetStats* stats = nullptr);
 

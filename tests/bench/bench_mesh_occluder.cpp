@@ -144,6 +144,10 @@ int main(int argc, char** argv) {
     std::printf("  sweep (beyond)  %8.1f ms  (%d iterations)\n", best.sweepMs, best.sweepIterations);
     std::printf("  sign (winding)  %8.1f ms  (%zu anchors, every %d nodes; %zu inside nodes)\n", best.signMs,
                 best.anchorNodes, best.anchorStride, best.insideNodes);
+    if (best.closureTriangles > 0)
+        std::printf("                            (open: %zu fan triangles close it; their w on %zu lattice nodes, every %d,\n"
+                    "                             and node by node at %zu nodes)\n",
+                    best.closureTriangles, best.fanLatticeNodes, kMeshFanStride, best.exactNodes);
     std::printf("  meshLevelSet    %8.1f ms total (target < 2000 ms)\n", bestTotal);
     std::printf("  peak RSS        %8.1f MiB\n", peakRssKiB() / 1024.0);
     return 0;
