@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 
 namespace vantage {
@@ -98,6 +99,30 @@ MeshOccluder loadMeshOccluder(const MeshOccluder::Source& source) {
     }
 }
 
+void fitDomainToMeshes(Scene& s, int longestAxisNodes, int minNodes) {
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const MeshOccluder& m : s.occluders3.meshes) {
+        lo = glm::min(lo, m.boundsMin());
+        hi = glm::max(hi, m.boundsMax());
+    }
+    if (s.occluders3.meshes.empty()) return;
+    const glm::dvec3 ext = hi - lo;
+    double big = std::max({ext.x, ext.y, ext.z});
+    if (!(big > 0.0)) big = 1.0;
+    const double margin = 0.15 * big;
+    s.domainMin = lo - margin;
+    s.domainMax = hi + margin;
+    if (longestAxisNodes <= 0) return;  // the resolution kept
+    const glm::dvec3 dom = s.domainMax - s.domainMin;
+    const int nLong = std::max({longestAxisNodes, minNodes, 2});
+    const double h = std::max({dom.x, dom.y, dom.z}) / double(nLong - 1);
+    for (int a = 0; a < 3; ++a) {
+        const int n = std::max(minNodes, int(std::ceil(dom[a] / h - 1e-9)) + 1);
+        s.resolution[a] = n;
+        s.domainMax[a] = s.domainMin[a] + (n - 1) * h;  // cubic cells
+    }
+}
+
 Scene meshScene(const std::string& path, int resolution) {
     MeshOccluder::Source src;
     std::error_code ec;
@@ -112,17 +137,9 @@ Scene meshScene(const std::string& path, int resolution) {
     s.dimension = 3;
     s.source = src.file;
     s.description = "mesh " + std::filesystem::path(src.file).filename().string();
-    s.domainMin = lo - margin;
-    s.domainMax = hi + margin;
-    const glm::dvec3 dom = s.domainMax - s.domainMin;
-    const double h = std::max({dom.x, dom.y, dom.z}) / double(std::max(resolution, 9) - 1);
-    for (int a = 0; a < 3; ++a) {
-        const int n = std::max(9, int(std::ceil(dom[a] / h - 1e-9)) + 1);
-        s.resolution[a] = n;
-        s.domainMax[a] = s.domainMin[a] + (n - 1) * h;  // cubic cells
-    }
     s.observer = glm::dvec3(lo.x - 0.5 * margin, 0.5 * (lo.y + hi.y), lo.z + ext.z / 3.0);
     s.occluders3.meshes.push_back(std::move(mesh));
+    fitDomainToMeshes(s, std::max(resolution, 9), 9);
     return s;
 }
 

@@ -26,4 +26,12 @@ MeshOccluder loadMeshOccluder(const MeshOccluder::Source& source);
 // third of the mesh's height. Throws as loadMeshOccluder.
 Scene meshScene(const std::string& path, int resolution = 129);
 
+// The domain and resolution around the scene's mesh occluders (nothing when it has none), the rule
+// of meshScene: their joint bounding box grown by 15 % of its largest extent on every side,
+// `longestAxisNodes` nodes along the longest axis of the domain and cubic cells (the domain's high
+// corner moved out to a whole number of cells), at least `minNodes` nodes per axis;
+// longestAxisNodes <= 0: the grown box only, scene.resolution kept. A 3D scene file with mesh
+// occluders and no "domain" gets it (engine/io/scene.cpp; a "resolution" array is kept).
+void fitDomainToMeshes(Scene& scene, int longestAxisNodes = 129, int minNodes = 2);
+
 }  // namespace vantage

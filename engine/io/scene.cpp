@@ -1,6 +1,7 @@
 #include "engine/io/scene.h"
 
 #include "engine/error.h"
+#include "engine/io/mesh_source.h"  // fitDomainToMeshes
 #include "engine/io/scene_json.h"
 #include "engine/io/scene_occluders.h"
 #include "engine/io/scene_rays.h"
@@ -96,8 +97,15 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
         for (std::size_t i = 0; i < occ->size(); ++i)
             parseOccluder(ctx, (*occ)[i], indexPath("occluders", i), scene);
     }
-    if (D == 3 && !scene.occluders3.heightfields.empty())
+    if (D == 3 && !scene.occluders3.heightfields.empty()) {
         defaultHeightfieldGrid(ctx, scene, top.optional("domain") != nullptr, top.optional("resolution") != nullptr);
+    } else if (D == 3 && !scene.occluders3.meshes.empty() && !top.optional("domain")) {
+        // Meshes and no domain: fit them as a dropped mesh is (meshScene): their box grown by 15 %,
+        // cubic cells, "resolution" N (default 129) nodes along the longest axis; a resolution
+        // array is kept as given.
+        const json* res = top.optional("resolution");
+        fitDomainToMeshes(scene, res && res->is_array() ? 0 : scene.resolution.x);
+    }
 
     const std::string observerWhat = std::string("the vantage point, an array of ") + std::to_string(D) + " numbers";
     scene.observer = ctx.vector(top.required("observer", observerWhat), "observer", "the vantage point");

@@ -62,7 +62,10 @@
 //    "translate": [x, y, z]}     optional, added last: scene point = translate + R (scale p)
 //
 // The file is read by the parser; missing, empty, unreadable or faceless files are errors at
-// occluders[i].file naming the mesh file. The domain is not fitted to meshes (give "domain").
+// occluders[i].file naming the mesh file. Without "domain" (and without heightfields) the domain
+// fits the mesh occluders as meshScene does (engine/io/mesh_source.h): their bounding box grown
+// by 15 % of its largest extent, "resolution" N (default 129) nodes along its longest axis and
+// cubic cells (a "resolution" array is kept as given); other occluders are not included.
 //
 // The parser is strict: unknown or duplicate keys, wrong types, vectors whose length is not the
 // dimension, non-finite numbers, radius <= 0, box or domain with max <= min on an axis, fewer

@@ -374,3 +374,53 @@ TEST_CASE("scene files: the mesh type, its placement, errors and the round trip"
         "occluders": [{"type": "mesh", "file": "cube.obj"}]})");
     CHECK(msg.find("mesh occluders are 3D") != std::string::npos);
 }
+
+TEST_CASE("scene files with meshes and no domain: the domain fits the meshes as meshScene does") {
+    vantage::testing::TempDir dir("mesh_domain");
+    // A box of 4 x 2 x 1 in the file, 0.4 x 0.2 x 0.1 once placed: the three axes differ.
+    writeText(dir.path / "slab.obj",
+              "v 0 0 0\nv 4 0 0\nv 4 2 0\nv 0 2 0\nv 0 0 1\nv 4 0 1\nv 4 2 1\nv 0 2 1\n"
+              "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+    const auto scenePath = dir.path / "scene.json";
+    auto load = [&](const std::string& extra) {
+        writeText(scenePath, R"({"dimension": 3, )" + extra + R"("observer": [0.0, 0.1, 0.05],
+            "occluders": [{"type": "mesh", "file": "slab.obj", "scale": 0.1, "translate": [0.2, 0.0, 0.0]}]})");
+        return loadScene(scenePath.string());
+    };
+    const Scene dropped = meshScene((dir.path / "slab.obj").string());  // the viewer's rule, unscaled
+    const Scene s = load("");
+    // The bounding box [0.2, 0.6] x [0, 0.2] x [0, 0.1] grown by 15 % of 0.4 on every side.
+    CHECK(s.domainMin.x == doctest::Approx(0.14));
+    CHECK(s.domainMin.y == doctest::Approx(-0.06));
+    CHECK(s.domainMin.z == doctest::Approx(-0.06));
+    CHECK(s.resolution.x == 129);
+    const Grid<3> g = s.grid<3>();
+    CHECK(g.spacing.x == doctest::Approx(0.52 / 128.0));
+    CHECK(g.spacing.y == doctest::Approx(g.spacing.x));  // cubic cells
+    CHECK(g.spacing.z == doctest::Approx(g.spacing.x));
+    CHECK(s.domainMax.y >= 0.26 - 1e-12);
+    CHECK(s.domainMax.z >= 0.16 - 1e-12);
+    CHECK(s.domainMax.y < 0.26 + g.spacing.x);
+    // The same rule as a dropped mesh: the same grid, scaled by 0.1 and moved.
+    CHECK(s.resolution == dropped.resolution);
+    for (int a = 0; a < 3; ++a) {
+        CHECK(s.domainMin[a] == doctest::Approx(0.1 * dropped.domainMin[a] + (a == 0 ? 0.2 : 0.0)));
+        CHECK(s.domainMax[a] == doctest::Approx(0.1 * dropped.domainMax[a] + (a == 0 ? 0.2 : 0.0)));
+    }
+    // "resolution": N along the longest axis; an array is kept; a given domain is unchanged.
+    const Scene n33 = load(R"("resolution": 33, )");
+    CHECK(n33.resolution.x == 33);
+    CHECK(n33.grid<3>().spacing.z == doctest::Approx(0.52 / 32.0));
+    const Scene arr = load(R"("resolution": [20, 10, 8], )");
+    CHECK(arr.resolution == glm::ivec3(20, 10, 8));
+    CHECK(arr.domainMax.x == doctest::Approx(0.66));
+    CHECK(arr.domainMax.z == doctest::Approx(0.16));
+    const Scene given = load(R"("domain": {"min": [0, 0, 0], "max": [1, 1, 1]}, "resolution": 17, )");
+    CHECK(given.domainMin == glm::dvec3(0.0));
+    CHECK(given.domainMax == glm::dvec3(1.0));
+    CHECK(given.resolution == glm::ivec3(17));
+    // The fitted grid holds the mesh's solid: phi < 0 at its centre and > 0 at the domain's corner.
+    const Field<3> phi = sampleLevelSet(g, s.occluders3);
+    CHECK(phi.sample(glm::dvec3(0.4, 0.1, 0.05)) < 0.0);
+    CHECK(phi.sample(s.domainMin) > 0.0);
+}
