@@ -440,7 +440,13 @@ TEST_CASE("gui/render --observers: --state-out lists the observers, render draws
             CHECK_FALSE(std::filesystem::exists(box / "bad.png"));
             CHECK_FALSE(std::filesystem::exists(box / "bad.json"));
         }
-    if (display) ::setenv("DISPLAY", savedDisplay.c_str(), 1);
+    // Bent rays: several observers follow straight rays (as solve --observers says).
+    testing::writeText(box / "bent.json", R"({"dimension": 2, "resolution": 65, "observer": [0.05, 0.9],
+        "rays": {"type": "arc", "curvature": 1.5, "toward": [0, -1]},
+        "occluders": [{"type": "circle", "center": [0.5, 0.5], "radius": 0.2}]})");
+    const testing::Result bent = box.run("render bent.json --observers obs.txt --screenshot bad.png");
+    CHECK(bent.code == 1);
+    CHECK_MESSAGE(bent.err.find("bends the rays") != std::string::npos, bent.err);
     // Inside occluder: the error says so.
     const testing::Result in = box.run("render circles.json --observers inside.txt --screenshot bad.png");
     CHECK(in.err.find("inside an occluder") != std::string::npos);
@@ -450,6 +456,20 @@ TEST_CASE("gui/render --observers: --state-out lists the observers, render draws
     CHECK_MESSAGE(t.err.find("--observers: only for scenes") != std::string::npos, t.err);
     // --observer and --observers exclude each other (a usage error).
     CHECK(box.run("render circles.json --observer 0.1,0.1 --observers obs.txt --screenshot bad.png").code == 2);
+    if (display) ::setenv("DISPLAY", savedDisplay.c_str(), 1);
+
+    // Grouped by scale, the phi is the grid's only: the points are checked once it is sampled
+    // (the window has opened), still FILE:LINE and exit 1, no picture: the first point (the
+    // scene's observer) and another one.
+    testing::writeText(box / "inside2.txt", "0.05 0.9\n0.9 0.1\n0.3 0.5\n");
+    for (const Case& c : {Case{"inside.txt", "inside.txt:1: "}, Case{"inside2.txt", "inside2.txt:3: observer (0.3, 0.5) is inside"}}) {
+        const testing::Result e = box.run(std::string("render circles.json --group-scale 0.005 --observers ") + c.file +
+                                          " --screenshot bad.png");
+        CHECK_MESSAGE(e.code == 1, c.file << ": " << e.err);
+        CHECK_MESSAGE(e.err.find(c.expected) != std::string::npos, e.err);
+        CHECK_MESSAGE(e.err.find("inside an occluder") != std::string::npos, e.err);
+        CHECK_FALSE(std::filesystem::exists(box / "bad.png"));
+    }
 }
 
 #endif  // VANTAGE_HAVE_GUI && VANTAGE_BINARY
