@@ -3,6 +3,7 @@
 #include "app/cli/observers_cli.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
+#include "engine/io/mesh_source.h"  // isMeshFile
 #include "engine/io/raster_io.h"
 #include "engine/visibility.h"
 
@@ -42,7 +43,11 @@ void addCommonViewerOptions(CLI::App& cmd, SceneOptions& scene, std::string& siz
     cmd.add_option("--size", size, "Window (gui) or image (render) size in pixels")->type_name("WxH")->capture_default_str();
 }
 
-bool isTerrain(const SceneOptions& s) { return !s.scenePath.empty() && !isScenePath(s.scenePath); }
+// A raster: not a scene file and not a mesh file (.obj .ply .stl .off: loadScene makes the scene
+// around the mesh, as the viewer does for a dropped one).
+bool isTerrain(const SceneOptions& s) {
+    return !s.scenePath.empty() && !isScenePath(s.scenePath) && !isMeshFile(s.scenePath);
+}
 
 // --observers: several observers are a scene mode's (the terrain mode has one; a raster's
 // cumulative viewshed is `vantage viewshed DEM --observers FILE`).

@@ -1,7 +1,7 @@
 #include "engine/io/scene.h"
 
 #include "engine/error.h"
-#include "engine/io/mesh_source.h"  // fitDomainToMeshes
+#include "engine/io/mesh_source.h"  // fitDomainToMeshes, isMeshFile, meshScene
 #include "engine/io/scene_json.h"
 #include "engine/io/scene_occluders.h"
 #include "engine/io/scene_rays.h"
@@ -137,6 +137,9 @@ Scene parseScene(std::string_view jsonText, const std::string& sourceName) {
 }
 
 Scene loadScene(const std::string& path) {
+    // A bare mesh file (.obj .ply .stl .off): the scene around it, as the viewer opens a dropped
+    // mesh (meshScene: the mesh the only occluder, the domain fitted, the observer beside it).
+    if (isMeshFile(path)) return meshScene(path);
     namespace fs = std::filesystem;
     std::error_code ec;
     if (!fs::exists(fs::path(path), ec)) throw InputError(path + ": scene file not found");

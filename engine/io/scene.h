@@ -97,6 +97,8 @@ namespace vantage {
 Scene parseScene(std::string_view jsonText, const std::string& sourceName);
 
 // Reads and parses a scene file. Missing, unreadable or empty files are InputErrors naming `path`.
+// A mesh file (.obj, .ply, .stl, .off; isMeshFile) gives the scene around that mesh (meshScene,
+// engine/io/mesh_source.h), so every command that takes a scene file takes a bare mesh.
 Scene loadScene(const std::string& path);
 
 // The scene as JSON text in the schema above (parseScene(sceneToJson(s)) reproduces s; doubles
