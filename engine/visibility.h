@@ -32,9 +32,22 @@ std::string_view methodName(VisibilityMethod m);
 // Parses "sweep" | "pde" | "exact"; throws InputError otherwise.
 VisibilityMethod parseMethod(std::string_view s);
 
+// Largest SweepOptions::sweepCells accepted.
+inline constexpr int kMaxSweepCells = 64;
+// The default SweepOptions::sweepCells (see docs/visibility.md for the measurements behind it).
+inline constexpr int kDefaultSweepCells = 1;
+
 struct SweepOptions {
     VisibilityMethod method = VisibilityMethod::Sweep;  // Sweep or Pde for grid solves
     int threads = 0;  // 0: std::thread::hardware_concurrency(); results are identical for any count
+    // Method Sweep: cells K the ray from each node back toward the observer is followed exactly
+    // before psi is interpolated (1 .. kMaxSweepCells). K = 1 is Algorithm 2.1 as in the paper
+    // (eq. 2.3: psi interpolated on the face the ray leaves the node's cell by). K >= 2:
+    //     psi(x) = min(phi(x), phi at every grid-plane crossing of the ray's first K cells
+    //                  (interpolated on the plane), psi interpolated on the K-th plane)
+    // (the whole segment and phi(x_o) when the observer is nearer than K cells), so the linear
+    // interpolation of psi, which smears shadow edges, is met once every K cells. Pde ignores it.
+    int sweepCells = kDefaultSweepCells;
 };
 
 // The observer's checks every solve makes first, public so that a caller can refuse an observer
@@ -54,7 +67,8 @@ template <int D>
 void checkObserver(const Grid<D>& grid, const Occluders<D>& occluders, const typename Grid<D>::Vec& observer);
 
 // InputError with field "threads" when options.threads < 0 (what(): "threads: expected 0 (all
-// hardware threads) or more, got -1").
+// hardware threads) or more, got -1"), field "sweepCells" when sweepCells is outside
+// 1 .. kMaxSweepCells ("sweepCells: expected 1 to 64 cells, got 0").
 void checkOptions(const SweepOptions& options);
 
 // Repeated solves on the same grid reuse all buffers (the app calls solve() every frame).

@@ -331,3 +331,201 @@ TEST_CASE("bad observers are clear errors") {
     CHECK(parseMethod("pde") == VisibilityMethod::Pde);
     CHECK(methodName(VisibilityMethod::Sweep) == "sweep");
 }
+
+// ---- SweepOptions::sweepCells: the ray followed back K cells exactly before psi is interpolated.
+
+namespace {
+
+struct CellErrors {
+    double maxOverH = 0, meanOverH = 0, misclassified = 0;
+    std::size_t badSigns2h = 0;  // sign errors where |psi_exact| > 2h
+};
+
+template <int D>
+CellErrors compareCells(const Field<D>& psi, const Field<D>& exact) {
+    REQUIRE(psi.values.size() == exact.values.size());
+    const double h = exact.grid.minSpacing();
+    CellErrors e;
+    double sum = 0;
+    std::size_t mis = 0;
+    for (std::size_t i = 0; i < psi.values.size(); ++i) {
+        const double d = std::abs(double(psi[i]) - exact[i]);
+        e.maxOverH = std::max(e.maxOverH, d / h);
+        sum += d;
+        if ((psi[i] >= 0) != (exact[i] >= 0)) {
+            ++mis;
+            e.badSigns2h += std::abs(exact[i]) > 2 * h;
+        }
+    }
+    e.meanOverH = sum / double(psi.values.size()) / h;
+    e.misclassified = double(mis) / double(psi.values.size());
+    return e;
+}
+
+template <int D>
+Field<D> solveCells(const Field<D>& phi, const typename Grid<D>::Vec& o, int K, int threads = 2) {
+    SweepOptions so{VisibilityMethod::Sweep, threads};
+    so.sweepCells = K;
+    return computeVisibility(phi, o, so);
+}
+
+Occluders<2> threeCircles() {
+    Occluders<2> occ;
+    occ.primitives.push_back(Ball<2>{{0.5, 0.5}, 0.12});
+    occ.primitives.push_back(Ball<2>{{0.3, 0.78}, 0.06});
+    occ.primitives.push_back(Ball<2>{{0.72, 0.22}, 0.09});
+    return occ;
+}
+
+}  // namespace
+
+TEST_CASE("sweep cells: K = 1 is the default sweep, options are checked") {
+    auto g = Grid2::fromDomain({0, 0}, {1, 1}, {129, 129});
+    auto phi = sampleLevelSet(g, circlesScene());
+    SweepOptions def{VisibilityMethod::Sweep, 2};
+    CHECK(def.sweepCells == kDefaultSweepCells);
+    if (kDefaultSweepCells == 1) CHECK(solveCells(phi, kObs2, 1).values == computeVisibility(phi, kObs2, def).values);
+    SweepOptions bad{VisibilityMethod::Sweep, 1};
+    bad.sweepCells = 0;
+    CHECK_THROWS_WITH_AS(checkOptions(bad), doctest::Contains("sweepCells: expected 1 to 64 cells, got 0"), InputError);
+    bad.sweepCells = kMaxSweepCells + 1;
+    CHECK_THROWS_AS(VisibilitySolver<2>(bad).solve(phi, kObs2), InputError);
+    // The pde method ignores it.
+    SweepOptions pde{VisibilityMethod::Pde, 2};
+    auto ref = computeVisibility(phi, kObs2, pde);
+    pde.sweepCells = 5;
+    CHECK(computeVisibility(phi, kObs2, pde).values == ref.values);
+}
+
+TEST_CASE("sweep cells: bit-identical for any thread count, every K") {
+    auto g3 = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {37, 41, 29});
+    auto phi3 = sampleLevelSet(g3, issueScene());
+    auto g2 = Grid2::fromDomain({0, 0}, {1, 1}, {301, 277});
+    auto phi2 = sampleLevelSet(g2, circlesScene());
+    for (int K : {2, 3, 5, 8, 64}) {
+        CAPTURE(K);
+        auto ref3 = solveCells(phi3, kObs3, K, 1);
+        auto ref2 = solveCells(phi2, kObs2, K, 1);
+        for (int t : {2, 3, 7}) {
+            CHECK(solveCells(phi3, kObs3, K, t).values == ref3.values);
+            CHECK(solveCells(phi2, kObs2, K, t).values == ref2.values);
+        }
+    }
+}
+
+TEST_CASE("sweep cells: psi <= phi, psi <= phi(observer), constant phi stays constant, Lipschitz") {
+    auto g = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(33));
+    auto phi = sampleLevelSet(g, issueScene());
+    const float phiObs = float(phi.sample(kObs3));
+    Field3 one(g, 1.0f);
+    auto g2 = Grid2::fromDomain({0, 0}, {1, 1}, {41, 41});
+    Field2 one2(g2, 1.0f);
+    for (int K : {2, 4, 7}) {
+        CAPTURE(K);
+        auto psi = solveCells(phi, kObs3, K);
+        std::size_t bad = 0;
+        for (std::size_t i = 0; i < g.count(); ++i) bad += !(psi[i] <= phi[i]) || !(psi[i] <= phiObs + 1e-6f);
+        CHECK(bad == 0);
+        // Observers on a lattice of tenths: ties between axes, nodes on the crossings.
+        for (int a = 0; a <= 10; a += 3)
+            for (int b = 0; b <= 10; b += 5)
+                for (int c = 0; c <= 10; c += 2) {
+                    auto p3 = solveCells(one, glm::dvec3{a / 10.0, b / 10.0, c / 10.0}, K);
+                    auto [lo, hi] = std::minmax_element(p3.values.begin(), p3.values.end());
+                    bad += std::abs(*lo - 1.0f) > 1e-5f || std::abs(*hi - 1.0f) > 1e-5f;
+                    auto p2 = solveCells(one2, glm::dvec2{a / 10.0, c / 10.0}, K);
+                    auto [lo2, hi2] = std::minmax_element(p2.values.begin(), p2.values.end());
+                    bad += std::abs(*lo2 - 1.0f) > 1e-5f || std::abs(*hi2 - 1.0f) > 1e-5f;
+                }
+        CHECK(bad == 0);
+    }
+}
+
+TEST_CASE("sweep cells 2D at N = 1025: max |e| <= 2h with K = 8, mean no worse than K = 1, no sign error beyond 2h") {
+    auto g = Grid2::fromDomain({0, 0}, {1, 1}, {1025, 1025});
+    struct Case {
+        Occluders<2> occ;
+        glm::dvec2 o;
+    };
+    const Case cases[] = {{circlesScene(), kObs2}, {threeCircles(), g.node({123, 477})}};  // off / on a node
+    for (const Case& c : cases) {
+        auto phi = sampleLevelSet(g, c.occ);
+        auto ex = exactVisibility(g, c.occ, c.o);
+        auto e1 = compareCells(solveCells(phi, c.o, 1), ex);
+        auto e8 = compareCells(solveCells(phi, c.o, 8), ex);
+        MESSAGE("2D 1025^2 K=1 max|e|/h=" << e1.maxOverH << " mean=" << e1.meanOverH << " mis=" << e1.misclassified
+                                         << "; K=8 max|e|/h=" << e8.maxOverH << " mean=" << e8.meanOverH
+                                         << " mis=" << e8.misclassified);
+        CHECK(e1.maxOverH > 2.0);  // the smearing the option removes
+        CHECK(e8.maxOverH <= 2.0);
+        CHECK(e8.meanOverH <= e1.meanOverH);
+        CHECK(e8.misclassified <= e1.misclassified);
+        CHECK(e8.badSigns2h == 0);
+        CHECK(e1.badSigns2h == 0);
+    }
+}
+
+TEST_CASE("sweep cells 3D (sphere + box, two spheres): max |e| falls with K, mean no worse than K = 1") {
+    auto g = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(97));
+    for (const auto& occ : {issueScene(), spheresScene()}) {
+        auto phi = sampleLevelSet(g, occ);
+        auto ex = exactVisibility(g, occ, kObs3);
+        auto e1 = compareCells(solveCells(phi, kObs3, 1), ex);
+        auto e4 = compareCells(solveCells(phi, kObs3, 4), ex);
+        MESSAGE("3D 97^3 K=1 max|e|/h=" << e1.maxOverH << " mean=" << e1.meanOverH << " mis=" << e1.misclassified
+                                       << "; K=4 max|e|/h=" << e4.maxOverH << " mean=" << e4.meanOverH
+                                       << " mis=" << e4.misclassified);
+        CHECK(e4.maxOverH <= 2.0);
+        CHECK(e4.maxOverH < e1.maxOverH);
+        CHECK(e4.meanOverH <= e1.meanOverH);
+        CHECK(e4.misclassified <= e1.misclassified);
+        CHECK(e4.badSigns2h == 0);
+    }
+}
+
+TEST_CASE("sweep cells: convergence of the misclassified fraction and of max |e| / h") {
+    // K = 8 in 2D (N = 129 .. 1025), K = 4 in 3D (N = 33 .. 129): the misclassified fraction
+    // falls at least as fast as with K = 1 (first order, about /2 per halving of h), and max |e|
+    // grows more slowly than h^-0.5 (K = 1) from one halving to the next.
+    SUBCASE("2D") {
+        double prev1 = 0, prevK = 0, prevMaxK = 0;
+        for (int N : {129, 257, 513, 1025}) {
+            auto g = Grid2::fromDomain({0, 0}, {1, 1}, {N, N});
+            auto phi = sampleLevelSet(g, circlesScene());
+            auto ex = exactVisibility(g, circlesScene(), kObs2);
+            auto e1 = compareCells(solveCells(phi, kObs2, 1), ex);
+            auto eK = compareCells(solveCells(phi, kObs2, 8), ex);
+            MESSAGE("2D N=" << N << " K=1 mis " << e1.misclassified << " max " << e1.maxOverH << "; K=8 mis "
+                            << eK.misclassified << " max " << eK.maxOverH);
+            CHECK(eK.badSigns2h == 0);
+            CHECK(eK.misclassified < e1.misclassified);
+            if (prevK > 0) {
+                CHECK(eK.misclassified < 0.7 * prevK);
+                CHECK(eK.misclassified / prevK <= e1.misclassified / prev1 + 0.05);
+                CHECK(eK.maxOverH < 1.45 * prevMaxK);
+            }
+            prev1 = e1.misclassified;
+            prevK = eK.misclassified;
+            prevMaxK = eK.maxOverH;
+        }
+    }
+    SUBCASE("3D") {
+        double prev1 = 0, prevK = 0;
+        for (int N : {33, 65, 129}) {
+            auto g = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(N));
+            auto phi = sampleLevelSet(g, spheresScene());
+            auto ex = exactVisibility(g, spheresScene(), kObs3);
+            auto e1 = compareCells(solveCells(phi, kObs3, 1), ex);
+            auto eK = compareCells(solveCells(phi, kObs3, 4), ex);
+            MESSAGE("3D N=" << N << " K=1 mis " << e1.misclassified << " max " << e1.maxOverH << "; K=4 mis "
+                            << eK.misclassified << " max " << eK.maxOverH);
+            CHECK(eK.badSigns2h == 0);
+            if (prevK > 0) {
+                CHECK(eK.misclassified < 0.6 * prevK);
+                CHECK(eK.misclassified / prevK <= e1.misclassified / prev1 + 0.05);
+            }
+            prev1 = e1.misclassified;
+            prevK = eK.misclassified;
+        }
+    }
+}
