@@ -1,37 +1,48 @@
 #!/usr/bin/env bash
 # Cost of the multilevel method (engine/multilevel.h) against the single-level sweep, one process
 # per run so that peak_rss_mb (getrusage) is that run's own: `vantage solve --stats` on the
-# default city and on assets/scenes/sphere_box.json, grids N^3. Multilevel for N = 128 .. 1024,
+# default city, on assets/scenes/sphere_box.json and on the shipped terrain
+# (assets/scenes/heightfield_terrain.json, a heightfield occluder; tags terrain: its observer 20 m
+# above the ground, terrainhigh: raised to 344 m, --observer 5100,5100,700), grids N^3. Multilevel for N = 128 .. 1024,
 # the single level (phi sampled on every node + the sweep) for N = 128 .. 512. Prints a table and
 # the log-log fit of the multilevel cost (solve_ms, nodes touched, peak RSS) against N, compared
 # with N^2 log N and N^3.
 #
 #   scripts/bench_multilevel.sh [BUILD_DIR] [OUT_DIR]     (default build-bench, /tmp/vantage-ml)
-#   NS_ML="128 256 512 1024" NS_SINGLE="128 256 512" THREADS=2 scripts/bench_multilevel.sh
+#   NS_ML="128 256 512 1024" NS_SINGLE="128 256 512" THREADS=2 SCENES="city terrain" scripts/bench_multilevel.sh
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build-bench}
 out=${2:-/tmp/vantage-ml}
 ns_ml=${NS_ML:-128 256 512 1024}
 ns_single=${NS_SINGLE:-128 256 512}
+scenes=${SCENES:-city spherebox terrain terrainhigh}
 threads=${THREADS:-2}
 mkdir -p "$out"
 vantage=$build/bin/vantage
 
-run() {  # scene-arg tag method N
-    local scene=$1 tag=$2 method=$3 n=$4
+sceneArgs() {  # tag -> the scene arguments of vantage solve
+    case $1 in
+        city) echo "" ;;
+        spherebox) echo "$root/assets/scenes/sphere_box.json" ;;
+        terrain) echo "$root/assets/scenes/heightfield_terrain.json" ;;
+        terrainhigh) echo "$root/assets/scenes/heightfield_terrain.json --observer 5100,5100,700" ;;
+        *) echo "unknown scene tag $1" >&2; exit 2 ;;
+    esac
+}
+
+run() {  # tag method N
+    local tag=$1 method=$2 n=$3
     local stats=$out/${tag}_${method}_${n}.json
-    # shellcheck disable=SC2086
-    "$vantage" solve $scene --resolution "$n" --method "$method" --threads "$threads" --stats "$stats" >/dev/null
+    # shellcheck disable=SC2046
+    "$vantage" solve $(sceneArgs "$tag") --resolution "$n" --method "$method" --threads "$threads" --stats "$stats" >/dev/null
 }
 
 for n in $ns_ml; do
-    run "" city multilevel "$n"
-    run "$root/assets/scenes/sphere_box.json" spherebox multilevel "$n"
+    for tag in $scenes; do run "$tag" multilevel "$n"; done
 done
 for n in $ns_single; do
-    run "" city sweep "$n"
-    run "$root/assets/scenes/sphere_box.json" spherebox sweep "$n"
+    for tag in $scenes; do run "$tag" sweep "$n"; done
 done
 
 python3 - "$out" <<'EOF'
@@ -52,7 +63,7 @@ def resid(xs, ys, model):  # relative rms deviation from the best multiple of mo
     r = [math.log(y / model(x)) for x, y in zip(xs, ys)]
     m = sum(r) / len(r)
     return math.sqrt(sum((v - m) ** 2 for v in r) / len(r))
-for tag in ('city', 'spherebox'):
+for tag in sorted({t for (t, _, _) in rows}):
     print(f'== {tag}')
     print(f'{"N":>5} {"method":>10} {"levels":>6} {"phi_ms":>10} {"solve_ms":>10} {"total":>10} {"rss_mb":>8} {"touched":>12} {"hidden":>7}')
     for (t, method, n), s in sorted(rows.items(), key=lambda kv: (kv[0][2], kv[0][1])):

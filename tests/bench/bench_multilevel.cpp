@@ -1,20 +1,23 @@
 // Benchmarks of the multi-resolution algorithm (engine/multilevel.h, §2.4) against the single-level
-// sweep, on the default city and on assets/scenes/sphere_box.json's scene, grids N^3.
+// sweep, on the default city, on assets/scenes/sphere_box.json's scene and on the shipped terrain
+// (assets/scenes/heightfield_terrain.json, a heightfield occluder) seen from 344 m above the
+// ground (observer 5100, 5100, 700), grids N^3.
 //
 //   build-bench/bin/bench_multilevel                          # everything (a few minutes)
 //   build-bench/bin/bench_multilevel --benchmark_filter=Multilevel
 //
-//   Multilevel{City,SphereBox}/N   the whole hierarchy, phi evaluated on demand (N = 128 .. 1024);
+//   Multilevel{City,SphereBox,Terrain}/N   the whole hierarchy, phi evaluated on demand (N = 128 .. 1024);
 //                                  counters: levels, nodes_touched, finest_nodes, stored_values,
 //                                  touched_per_N2 (nodes_touched / N^2: flat for N^2 growth).
-//   Single{City,SphereBox}/N       the single level: sampleLevelSet (phi on every node) + the sweep
+//   Single{City,SphereBox,Terrain}/N       the single level: sampleLevelSet (phi on every node) + the sweep
 //                                  (N = 128 .. 512); counter sweep_ms (the sweep alone).
-//   Agreement{City,SphereBox}/N    one run of both (N = 256, 512): compared = nodes with single-level |psi| > 2h,
+//   Agreement{City,SphereBox,Terrain}/N    one run of both (N = 256, 512): compared = nodes with single-level |psi| > 2h,
 //                                  disagree = those where the multilevel sign differs (must be 0).
 //
 // Peak memory is a property of a whole process, so it is measured by separate `vantage solve
 // --stats` runs (peak_rss_mb): scripts/bench_multilevel.sh, which also fits cost against N.
 #include "engine/default_scene.h"
+#include "engine/io/scene.h"
 #include "engine/multilevel.h"
 #include "engine/timing.h"
 #include "engine/visibility.h"
@@ -45,6 +48,13 @@ BenchScene sphereBox(int N) {  // assets/scenes/sphere_box.json
     b.grid = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(N));
     b.observer = {0.1, 0.5, 0.5};
     return b;
+}
+
+BenchScene terrain(int N) {  // assets/scenes/heightfield_terrain.json, the observer raised to z = 700
+    static const Scene s = loadScene(std::string(VANTAGE_SOURCE_DIR) + "/assets/scenes/heightfield_terrain.json");
+    Scene t = s;
+    t.resolution = glm::ivec3(N);
+    return {t.occluders3, t.grid<3>(), glm::dvec3(5100.0, 5100.0, 700.0)};
 }
 
 void multilevel(benchmark::State& state, BenchScene (*make)(int)) {
@@ -103,6 +113,9 @@ void SingleCity(benchmark::State& s) { single(s, city); }
 void SingleSphereBox(benchmark::State& s) { single(s, sphereBox); }
 void AgreementCity(benchmark::State& s) { agreement(s, city); }
 void AgreementSphereBox(benchmark::State& s) { agreement(s, sphereBox); }
+void MultilevelTerrain(benchmark::State& s) { multilevel(s, terrain); }
+void SingleTerrain(benchmark::State& s) { single(s, terrain); }
+void AgreementTerrain(benchmark::State& s) { agreement(s, terrain); }
 
 }  // namespace
 
@@ -112,3 +125,6 @@ BENCHMARK(SingleCity)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecon
 BENCHMARK(SingleSphereBox)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(AgreementCity)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(AgreementSphereBox)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(MultilevelTerrain)->Arg(128)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(SingleTerrain)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(AgreementTerrain)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->Iterations(1);
