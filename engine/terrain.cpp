@@ -205,8 +205,8 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             // (Rows t - 1 .. t - lines are read; row t - 1 done up to u1 implies the earlier
             // ones are: each row waits for the one before it.)
             if (lines > 1) {
-                if (r.sx > 0) sw.rowSegmentLines<1>(r, t, u0, u1, lines, axisY, tallies[tid]);
-                else sw.rowSegmentLines<-1>(r, t, u0, u1, lines, axisY, tallies[tid]);
+                if (r.sx > 0) sw.rowSegmentLines<1, kA, kS>(r, t, u0, u1, lines, axisY, tallies[tid]);
+                else sw.rowSegmentLines<-1, kA, kS>(r, t, u0, u1, lines, axisY, tallies[tid]);
             } else if (r.sx > 0) {
                 sw.rowSegment<1, kB, kA, kS>(r, t, u0, u1, axisY, tallies[tid]);
             } else {

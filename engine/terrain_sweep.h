@@ -134,8 +134,45 @@ struct SlopeSweep {
     // error, is then met once every k lines instead of at every line. K = 1 is rowSegment. A
     // crossing at parameter s (0 at the cell, 1 at the observer) lies at distance D (1 - s):
     // column u - a at s = a/u, row t - b at s = b/t, kept when s <= k/m (m = max(u, t)).
+    //
+    // Layout for speed. Cells with m <= K (next to the observer, k < K) take the per-cell walk
+    // (cellLines). Every other cell has k = K, and a row segment is done in blocks, one loop per
+    // crossed line: for column u - a the crossing lies at y = t (u - a)/u, between rows
+    // t - q and t - q + 1 with q = ceil(a t / u), which is constant on runs of u (columnPieces);
+    // for row t - b at x = u (t - b)/t, between columns u - p and u - p + 1, p = ceil(u b / t)
+    // constant on runs (rowPieces). On a run every load is contiguous in u, the interpolation
+    // weight is exact (the remainder of an integer division, times 1/u or 1/t from a table) and
+    // 1/d comes from the tables (1/d = (1/D) u/(u - a) or (1/D) t/(t - b)): no division, no
+    // gather, no per-cell branch, so the loops vectorise (AVX2 / AVX-512 under -march=native,
+    // SSE2 on the x86-64 baseline). Only S at the K-th line on runs with q = 1 reads the current
+    // row (S(u - K, t)): that loop is sequential, K independent chains.
+    static constexpr int kLinesBlock = 256;
+
+    // Calls body(lo, hi, q) on the runs of [lo, hi) where q = ceil(a t / u) is constant.
+    template <class F>
+    static void columnPieces(int a, int t, int lo, int hi, F&& body) {
+        for (int u = lo; u < hi;) {
+            const int q = (a * t + u - 1) / u;
+            const int end = q <= 1 ? hi : std::min(hi, (a * t + q - 2) / (q - 1));  // ceil(a t / (q - 1))
+            body(u, end, q);
+            u = end;
+        }
+    }
+    // Calls body(lo, hi, p) on the runs of [lo, hi) where p = ceil(u b / t) is constant.
+    template <class F>
+    static void rowPieces(int b, int t, int lo, int hi, F&& body) {
+        for (int u = lo; u < hi;) {
+            const int p = (u * b + t - 1) / t;
+            const int end = std::min(hi, p * t / b + 1);
+            body(u, end, p);
+            u = end;
+        }
+    }
+
+    // One cell (u, t) of the K-line sweep, walked crossing by crossing (the cells with
+    // max(u, t) <= K).
     template <int kSx>
-    void rowSegmentLines(QuadrantRing& q, int t, int u0, int u1, int K, const float* axisY, Tally& tally) const {
+    void cellLines(QuadrantRing& q, int t, int u, int K, Tally& tally) const {
         const int nx = dem.nx;
         const int sy = q.sy;
         const float* Z = dem.z.data();
@@ -143,65 +180,199 @@ struct SlopeSweep {
         auto sAt = [&](int uu, int tt) { return q.s[q.slot(tt) + std::size_t(uu)]; };
         float* Sc = q.s.data() + q.slot(t);
         const float fzo = float(zo), fccd = float(ccd);
-        if (u0 == 1) Sc[0] = axisY[t];
         const int j = orow + sy * t;
-        for (int u = u0; u < u1; ++u) {
-            const std::size_t c = dem.index(oc + kSx * u, j);
-            const double d2 = dist2(oc + kSx * u, j);
-            const double Dd = std::sqrt(d2);
-            const float D = float(Dd);
-            const int m = std::max(u, t);
-            if (m == 1) {  // the diagonal neighbour: no grid line strictly between
-                Sc[u] = kNoCrossing;
-                classify<false>(c, d2, Dd, kNoCrossing, kNoCrossing, kNoCrossing, tally);
-                continue;
-            }
-            const int k = std::min(K, m - 1);
-            float best = kNoCrossing;
-            auto cross = [&](float z, float sParam) {
-                const float d = D * (1.0f - sParam);
-                const float slope = (z - fccd * d * d - fzo) / d;
-                if (slope > best) best = slope;  // NaN (nodata) never blocks
-            };
-            // Columns u - a, s = a/u <= k/m  <=>  a m <= k u.
-            for (int a = 1; a < u && a * m <= k * u; ++a) {
-                const float sParam = float(a) / float(u);
-                const float y = float(t) - sParam * float(t);
-                const int y0 = std::min(int(std::floor(y)), t);
-                const float w = y - float(y0);
-                const float z0 = zAt(u - a, y0);
-                cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(u - a, y0 + 1), sParam);
-            }
-            // Rows t - b, s = b/t <= k/m.
-            for (int b = 1; b < t && b * m <= k * t; ++b) {
-                const float sParam = float(b) / float(t);
-                const float x = float(u) - sParam * float(u);
-                const int x0 = std::min(int(std::floor(x)), u);
-                const float w = x - float(x0);
-                const float z0 = zAt(x0, t - b);
-                cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(x0 + 1, t - b), sParam);
-            }
-            // S at the k-th line of the dominant family.
-            float si;
-            if (t > u) {
-                const float x = float(u) - float(k) * float(u) / float(t);
-                const int x0 = std::min(int(std::floor(x)), u);
-                const float w = x - float(x0);
-                const float a0 = sAt(x0, t - k);
-                si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(x0 + 1, t - k);
-            } else {
-                const float y = float(t) - float(k) * float(t) / float(u);
-                const int y0 = std::min(int(std::floor(y)), t);
-                const float w = y - float(y0);
-                const float a0 = sAt(u - k, y0);  // rows t - k .. t (row t: computed earlier in this row)
-                si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(u - k, y0 + 1);
-            }
-            const float sc = best > si ? best : si;
-            Sc[u] = sc;
-            classify<false>(c, d2, Dd, sc, sc, sc, tally);
+        const std::size_t c = dem.index(oc + kSx * u, j);
+        const double d2 = dist2(oc + kSx * u, j);
+        const double Dd = std::sqrt(d2);
+        const float D = float(Dd);
+        const int m = std::max(u, t);
+        if (m == 1) {  // the diagonal neighbour: no grid line strictly between
+            Sc[u] = kNoCrossing;
+            classify<false>(c, d2, Dd, kNoCrossing, kNoCrossing, kNoCrossing, tally);
+            return;
         }
+        const int k = std::min(K, m - 1);
+        float best = kNoCrossing;
+        auto cross = [&](float z, float sParam) {
+            const float d = D * (1.0f - sParam);
+            const float slope = (z - fccd * d * d - fzo) / d;
+            if (slope > best) best = slope;  // NaN (nodata) never blocks
+        };
+        // Columns u - a, s = a/u <= k/m  <=>  a m <= k u.
+        for (int a = 1; a < u && a * m <= k * u; ++a) {
+            const float sParam = float(a) / float(u);
+            const float y = float(t) - sParam * float(t);
+            const int y0 = std::min(int(std::floor(y)), t);
+            const float w = y - float(y0);
+            const float z0 = zAt(u - a, y0);
+            cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(u - a, y0 + 1), sParam);
+        }
+        // Rows t - b, s = b/t <= k/m.
+        for (int b = 1; b < t && b * m <= k * t; ++b) {
+            const float sParam = float(b) / float(t);
+            const float x = float(u) - sParam * float(u);
+            const int x0 = std::min(int(std::floor(x)), u);
+            const float w = x - float(x0);
+            const float z0 = zAt(x0, t - b);
+            cross(w == 0.0f ? z0 : (1.0f - w) * z0 + w * zAt(x0 + 1, t - b), sParam);
+        }
+        // S at the k-th line of the dominant family.
+        float si;
+        if (t > u) {
+            const float x = float(u) - float(k) * float(u) / float(t);
+            const int x0 = std::min(int(std::floor(x)), u);
+            const float w = x - float(x0);
+            const float a0 = sAt(x0, t - k);
+            si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(x0 + 1, t - k);
+        } else {
+            const float y = float(t) - float(k) * float(t) / float(u);
+            const int y0 = std::min(int(std::floor(y)), t);
+            const float w = y - float(y0);
+            const float a0 = sAt(u - k, y0);  // rows t - k .. t (row t: computed earlier in this row)
+            si = w == 0.0f ? a0 : (1.0f - w) * a0 + w * sAt(u - k, y0 + 1);
+        }
+        const float sc = best > si ? best : si;
+        Sc[u] = sc;
+        classify<false>(c, d2, Dd, sc, sc, sc, tally);
     }
 
+    // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q, K >= 2 lines (see above).
+    template <int kSx, bool kAlt, bool kShadow>
+    void rowSegmentLines(QuadrantRing& q, int t, int u0, int u1, int K, const float* axisY, Tally& tally) const {
+        float* Sc = q.s.data() + q.slot(t);
+        if (u0 == 1) Sc[0] = axisY[t];
+        int u = u0;
+        if (t <= K)
+            for (; u < std::min(u1, K + 1); ++u) cellLines<kSx>(q, t, u, K, tally);
+        for (; u < u1; u += kLinesBlock) linesBlock<kSx, kAlt, kShadow>(q, t, u, std::min(u1, u + kLinesBlock), K, tally);
+    }
+
+    // Cells [ub, ue) of row t, all with max(u, t) > K (so k = K), ue - ub <= kLinesBlock.
+    template <int kSx, bool kAlt, bool kShadow>
+    void linesBlock(QuadrantRing& q, int t, int ub, int ue, int K, Tally& tally) const {
+        const int nx = dem.nx;
+        const std::ptrdiff_t rowOff = std::ptrdiff_t(orow + q.sy * t) * nx + oc;
+        const std::ptrdiff_t down = -std::ptrdiff_t(q.sy) * nx;  // row t -> row t - 1 in the raster
+        const float* __restrict Zc = dem.z.data() + rowOff;      // Zc[b down + kSx x]: z at (x, t - b)
+        CellState* __restrict st = state + rowOff;
+        float* __restrict al = kAlt ? alt + rowOff : nullptr;
+        float* __restrict sh = kShadow ? shadow + rowOff : nullptr;
+        float* __restrict Sc = q.s.data() + q.slot(t);
+        const float* __restrict iu = invU;
+        const float fcx = float(cx), fccd = float(ccd), fzo = float(zo), fht = float(ht);
+        const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
+        const float dyf = float(t * cy), dy2 = dyf * dyf;
+        const float invT = invU[t], ft = float(t);
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        alignas(64) float Dv[kLinesBlock], invDv[kLinesBlock], d2v[kLinesBlock], best[kLinesBlock], si[kLinesBlock];
+
+        for (int u = ub; u < ue; ++u) {
+            const float dx = float(u) * fcx;
+            const float d2 = dx * dx + dy2;
+            const float D = std::sqrt(d2);
+            d2v[u - ub] = d2;
+            Dv[u - ub] = D;
+            invDv[u - ub] = 1.0f / D;
+            best[u - ub] = kNoCrossing;
+        }
+        // Columns u - a, a = 1 .. K: kept when a < u and a m <= K u, i.e. u >= max(a + 1, ceil(a t / K)).
+        for (int a = 1; a <= K; ++a) {
+            const int lo = std::max({ub, a + 1, (a * t + K - 1) / K});
+            columnPieces(a, t, lo, ue, [&](int s, int e, int qq) {
+                // z at (u - a, t - qq) and (u - a, t - qq + 1): z0p[kSx u], z1p[kSx u]
+                const float* __restrict z0p = Zc + qq * down - kSx * a;
+                const float* __restrict z1p = Zc + (qq - 1) * down - kSx * a;
+                for (int u = s; u < e; ++u) {
+                    const int r = qq * u - a * t;  // y = t (u - a)/u = y0 + r/u exactly
+                    const float w = float(r) * iu[u];
+                    const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
+                    const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
+                    const float d = Dv[u - ub] * (float(u - a) * iu[u]);
+                    const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
+                    const float slope = (zx - fccd * d * d - fzo) * invd;
+                    best[u - ub] = slope > best[u - ub] ? slope : best[u - ub];  // NaN (nodata) never blocks
+                }
+            });
+        }
+        // Rows t - b, b = 1 .. min(K, t - 1): kept when b m <= K t, i.e. u <= K t / b.
+        for (int b = 1; b <= std::min(K, t - 1); ++b) {
+            const int hi = std::min(ue, K * t / b + 1);
+            const float fr = float(t - b) * invT, rInv = ft * invU[t - b];  // (t - b)/t, t/(t - b)
+            const float* __restrict zr = Zc + b * down;
+            rowPieces(b, t, ub, hi, [&](int s, int e, int p) {
+                for (int u = s; u < e; ++u) {
+                    const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
+                    const float w = float(r) * invT;
+                    const float z0 = zr[kSx * (u - p)], z1 = zr[kSx * (u - p + 1)];
+                    const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
+                    const float d = Dv[u - ub] * fr;
+                    const float slope = (zx - fccd * d * d - fzo) * (invDv[u - ub] * rInv);
+                    best[u - ub] = slope > best[u - ub] ? slope : best[u - ub];
+                }
+            });
+        }
+        // S at the K-th line. u < t: row t - K, between columns u - p and u - p + 1.
+        const int yEnd = std::min(ue, t);
+        if (ub < yEnd) {
+            const float* __restrict sr = q.s.data() + q.slot(t - K);
+            rowPieces(K, t, ub, yEnd, [&](int s, int e, int p) {
+                for (int u = s; u < e; ++u) {
+                    const int r = p * t - u * K;
+                    const float w = float(r) * invT;
+                    const float s0 = sr[u - p], s1 = sr[u - p + 1];
+                    si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                }
+            });
+        }
+        // u >= t: column u - K, between rows t - q and t - q + 1; q = 1 (u > K t) reads row t itself.
+        const int xBegin = std::max(ub, t);
+        const int seqBegin = std::min(ue, std::max(xBegin, K * t + 1));
+        if (xBegin < seqBegin) {
+            columnPieces(K, t, xBegin, seqBegin, [&](int s, int e, int qq) {
+                const int y0 = t - qq;
+                const float* __restrict s0p = q.s.data() + q.slot(y0);
+                const float* __restrict s1p = q.s.data() + q.slot(y0 + 1);
+                for (int u = s; u < e; ++u) {
+                    const int r = qq * u - K * t;
+                    const float w = float(r) * iu[u];
+                    const float s0 = s0p[u - K], s1 = s1p[u - K];
+                    si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                }
+            });
+        }
+        for (int u = ub; u < seqBegin; ++u) Sc[u] = best[u - ub] > si[u - ub] ? best[u - ub] : si[u - ub];
+        if (seqBegin < ue) {
+            const float* __restrict sp = q.s.data() + q.slot(t - 1);
+            for (int u = seqBegin; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
+                const int r = u - K * t;
+                const float w = float(r) * iu[u];
+                const float s0 = sp[u - K], s1 = Sc[u - K];
+                const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                Sc[u] = best[u - ub] > sI ? best[u - ub] : sI;
+            }
+        }
+        // Classification (as rowSegment's; branch-free).
+        std::size_t vis = 0;
+        for (int u = ub; u < ue; ++u) {
+            const float sc = Sc[u];
+            const float zc = Zc[kSx * u];
+            const float d2 = d2v[u - ub];
+            const float curv = fccd * d2;
+            const float targetSlope = (zc + fht - curv - fzo) * invDv[u - ub];
+            const bool valid = zc == zc;
+            const bool inRange = d2 <= fmd2;
+            const bool v = targetSlope >= sc;
+            const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
+                                             : (!inRange ? std::uint8_t(CellState::OutOfRange)
+                                                         : (v ? std::uint8_t(CellState::Visible)
+                                                              : std::uint8_t(CellState::Invisible)));
+            st[kSx * u] = CellState(code);
+            if constexpr (kAlt) al[kSx * u] = valid && inRange ? std::max(zc, fzo + sc * Dv[u - ub] + curv) : nan;
+            if constexpr (kShadow) sh[kSx * u] = valid && inRange ? fzo + sc * Dv[u - ub] + curv : nan;
+            vis += std::size_t(valid & inRange & v);
+        }
+        tally.visible += vis;
+    }
     // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q. Upwind point x' of (u, t):
     //   u < t  (y dominant): on row t - 1 between (u, t-1) [weight 1 - w] and (u-1, t-1) [w],
     //                        w = u/t;

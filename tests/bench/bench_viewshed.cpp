@@ -1,7 +1,7 @@
 // Viewshed accuracy and speed against gdal_viewshed (in-process GDALViewshedGenerate) and the
 // brute-force R3 line of sight, on the real DEMs of ../shared/data/dems.
 //
-//   build/bin/bench_viewshed [FILTER...] [--no-r3-big] [--repeat K] [--threads T]
+//   build/bin/bench_viewshed [FILTER...] [--no-r3-big] [--repeat K] [--threads T] [--lines 1,2,3,4,6]
 //
 // For each case (a DEM, an observer cell, an observer height): the visible cell counts of gdal
 // (GVM_Edge, the mode gdal_viewshed uses; GVOT_NORMAL; same observer, heights, curvature
@@ -10,9 +10,14 @@
 // gets wrong against R3 (over the valid cells: gdal treats nodata as terrain and gives it a value,
 // R3 has no target there); and the times (best of K; gdal reads from an in-memory copy of the
 // DEM, so all three are compute only). FILTER words select cases whose name contains one of
-// them. --no-r3-big skips R3 (and the wrong counts) on DEMs over 2 M cells. A plain main that
+// them. --no-r3-big skips R3 (and the wrong counts) on DEMs over 2 M cells. --lines: the sweep
+// line counts (ViewshedOptions::sweepLines) run side by side, each case, same run: wrong cells and
+// best-of-K compute per count, summed at the end. Also per case the streaming floor: one pass on
+// the same threads that reads the DEM and writes one byte a cell (what the sweep must at least
+// touch), best of K. A plain main that
 // prints a table (not a Google Benchmark fixture: each case needs several different runs).
 #include "engine/io/raster_io.h"
+#include "engine/scratch_buffer.h"
 #include "engine/terrain.h"
 
 #include <gdal.h>
@@ -124,11 +129,22 @@ int main(int argc, char** argv) {
     bool r3Big = true;
     int repeat = 3;
     int threads = 0;  // engine threads (0: all)
+    std::vector<int> lineCounts = {1, 2, 3, 4, 6};
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         if (a == "--no-r3-big") r3Big = false;
         else if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
         else if (a == "--threads" && i + 1 < argc) threads = std::max(0, std::atoi(argv[++i]));
+        else if (a == "--lines" && i + 1 < argc) {
+            lineCounts.clear();
+            for (const char* p = argv[++i]; *p;) {
+                char* end = nullptr;
+                const long v = std::strtol(p, &end, 10);
+                if (end == p) break;
+                if (v >= 1 && v <= 64) lineCounts.push_back(int(v));
+                p = *end == ',' ? end + 1 : end;
+            }
+        }
         else if (a.rfind("--benchmark", 0) == 0) continue;  // tolerate Google Benchmark flags
         else filters.push_back(a);
     }
@@ -164,8 +180,15 @@ int main(int argc, char** argv) {
                 hc, threads, repeat, cc, GDALVersionInfo("RELEASE_NAME"));
     std::printf("%-22s %9s | %8s %8s %8s %8s | %7s %7s %7s | %9s %8s %8s %9s | %7s\n", "case", "valid", "vis:gdal",
                 "sweep", "exact", "R3", "wrong:g", "sweep", "exact", "ms:gdal", "sweep", "exact", "R3", "checks");
-    long long totalWrong[5] = {0, 0, 0, 0, 0};
-    int casesSweepBeatsGdal[3] = {0, 0, 0}, casesWithR3 = 0;
+    long long totalWrong[3] = {0, 0, 0};
+    int casesSweepBeatsGdal = 0, casesWithR3 = 0;
+    const std::size_t nL = lineCounts.size();
+    std::vector<long long> wrongPerL(nL, 0);
+    std::vector<double> msPerL(nL, 0.0), msPerLBig(nL, 0.0);
+    std::vector<int> beatsGdalPerL(nL, 0);
+    double gdalMsTotal = 0, gdalMsBig = 0, exactMsTotal = 0, exactMsBig = 0, sweepMsTotal = 0, sweepMsBig = 0,
+           floorMsBig = 0;
+    const int defaultLines = ViewshedOptions{}.sweepLines;
     for (const Case& cs : cases) {
         if (!filters.empty() &&
             std::none_of(filters.begin(), filters.end(), [&](const std::string& f) { return cs.name.find(f) != std::string::npos; }))
@@ -204,17 +227,39 @@ int main(int argc, char** argv) {
             exact = computeViewshed(f, o, vo);
             exactMs = std::min(exactMs, msSince(t0));
         }
-        // The sweep with 2 and 3 grid lines crossed exactly per step (ViewshedOptions::sweepLines).
-        Viewshed sweepL[2];
-        double sweepLMs[2] = {1e300, 1e300};
-        for (int l = 0; l < 2; ++l) {
-            ViewshedOptions vl = vo;
-            vl.method = ViewshedMethod::Sweep;
-            vl.sweepLines = 2 + l;
+        // The sweep per line count (ViewshedOptions::sweepLines), interleaved per repeat so that
+        // a burst of load on the shared machine hits every count alike.
+        std::vector<Viewshed> sweepL(nL);
+        std::vector<double> sweepLMs(nL, 1e300);
+        {
+            ViewshedSolver solver;  // as a repeated caller: scratch kept between solves
+            for (int k = 0; k < repeat; ++k)
+                for (std::size_t l = 0; l < nL; ++l) {
+                    ViewshedOptions vl = vo;
+                    vl.method = ViewshedMethod::Sweep;
+                    vl.sweepLines = lineCounts[l];
+                    auto t0 = Clock::now();
+                    solver.solve(f, o, vl, sweepL[l]);
+                    sweepLMs[l] = std::min(sweepLMs[l], msSince(t0));
+                }
+        }
+        // Streaming floor: read every height, write one byte a cell, on the engine's threads.
+        double floorMs = 1e300;
+        {
+            const int T = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+            SweepVector<std::uint8_t> bytes(f.count());  // reused, as the solver reuses its output
             for (int k = 0; k < repeat; ++k) {
                 auto t0 = Clock::now();
-                sweepL[l] = computeViewshed(f, o, vl);
-                sweepLMs[l] = std::min(sweepLMs[l], msSince(t0));
+                std::vector<std::thread> pool;
+                auto part = [&](int id) {
+                    const std::size_t b = f.count() * std::size_t(id) / std::size_t(T);
+                    const std::size_t e = f.count() * std::size_t(id + 1) / std::size_t(T);
+                    for (std::size_t i = b; i < e; ++i) bytes[i] = std::uint8_t(f.z[i] > 100.0f);
+                };
+                for (int id = 1; id < T; ++id) pool.emplace_back(part, id);
+                part(0);
+                for (auto& th : pool) th.join();
+                floorMs = std::min(floorMs, msSince(t0));
             }
         }
 
@@ -227,7 +272,8 @@ int main(int argc, char** argv) {
             r3Ms = msSince(t0);
         }
         std::size_t visG = 0, visR3 = 0;
-        long long wrongG = 0, wrongS = 0, wrongE = 0, wrongL[2] = {0, 0};
+        long long wrongG = 0, wrongS = 0, wrongE = 0;
+        std::vector<long long> wrongL(nL, 0);
         // Where the wrong cells are: [method][0] false visible, [1] false hidden, [2] on the
         // observer's row or column, [3] next to a nodata cell (8-neighbourhood).
         long long where[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
@@ -250,7 +296,7 @@ int main(int argc, char** argv) {
             wrongG += gv != rv;
             wrongS += sv != rv;
             wrongE += (exact.state[i] == CellState::Visible) != rv;
-            for (int l = 0; l < 2; ++l) wrongL[l] += (sweepL[l].state[i] == CellState::Visible) != rv;
+            for (std::size_t l = 0; l < nL; ++l) wrongL[l] += (sweepL[l].state[i] == CellState::Visible) != rv;
             const int c = int(i % std::size_t(f.nx)), r = int(i / std::size_t(f.nx));
             const bool m[2] = {gv, sv};
             for (int k = 0; k < 2; ++k) {
@@ -264,12 +310,24 @@ int main(int argc, char** argv) {
             totalWrong[0] += wrongG;
             totalWrong[1] += wrongS;
             totalWrong[2] += wrongE;
-            totalWrong[3] += wrongL[0];
-            totalWrong[4] += wrongL[1];
-            casesSweepBeatsGdal[0] += wrongS < wrongG;
-            casesSweepBeatsGdal[1] += wrongL[0] < wrongG;
-            casesSweepBeatsGdal[2] += wrongL[1] < wrongG;
+            casesSweepBeatsGdal += wrongS < wrongG;
+            for (std::size_t l = 0; l < nL; ++l) {
+                wrongPerL[l] += wrongL[l];
+                beatsGdalPerL[l] += wrongL[l] < wrongG;
+            }
             ++casesWithR3;
+        }
+        const bool big = cs.name.find("N48W125") != std::string::npos;
+        gdalMsTotal += g.ms;
+        exactMsTotal += exactMs;
+        sweepMsTotal += sweepMs;
+        for (std::size_t l = 0; l < nL; ++l) msPerL[l] += sweepLMs[l];
+        if (big) {
+            gdalMsBig += g.ms;
+            exactMsBig += exactMs;
+            sweepMsBig += sweepMs;
+            floorMsBig += floorMs;
+            for (std::size_t l = 0; l < nL; ++l) msPerLBig[l] += sweepLMs[l];
         }
         char r3Vis[32], wg[32], ws[32], we[32], r3t[32];
         if (doR3) {
@@ -290,18 +348,35 @@ int main(int argc, char** argv) {
                         "%lld next to nodata); sweep %lld / %lld (%lld, %lld)\n",
                         where[0][0], where[0][1], where[0][2], where[0][3], where[1][0], where[1][1], where[1][2],
                         where[1][3]);
-        if (doR3)
-            std::printf("  sweep with 2 / 3 grid lines exact per step: wrong %lld / %lld, %.2f / %.2f ms\n", wrongL[0],
-                        wrongL[1], sweepLMs[0], sweepLMs[1]);
+        std::printf("  sweep lines");
+        for (std::size_t l = 0; l < nL; ++l) std::printf(" %d: wrong %s%lld, %.2f ms;", lineCounts[l], doR3 ? "" : "(no R3) ",
+                                                        wrongL[l], sweepLMs[l]);
+        std::printf(" streaming floor %.2f ms\n", floorMs);
         if (cs.name.rfind("n43 gdal-test", 0) == 0)
             std::printf("  n43 (GDAL's autotest: -ox 621528 -oy 4817617 -oz 100): gdal here %zu visible of %zu valid "
                         "cells (%zu of %zu counting nodata as terrain; GDAL's expectation: 6579 of 14420); observer cell (%d, %d)\n",
                         visG, valid,
                         std::size_t(std::count(g.vis.begin(), g.vis.end(), std::uint8_t(255))), f.count(), o.x, o.y);
     }
-    std::printf("total wrong cells vs R3: gdal %lld, sweep %lld, exact %lld; sweep with 2 lines %lld, 3 lines %lld\n",
-                totalWrong[0], totalWrong[1], totalWrong[2], totalWrong[3], totalWrong[4]);
-    std::printf("cases where the sweep has fewer wrong cells than gdal: %d of %d (1 line), %d (2 lines), %d (3 lines)\n",
-                casesSweepBeatsGdal[0], casesWithR3, casesSweepBeatsGdal[1], casesSweepBeatsGdal[2]);
+    std::printf("total wrong cells vs R3: gdal %lld, sweep (default, %d lines) %lld, exact %lld\n", totalWrong[0],
+                defaultLines, totalWrong[1], totalWrong[2]);
+    std::printf("cases where the default sweep has fewer wrong cells than gdal: %d of %d\n", casesSweepBeatsGdal,
+                casesWithR3);
+    std::printf("compute ms summed over the cases (N48W125 cases alone): gdal %.2f (%.2f), default sweep %.2f (%.2f), "
+                "exact %.2f (%.2f), streaming floor on N48W125 %.2f\n",
+                gdalMsTotal, gdalMsBig, sweepMsTotal, sweepMsBig, exactMsTotal, exactMsBig, floorMsBig);
+    std::printf("%6s %12s %10s %14s %12s %14s\n", "lines", "wrong vs R3", "<gdal in", "ms all cases", "x 1 line",
+                "ms N48W125");
+    double ms1 = 0, ms1Big = 0;
+    for (std::size_t l = 0; l < nL; ++l)
+        if (lineCounts[l] == 1) ms1 = msPerL[l], ms1Big = msPerLBig[l];
+    for (std::size_t l = 0; l < nL; ++l)
+        std::printf("%6d %12lld %7d/%-2d %14.2f %12.2f %14.2f\n", lineCounts[l], wrongPerL[l], beatsGdalPerL[l],
+                    casesWithR3, msPerL[l], ms1 > 0 ? msPerL[l] / ms1 : 0.0, msPerLBig[l]);
+    if (ms1Big > 0) {
+        std::printf("N48W125 compute / 1 line:");
+        for (std::size_t l = 0; l < nL; ++l) std::printf(" %d: %.2f", lineCounts[l], msPerLBig[l] / ms1Big);
+        std::printf("\n");
+    }
     return 0;
 }
