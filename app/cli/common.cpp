@@ -37,6 +37,23 @@ void addSceneOptions(CLI::App& cmd, SceneOptions& opts, bool sceneRequired) {
         ->capture_default_str();
 }
 
+void addSweepCellsOption(CLI::App& cmd, SceneOptions& opts) {
+    cmd.add_option("--sweep-cells", opts.sweepCells,
+                   "Method sweep: follow the ray from each node back K cells exactly (phi sampled at every grid "
+                   "crossing) before interpolating psi, so shadow edges smear K times less often; slower (K = 8: about "
+                   "10 times the time of K = 1; docs/visibility.md) (default " +
+                       std::to_string(kDefaultSweepCells) + ": the paper's sweep)")
+        ->check(CLI::Range(1, kMaxSweepCells))
+        ->type_name("K");
+}
+
+int sweepCellsFor(const SceneOptions& opts, bool straightSweep) {
+    if (opts.sweepCells == 0) return kDefaultSweepCells;
+    if (!straightSweep)
+        throw InputError("--sweep-cells: only with --method sweep, one observer and straight rays", "sweepCells");
+    return opts.sweepCells;
+}
+
 LoadedScene loadSceneWithOverrides(const SceneOptions& opts) {
     LoadedScene out;
     out.scene = opts.scenePath.empty() ? defaultScene() : loadScene(opts.scenePath);

@@ -60,10 +60,18 @@ struct SceneOptions {
     std::string resolution;  // "N" (all axes) or "NX,NY[,NZ]"; empty: the scene's
     std::string method = "sweep";
     std::string groupScale;  // --group-scale S; empty: the scene's (engine/grouping.h)
+    int sweepCells = 0;      // --sweep-cells K (solve, query); 0: not given (kDefaultSweepCells)
 };
 
 // Adds SCENE (positional; required or optional), --observer, --resolution and --method.
 void addSceneOptions(CLI::App& cmd, SceneOptions& opts, bool sceneRequired);
+
+// Adds --sweep-cells K (SweepOptions::sweepCells, 1 .. kMaxSweepCells) to solve and query.
+void addSweepCellsOption(CLI::App& cmd, SceneOptions& opts);
+// The sweep's cells: the option's K, or kDefaultSweepCells when it was not given. InputError
+// "--sweep-cells: ..." when it was given for what does not run the straight-ray sweep (method
+// pde, exact or multilevel, several observers, a scene with bent rays).
+int sweepCellsFor(const SceneOptions& opts, bool straightSweep);
 
 // The first lines of a solve's summary: "scene ... (ND, K occluders)" and "grid NX x NY = N
 // nodes, h = ..." (solve, solve --observers, solve --method multilevel).

@@ -44,7 +44,7 @@ std::vector<Point> readPoints(std::istream& in, const std::string& name, int dim
 
 template <int D>
 std::string answer(const LoadedScene& ls, VisibilityMethod method, const std::vector<Point>& points,
-                   const std::string& pointsName) {
+                   const std::string& pointsName, int sweepCells) {
     const Scene& scene = ls.scene;
     const Grid<D> grid = scene.grid<D>();
     const Occluders<D>& occ = scene.occluders<D>();
@@ -92,6 +92,7 @@ std::string answer(const LoadedScene& ls, VisibilityMethod method, const std::ve
         checkObserverFrom<D>(phi, observer, ls.observerOrigin);
         SweepOptions so;
         so.method = method;
+        so.sweepCells = sweepCells;  // --sweep-cells, checked in runQuery
         VisibilitySolver<D> solver(so);
         const Field<D>& field = solver.solve(phi, observer);
         for (std::size_t i = 0; i < pts.size(); ++i) psi[i] = field.sample(pts[i]);
@@ -123,6 +124,7 @@ CLI::App* addQueryCommand(CLI::App& parent, QueryOptions& opts) {
     CLI::App* cmd = parent.add_subcommand(
         "query", "Visibility of given points: prints \"psi visible\" per point (visible = 1 when psi >= 0)");
     addSceneOptions(*cmd, opts.scene, /*sceneRequired=*/true);
+    addSweepCellsOption(*cmd, opts.scene);
     cmd->add_option("--points", opts.points,
                     "File with one point per line (2 or 3 numbers; blank lines and # comments skipped), "
                     "or - for stdin")
@@ -152,14 +154,17 @@ int runQuery(const QueryOptions& opts, std::istream& in, std::ostream& out, std:
             throw InputError("--observers: " + ls.scene.source + " bends the rays (\"rays\"); several observers need straight rays");
     }
     const int D = ls.scene.dimension;
+    // --sweep-cells: the straight-ray sweep of one observer only.
+    const int sweepCells = sweepCellsFor(opts.scene, !multilevel && method == VisibilityMethod::Sweep &&
+                                                         opts.observers.empty() && ls.scene.rays.straight());
     if (method != VisibilityMethod::Exact && !multilevel) warnIfHuge(ls.scene.nodeCount(), err);
 
     const std::vector<Point> points = readPointsFile(opts.points, in, D);
     const std::string pointsName = opts.points == "-" ? "<stdin>" : opts.points;
     std::string text = multilevel ? answerMultilevel(ls, opts.levels, points, pointsName)
                        : !opts.observers.empty() ? answerObservers(ls, method, points, pointsName, opts.observers)
-                       : D == 2            ? answer<2>(ls, method, points, pointsName)
-                                           : answer<3>(ls, method, points, pointsName);
+                       : D == 2            ? answer<2>(ls, method, points, pointsName, sweepCells)
+                                           : answer<3>(ls, method, points, pointsName, sweepCells);
     out << text;
     out.flush();
     return kExitOk;

@@ -69,6 +69,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         SweepOptions so;
         so.method = method;
         so.threads = opts.threads;
+        so.sweepCells = sweepCellsFor(opts.scene, true);  // checked in runSolve
         solver.setOptions(so);
         r.threads = solver.threadCount();
         for (int k = 0; k < opts.repeat; ++k) {
@@ -102,6 +103,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         s["observer"] = pointJson<D>(observer, -1);
         s["occluders"] = occ.count();
         s["rays"] = std::string(rayFieldTypeName(scene.rays.type));
+        if (method == VisibilityMethod::Sweep && !bent) s["sweep_cells"] = sweepCellsFor(opts.scene, true);
         if (bent && method != VisibilityMethod::Exact) {
             s["sweeps"] = bender.stats().sweeps;
             s["rounds"] = bender.stats().rounds;
@@ -126,8 +128,11 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
     for (int a = 0; a < D; ++a) obs[a] = observer[a];
     std::string text = sceneSummaryLines<D>(scene, grid, occ.count());
     text += format("observer  %s\n", formatPoint(obs, D).c_str());
-    text += format("method    %s, %d thread%s\n", std::string(methodName(method)).c_str(), r.threads,
+    text += format("method    %s, %d thread%s", std::string(methodName(method)).c_str(), r.threads,
                    r.threads == 1 ? "" : "s");
+    if (method == VisibilityMethod::Sweep && !bent && sweepCellsFor(opts.scene, true) != 1)
+        text += format(", %d sweep cells", sweepCellsFor(opts.scene, true));
+    text += "\n";
     if (bent) {
         text += format("rays      %s", std::string(rayFieldTypeName(scene.rays.type)).c_str());
         if (method != VisibilityMethod::Exact)
@@ -155,6 +160,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
 CLI::App* addSolveCommand(CLI::App& parent, SolveOptions& opts) {
     CLI::App* cmd = parent.add_subcommand("solve", "Solve the visibility function psi on the scene's grid");
     addSceneOptions(*cmd, opts.scene, /*sceneRequired=*/false);
+    addSweepCellsOption(*cmd, opts.scene);
     cmd->add_option("--threads", opts.threads, "Worker threads (0: all hardware threads)")
         ->check(CLI::Range(0, 1024))
         ->type_name("T")
@@ -212,6 +218,9 @@ int runSolve(const SolveOptions& opts, std::ostream& out, std::ostream& err) {
         if (!opts.observers.empty())
             throw InputError("--observers: " + ls.scene.source + " bends the rays (\"rays\"); several observers need straight rays");
     }
+    // --sweep-cells: the straight-ray sweep of one observer only.
+    sweepCellsFor(opts.scene, !multilevel && method == VisibilityMethod::Sweep && opts.observers.empty() &&
+                                  ls.scene.rays.straight());
     if (multilevel) return runSolveMultilevel(opts, ls, start, out);
     warnIfHuge(ls.scene.nodeCount(), err);
     if (!opts.observers.empty()) return runSolveObservers(opts, ls, method, start, out);
