@@ -10,6 +10,7 @@
 #
 #   scripts/bench_multilevel.sh [BUILD_DIR] [OUT_DIR]     (default build-bench, /tmp/vantage-ml)
 #   NS_ML="128 256 512 1024" NS_SINGLE="128 256 512" THREADS=2 SCENES="city terrain" scripts/bench_multilevel.sh
+#   (NS_SINGLE=" " skips the single level; an empty value means the default)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build-bench}
