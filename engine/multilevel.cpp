@@ -599,11 +599,12 @@ template <int D>
 const MultilevelStats& MultilevelSolver<D>::solve(const Grid<D>& grid, const Occluders<D>& occ,
                                                   const Vec& observer) {
     // Balls, boxes and heightfields: meshes have no cheap on-demand phi (docs/multilevel.md).
-    if constexpr (D == 3)
-        if (!occ.meshes.empty())
-            throw InputError("method multilevel: mesh occluders are not supported (their phi is a winding number and a "
-                             "nearest-triangle search per node; use sweep)",
-                             "method");
+    if (!occ.meshes.empty())
+        throw InputError("method multilevel: mesh occluders are not supported (their phi is a winding number and a "
+                         "nearest-triangle search per node; use sweep)",
+                         "method");
+    if (D == 2 && !occ.heightfields.empty())
+        throw InputError("method multilevel: heightfield occluders exist in 3D only", "method");
     if (occ.heightfields.size() > 64)
         throw InputError("method multilevel: at most 64 heightfield occluders", "method");
     // phi on demand is the occluders' own: the grouping by scale is of a sampled field.
