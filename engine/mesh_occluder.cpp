@@ -843,11 +843,12 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
             int c0[3], c1[3];
             bool off = false;
             for (int a = 0; a < 3; ++a) {
-                const double i0 = std::floor((lo[a] - grid.origin[a]) / grid.spacing[a]) - fs;
-                const double i1 = std::ceil((hi[a] - grid.origin[a]) / grid.spacing[a]) + fs;
-                if (i1 < 0.0 || i0 > grid.n[a] - 1) off = true;
-                c0[a] = cellOf(int(std::clamp(i0, 0.0, double(grid.n[a] - 1))), a);
-                c1[a] = cellOf(int(std::clamp(i1, 0.0, double(grid.n[a] - 1))), a);
+                // The cells [C fs, (C + 1) fs] (in nodes) that meet the box grown by one cell.
+                const double x0 = (lo[a] - grid.origin[a]) / grid.spacing[a] - fs;
+                const double x1 = (hi[a] - grid.origin[a]) / grid.spacing[a] + fs;
+                if (x1 < 0.0 || x0 > grid.n[a] - 1) off = true;
+                c0[a] = int(std::clamp(std::floor(x0 / fs), 0.0, double(fc[a] - 1)));
+                c1[a] = int(std::clamp(std::floor(x1 / fs), 0.0, double(fc[a] - 1)));
             }
             if (off) continue;
             for (int C = c0[2]; C <= c1[2]; ++C)

@@ -1,7 +1,7 @@
 // The build cost of phi for a mesh occluder (engine/mesh_occluder.h): a generated city of about
 // 100 k triangles on a 192^3 grid (the target: under 2 s on 2 cores).
 //
-//   build/bin/bench_mesh_occluder [--n N] [--threads T] [--repeat K] [--lots L] [--open] [--obj FILE]
+//   build/bin/bench_mesh_occluder [--n N] [--threads T] [--repeat K] [--lots L] [--open] [--obj FILE] [--check K]
 //
 // The city: L x L lots on [0.05, 0.95]^2 (default L = 46), each with one building, a box of random
 // footprint (50-85 % of the lot) and height (0.02 .. 0.4, most low), standing at z = 0.04, its
@@ -9,8 +9,9 @@
 // unit cube gridded with N^3 nodes (default 192). Prints the BVH build, the three steps of
 // meshLevelSet (band, sweep, sign; best of K runs, default 3), their total and the peak RSS of the
 // process. --open leaves out the floors (an open mesh, as most downloaded city models: 40 triangles
-// a building, dense anchors). --obj writes the city as an OBJ file (for the viewer or a scene
-// file) and exits.
+// a building; the sign step closes it by fans over the floor outlines). --obj writes the city as
+// an OBJ file (for the viewer or a scene file) and exits. --check K: the sign at K random nodes
+// against the brute-force winding number (exit 1 on a mismatch).
 // A plain main that prints a table (not a Google Benchmark fixture).
 #include "engine/mesh_occluder.h"
 #include "engine/timing.h"
@@ -19,11 +20,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace vantage;
@@ -83,7 +86,7 @@ long peakRssKiB() {
 }  // namespace
 
 int main(int argc, char** argv) {
-    int n = 192, threads = 2, repeat = 3, lots = 46;
+    int n = 192, threads = 2, repeat = 3, lots = 46, check = 0;
     std::string obj;
     bool open = false;
     for (int a = 1; a < argc; ++a) {
@@ -99,9 +102,10 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[a], "--repeat")) repeat = std::max(1, std::atoi(next()));
         else if (!std::strcmp(argv[a], "--lots")) lots = std::max(1, std::atoi(next()));
         else if (!std::strcmp(argv[a], "--obj")) obj = next();
+        else if (!std::strcmp(argv[a], "--check")) check = std::max(0, std::atoi(next()));
         else if (!std::strcmp(argv[a], "--open")) open = true;
         else {
-            std::fprintf(stderr, "usage: %s [--n N] [--threads T] [--repeat K] [--lots L] [--open] [--obj FILE]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--n N] [--threads T] [--repeat K] [--lots L] [--open] [--obj FILE] [--check K]\n", argv[0]);
             return 2;
         }
     }
@@ -125,10 +129,12 @@ int main(int argc, char** argv) {
     const Grid<3> grid = Grid<3>::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(n));
     MeshLevelSetStats best;
     double bestTotal = 1e300;
+    Field<3> phi;  // the last run's, kept for --check only (peak RSS)
     for (int r = 0; r < repeat; ++r) {
         MeshLevelSetStats st;
         t0 = SteadyClock::now();
-        const Field<3> phi = meshLevelSet(grid, mesh, threads, &st);
+        Field<3> run = meshLevelSet(grid, mesh, threads, &st);
+        if (check > 0 && r == repeat - 1) phi = std::move(run);
         const double total = msSince(t0);
         if (total < bestTotal) {
             bestTotal = total;
@@ -150,5 +156,42 @@ int main(int argc, char** argv) {
                     best.closureTriangles, best.fanLatticeNodes, kMeshFanStride, best.exactNodes);
     std::printf("  meshLevelSet    %8.1f ms total (target < 2000 ms)\n", bestTotal);
     std::printf("  peak RSS        %8.1f MiB\n", peakRssKiB() / 1024.0);
+    if (check > 0) {
+        // The sign at K random nodes of the city's box grown by 4 cells, farther than h/2 from the
+        // triangles, against the direct sum of all solid angles (nodes with |w - 1/2| < 0.01, the
+        // hierarchical sums' error, are not counted).
+        std::mt19937_64 rng(99);
+        glm::ivec3 lo, hi;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::max(0, int(std::floor(mesh.boundsMin()[a] / grid.spacing[a])) - 4);
+            hi[a] = std::min(n - 1, int(std::ceil(mesh.boundsMax()[a] / grid.spacing[a])) + 4);
+        }
+        std::uniform_int_distribution<int> px(lo.x, hi.x), py(lo.y, hi.y), pz(lo.z, hi.z);
+        int checked = 0, wrong = 0, near = 0;
+        while (checked + near < check) {
+            const glm::ivec3 at(px(rng), py(rng), pz(rng));
+            const std::size_t i = grid.index(at.x, at.y, at.z);
+            const glm::dvec3 p = grid.node(at);
+            if (mesh.unsignedDistance(p) < 0.5 * grid.spacing.x) continue;
+            double omega = 0.0;
+            for (std::size_t k = 0; k < mesh.triangleCount(); ++k) {
+                const auto tr = mesh.triangle(k);
+                const glm::dvec3 a = tr[0] - p, b = tr[1] - p, c = tr[2] - p;
+                const double la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
+                omega += 2.0 * std::atan2(glm::dot(a, glm::cross(b, c)), la * lb * lc + glm::dot(a, b) * lc +
+                                                                             glm::dot(a, c) * lb + glm::dot(b, c) * la);
+            }
+            const double w = omega / (4.0 * 3.14159265358979323846);
+            if (std::abs(w - 0.5) < 0.01) {
+                ++near;
+                continue;
+            }
+            ++checked;
+            wrong += (phi[i] < 0.0f) != (w >= 0.5);
+        }
+        std::printf("  sign check      %d random nodes of the city's box (> h/2 from the surface) against the direct winding number: "
+                    "%d wrong (%d with |w - 1/2| < 0.01 not counted)\n", checked, wrong, near);
+        if (wrong > 0) return 1;
+    }
     return 0;
 }
