@@ -351,14 +351,19 @@ struct SlopeSweep {
                 Sc[u] = best[u - ub] > sI ? best[u - ub] : sI;
             }
         }
-        // Classification (as rowSegment's; branch-free).
+        // Classification (as rowSegment's; branch-free), in forward order through local arrays:
+        // GCC does not vectorise a loop that mixes bytes and floats accessed in reverse
+        // (kSx = -1), so the reversed reads and writes are loops of one type each.
+        alignas(64) std::uint8_t codes[kLinesBlock];
+        alignas(64) float zf[kLinesBlock], af[kLinesBlock], hf[kLinesBlock];
+        for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
         std::size_t vis = 0;
-        for (int u = ub; u < ue; ++u) {
-            const float sc = Sc[u];
-            const float zc = Zc[kSx * u];
-            const float d2 = d2v[u - ub];
+        for (int i = 0; i < ue - ub; ++i) {
+            const float sc = Sc[ub + i];
+            const float zc = zf[i];
+            const float d2 = d2v[i];
             const float curv = fccd * d2;
-            const float targetSlope = (zc + fht - curv - fzo) * invDv[u - ub];
+            const float targetSlope = (zc + fht - curv - fzo) * invDv[i];
             const bool valid = zc == zc;
             const bool inRange = d2 <= fmd2;
             const bool v = targetSlope >= sc;
@@ -366,13 +371,19 @@ struct SlopeSweep {
                                              : (!inRange ? std::uint8_t(CellState::OutOfRange)
                                                          : (v ? std::uint8_t(CellState::Visible)
                                                               : std::uint8_t(CellState::Invisible)));
-            st[kSx * u] = CellState(code);
-            if constexpr (kAlt) al[kSx * u] = valid && inRange ? std::max(zc, fzo + sc * Dv[u - ub] + curv) : nan;
-            if constexpr (kShadow) sh[kSx * u] = valid && inRange ? fzo + sc * Dv[u - ub] + curv : nan;
+            codes[i] = code;
+            if constexpr (kAlt) af[i] = valid && inRange ? std::max(zc, fzo + sc * Dv[i] + curv) : nan;
+            if constexpr (kShadow) hf[i] = valid && inRange ? fzo + sc * Dv[i] + curv : nan;
             vis += std::size_t(valid & inRange & v);
         }
+        for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
+        if constexpr (kAlt)
+            for (int u = ub; u < ue; ++u) al[kSx * u] = af[u - ub];
+        if constexpr (kShadow)
+            for (int u = ub; u < ue; ++u) sh[kSx * u] = hf[u - ub];
         tally.visible += vis;
     }
+
     // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q. Upwind point x' of (u, t):
     //   u < t  (y dominant): on row t - 1 between (u, t-1) [weight 1 - w] and (u-1, t-1) [w],
     //                        w = u/t;
