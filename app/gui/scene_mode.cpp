@@ -374,6 +374,7 @@ void SceneMode::addObservers(const std::vector<glm::dvec3>& points, const std::v
 }
 
 std::unique_ptr<SceneMode> SceneMode::resolved(glm::ivec3 resolution) const {
+    if (!model_) return nullptr;
     const Scene& s = model_->scene;
     Scene next = s;
     next.resolution = resolution;

@@ -92,7 +92,7 @@ public:
     // The scene on another grid (the panel's "Resolve"; nodes per axis, 2D: z ignored), a new mode
     // to open in this one's place: the same scene, method and current observer, and the other
     // observers, which it checks against its own phi once loaded (those outside the domain or in
-    // an occluder there are dropped, named in its observerStatus()).
+    // an occluder there are dropped, named in its observerStatus()). Null before the model is loaded.
     std::unique_ptr<SceneMode> resolved(glm::ivec3 resolution) const;
 
     void homeView(render::CameraState& camera, glm::ivec2 viewport) const override;
