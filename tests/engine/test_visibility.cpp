@@ -529,3 +529,37 @@ TEST_CASE("sweep cells: convergence of the misclassified fraction and of max |e|
         }
     }
 }
+
+TEST_CASE("sweep cells: observer on a node, on a face, at a corner, anisotropic grid") {
+    // The strips, slabs and the nodes within K cells of the observer (updateStretch) against
+    // the exact psi wherever the observer is.
+    auto occ = issueScene();
+    auto g = Grid3::fromDomain({0, 0, 0}, {1, 1.2, 0.8}, {41, 45, 29});  // anisotropic h
+    auto phi = sampleLevelSet(g, occ);
+    const glm::dvec3 positions[] = {g.node({4, 22, 14}), {0.1, g.node({0, 10, 0}).y, 0.4}, {0.0, 0.0, 0.0},
+                                    {1.0, 1.2, 0.8}, {0.5, 0.02, 0.79}};
+    for (const auto& o : positions) {
+        CAPTURE(o.x);
+        CAPTURE(o.y);
+        CAPTURE(o.z);
+        auto ex = exactVisibility(g, occ, o);
+        auto e1 = compareCells(solveCells(phi, o, 1), ex);
+        for (int K : {3, 6}) {
+            CAPTURE(K);
+            auto e = compareCells(solveCells(phi, o, K), ex);
+            CHECK(e.badSigns2h == 0);
+            CHECK(e.meanOverH <= e1.meanOverH);
+            CHECK(e.maxOverH <= 2.0);
+        }
+    }
+    auto g2 = Grid2::fromDomain({-1, 0}, {2, 1}, {151, 61});
+    auto phi2 = sampleLevelSet(g2, circlesScene());
+    for (glm::dvec2 o : {glm::dvec2{-1, 0}, glm::dvec2{0.1, 0.4567}, g2.node({20, 30}), glm::dvec2{2, 1}}) {
+        auto ex = exactVisibility(g2, circlesScene(), o);
+        auto e1 = compareCells(solveCells(phi2, o, 1), ex);
+        auto e = compareCells(solveCells(phi2, o, 5), ex);
+        CHECK(e.badSigns2h == 0);
+        CHECK(e.meanOverH <= e1.meanOverH);
+        CHECK(e.maxOverH <= 2.0);
+    }
+}
