@@ -45,9 +45,11 @@ struct ViewshedOptions {
     int threads = 0;                        // 0: hardware concurrency; results identical for any count
     // Sweep: grid lines crossed exactly (R3) before the swept slope is interpolated (eq. 2.3 taken
     // that many lines at a time; 1 = the classic one-line sweep). More lines, fewer wrong cells
-    // (about 28 % fewer with 2, 46 % with 3 on N42E001 seen from 100 m) at a cost that grows
-    // with it. 1 .. 64; ignored by the exact method.
-    int sweepLines = 1;
+    // (over the 15 cases of bench_viewshed: 16393 wrong with 1, 10574 with 2, 7706 with 4, 6136
+    // with 6) at a cost that grows with it. Default 4: the most lines whose compute stays within
+    // 1.5 x the one-line sweep's (docs/viewshed.md, "Line count"). 1 .. 64; ignored by the exact
+    // method.
+    int sweepLines = 4;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
                                             // touches 1 byte a cell of fresh memory instead of 5)
     bool shadowAltitude = false;            // also compute Viewshed::shadowAltitude (4 more bytes a

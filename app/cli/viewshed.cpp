@@ -147,7 +147,7 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
         ->capture_default_str();
     cmd->add_option("--sweep-lines", opts.sweepLines,
                     "sweep: grid lines crossed exactly before the swept slope is interpolated (1 = the one-line "
-                    "sweep, fastest; 2 or 3: far fewer wrong cells, 2-3 x the time)")
+                    "sweep, fastest; the default 4: about half its wrong cells for at most 1.5 x its time)")
         ->type_name("N")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();

@@ -68,7 +68,7 @@ struct ViewshedCommandOptions {
     std::string curvatureCoefficient = "0.85714";
     std::string mode = "visibility";
     std::string method = "sweep";
-    int sweepLines = 1;  // --sweep-lines (ViewshedOptions::sweepLines)
+    int sweepLines = ViewshedOptions{}.sweepLines;  // --sweep-lines (ViewshedOptions::sweepLines)
     std::string visibleValue = "255";
     std::string invisibleValue = "0";
     std::string outOfRangeValue = "0";
