@@ -196,7 +196,11 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             }
             // Positions u = 1 .. uMax. Row t reuses the ring slot of row t - rows, which rows up
             // to t - rows + lines read: it may start once row t - (rows - lines) is complete.
-            chains[std::size_t(q)] = {r.tMax, r.uMax + 1, r.rows - lines};
+            // When the ring holds every row (rows = tMax + 1) no slot is reused and rows - lines
+            // may be < 1 (a quadrant of fewer than `lines` rows), which would make row t wait on
+            // itself: no claim constraint then.
+            const int claimLag = r.rows > r.tMax ? r.rows : r.rows - lines;
+            chains[std::size_t(q)] = {r.tMax, r.uMax + 1, claimLag};
         }
         constexpr int kChunk = 256;
         scheduler.run(T, chains, kChunk, [&](int tid, int q, int t, int u0, int u1) {

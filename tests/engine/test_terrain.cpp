@@ -300,6 +300,35 @@ TEST_CASE("sweep with more grid lines crossed exactly: fewer wrong cells, thread
     }
 }
 
+TEST_CASE("sweep with more lines than a quadrant has rows: completes, the same for any thread count") {
+    // A quadrant of fewer rows than sweepLines once made the row scheduler wait on the row itself
+    // (engine/terrain.cpp, claimLag). Small rasters, observers on and next to the edges; each solve
+    // must return, agree across thread counts, and classify every valid cell.
+    for (int lines : {2, 4, 8, 64}) {
+        for (glm::ivec2 size : {glm::ivec2{2, 2}, glm::ivec2{3, 5}, glm::ivec2{7, 3}, glm::ivec2{12, 9}}) {
+            auto h = randomTerrain(size.x, size.y, unsigned(lines + size.x), true);
+            for (glm::ivec2 obs : {glm::ivec2{0, 0}, glm::ivec2{size.x - 1, 1}, glm::ivec2{size.x / 2, size.y - 1}}) {
+                CAPTURE(lines);
+                CAPTURE(size.x);
+                CAPTURE(size.y);
+                ViewshedOptions o;
+                o.sweepLines = lines;
+                o.threads = 1;
+                const Viewshed ref = computeViewshed(h, obs, o);
+                std::size_t classified = 0;
+                for (CellState st : ref.state) classified += st == CellState::Visible || st == CellState::Invisible;
+                CHECK(classified == h.count());
+                for (int threads : {2, 3, 5}) {
+                    o.threads = threads;
+                    const Viewshed v = computeViewshed(h, obs, o);
+                    CHECK(v.state == ref.state);
+                    CHECK(v.lowestVisible == ref.lowestVisible);
+                }
+            }
+        }
+    }
+}
+
 TEST_CASE("cumulative viewshed counts observers") {
     auto h = flat(30, 30, 0.0f, 10.0);
     for (int j = 0; j < 30; ++j) h.z[h.index(15, j)] = 50.0f;  // a wall splitting the map
