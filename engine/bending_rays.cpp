@@ -290,6 +290,26 @@ constexpr int kAxisShift = 8;                // bits 8..9: the axis of the upwin
 constexpr std::uint16_t kAll = 1 << 10;      // a seam node: updated in every sweep (see solve)
 constexpr int kBlock = 16;                   // block edge (nodes) of the parallel sweeps
 
+// Whether pred(q) holds for a node q of the upwind face that the update of node ci reads (App.
+// A.1: axis A one step back, every other axis with a non-zero weight d_b between c_b and
+// c_b - sign(d_b)): the 2^(D-1) corners, those of zero weight left out.
+template <int D, class Coord, class Pred>
+bool anyUpwindRead(const Coord& ci, const float* dv, int A, Pred&& pred) {
+    for (int corner = 0; corner < (1 << D); ++corner) {
+        if ((corner >> A) & 1) continue;
+        auto q = ci;
+        q[A] += dv[A] > 0.0f ? -1 : 1;
+        bool used = true;
+        for (int b = 0; b < D && used; ++b) {
+            if (b == A || !((corner >> b) & 1)) continue;
+            if (dv[b] == 0.0f) used = false;
+            else q[b] += dv[b] > 0.0f ? -1 : 1;
+        }
+        if (used && pred(q)) return true;
+    }
+    return false;
+}
+
 }  // namespace
 
 template <int D>
@@ -430,22 +450,12 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
                 const float* dv = im.dir.data() + idx * D;
                 const int A = (fl >> kAxisShift) & 3;
                 const auto ci = g.coord(idx);
-                bool isSeam = false;
-                for (int corner = 0; corner < (1 << D) && !isSeam; ++corner) {
-                    auto q = ci;
-                    q[A] += dv[A] > 0.0f ? -1 : 1;
-                    bool used = (corner >> A & 1) == 0;
-                    for (int b = 0; b < D && used; ++b) {
-                        if (b == A || !((corner >> b) & 1)) continue;
-                        if (dv[b] == 0.0f) used = false;
-                        else q[b] += dv[b] > 0.0f ? -1 : 1;
-                    }
-                    if (!used) continue;
+                const bool isSeam = anyUpwindRead<D>(ci, dv, A, [&](const auto& q) {
                     const std::uint16_t fq = im.flags[g.index(q)];
-                    if (fq & kNear) continue;  // fixed values
+                    if (fq & kNear) return false;  // fixed values
                     const std::uint16_t free = ((fl >> 3) | (fq >> 3)) & 7;
-                    if (((fl ^ fq) & 7 & ~free) != 0) isSeam = true;
-                }
+                    return ((fl ^ fq) & 7 & ~free) != 0;
+                });
                 seam[idx] = isSeam ? 1 : 0;
             }
         });
@@ -500,20 +510,10 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
                     const auto ci = g.coord(idx);
                     int own[3];
                     blockOf(ci, own);
-                    for (int corner = 0; corner < (1 << D); ++corner) {
-                        auto q = ci;
-                        q[A] += dv[A] > 0.0f ? -1 : 1;
-                        bool used = (corner >> A & 1) == 0;
-                        for (int b = 0; b < D && used; ++b) {
-                            if (b == A || !((corner >> b) & 1)) continue;
-                            if (dv[b] == 0.0f) used = false;
-                            else q[b] += dv[b] > 0.0f ? -1 : 1;
-                        }
-                        if (!used) continue;
+                    return !anyUpwindRead<D>(ci, dv, A, [&](const auto& q) {
                         int bq[3];
-                        if (blockOf(q, bq) == level && (bq[0] != own[0] || bq[1] != own[1] || bq[2] != own[2])) return false;
-                    }
-                    return true;
+                        return blockOf(q, bq) == level && (bq[0] != own[0] || bq[1] != own[1] || bq[2] != own[2]);
+                    });
                 };
                 for (int level = 0; level <= levels; ++level) {
                     plan.levelStart.push_back(std::uint32_t(plan.blockStart.size()));
