@@ -288,7 +288,10 @@ constexpr std::uint16_t kNear = 1 << 6;      // within one cell of the observer:
 constexpr std::uint16_t kOutside = 1 << 7;   // the curve enters the cell from outside the grid
 constexpr int kAxisShift = 8;                // bits 8..9: the axis of the upwind face
 constexpr std::uint16_t kAll = 1 << 10;      // a seam node: updated in every sweep (see solve)
-constexpr int kBlock = 16;                   // block edge (nodes) of the parallel sweeps
+// Blocks of the parallel sweeps: up to kBlockRow nodes along x (long rows keep the sweep streaming
+// through memory), kBlock along the other axes.
+constexpr int kBlock = 16;
+constexpr int kBlockRow = 256;
 
 // Whether pred(q) holds for a node q of the upwind face that the update of node ci reads (App.
 // A.1: axis A one step back, every other axis with a non-zero weight d_b between c_b and
@@ -318,7 +321,8 @@ struct BendingRaySolver<D>::Impl {
     // is +-1 (the weights of App. A.1 are then the other components' magnitudes), and flags.
     std::vector<float> dir;
     std::vector<std::uint16_t> flags;
-    // Per sweep order: its nodes in blocks of kBlock^D, the blocks by wavefront level (see solve).
+    // Per sweep order: its nodes in blocks (kBlockRow, kBlock), the blocks by wavefront level (see
+    // solve).
     struct OrderPlan {
         std::vector<std::uint32_t> nodes;       // the order's non-seam nodes, block after block
         std::vector<std::uint32_t> blockStart;  // per block of the plan: its first entry in nodes (+ end)
@@ -467,13 +471,20 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
             }
         // The nodes of each sweep order. Order `ord`: axis a ascending where bit a is set; a node
         // fits it when each axis with a non-zero weight has its upwind node earlier in it (seam
-        // nodes fit every order). The grid is cut into blocks of kBlock^D nodes; with block
+        // nodes fit every order). The grid is cut into blocks (rows of up to kBlockRow nodes, cut
+        // evenly, by kBlock along the other axes); with block
         // coordinates counted in the order's directions, a fitting node's upwind face lies in its
         // own block or in blocks of a smaller level (the sum of the block coordinates). So the
         // blocks of one level can be swept at the same time (a wavefront), each block in the
         // order's lexicographic order.
         int nb[3] = {1, 1, 1};
-        for (int a = 0; a < D; ++a) nb[a] = (g.n[a] + kBlock - 1) / kBlock;
+        int bs[3] = {1, 1, 1};  // block size per axis
+        for (int a = 0; a < D; ++a) {
+            const int limit = a == 0 ? kBlockRow : kBlock;
+            nb[a] = (g.n[a] + limit - 1) / limit;
+            bs[a] = (g.n[a] + nb[a] - 1) / nb[a];
+            nb[a] = (g.n[a] + bs[a] - 1) / bs[a];
+        }
         const int levels = nb[0] + nb[1] + nb[2] - 2;
         im.plans.assign(std::size_t(1) << D, {});
         parallel::runThreads(std::min(T, 1 << D), [&](int tid) {
@@ -494,7 +505,7 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
                 auto blockOf = [&](const auto& c, int (&bc)[3]) {
                     int lv = 0;
                     for (int a = 0; a < 3; ++a) {
-                        bc[a] = a < D ? (up[a] ? c[a] : g.n[a] - 1 - c[a]) / kBlock : 0;
+                        bc[a] = a < D ? (up[a] ? c[a] : g.n[a] - 1 - c[a]) / bs[a] : 0;
                         lv += bc[a];
                     }
                     return lv;
@@ -522,11 +533,11 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
                             const int bi = level - bj - bk;
                             if (bi < 0 || bi >= nb[0]) continue;
                             const std::uint32_t first = std::uint32_t(plan.nodes.size());
-                            const int pe[3] = {std::min(g.n[0], (bi + 1) * kBlock), std::min(D > 1 ? g.n[1] : 1, (bj + 1) * kBlock),
-                                               D == 3 ? std::min(g.n[D - 1], (bk + 1) * kBlock) : 1};
-                            for (int pk = bk * kBlock; pk < pe[2]; ++pk)
-                                for (int pj = bj * kBlock; pj < pe[1]; ++pj)
-                                    for (int pi = bi * kBlock; pi < pe[0]; ++pi) {
+                            const int pe[3] = {std::min(g.n[0], (bi + 1) * bs[0]), std::min(g.n[1], (bj + 1) * bs[1]),
+                                               D == 3 ? std::min(g.n[D - 1], (bk + 1) * bs[2]) : 1};
+                            for (int pk = bk * bs[2]; pk < pe[2]; ++pk)
+                                for (int pj = bj * bs[1]; pj < pe[1]; ++pj)
+                                    for (int pi = bi * bs[0]; pi < pe[0]; ++pi) {
                                         std::size_t idx;
                                         if constexpr (D == 2) idx = g.index(at(0, pi), at(1, pj));
                                         else idx = g.index(at(0, pi), at(1, pj), at(2, pk));
