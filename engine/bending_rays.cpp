@@ -480,7 +480,8 @@ const Field<D>& BendingRaySolver<D>::solve(const Field<D>& phi, const Vec& obser
         int nb[3] = {1, 1, 1};
         int bs[3] = {1, 1, 1};  // block size per axis
         for (int a = 0; a < D; ++a) {
-            const int limit = a == 0 ? kBlockRow : kBlock;
+            // (2D: rows of up to 64, so that a level holds several blocks.)
+            const int limit = a == 0 ? (D == 3 ? kBlockRow : 64) : kBlock;
             nb[a] = (g.n[a] + limit - 1) / limit;
             bs[a] = (g.n[a] + nb[a] - 1) / nb[a];
             nb[a] = (g.n[a] + bs[a] - 1) / bs[a];
