@@ -20,6 +20,7 @@
 #include <tiffio.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -60,6 +61,14 @@ int onError(TIFF*, void* user, const char*, const char* fmt, va_list ap) {
     return 1;  // handled: not passed to the global handler
 }
 int onWarning(TIFF*, void*, const char*, const char*, va_list) { return 1; }
+
+// A failed write: libtiff's message says where ("Write error at scanline N"), errno (taken right
+// after the failing call) says why (no space left on the device, the file size limit).
+[[noreturn]] void writeFailed(const std::string& path, const std::string& libtiffMessage, int err) {
+    std::string why = libtiffMessage;
+    if (err != 0) why += (why.empty() ? "" : ": ") + std::string(std::strerror(err));
+    throw InputError(path + ": cannot write the GeoTIFF (" + why + ")");
+}
 
 struct TiffCloser {
     void operator()(TIFF* t) const {
@@ -508,15 +517,20 @@ bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int n
         const std::uint32_t strips = (std::uint32_t(ny) + rowsPerStrip - 1) / rowsPerStrip;
         for (std::uint32_t s = 0; s < strips; ++s) {
             const std::uint32_t r0 = s * rowsPerStrip, rows = std::min<std::uint32_t>(rowsPerStrip, std::uint32_t(ny) - r0);
+            errno = 0;
             if (TIFFWriteRawStrip(t, s, const_cast<unsigned char*>(bytes + std::size_t(r0) * rowBytes),
-                                  tmsize_t(std::size_t(rows) * rowBytes)) < 0)
-                throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+                                  tmsize_t(std::size_t(rows) * rowBytes)) < 0) {
+                // libtiff's message says where ("Write error at scanline N"); errno says why (a
+                // full disk, a file size limit).
+                writeFailed(path, msgs.firstError, errno);
+            }
         }
-        if (!TIFFWriteDirectory(t) || !msgs.firstError.empty())
-            throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+        errno = 0;
+        if (!TIFFWriteDirectory(t) || !msgs.firstError.empty()) writeFailed(path, msgs.firstError, errno);
         TIFF* raw = tif.release();
+        errno = 0;
         TIFFClose(raw);
-        if (!msgs.firstError.empty()) throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+        if (!msgs.firstError.empty()) writeFailed(path, msgs.firstError, errno);
     }
     out.commit();
     return true;
