@@ -14,12 +14,34 @@
 // computed once per N (not timed).
 //
 //   build/bin/bench_visibility --benchmark_filter=SweepCells
+//
+// SweepFloor3D/N (issue 12, "a faster sweep"): in one run, interleaved, best of 5 each: the
+// streaming floor (two float arrays of N^3 read, one written: out = min(a, b), split evenly over
+// the threads), the sweep (K = 1, method Sweep) and the frozen previous kernel
+// (visibility_reference.h), with 1 and 2 threads. Counters in ms: floor_T, sweep_T, ref_T; ratios
+// sweep_floor_T = sweep_T / floor_T, speedup = sweep_1 / sweep_2, new_ref_T = sweep_T / ref_T;
+// identical = 1 when the sweep's psi equals the reference's byte for byte (both thread counts).
+// Prints the CPU model, the load average and the peak resident memory (ru_maxrss) to stderr.
+//
+//   build/bin/bench_visibility --benchmark_filter=SweepFloor3D
+//
+// SweepMatchesReference: byte-for-byte comparison of the sweep with the reference on several 2D
+// and 3D grids and observers, 1, 2 and 3 threads, K = 1; counter mismatches = grids that differ.
+#include "engine/parallel.h"
 #include "engine/visibility.h"
+#include "visibility_reference.h"
 
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <map>
+#include <string>
 
 using namespace vantage;
 
@@ -123,6 +145,129 @@ void sweepCellsBench(benchmark::State& state) {
     state.counters["bad2h"] = double(bad);
 }
 
+// The streaming floor: out[i] = min(a[i], b[i]) over n floats, cut evenly over `threads`
+// threads (started per call, as the solve starts its own).
+void streamFloor(const float* a, const float* b, float* out, std::size_t n, int threads) {
+    parallel::runThreads(threads, [&](int tid) {
+        const std::size_t lo = n * tid / threads, hi = n * (tid + 1) / threads;
+        for (std::size_t i = lo; i < hi; ++i) out[i] = std::min(a[i], b[i]);
+    });
+}
+
+template <class F>
+double bestMs(double best, F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    const auto t1 = std::chrono::steady_clock::now();
+    return std::min(best, std::chrono::duration<double, std::milli>(t1 - t0).count());
+}
+
+std::string cpuModel() {
+    std::ifstream in("/proc/cpuinfo");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    return "?";
+}
+
+std::string loadAverage() {
+    std::ifstream in("/proc/loadavg");
+    std::string a, b, c;
+    in >> a >> b >> c;
+    return a + " " + b + " " + c;
+}
+
+void SweepFloor3D(benchmark::State& state) {
+    const int N = int(state.range(0));
+    auto g = Grid<3>::fromDomain(Grid<3>::Vec(0.0), Grid<3>::Vec(1.0), Grid<3>::IVec(N));
+    Field<3> phi = sampleLevelSet(g, benchScene<3>());
+    const Grid<3>::Vec o{0.1117, 0.4871, 0.5219};
+    std::vector<float> b(phi.values.size()), out(phi.values.size());
+    for (std::size_t i = 0; i < b.size(); ++i) b[i] = float(i % 1024);
+    VisibilitySolver<3> s1({VisibilityMethod::Sweep, 1}), s2({VisibilityMethod::Sweep, 2});
+    Field<3> r = ref::sweep<3>(phi, o, SweepOptions{VisibilityMethod::Sweep, 1});  // pages touched
+    s1.solve(phi, o);
+    s2.solve(phi, o);
+    const double inf = 1e30;
+    double floorT[3] = {inf, inf, inf}, sweepT[3] = {inf, inf, inf}, refT[3] = {inf, inf, inf};
+    bool identical = true;
+    for (auto _ : state) {
+        for (int rep = 0; rep < 5; ++rep) {
+            for (int T = 1; T <= 2; ++T) {
+                VisibilitySolver<3>& s = T == 1 ? s1 : s2;
+                floorT[T] = bestMs(floorT[T], [&] {
+                    streamFloor(phi.values.data(), b.data(), out.data(), out.size(), T);
+                    benchmark::ClobberMemory();
+                });
+                sweepT[T] = bestMs(sweepT[T], [&] {
+                    benchmark::DoNotOptimize(s.solve(phi, o).values.data());
+                    benchmark::ClobberMemory();
+                });
+                refT[T] = bestMs(refT[T], [&] {
+                    ref::sweepInto<3>(phi, o, SweepOptions{VisibilityMethod::Sweep, T}, r);
+                    benchmark::ClobberMemory();
+                });
+                identical &= std::memcmp(r.values.data(), s.psi().values.data(), r.values.size() * sizeof(float)) == 0;
+            }
+        }
+    }
+    for (int T = 1; T <= 2; ++T) {
+        const std::string t = std::to_string(T);
+        state.counters["floor_" + t] = floorT[T];
+        state.counters["sweep_" + t] = sweepT[T];
+        state.counters["ref_" + t] = refT[T];
+        state.counters["sweep_floor_" + t] = sweepT[T] / floorT[T];
+        state.counters["new_ref_" + t] = sweepT[T] / refT[T];
+    }
+    state.counters["speedup"] = sweepT[1] / sweepT[2];
+    state.counters["identical"] = identical ? 1.0 : 0.0;
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    std::fprintf(stderr,
+                 "SweepFloor3D/%d: cpu %s; load average %s; peak RSS %.0f MiB\n"
+                 "  2 threads: sweep %.2f ms, floor %.2f ms, ratio %.2f (reference kernel %.2f ms, %.2fx the floor)\n"
+                 "  1 thread:  sweep %.2f ms, floor %.2f ms, ratio %.2f (reference kernel %.2f ms)\n"
+                 "  speedup 1 -> 2 threads %.2f (reference %.2f); identical to the reference: %s\n",
+                 N, cpuModel().c_str(), loadAverage().c_str(), double(ru.ru_maxrss) / 1024.0, sweepT[2], floorT[2],
+                 sweepT[2] / floorT[2], refT[2], refT[2] / floorT[2], sweepT[1], floorT[1], sweepT[1] / floorT[1],
+                 refT[1], sweepT[1] / sweepT[2], refT[1] / refT[2], identical ? "yes" : "NO");
+}
+
+// Byte-for-byte comparison with the frozen reference kernel on several grids and observers.
+template <int D>
+int mismatches(const typename Grid<D>::IVec& n, const std::vector<typename Grid<D>::Vec>& observers) {
+    auto g = Grid<D>::fromDomain(typename Grid<D>::Vec(0.0), typename Grid<D>::Vec(1.0), n);
+    Field<D> phi = sampleLevelSet(g, benchScene<D>());
+    int bad = 0;
+    for (const auto& o : observers) {
+        for (int T = 1; T <= 3; ++T) {
+            Field<D> a = computeVisibility<D>(phi, o, SweepOptions{VisibilityMethod::Sweep, T});
+            Field<D> r = ref::sweep<D>(phi, o, SweepOptions{VisibilityMethod::Sweep, T});
+            bad += std::memcmp(a.values.data(), r.values.data(), a.values.size() * sizeof(float)) != 0;
+        }
+    }
+    return bad;
+}
+
+void SweepMatchesReference(benchmark::State& state) {
+    int bad = 0, cases = 0;
+    for (auto _ : state) {
+        const std::vector<Grid<3>::Vec> o3{{0.1117, 0.4871, 0.5219}, {0.5, 0.5, 0.5}, {0.02, 0.97, 0.03},
+                                           {0.9, 0.1, 0.6}};
+        const std::vector<Grid<2>::Vec> o2{{0.1234, 0.4567}, {0.5, 0.9}, {0.97, 0.02}};
+        bad += mismatches<3>({37, 41, 29}, o3);
+        bad += mismatches<3>({97, 97, 97}, o3);
+        bad += mismatches<3>({256, 256, 256}, {o3[0], o3[3]});
+        bad += mismatches<3>({200, 64, 130}, o3);
+        bad += mismatches<2>({301, 277}, o2);
+        bad += mismatches<2>({1025, 1025}, o2);
+        cases = 3 * (4 + 4 + 2 + 4 + 3 + 3);
+    }
+    state.counters["cases"] = cases;
+    state.counters["mismatches"] = bad;
+    std::fprintf(stderr, "SweepMatchesReference: %d of %d (grid, observer, threads) cases differ\n", bad, cases);
+}
+
 void SweepCells2D(benchmark::State& s) { sweepCellsBench<2>(s); }
 void SweepCells3D(benchmark::State& s) { sweepCellsBench<3>(s); }
 
@@ -146,5 +291,8 @@ BENCHMARK(SweepCells3D)
     ->ArgsProduct({{64, 128, 256}, {1, 2, 3, 4, 6, 8}, {1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+BENCHMARK(SweepFloor3D)->Arg(256)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(SweepMatchesReference)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -1,0 +1,688 @@
+// A frozen copy of the psi sweep of engine/visibility.cpp as it was before the 3D K = 1 kernel was
+// reorganised (commit 8a445bc), for bench_visibility: the new kernel is timed beside it and its
+// output compared byte for byte. Only the sweep (Sweeper, the pipelined solve) is kept, as
+// ref::sweep(phi, observer, options); the observer and option checks are the caller's.
+#pragma once
+
+#include "engine/grid.h"
+#include "engine/level_set.h"
+#include "engine/parallel.h"
+#include "engine/star_order.h"
+#include "engine/visibility.h"
+
+#include <algorithm>
+#include <atomic>
+#include <barrier>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+namespace vantage::ref {
+namespace {
+
+using parallel::resolveThreads;
+using parallel::runThreads;
+using parallel::spinWaitAtLeast;
+
+using star::AxisSplit;
+using star::Region;
+using star::allRegions;
+
+// The whole solve, for one call: inputs, the axis splits and the kernels.
+template <int D>
+struct Sweeper {
+    using Vec = typename Grid<D>::Vec;
+    const Grid<D>& g;
+    const float* phi;
+    float* psi;
+    double o[D];      // observer, index space
+    float phiObs;     // phi(x_o), multilinear
+    AxisSplit ax[D];
+    std::ptrdiff_t stride[D];
+    VisibilityMethod method;
+    int K = 1;        // SweepOptions::sweepCells (method Sweep)
+
+    Sweeper(const Field<D>& phiField, float* psiOut, const Vec& observer, VisibilityMethod m, int cells = 1)
+        : g(phiField.grid), phi(phiField.values.data()), psi(psiOut), method(m),
+          K(m == VisibilityMethod::Sweep ? cells : 1) {
+        Vec q = g.toIndex(observer);
+        for (int a = 0; a < D; ++a) {
+            o[a] = std::clamp(q[a], 0.0, double(g.n[a] - 1));
+            ax[a].n = g.n[a];
+            ax[a].c = std::min(int(std::floor(o[a])), g.n[a] - 2);
+            stride[a] = g.stride(a);
+        }
+        phiObs = float(phiField.sample(observer));
+    }
+
+    // f (phi or psi) interpolated (linearly in 2D, bilinearly in 3D) on the grid plane x_P = pc
+    // at the other coordinates of x (index space). Each coordinate is first clamped to
+    // [lo_b, hi_b], the span between the node and the observer on that axis: the nodes read then
+    // lie between the two, upwind of the node in the star-shaped order (whatever the rounding),
+    // and a zero weight reads nothing.
+    inline float planeInterp(const float* f, int P, int pc, const double* x, const double* lo,
+                             const double* hi) const {
+        std::ptrdiff_t base = std::ptrdiff_t(pc) * stride[P];
+        double wt[D];
+        std::ptrdiff_t st[D];
+        int nb = 0;
+        for (int b = 0; b < D; ++b) {
+            if (b == P) continue;
+            const double xb = std::clamp(x[b], lo[b], hi[b]);
+            // x0 = n_b - 1 only at xb = n_b - 1 (weight 0 on the node past it: not read).
+            const int x0 = std::min(int(std::floor(xb)), g.n[b] - 1);
+            base += std::ptrdiff_t(x0) * stride[b];
+            wt[nb] = xb - x0;
+            st[nb++] = stride[b];
+        }
+        const double w0 = wt[0];
+        if constexpr (D == 2) {
+            double acc = (1.0 - w0) * f[base];
+            if (w0 != 0.0) acc += w0 * f[base + st[0]];
+            return float(acc);
+        } else {
+            const double w1 = wt[1];
+            double acc = (1.0 - w0) * (1.0 - w1) * f[base];
+            if (w0 != 0.0) acc += w0 * (1.0 - w1) * f[base + st[0]];
+            if (w1 != 0.0) {
+                acc += (1.0 - w0) * w1 * f[base + st[1]];
+                if (w0 != 0.0) acc += w0 * w1 * f[base + st[0] + st[1]];
+            }
+            return float(acc);
+        }
+    }
+
+    // Update of one node with the ray followed back K >= 2 cells exactly (SweepOptions::
+    // sweepCells): with d = x - x_o, A the dominant axis and m = |d_A| (as in updateGeneric), the
+    // stretch of the segment from x toward x_o up to the K-th plane of axis A (parameter
+    // s = K/m; the whole segment when m <= K) is intersected with every grid plane it crosses,
+    // of every axis (plane q of axis P at s = q/|d_P|), and
+    //     psi(x) = min( phi(x), min over those crossings of phi interpolated there,
+    //                   psi interpolated on the K-th plane of A  [or phi(x_o) when m <= K] ),
+    // i.e. eq. (2.3) applied K cells at a time: the interpolation of psi, the sweep's smearing
+    // step, is met once every K cells instead of every cell; phi is only sampled. m <= 1 as in
+    // updateGeneric (x' is the observer).
+    inline void updateStretch(const int* c) {
+        double d[D], ad[D], lo[D], hi[D];
+        std::size_t idx = 0;
+        for (int a = 0; a < D; ++a) {
+            d[a] = c[a] - o[a];
+            ad[a] = std::abs(d[a]);
+            lo[a] = std::min(double(c[a]), o[a]);
+            hi[a] = std::max(double(c[a]), o[a]);
+            idx += std::size_t(c[a]) * std::size_t(stride[a]);
+        }
+        int A = 0;
+        for (int a = 1; a < D; ++a)
+            if (ad[a] > ad[A]) A = a;
+        const double m = ad[A];
+        float best = phi[idx];
+        if (m <= 1.0) {
+            psi[idx] = std::min(best, phiObs);
+            return;
+        }
+        const bool far = m > double(K);
+        // Crossings strictly inside the stretch: q |d_P| ... s = q/|d_P| < sEnd, sEnd = K/m or 1.
+        double x[D];
+        for (int P = 0; P < D; ++P) {
+            if (ad[P] == 0.0) continue;
+            const int sp = d[P] > 0 ? 1 : -1;
+            for (int q = 1;; ++q) {
+                if (far ? double(q) * m >= double(K) * ad[P] : double(q) >= ad[P]) break;
+                const double s = double(q) / ad[P];
+                for (int b = 0; b < D; ++b) x[b] = c[b] - s * d[b];
+                best = std::min(best, planeInterp(phi, P, c[P] - sp * q, x, lo, hi));
+            }
+        }
+        float tail = phiObs;
+        if (far) {
+            const double s = double(K) / m;
+            for (int b = 0; b < D; ++b) x[b] = c[b] - s * d[b];
+            tail = planeInterp(psi, A, c[A] - (d[A] > 0 ? K : -K), x, lo, hi);
+        }
+        psi[idx] = std::min(best, tail);
+    }
+
+    // Generic update of one node by eq. (2.3) with the upwind point of App. A.1 (see top).
+    // Used for the observer's cell, the strips and the slabs (O(N^{d-1}) nodes).
+    inline void updateGeneric(const int* c) {
+        double d[D], ad[D];
+        std::size_t idx = 0;
+        for (int a = 0; a < D; ++a) {
+            d[a] = c[a] - o[a];
+            ad[a] = std::abs(d[a]);
+            idx += std::size_t(c[a]) * std::size_t(stride[a]);
+        }
+        int A = 0;
+        for (int a = 1; a < D; ++a)
+            if (ad[a] > ad[A]) A = a;
+        float val;
+        if (ad[A] <= 1.0) {
+            val = phiObs;  // x' is the observer (Algorithm 2.1, step 1)
+        } else {
+            // Face nodes: axis A stepped toward the observer; each other axis b at c_b (weight
+            // 1 - w_b) and c_b - sign(d_b) (weight w_b = |d_b| / |d_A|). Zero weights read nothing.
+            const double s = 1.0 / ad[A];
+            const std::ptrdiff_t base = std::ptrdiff_t(idx) - (d[A] > 0 ? stride[A] : -stride[A]);
+            const int b = A == 0 ? 1 : 0;
+            const double wb = std::min(1.0, s * ad[b]);
+            const std::ptrdiff_t sb = d[b] > 0 ? -stride[b] : stride[b];
+            if constexpr (D == 2) {
+                double acc = (1.0 - wb) * psi[base];
+                if (wb != 0.0) acc += wb * psi[base + sb];
+                val = float(acc);
+            } else {
+                const int e = 3 - A - b;
+                const double we = std::min(1.0, s * ad[e]);
+                const std::ptrdiff_t se = d[e] > 0 ? -stride[e] : stride[e];
+                double acc = (1.0 - wb) * (1.0 - we) * psi[base];
+                if (wb != 0.0) acc += wb * (1.0 - we) * psi[base + sb];
+                if (we != 0.0) {
+                    acc += (1.0 - wb) * we * psi[base + se];
+                    if (wb != 0.0) acc += wb * we * psi[base + sb + se];
+                }
+                val = float(acc);
+            }
+        }
+        psi[idx] = std::min(phi[idx], val);
+    }
+
+    // Sweep one region with the generic update: far axes outward, near axes over {c, c+1}.
+    void sweepRegionGeneric(const Region<D>& r) {
+        if (K > 1) star::forEachInRegion<D>(ax, r, [&](const int* c) { updateStretch(c); });
+        else star::forEachInRegion<D>(ax, r, [&](const int* c) { updateGeneric(c); });
+    }
+
+    // Outward positions [t0, t1) of the row (j[, k]) of a quadrant / octant on side sx with
+    // K >= 2. The nodes within K cells of the observer on every axis (m <= K: the first outward
+    // positions of the rows with max(v, w) <= K) by updateStretch; the others by
+    // rowStretchFast, the same update in float arithmetic organised in passes over the row:
+    //   pass 1, per plane family P and q = 1 .. K-1 (vectorised, gathers): Q_i = min(Q_i, phi at
+    //     the q-th plane of P crossed by the ray from node i), kept where the crossing lies inside
+    //     the stretch (q m < K |d_P|, always true for the dominant family);
+    //   pass 2 (vectorised): psi interpolated on the K-th plane of the dominant axis, split as
+    //     a_i psi_{i - K} + b_i, where a_i is the weight on the one node of the face that can lie
+    //     on this row (x dominant and the face's corner on this row and layer), b_i the rest;
+    //   pass 3: psi_i = min(Q_i, a_i psi_{i-K} + b_i), a recurrence of distance K along the row.
+    // scratch: 4 rows (U = |i - o_x|, Q, a, b).
+    void rowSegmentStretch(int sx, int j, int k, int t0, int t1, float* scratch) {
+        const int iFirst = ax[0].farFirst(sx);
+        const double vv = std::abs(j - o[1]), ww = D == 3 ? std::abs(k - o[2]) : 0.0;
+        int tNear = t0;
+        if (std::max(vv, ww) <= double(K))
+            while (tNear < t1 && std::abs(iFirst + sx * tNear - o[0]) <= double(K)) ++tNear;
+        int c[3] = {0, j, k};
+        for (int t = t0; t < tNear; ++t) {
+            c[0] = iFirst + sx * t;
+            updateStretch(c);
+        }
+        if (tNear < t1) rowStretchFast(sx, j, k, tNear, t1, scratch);
+    }
+
+    // See rowSegmentStretch. Offsets count toward the observer from node i: a point at offsets
+    // (f_x, f_y, f_z) lies between the nodes at integer offsets l_b = floor(f_b) and l_b + 1 on
+    // each axis, with weight f_b - l_b on the latter; l_b <= ceil(|d_b|) - 1 (the node past the
+    // observer is never read; the nodes read lie between node i and the observer's near nodes,
+    // all computed before it in the star-shaped order).
+    struct RowGeom {
+        const float* F;  // phi at the row's node 0
+        float* P0;       // psi at the row's node 0
+        int i0, sx;      // node of position 0 (of the segment), outward step
+        float v, w;
+        int Ly, Lz;      // ceil(|d_y|) - 1, ceil(|d_z|) - 1
+        int tx, ty, tz;  // steps toward the observer in the linear index
+    };
+
+    // ceil(u) - 1 for u > 0, in integer operations (GCC 12 does not vectorise int(ceil(u))).
+    static int ceilMinusOne(float u) {
+        const int ui = int(u);
+        return float(ui) == u ? ui - 1 : ui;
+    }
+
+    // f interpolated on the plane of axis P at integer offset q, the other offsets (>= 0) given
+    // (Lx = ceil(u) - 1). Offsets are >= 0, so int() is floor().
+    template <int P>
+    static float samplePlane(const float* __restrict f, const RowGeom& r, int i, int q, float fx, float fy,
+                             float fz, int Lx) {
+        int base = i;
+        float wx = 0.0f, wy = 0.0f, wz = 0.0f;
+        if constexpr (P == 0) base += q * r.tx;
+        else {
+            const int lx = std::min(int(fx), Lx);
+            wx = fx - float(lx);
+            base += lx * r.tx;
+        }
+        if constexpr (P == 1) base += q * r.ty;
+        else {
+            const int ly = std::min(int(fy), r.Ly);
+            wy = fy - float(ly);
+            base += ly * r.ty;
+        }
+        if constexpr (D == 3) {
+            if constexpr (P == 2) base += q * r.tz;
+            else {
+                const int lz = std::min(int(fz), r.Lz);
+                wz = fz - float(lz);
+                base += lz * r.tz;
+            }
+        }
+        (void)wz;
+        // The in-plane axes: a (x, or y on an x plane) and, in 3D, b (z, or y on a z plane).
+        const int sa = P == 0 ? r.ty : r.tx;
+        const float wa = P == 0 ? wy : wx;
+        if constexpr (D == 2) {
+            const float f0 = f[base], f1 = f[base + sa];
+            return f0 + wa * (f1 - f0);
+        } else {
+            const int sb = P == 2 ? r.ty : r.tz;
+            const float wb = P == 2 ? wy : wz;
+            const float f00 = f[base], f10 = f[base + sa], f01 = f[base + sb], f11 = f[base + sa + sb];
+            const float r0 = f00 + wa * (f10 - f00), r1 = f01 + wa * (f11 - f01);
+            return r0 + wb * (r1 - r0);
+        }
+    }
+
+    // Pass 1 for the planes of axis P: Q_t = min(Q_t, phi at the q-th crossing) where it lies
+    // inside the stretch.
+    template <int P>
+    void crossingPass(const RowGeom& rg, int n, const float* __restrict U, float* __restrict Q) const {
+        const RowGeom r = rg;  // a local copy: its fields become loop-invariant scalars
+        const float fK = float(K);
+        for (int q = 1; q < K; ++q) {
+            const float fq = float(q);
+            auto insideAt = [&](int t) {
+                const float u = U[t];
+                const float m = std::max(u, std::max(r.v, r.w));
+                return fq * m < fK * (P == 0 ? u : P == 1 ? r.v : r.w);
+            };
+            // The crossing lies inside the stretch on a prefix of the row (P = y, z: m grows with
+            // t) or a suffix (P = x): the loop runs there only (the test stays in it, so the
+            // values are the same as over the whole row).
+            int lo = 0, hi = n;
+            if constexpr (P == 0) {
+                int a = 0, b = n;  // first inside position: insideAt is false, then true
+                while (a < b) {
+                    const int mid = (a + b) / 2;
+                    if (insideAt(mid)) b = mid;
+                    else a = mid + 1;
+                }
+                lo = a;
+            } else {
+                int a = 0, b = n;  // first outside position
+                while (a < b) {
+                    const int mid = (a + b) / 2;
+                    if (insideAt(mid)) a = mid + 1;
+                    else b = mid;
+                }
+                hi = a;
+            }
+            // Gathers from phi, stores to Q (scratch): independent.
+#pragma GCC ivdep
+            for (int t = lo; t < hi; ++t) {
+                const float u = U[t];
+                const float m = std::max(u, std::max(r.v, r.w));
+                const float dP = P == 0 ? u : P == 1 ? r.v : r.w;
+                const bool inside = fq * m < fK * dP;
+                const float sp = fq / dP;
+                const float fx = std::min(sp * u, u), fy = std::min(sp * r.v, r.v), fz = std::min(sp * r.w, r.w);
+                const float val = samplePlane<P>(r.F, r, r.i0 + r.sx * t, q, fx, fy, fz, ceilMinusOne(u));
+                Q[t] = inside ? std::min(Q[t], val) : Q[t];
+            }
+        }
+    }
+
+    // Pass 2 where the dominant axis is A (1 or 2: y or z, for positions [t0, t1)): psi on the
+    // K-th plane of A, all of it on earlier rows or layers (a = 0).
+    template <int A>
+    void farEndPass(const RowGeom& rg, int t0, int t1, const float* __restrict U, float* __restrict Cb) const {
+        const RowGeom r = rg;
+        const float fK = float(K);
+        const float m = A == 1 ? r.v : r.w;
+        const float sp = fK / m;
+        const float fy = std::min(sp * r.v, r.v), fz = std::min(sp * r.w, r.w);
+        // Gathers from earlier rows of psi, stores to Cb (scratch): independent.
+#pragma GCC ivdep
+        for (int t = t0; t < t1; ++t) {
+            const float u = U[t];
+            const float fx = std::min(sp * u, u);
+            Cb[t] = samplePlane<A>(r.P0, r, r.i0 + r.sx * t, K, fx, fy, fz, ceilMinusOne(u));
+        }
+    }
+
+    void rowStretchFast(int sx, int j, int k, int t0, int t1, float* scratch) {
+        const int n = t1 - t0;
+        float* __restrict U = scratch;
+        float* __restrict Q = U + g.n[0];
+        float* __restrict Ca = Q + g.n[0];
+        float* __restrict Cb = Ca + g.n[0];
+        RowGeom r;
+        const std::size_t rowBase = std::size_t(j) * std::size_t(stride[1]) +
+                                    (D == 3 ? std::size_t(k) * std::size_t(stride[D - 1]) : 0);
+        r.F = phi + rowBase;
+        r.P0 = psi + rowBase;
+        r.sx = sx;
+        r.i0 = ax[0].farFirst(sx) + sx * t0;
+        r.v = float(std::abs(j - o[1]));
+        r.w = D == 3 ? float(std::abs(k - o[D - 1])) : 0.0f;
+        r.Ly = int(std::ceil(r.v)) - 1;
+        r.Lz = D == 3 ? int(std::ceil(r.w)) - 1 : 0;
+        r.tx = -sx;
+        r.ty = int(j > o[1] ? -stride[1] : stride[1]);
+        r.tz = D == 3 ? int(k > o[D - 1] ? -stride[D - 1] : stride[D - 1]) : 0;
+        const float ox = float(o[0]);
+        const float* __restrict F = r.F;
+        float* P0 = r.P0;
+        for (int t = 0; t < n; ++t) {
+            const int i = r.i0 + sx * t;
+            U[t] = float(sx) * (float(i) - ox);
+            Q[t] = F[i];
+        }
+        // Pass 1: the crossings.
+        crossingPass<0>(r, n, U, Q);
+        crossingPass<1>(r, n, U, Q);
+        if constexpr (D == 3) crossingPass<2>(r, n, U, Q);
+        // Pass 2: the far end. x dominates (u >= max(v, w)) from tB on (u grows with t).
+        const float mvw = std::max(r.v, r.w);
+        int tB = 0;
+        while (tB < n && U[tB] < mvw) ++tB;
+        if (tB > 0) {
+            if (D == 2 || r.v >= r.w) farEndPass<1>(r, 0, tB, U, Cb);
+            else if constexpr (D == 3) farEndPass<2>(r, 0, tB, U, Cb);
+            for (int t = 0; t < tB; ++t) Ca[t] = 0.0f;
+        }
+        const float fK = float(K);
+        // Reads of psi on earlier rows (the node on this row goes to a, not read), stores to
+        // scratch: independent.
+#pragma GCC ivdep
+        for (int t = tB; t < n; ++t) {
+            const float u = U[t];
+            const float sp = fK / u;
+            const float fy = std::min(sp * r.v, r.v), fz = std::min(sp * r.w, r.w);
+            const int i = r.i0 + sx * t;
+            const int ly = std::min(int(fy), r.Ly);
+            const float wy = fy - float(ly);
+            int base = i + K * r.tx + ly * r.ty;
+            float a, b;
+            if constexpr (D == 2) {
+                // The node at (K, 0) is on this row: its weight goes to a.
+                const bool onRow = ly == 0;
+                const float f0 = onRow ? 0.0f : P0[base];
+                a = onRow ? 1.0f - wy : 0.0f;
+                b = (1.0f - wy) * f0 + wy * P0[base + r.ty];
+            } else {
+                (void)fz;
+                const int lz = std::min(int(fz), r.Lz);
+                const float wz = fz - float(lz);
+                base += lz * r.tz;
+                const bool onRow = ly == 0 && lz == 0;
+                const float f00 = onRow ? 0.0f : P0[base];
+                a = onRow ? (1.0f - wy) * (1.0f - wz) : 0.0f;
+                b = (1.0f - wy) * (1.0f - wz) * f00 + wy * (1.0f - wz) * P0[base + r.ty] +
+                    (1.0f - wy) * wz * P0[base + r.tz] + wy * wz * P0[base + r.ty + r.tz];
+            }
+            Ca[t] = a;
+            Cb[t] = b;
+        }
+        // Pass 3: the recurrence (distance K: the node at offset K on this row).
+        const int back = K * r.tx;
+        for (int t = 0; t < n; ++t) {
+            const int i = r.i0 + sx * t;
+            const float tail = Ca[t] != 0.0f ? Ca[t] * P0[i + back] + Cb[t] : Cb[t];
+            P0[i] = std::min(Q[t], tail);
+        }
+    }
+
+    // ---- Fast kernels for the quadrants / octants (all axes far). --------------------------
+    //
+    // One row along x at fixed far (j[, k]): nodes i walk outward with step sx. With
+    // u = |i - o_x|, v = |j - o_y|, w = |k - o_z| (w = 0 in 2D) and m = max(v, w):
+    //   range A (u < m): the dominant axis is y or z, x' lies on the previous row (j - sy) or
+    //     layer (k - sz); no dependence inside the row, so the loop vectorises.
+    //   range B (u >= m): x dominates, x' lies on the face i - sx: a serial recurrence.
+    // Rows R1 (the face row that varies with i) and R2 (the diagonal row) for range A:
+    //   y-dominant (v >= w): R1 = row (j - sy, k), R2 = row (j - sy, k - sz), c2 = w / v;
+    //   z-dominant:          R1 = row (j, k - sz), R2 = row (j - sy, k - sz), c2 = v / w;
+    // and psi(x') = (1 - c2) lerp(R1[i], R1[i - sx], u/m) + c2 lerp(R2[i], R2[i - sx], u/m).
+    // In range B, with wy = v/u, wz = w/u, on the face i - sx:
+    //   psi(x') = (1-wy)(1-wz) P0[i-sx] + wy(1-wz) Py[i-sx] + (1-wy) wz Pz[i-sx] + wy wz Pyz[i-sx].
+    //
+    // The pde method (Algorithm 2.4, eq. 2.5 and its 3D extension) in index units:
+    //   psi = min(phi, (u psi[i - sx] + v psi[j - sy] + w psi[k - sz]) / (u + v + w)).
+
+    // Process outward positions [t0, t1) of a row. rowBase: index of (0, j, k).
+    template <bool k3>
+    void rowSegment(int sx, std::size_t rowBase, std::ptrdiff_t dy, std::ptrdiff_t dz, double v,
+                    double w, int t0, int t1, float* scratchA, float* scratchB) {
+        const AxisSplit& X = ax[0];
+        const int iFirst = X.farFirst(sx);
+        float* P0 = psi + rowBase;
+        const float* F = phi + rowBase;
+        const float* Py = P0 + dy;                   // row j - sy
+        const float* Pz = k3 ? P0 + dz : nullptr;    // row k - sz
+        const float* Pyz = k3 ? P0 + dy + dz : nullptr;
+        const float ox = float(o[0]);
+        if (method == VisibilityMethod::Pde) {
+            const float fv = float(v), fw = float(w);
+            for (int t = t0; t < t1; ++t) {
+                int i = iFirst + sx * t;
+                float u = float(sx) * (float(i) - ox);
+                float num = u * P0[i - sx] + fv * Py[i];
+                if constexpr (k3) num += fw * Pz[i];
+                float val = num / (u + fv + fw);
+                P0[i] = std::min(F[i], val);
+            }
+            return;
+        }
+        const double m = k3 ? std::max(v, w) : v;
+        // First outward position where u >= m (x dominant): u = sx (i - o_x).
+        const double iB = sx > 0 ? std::ceil(o[0] + m) : std::floor(o[0] - m);
+        int tB = int(std::clamp(sx * (iB - iFirst), 0.0, double(X.farCount(sx))));
+        // Range A: [t0, min(t1, tB)), any order; walk increasing memory.
+        int a0 = t0, a1 = std::min(t1, tB);
+        if (a0 < a1) {
+            const float* R1;
+            const float* R2 = nullptr;
+            float c2 = 0.0f;
+            if (!k3 || v >= w) {
+                R1 = Py;
+                if constexpr (k3) { R2 = Pyz; c2 = float(w / v); }
+            } else {
+                R1 = Pz;
+                R2 = Pyz;
+                c2 = float(v / w);
+            }
+            const float invM = float(1.0 / m);
+            int ilo = std::min(iFirst + sx * a0, iFirst + sx * (a1 - 1));
+            int ihi = std::max(iFirst + sx * a0, iFirst + sx * (a1 - 1));
+            const float fsx = float(sx);
+            const float oneMinusC2 = 1.0f - c2;
+            for (int i = ilo; i <= ihi; ++i) {
+                float wx = std::min(1.0f, fsx * (float(i) - ox) * invM);
+                float r1 = R1[i] + wx * (R1[i - sx] - R1[i]);
+                float val;
+                if constexpr (k3) {
+                    float r2 = R2[i] + wx * (R2[i - sx] - R2[i]);
+                    val = oneMinusC2 * r1 + c2 * r2;
+                } else {
+                    val = r1;
+                }
+                P0[i] = std::min(F[i], val);
+            }
+        }
+        // Range B: psi_i = min(F_i, a_i psi_{i-1} + b_i), a serial recurrence outward. Pass 1
+        // (vectorised) computes a_i = (1-wy)(1-wz) and b_i (the three face nodes off this row);
+        // pass 2 runs the recurrence four nodes per step: the maps p -> min(C, A p + B) are closed
+        // under composition (a_i >= 0), so nodes q..q+3 come from psi_{q-1} in one dependent step.
+        const int b0 = std::max(t0, tB);
+        const int nB = t1 - b0;
+        if (nB <= 0) return;
+        const float fv = float(v), fw = float(w);
+        const int ib = iFirst + sx * b0;
+        float* __restrict ca = scratchA;
+        float* __restrict cb = scratchB;
+        for (int q = 0; q < nB; ++q) {
+            int i = ib + sx * q;
+            float u = float(sx) * (float(i) - ox);
+            float inv = 1.0f / u;
+            // Clamped: with u == v (a tie in exact arithmetic) rounding may give wy > 1, and a
+            // negative a_i would break the composition below.
+            float wy = std::min(1.0f, fv * inv);
+            if constexpr (k3) {
+                float wz = std::min(1.0f, fw * inv);
+                ca[q] = (1.0f - wy) * (1.0f - wz);
+                cb[q] = (1.0f - wz) * (wy * Py[i - sx]) +
+                        wz * ((1.0f - wy) * Pz[i - sx] + wy * Pyz[i - sx]);
+            } else {
+                ca[q] = 1.0f - wy;
+                cb[q] = wy * Py[i - sx];
+            }
+        }
+        float p = P0[ib - sx];
+        int q = 0;
+        for (; q + 4 <= nB; q += 4) {
+            float A[4], B[4], C[4];
+            float Ap = 1.0f, Bp = 0.0f, Cp = std::numeric_limits<float>::max();
+            for (int t = 0; t < 4; ++t) {
+                float f = F[ib + sx * (q + t)];
+                float a = ca[q + t], b = cb[q + t];
+                Cp = std::min(f, a * Cp + b);  // a * FLT_MAX + b stays <= +inf: min is exact
+                Bp = a * Bp + b;
+                Ap = a * Ap;
+                A[t] = Ap; B[t] = Bp; C[t] = Cp;
+            }
+            float out[4];
+            for (int t = 0; t < 4; ++t) out[t] = std::min(C[t], A[t] * p + B[t]);
+            for (int t = 0; t < 4; ++t) P0[ib + sx * (q + t)] = out[t];
+            p = out[3];
+        }
+        for (; q < nB; ++q) {
+            int i = ib + sx * q;
+            p = std::min(F[i], ca[q] * p + cb[q]);
+            P0[i] = p;
+        }
+    }
+};
+
+// Work item of the pipelined phase: one row (2D) or one layer (3D) of a quadrant / octant.
+struct PipeItem {
+    int region;  // index into the list of groups (full regions, both x sides)
+    int level;   // outward position along the outer axis (y in 2D, z in 3D)
+    int prev;    // global index of the item this one depends on, or -1
+};
+
+}  // namespace
+
+template <int D>
+void sweepInto(const Field<D>& phi, const typename Grid<D>::Vec& observer, SweepOptions options_, Field<D>& psi_) {
+    const Grid<D>& g = phi.grid;
+    if (psi_.values.size() != g.count()) psi_ = Field<D>(g);
+    struct {
+        std::vector<PipeItem> items;
+        std::unique_ptr<parallel::ProgressCounter[]> progress;
+        std::size_t progressSize = 0;
+        std::vector<float> scratch;
+    } implStore;
+    auto* impl_ = &implStore;
+    Sweeper<D> sw(phi, psi_.values.data(), observer, options_.method, options_.sweepCells);
+    const int threads = resolveThreads(options_.threads);
+
+    // Regions by number of far axes; the full ones (all axes far) go to the pipeline.
+    std::vector<Region<D>> byLevel[D + 1];
+    for (const auto& r : allRegions<D>()) byLevel[r.farAxes()].push_back(r);
+
+    // Pipelined items. A group is a full region without its x side: both x halves of a row are
+    // swept together, so each row of phi and psi streams through memory in one go.
+    constexpr int kOuter = D - 1;
+    auto& items = impl_->items;
+    items.clear();
+    std::vector<Region<D>> groups;
+    for (const auto& r : byLevel[D]) {
+        if (r.side[0] != 1) continue;  // one representative per group
+        bool empty = false;
+        for (int a = 1; a < D; ++a) empty |= sw.ax[a].farCount(r.side[a]) == 0;
+        if (empty) continue;
+        int gi = int(groups.size());
+        groups.push_back(r);
+        int levels = sw.ax[kOuter].farCount(r.side[kOuter]);
+        for (int l = 0; l < levels; ++l)
+            items.push_back(PipeItem{gi, l, l == 0 ? -1 : int(items.size()) - 1});
+    }
+    if (impl_->progressSize < items.size()) {
+        impl_->progress = std::make_unique<parallel::ProgressCounter[]>(items.size());
+        impl_->progressSize = items.size();
+    }
+    parallel::ProgressCounter* progress = impl_->progress.get();
+    for (std::size_t i = 0; i < items.size(); ++i) progress[i].value.store(0, std::memory_order_relaxed);
+
+    const std::size_t rowLen = std::size_t(g.n[0]);
+    // Per thread: 2 rows (K = 1: range B's coefficients) or 4 (K >= 2: rowStretchFast).
+    const std::size_t scratchRows = sw.K > 1 ? 4 : 2;
+    if (impl_->scratch.size() < scratchRows * rowLen * threads)
+        impl_->scratch.assign(scratchRows * rowLen * threads, 0.0f);
+
+    std::barrier sync(threads);
+    runThreads(threads, [&](int tid) {
+        // Regions with fewer far axes, level by level (the cell, the strips, the slabs).
+        for (int level = 0; level < D; ++level) {
+            const auto& regs = byLevel[level];
+            for (std::size_t r = tid; r < regs.size(); r += threads) sw.sweepRegionGeneric(regs[r]);
+            sync.arrive_and_wait();
+        }
+        // Quadrants / octants, pipelined.
+        constexpr int kChunk = 128;  // 2D: columns per progress step
+        float* scratchA = impl_->scratch.data() + scratchRows * rowLen * tid;
+        float* scratchB = scratchA + rowLen;
+        for (std::size_t it = tid; it < items.size(); it += threads) {
+            const PipeItem& item = items[it];
+            const Region<D>& r = groups[item.region];
+            const int sy = r.side[1];
+            const AxisSplit &X = sw.ax[0], &Y = sw.ax[1];
+            if constexpr (D == 2) {
+                int j = Y.farFirst(sy) + sy * item.level;
+                double v = std::abs(j - sw.o[1]);
+                std::size_t rowBase = g.index(0, j);
+                std::ptrdiff_t dy = -sy * sw.stride[1];
+                int chunk = 0;  // progress counts chunks: the -x half's, then the +x half's
+                for (int sx = -1; sx <= 1; sx += 2) {
+                    const int nxFar = X.farCount(sx);
+                    for (int t0 = 0; t0 < nxFar; t0 += kChunk, ++chunk) {
+                        int t1 = std::min(nxFar, t0 + kChunk);
+                        if (item.prev >= 0) spinWaitAtLeast(progress[item.prev].value, chunk + 1);
+                        if (sw.K > 1) sw.rowSegmentStretch(sx, j, 0, t0, t1, scratchA);
+                        else sw.template rowSegment<false>(sx, rowBase, dy, 0, v, 0.0, t0, t1, scratchA,
+                                                           scratchB);
+                        parallel::publish(progress[it], chunk + 1);
+                    }
+                }
+            } else {
+                const int sz = r.side[2];
+                const AxisSplit& Z = sw.ax[2];
+                int k = Z.farFirst(sz) + sz * item.level;
+                double w = std::abs(k - sw.o[2]);
+                std::ptrdiff_t dy = -sy * sw.stride[1], dz = -sz * sw.stride[2];
+                int nyFar = Y.farCount(sy);
+                for (int tj = 0; tj < nyFar; ++tj) {
+                    if (item.prev >= 0) spinWaitAtLeast(progress[item.prev].value, tj + 1);
+                    int j = Y.farFirst(sy) + sy * tj;
+                    double v = std::abs(j - sw.o[1]);
+                    for (int sx = -1; sx <= 1; sx += 2) {
+                        if (sw.K > 1) sw.rowSegmentStretch(sx, j, k, 0, X.farCount(sx), scratchA);
+                        else sw.template rowSegment<true>(sx, g.index(0, j, k), dy, dz, v, w, 0,
+                                                          X.farCount(sx), scratchA, scratchB);
+                    }
+                    parallel::publish(progress[it], tj + 1);
+                }
+            }
+        }
+    });
+}
+
+template <int D>
+Field<D> sweep(const Field<D>& phi, const typename Grid<D>::Vec& observer, SweepOptions options) {
+    Field<D> psi(phi.grid);
+    sweepInto<D>(phi, observer, options, psi);
+    return psi;
+}
+
+}  // namespace vantage::ref
