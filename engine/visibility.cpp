@@ -39,6 +39,7 @@
 #include "engine/star_order.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <barrier>
 #include <cmath>
@@ -653,6 +654,7 @@ struct VisibilitySolver<D>::Impl {
     std::unique_ptr<parallel::ProgressCounter[]> progress;
     std::size_t progressSize = 0;
     std::vector<float> scratch;  // per thread: two rows of coefficients (range B of the kernels)
+    parallel::RowChains<4> chains;  // 3D: the octant groups' layers (see solve)
 };
 
 template <int D>
@@ -754,7 +756,8 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
             for (std::size_t r = tid; r < regs.size(); r += threads) sw.sweepRegionGeneric(regs[r]);
             sync.arrive_and_wait();
         }
-        // Quadrants / octants, pipelined.
+        if constexpr (D == 3) return;  // the octants: below
+        // Quadrants, pipelined.
         constexpr int kChunk = 128;  // 2D: columns per progress step
         float* scratchA = impl_->scratch.data() + scratchRows * rowLen * tid;
         float* scratchB = scratchA + rowLen;
@@ -801,6 +804,42 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
             }
         }
     });
+    if constexpr (D == 3) {
+        // Octants: each group (a full region's y and z sides, both x halves of every row) is a
+        // chain of layers outward along z; a layer's rows run outward along y, and row j of layer
+        // k needs rows j and j - sy of layer k - sz. parallel::RowChains runs the four chains:
+        // a thread owns at most one layer per group and works on whichever of its layers can
+        // go on, so that a thread whose core is taken by another process (a shared machine)
+        // stalls no one for long: the other threads work on other groups meanwhile. Every node
+        // gets the same arithmetic whichever thread computes it.
+        std::array<parallel::RowChains<4>::Chain, 4> chains{};
+        for (std::size_t q = 0; q < groups.size() && q < 4; ++q) {
+            const Region<D>& r = groups[q];
+            chains[q].rows = sw.ax[2].farCount(r.side[2]);
+            chains[q].end = sw.ax[1].farCount(r.side[1]) + 1;  // positions 1 .. nyFar: rows
+            chains[q].claimLag = chains[q].rows + 1;           // no ring: layers stay
+        }
+        constexpr int kRowsPerChunk = 4;
+        impl_->chains.run(threads, chains, kRowsPerChunk, [&](int tid, int q, int t, int u0, int u1) {
+            float* scratchA = impl_->scratch.data() + scratchRows * rowLen * tid;
+            float* scratchB = scratchA + rowLen;
+            const Region<D>& r = groups[q];
+            const int sy = r.side[1], sz = r.side[2];
+            const AxisSplit &X = sw.ax[0], &Y = sw.ax[1], &Z = sw.ax[2];
+            const int k = Z.farFirst(sz) + sz * (t - 1);
+            const double w = std::abs(k - sw.o[2]);
+            const std::ptrdiff_t dy = -sy * sw.stride[1], dz = -sz * sw.stride[2];
+            for (int tj = u0 - 1; tj < u1 - 1; ++tj) {
+                const int j = Y.farFirst(sy) + sy * tj;
+                const double v = std::abs(j - sw.o[1]);
+                for (int sx = -1; sx <= 1; sx += 2) {
+                    if (sw.K > 1) sw.rowSegmentStretch(sx, j, k, 0, X.farCount(sx), scratchA);
+                    else sw.template rowSegment<true>(sx, g.index(0, j, k), dy, dz, v, w, 0, X.farCount(sx),
+                                                      scratchA, scratchB);
+                }
+            }
+        });
+    }
     return psi_;
 }
 
