@@ -99,7 +99,11 @@ struct SlopeSweep {
         if (shadow) shadow[c] = float(zo + double(s) * D + curv);
         if constexpr (kBracket) {
             const double tol = 1e-5 * (1.0 + std::abs(targetSlope));
-            if (targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) tally.uncertain.push_back(c);
+            const double groundSlope = (double(zc) - curv - zo) / D;
+            // As rowSegment's: the verdict uncertain, or (altitude wanted) the altitude.
+            if ((targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) ||
+                (alt && groundSlope <= double(shi) + 1e-5 * (1.0 + std::abs(groundSlope))))
+                tally.uncertain.push_back(c);
         }
     }
 
@@ -438,8 +442,14 @@ struct SlopeSweep {
             if constexpr (kBracket) {
                 if (valid && inRange) {
                     const float tol = 1e-5f * (1.0f + std::abs(targetSlope));
-                    if (targetSlope >= Lc[u] - tol && targetSlope <= Hc[u] + tol)
-                        tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
+                    // Re-checked: the verdict is uncertain (the target's slope inside the
+                    // bracket), or, with the altitude wanted, the altitude is (the ground's slope
+                    // not clearly above the bracket: the lowest visible altitude may be above
+                    // the ground, and only the exact walk gives it; issue 12, exact heights).
+                    const float groundSlope = (zc - curv - fzo) * invD;
+                    const bool verdictUncertain = targetSlope >= Lc[u] - tol && targetSlope <= Hc[u] + tol;
+                    const bool altUncertain = kAlt && groundSlope <= Hc[u] + 1e-5f * (1.0f + std::abs(groundSlope));
+                    if (verdictUncertain || altUncertain) tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
                 }
             }
         };

@@ -122,14 +122,19 @@ TEST_CASE("exact agrees with the brute-force R3 on every cell, sweep is close") 
             o.curvatureCoefficient = seed == 3 ? 0.0 : 0.85714;
             glm::ivec2 obs{int(seed * 29) % 97, int(seed * 31) % 83};
             o.method = ViewshedMethod::Exact;
-            auto ex = computeViewshed(h, obs, o);
+            auto exAlt = computeViewshed(h, obs, o);  // with the altitude: every hidden cell re-walked too
+            o.lowestVisible = false;
+            auto ex = computeViewshed(h, obs, o);  // visibility alone: only the uncertain verdicts re-checked
+            o.lowestVisible = true;
             o.method = ViewshedMethod::Sweep;
             auto sw = computeViewshed(h, obs, o);
             std::size_t wrongExact = wrongVsR3(h, ex, o), wrongSweep = wrongVsR3(h, sw, o);
             MESSAGE("seed " << seed << std::string(walls ? " city" : " hills") << ": sweep wrong " << wrongSweep
                             << ", exact wrong " << wrongExact << ", exact re-checked "
-                            << ex.exactChecks << " of " << h.count());
+                            << ex.exactChecks << " of " << h.count() << " (with the altitude " << exAlt.exactChecks
+                            << ")");
             CHECK(wrongExact == 0);
+            CHECK(wrongVsR3(h, exAlt, o) == 0);
             CHECK(wrongSweep < h.count() / 20);
             CHECK(ex.exactChecks < h.count() / 2);
         }
