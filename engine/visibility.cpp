@@ -263,6 +263,55 @@ struct Sweeper {
         psi[idx] = std::min(phi[idx], val);
     }
 
+    // The same sweep on the x-near slab (3D: the nodes with x = c or c + 1) stored compactly:
+    // phiC / psiC hold node (c + e, j, k) at e + 2 (j + n_y k). The regions with x near (the
+    // observer's cell, the x-near columns and slabs) read only nodes with x near (see top), so
+    // they can run there: in the grid's layout each node pair of the slab is a row (a cache line
+    // and, every few rows, a page) apart, and the chain of dependent updates left the misses no
+    // room to overlap (60 ns a node at 256^3); in the compact copy the walk is contiguous. The
+    // arithmetic is the same: the index-space coordinates are shifted by c along x, and
+    // d_x = e - (o_x - c) equals (c + e) - o_x exactly (both differences are exact: o_x lies in
+    // [c, c + 1]), every other input is unchanged.
+    Sweeper compactX(const float* phiC, float* psiC) const {
+        Sweeper s = *this;
+        s.phi = phiC;
+        s.psi = psiC;
+        s.o[0] = o[0] - double(ax[0].c);
+        s.ax[0].c = 0;
+        s.ax[0].n = 2;
+        s.stride[0] = 1;
+        s.stride[1] = 2;
+        for (int a = 2; a < D; ++a) s.stride[a] = s.stride[a - 1] * ax[a - 1].n;
+        return s;
+    }
+    // Copies f (phi or psi, grid layout) of the nodes (c + e, j, k) with k in [k0, k1) to the
+    // compact layout of compactX, or back (toGrid).
+    void copyCompactX(const float* from, float* to, int k0, int k1, bool toGrid) const {
+        const int c0 = ax[0].c, ny = ax[1].n;
+        for (int k = k0; k < k1; ++k)
+            for (int j = 0; j < ny; ++j) {
+                const std::size_t gi = std::size_t(c0) + std::size_t(j) * std::size_t(stride[1]) +
+                                       (D == 3 ? std::size_t(k) * std::size_t(stride[D - 1]) : 0);
+                const std::size_t ci = 2 * (std::size_t(j) + std::size_t(ny) * std::size_t(k));
+                if (toGrid) {
+                    to[gi] = from[ci];
+                    to[gi + 1] = from[ci + 1];
+                } else {
+                    to[ci] = from[gi];
+                    to[ci + 1] = from[gi + 1];
+                }
+            }
+    }
+    // psi of region r (x near) from the compact copy c (compactX) back to the grid's psi.
+    void scatterRegionX(const Sweeper& c, const Region<D>& r) {
+        star::forEachInRegion<D>(c.ax, r, [&](const int* n) {
+            std::size_t ci = 0, gi = std::size_t(ax[0].c + n[0]);
+            for (int a = 0; a < D; ++a) ci += std::size_t(n[a]) * std::size_t(c.stride[a]);
+            for (int a = 1; a < D; ++a) gi += std::size_t(n[a]) * std::size_t(stride[a]);
+            psi[gi] = c.psi[ci];
+        });
+    }
+
     // Sweep one region with the generic update: far axes outward, near axes over {c, c+1}.
     void sweepRegionGeneric(const Region<D>& r) {
         if (K > 1) star::forEachInRegion<D>(ax, r, [&](const int* c) { updateStretch(c); });
@@ -655,6 +704,7 @@ struct VisibilitySolver<D>::Impl {
     std::size_t progressSize = 0;
     std::vector<float> scratch;  // per thread: two rows of coefficients (range B of the kernels)
     parallel::RowChains<4> chains;  // 3D: the octant groups' layers (see solve)
+    std::vector<float> slabPhi, slabPsi;  // 3D: the x-near slab, compact (Sweeper::compactX)
 };
 
 template <int D>
@@ -748,12 +798,32 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
     if (impl_->scratch.size() < scratchRows * rowLen * threads)
         impl_->scratch.assign(scratchRows * rowLen * threads, 0.0f);
 
+    // 3D, K = 1: the regions with x near run on a compact copy of the x-near slab (compactX).
+    const bool compact = D == 3 && sw.K == 1;
+    if (compact && impl_->slabPhi.size() < 2 * g.count() / std::size_t(g.n[0])) {
+        impl_->slabPhi.assign(2 * g.count() / std::size_t(g.n[0]), 0.0f);
+        impl_->slabPsi.assign(impl_->slabPhi.size(), 0.0f);
+    }
+    Sweeper<D> swc = sw.compactX(impl_->slabPhi.data(), impl_->slabPsi.data());
     std::barrier sync(threads);
     runThreads(threads, [&](int tid) {
+        if (compact) {
+            const int nz = g.n[D - 1];
+            sw.copyCompactX(phi.values.data(), impl_->slabPhi.data(), nz * tid / threads, nz * (tid + 1) / threads,
+                            false);
+            sync.arrive_and_wait();
+        }
         // Regions with fewer far axes, level by level (the cell, the strips, the slabs).
         for (int level = 0; level < D; ++level) {
             const auto& regs = byLevel[level];
-            for (std::size_t r = tid; r < regs.size(); r += threads) sw.sweepRegionGeneric(regs[r]);
+            for (std::size_t r = tid; r < regs.size(); r += threads) {
+                if (compact && regs[r].side[0] == 0) {
+                    swc.sweepRegionGeneric(regs[r]);
+                    sw.scatterRegionX(swc, regs[r]);
+                } else {
+                    sw.sweepRegionGeneric(regs[r]);
+                }
+            }
             sync.arrive_and_wait();
         }
         if constexpr (D == 3) return;  // the octants: below

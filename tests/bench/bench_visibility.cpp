@@ -26,7 +26,8 @@
 //   build/bin/bench_visibility --benchmark_filter=SweepFloor3D
 //
 // SweepMatchesReference: byte-for-byte comparison of the sweep with the reference on several 2D
-// and 3D grids and observers, 1, 2 and 3 threads, K = 1; counter mismatches = grids that differ.
+// and 3D grids and observers, 1, 2 and 3 threads, methods sweep (K = 1) and pde; counter
+// mismatches = (grid, observer, method, threads) cases that differ.
 #include "engine/parallel.h"
 #include "engine/visibility.h"
 #include "visibility_reference.h"
@@ -240,11 +241,12 @@ int mismatches(const typename Grid<D>::IVec& n, const std::vector<typename Grid<
     Field<D> phi = sampleLevelSet(g, benchScene<D>());
     int bad = 0;
     for (const auto& o : observers) {
-        for (int T = 1; T <= 3; ++T) {
-            Field<D> a = computeVisibility<D>(phi, o, SweepOptions{VisibilityMethod::Sweep, T});
-            Field<D> r = ref::sweep<D>(phi, o, SweepOptions{VisibilityMethod::Sweep, T});
-            bad += std::memcmp(a.values.data(), r.values.data(), a.values.size() * sizeof(float)) != 0;
-        }
+        for (VisibilityMethod m : {VisibilityMethod::Sweep, VisibilityMethod::Pde})
+            for (int T = 1; T <= 3; ++T) {
+                Field<D> a = computeVisibility<D>(phi, o, SweepOptions{m, T});
+                Field<D> r = ref::sweep<D>(phi, o, SweepOptions{m, T});
+                bad += std::memcmp(a.values.data(), r.values.data(), a.values.size() * sizeof(float)) != 0;
+            }
     }
     return bad;
 }
@@ -261,11 +263,11 @@ void SweepMatchesReference(benchmark::State& state) {
         bad += mismatches<3>({200, 64, 130}, o3);
         bad += mismatches<2>({301, 277}, o2);
         bad += mismatches<2>({1025, 1025}, o2);
-        cases = 3 * (4 + 4 + 2 + 4 + 3 + 3);
+        cases = 6 * (4 + 4 + 2 + 4 + 3 + 3);
     }
     state.counters["cases"] = cases;
     state.counters["mismatches"] = bad;
-    std::fprintf(stderr, "SweepMatchesReference: %d of %d (grid, observer, threads) cases differ\n", bad, cases);
+    std::fprintf(stderr, "SweepMatchesReference: %d of %d (grid, observer, method, threads) cases differ\n", bad, cases);
 }
 
 void SweepCells2D(benchmark::State& s) { sweepCellsBench<2>(s); }
