@@ -563,3 +563,83 @@ TEST_CASE("sweep cells: observer on a node, on a face, at a corner, anisotropic 
         CHECK(e.maxOverH <= 2.0);
     }
 }
+
+namespace {
+
+// psi of node c by eq. (2.3) with the upwind point of App. A.1 recomputed from the solved psi
+// (the generic update of engine/visibility.cpp, written out here in double precision): the value
+// the sweep must have stored at c, up to the rounding of the last float conversion.
+double upwindValue3(const Field<3>& phi, const Field<3>& psi, const glm::dvec3& oIdx, float phiObs, const int* c) {
+    const Grid3& g = phi.grid;
+    double d[3], ad[3];
+    for (int a = 0; a < 3; ++a) {
+        d[a] = c[a] - oIdx[a];
+        ad[a] = std::abs(d[a]);
+    }
+    int A = 0;
+    for (int a = 1; a < 3; ++a)
+        if (ad[a] > ad[A]) A = a;
+    const double here = phi[g.index(c[0], c[1], c[2])];
+    if (ad[A] <= 1.0) return std::min(here, double(phiObs));
+    const double s = 1.0 / ad[A];
+    const int b = A == 0 ? 1 : 0, e = 3 - A - b;
+    const double wb = std::min(1.0, s * ad[b]), we = std::min(1.0, s * ad[e]);
+    auto at = [&](int db, int de) {
+        int n[3] = {c[0], c[1], c[2]};
+        n[A] -= d[A] > 0 ? 1 : -1;
+        n[b] -= d[b] > 0 ? db : -db;
+        n[e] -= d[e] > 0 ? de : -de;
+        for (int a = 0; a < 3; ++a) n[a] = std::clamp(n[a], 0, g.n[a] - 1);  // zero weights only
+        return double(psi[g.index(n[0], n[1], n[2])]);
+    };
+    const double val = (1 - wb) * (1 - we) * at(0, 0) + wb * (1 - we) * at(1, 0) + (1 - wb) * we * at(0, 1) +
+                       wb * we * at(1, 1);
+    return std::min(here, val);
+}
+
+}  // namespace
+
+TEST_CASE("3D sweep: the regions around the observer satisfy eq. (2.3); any thread count, same bits") {
+    // The cell, the columns and the slabs around the observer (the x-near ones run on a compact
+    // copy of the slab, the octants as chains of layers): at every node with a near axis psi is
+    // the generic update of its upwind face, and the bits do not depend on the thread count.
+    auto occ = issueScene();
+    auto g = Grid3::fromDomain({0, 0, 0}, {1, 1.2, 0.8}, {41, 45, 29});
+    const glm::dvec3 positions[] = {
+        g.node({4, 22, 14}), {0.0, 0.0, 0.0}, {1.0, 1.2, 0.8}, {0.5, 0.02, 0.79}, {0.013, 0.6, 0.41},
+        {0.999, 0.3, 0.05}, kObs3,
+    };
+    auto phi = sampleLevelSet(g, occ);
+    for (const auto& o : positions) {
+        CAPTURE(o.x);
+        CAPTURE(o.y);
+        CAPTURE(o.z);
+        for (auto m : {VisibilityMethod::Sweep, VisibilityMethod::Pde}) {
+            auto ref = computeVisibility(phi, o, {m, 1});
+            for (int t : {2, 3, 5}) CHECK(computeVisibility(phi, o, {m, t}).values == ref.values);
+        }
+        auto psi = computeVisibility(phi, o, {VisibilityMethod::Sweep, 2});
+        const glm::dvec3 q = g.toIndex(o);
+        glm::dvec3 oIdx;
+        int cell[3];
+        for (int a = 0; a < 3; ++a) {
+            oIdx[a] = std::clamp(q[a], 0.0, double(g.n[a] - 1));
+            cell[a] = std::min(int(std::floor(oIdx[a])), g.n[a] - 2);
+        }
+        const float phiObs = float(phi.sample(o));
+        std::size_t checked = 0, off = 0;
+        for (int k = 0; k < g.n[2]; ++k)
+            for (int j = 0; j < g.n[1]; ++j)
+                for (int i = 0; i < g.n[0]; ++i) {
+                    const int c[3] = {i, j, k};
+                    bool nearAxis = false;
+                    for (int a = 0; a < 3; ++a) nearAxis |= c[a] == cell[a] || c[a] == cell[a] + 1;
+                    if (!nearAxis) continue;
+                    const double want = upwindValue3(phi, psi, oIdx, phiObs, c);
+                    ++checked;
+                    off += std::abs(double(psi[g.index(i, j, k)]) - want) > 1e-6 * std::max(1.0, std::abs(want));
+                }
+        CHECK(checked > 0);
+        CHECK(off == 0);
+    }
+}
