@@ -599,7 +599,7 @@ double upwindValue3(const Field<3>& phi, const Field<3>& psi, const glm::dvec3& 
 
 }  // namespace
 
-TEST_CASE("3D sweep: the regions around the observer satisfy eq. (2.3); any thread count, same bits") {
+TEST_CASE("3D sweep: the regions around the observer satisfy eq. (2.3), and any thread count gives the same bits") {
     // The cell, the columns and the slabs around the observer (the x-near ones run on a compact
     // copy of the slab, the octants as chains of layers): at every node with a near axis psi is
     // the generic update of its upwind face, and the bits do not depend on the thread count.
