@@ -65,7 +65,9 @@ struct Viewshed {
     // Lowest visible altitude above each cell (the shadow surface: gdal's DEM mode), in the same
     // vertical frame as the input heights (curvature added back). NaN for nodata/out of range.
     // Empty when ViewshedOptions::lowestVisible is false. Sweep: from the swept slope. Exact:
-    // exact (R3, every crossing walked) on the re-checked cells, the sweep's value elsewhere.
+    // R3's on every valid cell (to float32 rounding): every cell not clearly visible at the
+    // ground by the sweep's bracket is re-walked through all its crossings (costly: most hidden
+    // cells are walked; docs/viewshed.md, "Heights"), the others are the ground itself.
     SweepVector<float> lowestVisible;
     // The sight line's altitude above each cell, un-clamped: z_o + S d + c(d) (S the steepest slope
     // met before the cell, the swept quantity; c the curvature drop, added back: the input's

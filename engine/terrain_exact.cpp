@@ -25,6 +25,7 @@
 #include "engine/parallel.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -220,35 +221,63 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
     const int nx = dem.nx;
     const bool wantAlt = !out.lowestVisible.empty();
     const bool wantShadow = !out.shadowAltitude.empty();
+    const double inf = std::numeric_limits<double>::infinity();
+    // With the altitude wanted every re-checked cell is walked through all its crossings for the
+    // max slope S (the exact heights; most cells re-checked are hidden ones whose verdict is not
+    // in doubt). The verdict then comes from S itself: blocked iff some crossing's terrain is
+    // above the sight line, i.e. iff S > (z_t - c - z_o) / D (a crossing at distance d is above
+    // iff its slope exceeds the target's: d = (a/n) D). That comparison in double is trusted
+    // when the two differ by more than a bound on the slopes' rounding (a few units in the last
+    // place of |z| + |c| + |z_o| over the shortest crossing distance, one cell; the bound is
+    // 1e-12 of it, far above); otherwise the walk is repeated with the exact tie predicate.
+    double maxAbsZ = 0.0;
+    if (wantAlt)
+        for (float z : dem.z)
+            if (z == z) maxAbsZ = std::max(maxAbsZ, double(std::abs(z)));
+    const double cellMin = std::min(dem.cellX, dem.cellY);
     std::vector<long long> delta(T, 0);
+    // Cells taken in chunks from a shared counter: walk lengths differ from cell to cell.
+    constexpr std::size_t kChunk = 256;
+    std::atomic<std::size_t> next{0};
     parallel::runThreads(T, [&](int tid) {
-        std::size_t k0 = uncertain.size() * tid / T, k1 = uncertain.size() * (tid + 1) / T;
-        for (std::size_t k = k0; k < k1; ++k) {
-            std::size_t c = uncertain[k];
-            glm::ivec2 t(int(c % nx), int(c / nx));
-            double dx = (t.x - obs.x) * dem.cellX, dy = (t.y - obs.y) * dem.cellY;
-            double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
-            double curv = ccOverD * d2;
-            double zc = dem.z[c];
-            // Visibility alone: stop at the first crossing above the sight line (then
-            // hidden). With the lowest visible altitude wanted every crossing is walked, so the
-            // max slope, and the altitudes, are exact on every re-checked cell. (The shadow
-            // altitude alone does not ask for the full walk: its user, the terrain contours,
-            // walks the cells next to its lines itself, far fewer.)
-            const bool full = wantAlt;
-            const double inf = std::numeric_limits<double>::infinity();
-            const WalkResult w = full ? walkR3<true>(dem, obs, zo, t, ccOverD, zc + targetHeight - curv, true, false, inf)
-                                      : walkR3<false>(dem, obs, zo, t, ccOverD, zc + targetHeight - curv, true, true, inf);
-            const double s = w.maxSlope;
-            bool vis = !w.blocked;
-            bool was = out.state[c] == CellState::Visible;
-            if (vis != was) delta[tid] += vis ? 1 : -1;
-            out.state[c] = vis ? CellState::Visible : CellState::Invisible;
-            if (wantAlt)
-                out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
-            if (wantShadow && full)
-                out.shadowAltitude[c] = std::isfinite(s) ? float(zo + s * d + curv)
-                                                         : -std::numeric_limits<float>::infinity();
+        for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < uncertain.size();) {
+            const std::size_t k1 = std::min(uncertain.size(), k0 + kChunk);
+            for (std::size_t k = k0; k < k1; ++k) {
+                std::size_t c = uncertain[k];
+                glm::ivec2 t(int(c % nx), int(c / nx));
+                double dx = (t.x - obs.x) * dem.cellX, dy = (t.y - obs.y) * dem.cellY;
+                double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
+                double curv = ccOverD * d2;
+                double zc = dem.z[c];
+                const double zt = zc + targetHeight - curv;
+                bool vis;
+                double s = -inf;
+                if (wantAlt) {
+                    // Every crossing walked: the max slope, the altitudes exact on every
+                    // re-checked cell. (The shadow altitude alone does not ask for the full
+                    // walk: its user, the terrain contours, walks the cells next to its lines
+                    // itself, far fewer.)
+                    s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
+                    const double targetSlope = (zt - zo) / d;
+                    const double curvMax = ccOverD * d2;
+                    const double margin =
+                        1e-12 * ((maxAbsZ + curvMax + std::abs(zo) + std::abs(targetHeight)) / cellMin + std::abs(targetSlope));
+                    if (!std::isfinite(s) || s < targetSlope - margin) vis = true;
+                    else if (s > targetSlope + margin) vis = false;
+                    else vis = !walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf).blocked;
+                } else {
+                    // Visibility alone: stop at the first crossing above the sight line.
+                    vis = !walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf).blocked;
+                }
+                bool was = out.state[c] == CellState::Visible;
+                if (vis != was) delta[tid] += vis ? 1 : -1;
+                out.state[c] = vis ? CellState::Visible : CellState::Invisible;
+                if (wantAlt)
+                    out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
+                if (wantShadow && wantAlt)
+                    out.shadowAltitude[c] = std::isfinite(s) ? float(zo + s * d + curv)
+                                                             : -std::numeric_limits<float>::infinity();
+            }
         }
     });
     long long sum = 0;

@@ -14,11 +14,22 @@
 // line counts (ViewshedOptions::sweepLines) run side by side, each case, same run: wrong cells and
 // best-of-K compute per count, summed at the end. Also per case the streaming floor: one pass on
 // the same threads that reads the DEM and writes one byte a cell (what the sweep must at least
-// touch), best of K. A plain main that
+// touch), best of K.
+//
+//   build/bin/bench_viewshed --heights [FILTER...] [--repeat K] [--threads T]
+//
+// The lowest visible altitude instead (`viewshed --mode height`; issue 12, exact heights): per
+// case, against R3's (the max crossing slope of every valid cell, terrain_sweep::
+// maxCrossingSlopeR3), the mean |error|, the cells off by more than 1 cm and more than 1 m too
+// low, of the default sweep, of gdal's DEM mode (GVOT_MIN_TARGET_HEIGHT_FROM_DEM, GVM_Edge) and of
+// the exact method (cells off by more than float32 rounding: 4 units in the last place); the
+// compute of the sweep and of the exact method with the altitude (best of K) and their ratio.
+// A plain main that
 // prints a table (not a Google Benchmark fixture: each case needs several different runs).
 #include "engine/io/raster_io.h"
 #include "engine/scratch_buffer.h"
 #include "engine/terrain.h"
+#include "engine/terrain_sweep.h"
 
 #include <gdal.h>
 #include <gdal_alg.h>
@@ -30,6 +41,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
@@ -122,17 +134,168 @@ GdalResult gdalViewshed(GDALDatasetH memDs, double ox, double oy, double oz, dou
     return g;
 }
 
+// gdal's DEM mode (the lowest visible altitude), Float64 per cell; empty on failure.
+std::vector<double> gdalDemMode(GDALDatasetH memDs, double ox, double oy, double oz, double cc, double& ms) {
+    GDALRasterBandH band = GDALGetRasterBand(memDs, 1);
+    const int nx = GDALGetRasterXSize(memDs), ny = GDALGetRasterYSize(memDs);
+    auto t0 = Clock::now();
+    GDALDatasetH out = GDALViewshedGenerate(band, "MEM", "", nullptr, ox, oy, oz, 0.0, 255.0, 0.0, 0.0, -1.0, cc,
+                                            GVM_Edge, 0.0, nullptr, nullptr, GVOT_MIN_TARGET_HEIGHT_FROM_DEM, nullptr);
+    ms = msSince(t0);
+    std::vector<double> v;
+    if (!out) return v;
+    if (GDALGetRasterXSize(out) == nx && GDALGetRasterYSize(out) == ny) {
+        v.assign(std::size_t(nx) * std::size_t(ny), 0.0);
+        if (GDALRasterIO(GDALGetRasterBand(out, 1), GF_Read, 0, 0, nx, ny, v.data(), nx, ny, GDT_Float64, 0, 0) !=
+            CE_None)
+            v.clear();
+    }
+    GDALClose(out);
+    return v;
+}
+
+// R3's lowest visible altitude of every valid cell (NaN on nodata), threaded over rows.
+std::vector<double> r3Heights(const Heightfield& f, glm::ivec2 o, double zo, double cc) {
+    std::vector<double> alt(f.count(), std::numeric_limits<double>::quiet_NaN());
+    const double ccd = cc / terrain_sweep::kEarthDiameter;
+    std::atomic<int> nextRow{0};
+    unsigned hc = std::thread::hardware_concurrency();
+    const int T = hc == 0 ? 1 : int(hc);
+    auto work = [&] {
+        for (int r; (r = nextRow.fetch_add(1)) < f.ny;)
+            for (int c = 0; c < f.nx; ++c) {
+                if (!f.valid(c, r)) continue;
+                const double dx = (c - o.x) * f.cellX, dy = (r - o.y) * f.cellY;
+                const double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
+                const double zc = f.z[f.index(c, r)];
+                const double s = terrain_sweep::maxCrossingSlopeR3(f, o, zo, {c, r}, ccd);
+                alt[f.index(c, r)] = std::isfinite(s) ? std::max(zc, zo + s * d + ccd * d2) : zc;
+            }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < T; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+    return alt;
+}
+
+struct HeightError {
+    double mean = 0;
+    long long off1cm = 0, low1m = 0, offUlp = 0;
+};
+
+template <class Get>
+HeightError heightError(const Heightfield& f, const std::vector<double>& ref, Get get) {
+    HeightError e;
+    double sum = 0;
+    long long n = 0;
+    for (std::size_t i = 0; i < f.count(); ++i) {
+        if (f.z[i] != f.z[i]) continue;
+        const double a = get(i), r = ref[i], d = a - r;
+        sum += std::abs(d);
+        ++n;
+        e.off1cm += std::abs(d) > 0.01;
+        e.low1m += d < -1.0;
+        e.offUlp += !(std::abs(d) <= 4.0 * std::ldexp(1.0, std::ilogb(std::max(1.0, std::abs(r))) - 23));
+    }
+    e.mean = n ? sum / double(n) : 0.0;
+    return e;
+}
+
+int runHeights(const std::vector<Case>& cases, const std::vector<std::string>& filters, const std::string& dir,
+               double cc, int repeat, int threads) {
+    std::printf("bench_viewshed --heights: lowest visible altitude against R3, %d engine threads (0: all), best of %d, "
+                "gdal %s\n",
+                threads, repeat, GDALVersionInfo("RELEASE_NAME"));
+    std::printf("%-20s %9s | %9s %9s %9s | %8s %8s %8s | %8s %8s | %9s %9s %6s %9s\n", "case", "valid", "mean:swp",
+                "gdal", "exact", ">1cm:swp", "gdal", "exact", "<-1m:swp", "gdal", "ms:sweep", "exact", "x", "checks");
+    double sumSweep = 0, sumExact = 0;
+    long long wrongExactTotal = 0;
+    int nCases = 0, gdalBetter = 0;
+    for (const Case& cs : cases) {
+        if (!filters.empty() &&
+            std::none_of(filters.begin(), filters.end(), [&](const std::string& fl) { return cs.name.find(fl) != std::string::npos; }))
+            continue;
+        const std::string path = dir + "/" + cs.file;
+        Dem dem = readDem(path);
+        const Heightfield& f = dem.field;
+        glm::ivec2 o = cs.useXY ? cellOf(dem.info, f.nx, f.ny, cs.x, cs.y) : nearestValid(f, cs.fx, cs.fy);
+        std::size_t valid = 0;
+        for (float z : f.z) valid += z == z;
+        const double zo = double(f.z[f.index(o.x, o.y)]) + cs.height;
+
+        GDALDatasetH src = GDALOpen(path.c_str(), GA_ReadOnly);
+        GDALDatasetH mem = GDALCreateCopy(GDALGetDriverByName("MEM"), "", src, FALSE, nullptr, nullptr, nullptr);
+        GDALClose(src);
+        glm::dvec2 p = cs.useXY ? glm::dvec2(cs.x, cs.y) : cellCentre(dem.info, o.x, o.y);
+        double gdalMs = 0;
+        const std::vector<double> g = gdalDemMode(mem, p.x, p.y, cs.height, cc, gdalMs);
+        GDALClose(mem);
+
+        ViewshedOptions vo;
+        vo.observerHeight = cs.height;
+        vo.curvatureCoefficient = cc;
+        vo.threads = threads;
+        vo.lowestVisible = true;
+        Viewshed sweep, exact;
+        double sweepMs = 1e300, exactMs = 1e300;
+        for (int k = 0; k < repeat; ++k) {
+            vo.method = ViewshedMethod::Sweep;
+            auto t0 = Clock::now();
+            sweep = computeViewshed(f, o, vo);
+            sweepMs = std::min(sweepMs, msSince(t0));
+            vo.method = ViewshedMethod::Exact;
+            t0 = Clock::now();
+            exact = computeViewshed(f, o, vo);
+            exactMs = std::min(exactMs, msSince(t0));
+        }
+        const std::vector<double> ref = r3Heights(f, o, zo, cc);
+        const HeightError es = heightError(f, ref, [&](std::size_t i) { return double(sweep.lowestVisible[i]); });
+        const HeightError ee = heightError(f, ref, [&](std::size_t i) { return double(exact.lowestVisible[i]); });
+        HeightError eg, egc;
+        if (!g.empty()) {
+            eg = heightError(f, ref, [&](std::size_t i) { return g[i]; });
+            // The same with the curvature drop added back (gdal's frame, if it writes the
+            // curvature-lowered altitude; R3's and ours are the DEM's frame).
+            const double ccd = cc / terrain_sweep::kEarthDiameter;
+            egc = heightError(f, ref, [&](std::size_t i) {
+                const double dx = (int(i % std::size_t(f.nx)) - o.x) * f.cellX, dy = (int(i / std::size_t(f.nx)) - o.y) * f.cellY;
+                return g[i] + ccd * (dx * dx + dy * dy);
+            });
+        }
+        std::printf("%-20s %9zu | %9.3f %9s %9.3g | %8lld %8s %8lld | %8lld %8s | %9.2f %9.2f %6.1f %9zu\n",
+                    cs.name.c_str(), valid, es.mean, g.empty() ? "-" : std::to_string(eg.mean).substr(0, 9).c_str(),
+                    ee.mean, es.off1cm, g.empty() ? "-" : std::to_string(eg.off1cm).c_str(), ee.offUlp, es.low1m,
+                    g.empty() ? "-" : std::to_string(eg.low1m).c_str(), sweepMs, exactMs, exactMs / sweepMs,
+                    exact.exactChecks);
+        if (!g.empty())
+            std::printf("  gdal with the curvature drop added back: mean %.3f, > 1 cm %lld, < -1 m %lld\n", egc.mean,
+                        egc.off1cm, egc.low1m);
+        sumSweep += sweepMs;
+        sumExact += exactMs;
+        wrongExactTotal += ee.offUlp;
+        ++nCases;
+        gdalBetter += !g.empty() && eg.mean < es.mean;
+    }
+    std::printf("exact: %lld cells off R3 by more than float32 rounding (4 ulp), %d cases; compute summed: sweep %.2f "
+                "ms, exact %.2f ms (%.1f x); cases where gdal's DEM mode has the lower mean error: %d of %d\n",
+                wrongExactTotal, nCases, sumSweep, sumExact, sumSweep > 0 ? sumExact / sumSweep : 0.0, gdalBetter,
+                nCases);
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     std::vector<std::string> filters;
-    bool r3Big = true;
+    bool r3Big = true, heights = false;
     int repeat = 3;
     int threads = 0;  // engine threads (0: all)
     std::vector<int> lineCounts = {1, 2, 3, 4, 6};
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         if (a == "--no-r3-big") r3Big = false;
+        else if (a == "--heights") heights = true;
         else if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
         else if (a == "--threads" && i + 1 < argc) threads = std::max(0, std::atoi(argv[++i]));
         else if (a == "--lines" && i + 1 < argc) {
@@ -174,6 +337,7 @@ int main(int argc, char** argv) {
     };
 
     GDALAllRegister();
+    if (heights) return runHeights(cases, filters, dir, cc, repeat, threads);
     unsigned hc = std::thread::hardware_concurrency();
     std::printf("bench_viewshed: %u hardware threads, engine threads %d (0: all); times are best of %d; cc %.5f; "
                 "gdal %s (GVM_Edge)\n",
