@@ -26,11 +26,15 @@
 // If |d_A| <= 1 the segment to the observer stays in one cell and psi(x') = phi(x_o)
 // (Algorithm 2.1 step 1), phi(x_o) interpolated multilinearly.
 //
-// Parallelism. Regions with the same number of far axes run as parallel tasks. The quadrants /
-// octants are cut into rows (2D) or layers (3D), each of which depends only on the previous one of
-// the same region; threads take them round-robin and wait on a per-item progress counter (a
-// pipelined wavefront). Every node is computed by the same arithmetic whatever the thread that
-// computes it, so results are bit-identical for any thread count.
+// Parallelism. Regions with the same number of far axes run as parallel tasks (in 3D with K = 1
+// the ones with x near run on a compact copy of the x-near slab: Sweeper::compactX). The
+// quadrants / octants are cut into rows (2D) or layers (3D), each of which depends only on the
+// previous one of the same region. 2D: threads take the rows round-robin and wait on a per-item
+// progress counter (a pipelined wavefront). 3D: the four octant groups are independent chains of
+// layers run by parallel::RowChains (a thread owns one layer per group and works on whichever can
+// go on, so a thread whose core is taken by another process does not stall the others). Every
+// node is computed by the same arithmetic whatever the thread that computes it, so results are
+// bit-identical for any thread count.
 #include "engine/visibility.h"
 
 #include "engine/error.h"
