@@ -84,7 +84,7 @@ bool sameAltitude(double a, double ref) {
 }
 
 struct Comparison {
-    std::size_t valid = 0, wrongExact = 0, wrongShadow = 0, sweepOff1cm = 0;
+    std::size_t valid = 0, wrongExact = 0, wrongShadow = 0, wrongState = 0, sweepOff1cm = 0;
     double sweepMeanErr = 0.0;
 };
 
@@ -111,6 +111,9 @@ Comparison compareHeights(const Heightfield& f, glm::ivec2 obs, ViewshedOptions 
             if (!ok && r.wrongExact < 5)
                 MESSAGE("cell (" << i << ", " << j << "): exact " << ex.lowestVisible[c] << ", R3 " << ref.lowest);
             r.wrongExact += !ok;
+            // The verdict, taken from the walk's max slope (ties by the exact predicate), is R3's.
+            r.wrongState += (ex.state[c] == CellState::Visible) !=
+                            lineOfSightR3(f, obs, ex.observerAltitude, {i, j}, o.targetHeight, o.curvatureCoefficient);
             // The shadow altitude is R3's where it is above the ground (the cell is hidden at the
             // ground: re-checked); elsewhere it may be the sweep's, below the ground as R3's is.
             r.wrongShadow += ref.shadow >= double(f.z[c]) ? !sameAltitude(ex.shadowAltitude[c], ref.shadow)
@@ -208,6 +211,7 @@ TEST_CASE("exact heights equal R3's on every valid cell: synthetic hard grids") 
         CHECK(r.valid > 1000);
         CHECK(r.wrongExact == 0);
         CHECK(r.wrongShadow == 0);
+        CHECK(r.wrongState == 0);
     }
 }
 
@@ -248,6 +252,7 @@ TEST_CASE("exact heights equal R3's on every valid cell: real-DEM crops") {
                         << r.sweepMeanErr << " m, " << r.sweepOff1cm << " cells off by > 1 cm");
         CHECK(r.wrongExact == 0);
         CHECK(r.wrongShadow == 0);
+        CHECK(r.wrongState == 0);
         ++ran;
     }
     if (ran == 0) MESSAGE("no shared DEM found: nothing compared");
