@@ -451,15 +451,15 @@ struct ContourSolver<D>::Impl {
 
     // The contours of hbar and (non-null) psiTilde, visible by psi: solve() passes its own fields,
     // extract() the caller's.
-    void extract2(const Field2& phi, const Field2& hbar, const Field2* psiTilde, const Field2& psi) requires(D == 2);
+    // Defined for D = 2 and D = 3 only (explicit specializations below; clang 14 does not match
+    // out-of-line definitions of members constrained by requires-clauses).
+    void extract2(const Field2& phi, const Field2& hbar, const Field2* psiTilde, const Field2& psi);
     void extract3(const Field3& phi, const Field3& hbar, const Field3* psiTilde, const Field3& psi,
-                  const MeshBuffers* surface) requires(D == 3);
+                  const MeshBuffers* surface);
 };
 
-template <int D>
-void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& hbar, const Field2* psiTilde, const Field2& psi)
-    requires(D == 2)
-{
+template <>
+void ContourSolver<2>::Impl::extract2(const Field2& phi, const Field2& hbar, const Field2* psiTilde, const Field2& psi) {
     if (!surfaceCached(phi)) {
         lines2 = marchingSquares(phi, 0.0f);
         remember(phi);
@@ -492,10 +492,9 @@ void ContourSolver<D>::Impl::extract2(const Field2& phi, const Field2& hbar, con
     }
 }
 
-template <int D>
-void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& hbar, const Field3* psiTilde, const Field3& psi,
-                                      const MeshBuffers* surface) requires(D == 3)
-{
+template <>
+void ContourSolver<3>::Impl::extract3(const Field3& phi, const Field3& hbar, const Field3* psiTilde, const Field3& psi,
+                                      const MeshBuffers* surface) {
     const Grid3& g = phi.grid;
     const bool own = surface == nullptr;
     if (own) {
@@ -510,7 +509,7 @@ void ContourSolver<D>::Impl::extract3(const Field3& phi, const Field3& hbar, con
     const std::size_t nv = surface->vertexCount();
     const int threads = parallel::resolveThreads(options.sweep.threads);
     const bool tilde = psiTilde != nullptr;
-    if (stencilsOf != surface->positions.data() || stencilsCount != nv || !sameGrid<D>(stencilsGrid, g)) {
+    if (stencilsOf != surface->positions.data() || stencilsCount != nv || !sameGrid<3>(stencilsGrid, g)) {
         stencils.resize(nv);
         const float* P = surface->positions.data();
         forRowBlocks(threads, nv, [&](std::size_t v0, std::size_t v1) {

@@ -152,6 +152,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                   wantAlt ? out.lowestVisible.data() : nullptr, wantShadow ? out.shadowAltitude.data() : nullptr,
                   out.state.data(),
                   invU.data(), fracU.data(), invFracU.data()};
+    sw.exactAltitude = exact && wantAlt && opt.exactHeights;
 
     // Half-line lengths (cells, the observer included) in the directions +x, -x, +y, -y.
     const int len[4] = {nx - obs.x, obs.x + 1, ny - obs.y, obs.y + 1};

@@ -54,6 +54,13 @@ struct ViewshedOptions {
                                             // touches 1 byte a cell of fresh memory instead of 5)
     bool shadowAltitude = false;            // also compute Viewshed::shadowAltitude (4 more bytes a
                                             // cell; engine/terrain_contours.h needs it)
+    // Exact method with lowestVisible: the altitude equal to R3's on every valid cell (every cell
+    // whose ground is not clearly above the swept slope bracket is walked in R3: nearly every
+    // hidden cell, 10-500x the sweep's time, docs/viewshed.md "Heights"). Off: the altitude is
+    // R3's on the re-checked cells (those whose verdict the bracket leaves open) and the sweep's
+    // elsewhere, at the exact verdicts' cost. `viewshed --mode height|ground|psi --method exact`
+    // turns it on; the viewer and the terrain contours leave it off.
+    bool exactHeights = false;
 };
 
 // Per cell.

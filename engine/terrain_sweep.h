@@ -57,6 +57,9 @@ struct SlopeSweep {
     const float* invU;      // 1/u, u = 0..max(nx, ny) (entry 0 unused)
     const float* fracU;     // (u - 1)/u = 1 - 1/u (entry 0 unused)
     const float* invFracU;  // u/(u - 1) (entries 0, 1 unused)
+    // Exact method, altitude wanted: also re-check every cell whose altitude the bracket does not
+    // settle (ViewshedOptions::exactHeights), not only those whose verdict it does not.
+    bool exactAltitude = false;
 
     double dist2(int i, int j) const {
         double dx = (i - oc) * cx, dy = (j - orow) * cy;
@@ -102,7 +105,7 @@ struct SlopeSweep {
             const double groundSlope = (double(zc) - curv - zo) / D;
             // As rowSegment's: the verdict uncertain, or (altitude wanted) the altitude.
             if ((targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) ||
-                (alt && groundSlope <= double(shi) + 1e-5 * (1.0 + std::abs(groundSlope))))
+                (alt && exactAltitude && groundSlope <= double(shi) + 1e-5 * (1.0 + std::abs(groundSlope))))
                 tally.uncertain.push_back(c);
         }
     }
@@ -448,7 +451,8 @@ struct SlopeSweep {
                     // the ground, and only the exact walk gives it; issue 12, exact heights).
                     const float groundSlope = (zc - curv - fzo) * invD;
                     const bool verdictUncertain = targetSlope >= Lc[u] - tol && targetSlope <= Hc[u] + tol;
-                    const bool altUncertain = kAlt && groundSlope <= Hc[u] + 1e-5f * (1.0f + std::abs(groundSlope));
+                    const bool altUncertain =
+                        kAlt && exactAltitude && groundSlope <= Hc[u] + 1e-5f * (1.0f + std::abs(groundSlope));
                     if (verdictUncertain || altUncertain) tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
                 }
             }

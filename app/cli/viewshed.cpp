@@ -212,6 +212,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     vo.curvatureCoefficient = parseNumberOption("--curvature-coefficient", opts.curvatureCoefficient);
     vo.threads = opts.threads;
     vo.lowestVisible = mode != OutputMode::Visibility;  // the altitude only for height/ground/psi
+    vo.exactHeights = vo.lowestVisible;                 // with --method exact: R3's on every cell
     vo.sweepLines = opts.sweepLines;
     checkViewshedOptions(vo);  // the engine's checks, named by the options here
     const std::uint8_t vv = byteOption("--visible-value", opts.visibleValue);

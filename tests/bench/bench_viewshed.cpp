@@ -237,6 +237,7 @@ int runHeights(const std::vector<Case>& cases, const std::vector<std::string>& f
         vo.curvatureCoefficient = cc;
         vo.threads = threads;
         vo.lowestVisible = true;
+        vo.exactHeights = true;  // (the exact run: R3's altitude on every cell)
         Viewshed sweep, exact;
         double sweepMs = 1e300, exactMs = 1e300;
         for (int k = 0; k < repeat; ++k) {

@@ -122,7 +122,10 @@ TEST_CASE("exact agrees with the brute-force R3 on every cell, sweep is close") 
             o.curvatureCoefficient = seed == 3 ? 0.0 : 0.85714;
             glm::ivec2 obs{int(seed * 29) % 97, int(seed * 31) % 83};
             o.method = ViewshedMethod::Exact;
-            auto exAlt = computeViewshed(h, obs, o);  // with the altitude: every hidden cell re-walked too
+            o.exactHeights = true;
+            auto exAlt = computeViewshed(h, obs, o);  // exact heights: every hidden cell re-walked too
+            o.exactHeights = false;
+            auto exAltCheap = computeViewshed(h, obs, o);  // the altitude, exact on the re-checked cells only
             o.lowestVisible = false;
             auto ex = computeViewshed(h, obs, o);  // visibility alone: only the uncertain verdicts re-checked
             o.lowestVisible = true;
@@ -135,6 +138,11 @@ TEST_CASE("exact agrees with the brute-force R3 on every cell, sweep is close") 
                             << ")");
             CHECK(wrongExact == 0);
             CHECK(wrongVsR3(h, exAlt, o) == 0);
+            // Without exactHeights the altitude costs no extra re-checks (the viewer's and the
+            // contours' case): the same cells as visibility alone, the same verdicts.
+            CHECK(wrongVsR3(h, exAltCheap, o) == 0);
+            CHECK(exAltCheap.exactChecks == ex.exactChecks);
+            CHECK(exAlt.exactChecks > ex.exactChecks);
             CHECK(wrongSweep < h.count() / 20);
             CHECK(ex.exactChecks < h.count() / 2);
         }

@@ -91,6 +91,7 @@ struct Comparison {
 Comparison compareHeights(const Heightfield& f, glm::ivec2 obs, ViewshedOptions o) {
     o.lowestVisible = true;
     o.shadowAltitude = true;
+    o.exactHeights = true;
     o.method = ViewshedMethod::Exact;
     const Viewshed ex = computeViewshed(f, obs, o);
     o.method = ViewshedMethod::Sweep;
