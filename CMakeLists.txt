@@ -21,10 +21,11 @@ option(VANTAGE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitize
 option(VANTAGE_BUILD_APP "Build the vantage binary (GUI + commands)" ON)
 option(VANTAGE_BUILD_TESTS "Build the doctest tests" ON)
 option(VANTAGE_BUILD_BENCH "Build the Google Benchmark benchmarks" ON)
+option(VANTAGE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang, with ASan + UBSan; scripts/fuzz)" OFF)
 
 # Flags for our own targets only (third-party code is compiled without them).
 add_library(vantage_warnings INTERFACE)
-target_compile_options(vantage_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+target_compile_options(vantage_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   target_compile_options(vantage_warnings INTERFACE -O3)
   if(VANTAGE_NATIVE)
@@ -40,6 +41,15 @@ if(VANTAGE_SANITIZE)
   # uninitialised): a middle-end warning located in libstdc++'s construct_at, so no pragma around
   # the include reaches it. Off for the sanitizer build only; the Release build keeps it.
   target_compile_options(vantage_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
+
+if(VANTAGE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VANTAGE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang (scripts/fuzz does)")
+  endif()
+  # Everything in the fuzz targets' processes is instrumented for coverage and checked alike.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 include(GNUInstallDirs)   # bin/, lib/, include/ for `cmake --install` and the .deb (see the end)
@@ -59,6 +69,9 @@ if(VANTAGE_BUILD_APP)
   else()
     message(STATUS "vantage: app/CMakeLists.txt not present yet; building the engine only")
   endif()
+endif()
+if(VANTAGE_FUZZ)
+  add_subdirectory(tests/fuzz)   # one libFuzzer executable per loader
 endif()
 if(VANTAGE_BUILD_TESTS OR VANTAGE_BUILD_BENCH)
   if(VANTAGE_BUILD_TESTS)

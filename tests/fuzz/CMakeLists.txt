@@ -1,0 +1,10 @@
+# libFuzzer targets (VANTAGE_FUZZ, clang): tests/fuzz/fuzz_<loader>.cpp -> bin/fuzz_<loader>, each
+# linked with -fsanitize=fuzzer; seed corpora in tests/fuzz/corpus/<loader>/. Run by scripts/fuzz.
+file(GLOB VANTAGE_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(src IN LISTS VANTAGE_FUZZ_TARGETS)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE vantage_engine vantage_warnings)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endforeach()
