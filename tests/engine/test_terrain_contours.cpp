@@ -22,6 +22,9 @@
 
 using namespace vantage;
 
+using vantage::testing::crop;
+using vantage::testing::nearestValid;
+
 namespace {
 
 using testing::makeRasterCells;
@@ -139,29 +142,6 @@ PropertyResult checkProperty(const TerrainContours& tc, double run = 3.0) {
         }
     }
     return res;
-}
-
-// A window of a DEM (the tests stay fast under the sanitizers).
-Heightfield crop(const Heightfield& f, int c0, int r0, int w, int h) {
-    Heightfield out;
-    out.nx = std::min(w, f.nx - c0);
-    out.ny = std::min(h, f.ny - r0);
-    out.cellX = f.cellX;
-    out.cellY = f.cellY;
-    out.z.resize(out.count());
-    for (int r = 0; r < out.ny; ++r)
-        for (int c = 0; c < out.nx; ++c) out.z[out.index(c, r)] = f.z[f.index(c0 + c, r0 + r)];
-    return out;
-}
-
-glm::ivec2 nearestValid(const Heightfield& f, glm::ivec2 p) {
-    for (int rad = 0; rad < std::max(f.nx, f.ny); ++rad)
-        for (int dr = -rad; dr <= rad; ++dr)
-            for (int dc = -rad; dc <= rad; ++dc) {
-                const int c = p.x + dc, r = p.y + dr;
-                if (c >= 0 && r >= 0 && c < f.nx && r < f.ny && f.valid(c, r)) return {c, r};
-            }
-    return p;
 }
 
 std::string describe(const PropertyResult& p) {

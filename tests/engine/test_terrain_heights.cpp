@@ -9,6 +9,7 @@
 // max(z, z_o + S d + c(d)) with S the max over crossings of (z(c) - c(d_c) - z_o) / d_c.
 #include "engine/io/raster_io.h"
 #include "engine/terrain.h"
+#include "raster_fixtures.h"
 
 #include <doctest/doctest.h>
 
@@ -20,6 +21,9 @@
 #include <string>
 
 using namespace vantage;
+
+using vantage::testing::crop;
+using vantage::testing::nearestValid;
 
 namespace {
 
@@ -128,28 +132,6 @@ Comparison compareHeights(const Heightfield& f, glm::ivec2 obs, ViewshedOptions 
 }
 
 std::string sharedDems() { return std::string(VANTAGE_SHARED_DIR) + "/data/dems"; }
-
-Heightfield crop(const Heightfield& f, int c0, int r0, int w, int h) {
-    Heightfield out;
-    out.nx = std::min(w, f.nx - c0);
-    out.ny = std::min(h, f.ny - r0);
-    out.cellX = f.cellX;
-    out.cellY = f.cellY;
-    out.z.resize(out.count());
-    for (int r = 0; r < out.ny; ++r)
-        for (int c = 0; c < out.nx; ++c) out.z[out.index(c, r)] = f.z[f.index(c0 + c, r0 + r)];
-    return out;
-}
-
-glm::ivec2 nearestValid(const Heightfield& f, glm::ivec2 p) {
-    for (int rad = 0; rad < std::max(f.nx, f.ny); ++rad)
-        for (int dr = -rad; dr <= rad; ++dr)
-            for (int dc = -rad; dc <= rad; ++dc) {
-                const int c = p.x + dc, r = p.y + dr;
-                if (c >= 0 && r >= 0 && c < f.nx && r < f.ny && f.valid(c, r)) return {c, r};
-            }
-    return p;
-}
 
 }  // namespace
 
