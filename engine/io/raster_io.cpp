@@ -199,6 +199,15 @@ Dem readPngHeightmap(const std::string& path, double cellSize, double verticalSc
     if (std::size_t(w) * std::size_t(h) > kMaxRasterCells)
         throw InputError(path + ": " + std::to_string(w) + " x " + std::to_string(h) + " pixels is too large");
     const bool sixteen = stbi_is_16_bit_from_memory(bytes.data(), len) != 0;
+    // A header can declare far more pixels than the file holds (stb_image would allocate them
+    // all before finding the data missing). Deflate expands at most 1032:1, so the rows (a filter
+    // byte each, then the samples of the image's channels) cannot exceed 1032 times the file.
+    const std::size_t channelBytes = std::size_t(std::max(comp, 1)) * (sixteen ? 2 : 1);
+    const std::size_t declared = std::size_t(h) * (1 + std::size_t(w) * channelBytes);
+    if (declared > 1032 * bytes.size() + 4096)
+        throw InputError(path + ": the PNG header declares " + std::to_string(w) + " x " + std::to_string(h) +
+                         " pixels, more than its " + std::to_string(bytes.size()) +
+                         " bytes can hold (truncated or corrupt file)");
 
     Dem dem;
     dem.info.path = path;
