@@ -189,6 +189,23 @@ Dem readPngHeightmap(const std::string& path, double cellSize, double verticalSc
         throw InputError(path + ": not a PNG file (bad signature)");
     if (bytes.size() > std::size_t(std::numeric_limits<int>::max()))
         throw InputError(path + ": file too large for a PNG heightmap");
+    // The chunks (length, type, data, CRC) up to IEND must lie within the file: stb_image
+    // allocates what a chunk declares before reading it (fuzz_png_heightmap: an IDAT declaring
+    // 1 GB in a 90-byte file).
+    for (std::size_t at = 8;;) {
+        if (bytes.size() - at < 12)
+            throw InputError(path + ": truncated PNG (no IEND chunk; " + std::to_string(bytes.size() - at) +
+                             " bytes left at byte " + std::to_string(at) + ")");
+        const std::size_t length = std::size_t(bytes[at]) << 24 | std::size_t(bytes[at + 1]) << 16 |
+                                   std::size_t(bytes[at + 2]) << 8 | std::size_t(bytes[at + 3]);
+        const std::string type(reinterpret_cast<const char*>(bytes.data() + at + 4), 4);
+        if (length > bytes.size() - at - 12)
+            throw InputError(path + ": PNG chunk '" + type + "' at byte " + std::to_string(at) + " declares " +
+                             std::to_string(length) + " bytes, the file has " + std::to_string(bytes.size() - at - 12) +
+                             " left (truncated or corrupt file)");
+        at += 12 + length;
+        if (type == "IEND") break;
+    }
 
     const int len = int(bytes.size());
     int w = 0, h = 0, comp = 0;
