@@ -48,6 +48,15 @@ inline Heightfield crop(const Heightfield& f, int c0, int r0, int w, int h) {
     return out;
 }
 
+// A window of at most size x size cells centred on the fractional position (fx, fy) of the
+// raster, shifted to stay inside it.
+inline Heightfield cropAround(const Heightfield& f, double fx, double fy, int size) {
+    const int w = std::min(size, f.nx), h = std::min(size, f.ny);
+    const int c0 = std::clamp(int(fx * f.nx) - w / 2, 0, f.nx - w);
+    const int r0 = std::clamp(int(fy * f.ny) - h / 2, 0, f.ny - h);
+    return crop(f, c0, r0, w, h);
+}
+
 // The valid cell nearest to p in the max norm (p itself when nothing is valid).
 inline glm::ivec2 nearestValid(const Heightfield& f, glm::ivec2 p) {
     for (int rad = 0; rad < std::max(f.nx, f.ny); ++rad)

@@ -22,7 +22,7 @@
 
 using namespace vantage;
 
-using vantage::testing::crop;
+using vantage::testing::cropAround;
 using vantage::testing::nearestValid;
 
 namespace {
@@ -409,11 +409,7 @@ TEST_CASE("terrain contours: on real DEMs every horizon is on a visible-to-hidde
         }
         CAPTURE(cs.file);
         const Dem dem = readDem(path);
-        // A window of at most 320 x 320 cells around the observer's position.
-        const int w = std::min(320, dem.field.nx), hgt = std::min(320, dem.field.ny);
-        const int c0 = std::clamp(int(cs.fx * dem.field.nx) - w / 2, 0, dem.field.nx - w);
-        const int r0 = std::clamp(int(cs.fy * dem.field.ny) - hgt / 2, 0, dem.field.ny - hgt);
-        const Heightfield f = crop(dem.field, c0, r0, w, hgt);
+        const Heightfield f = cropAround(dem.field, cs.fx, cs.fy, 320);  // at most 320 x 320 cells
         const glm::ivec2 obs = nearestValid(f, {f.nx / 2, f.ny / 2});
         TerrainContourOptions o;
         o.viewshed.method = ViewshedMethod::Exact;

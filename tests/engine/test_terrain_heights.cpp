@@ -22,7 +22,7 @@
 
 using namespace vantage;
 
-using vantage::testing::crop;
+using vantage::testing::cropAround;
 using vantage::testing::nearestValid;
 
 namespace {
@@ -223,10 +223,7 @@ TEST_CASE("exact heights equal R3's on every valid cell: real-DEM crops") {
         }
         CAPTURE(cs.file);
         const Dem dem = readDem(path);
-        const int w = std::min(200, dem.field.nx), hgt = std::min(200, dem.field.ny);
-        const int c0 = std::clamp(int(cs.fx * dem.field.nx) - w / 2, 0, dem.field.nx - w);
-        const int r0 = std::clamp(int(cs.fy * dem.field.ny) - hgt / 2, 0, dem.field.ny - hgt);
-        const Heightfield f = crop(dem.field, c0, r0, w, hgt);
+        const Heightfield f = cropAround(dem.field, cs.fx, cs.fy, 200);  // at most 200 x 200 cells
         const glm::ivec2 obs = nearestValid(f, {f.nx / 3, f.ny / 2});
         ViewshedOptions o;
         o.observerHeight = cs.height;
