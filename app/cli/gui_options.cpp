@@ -169,12 +169,15 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     if (!o.benchOut.empty() && o.benchFrames <= 0) throw InputError("--bench-out needs --bench-frames N");
     if (!o.benchOut.empty()) checkOutputDirectory(o.benchOut);
     if (!o.stateOut.empty()) checkOutputDirectory(o.stateOut);
+    if (!o.readyOut.empty()) checkOutputDirectory(o.readyOut);
+    if (!o.readyOut.empty() && o.benchFrames > 0) throw InputError("--ready-out is for the interactive window, not --bench-frames");
     refuseTerrainOptions(o.scene, o.terrain);
     g.benchFrames = o.benchFrames;
     g.show = o.show;
     g.hide = o.hide;
     g.benchOut = o.benchOut;
     g.stateOut = o.stateOut;
+    g.readyOut = o.readyOut;
     g.trajectory = o.trajectory;
     g.scene = o.scene;
     refuseObserversOnTerrain(o.scene, o.observers);
@@ -240,6 +243,10 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
     gui->add_option("--state-out", cmds.gui.stateOut,
                     "When the window closes, write the viewer's state as JSON (observer, its cell, the result "
                     "drawn, frames, camera; for scripts and tests)")
+        ->type_name("FILE.json");
+    gui->add_option("--ready-out", cmds.gui.readyOut,
+                    "Once the first result has been drawn and nothing is pending, write the same JSON as "
+                    "--state-out (scripts driving the window wait for this file)")
         ->type_name("FILE.json");
     cmds.guiCommand = gui;
     const char* showHelp = "Layers to show, by short name (lower case, '-' for spaces, e.g. shadow-surface, "

@@ -54,6 +54,7 @@ struct GuiOptions {
     int benchFrames = 0;
     std::string benchOut;
     std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
+    std::string readyOut;  // the same JSON, written once the first result has been drawn
     std::string trajectory;  // --trajectory FILE: loaded into the trajectory tools (app/gui/trajectory_tool.h)
     std::string observers;   // --observers FILE: several observers (scenes; app/cli/observers_cli.h)
 };
@@ -104,7 +105,7 @@ struct TerrainLaunch {
 struct GuiLaunch {
     glm::ivec2 size{1280, 800};
     int benchFrames = 0;  // > 0: the benchmark instead of the interactive loop
-    std::string benchOut, stateOut;
+    std::string benchOut, stateOut, readyOut;
     std::string trajectory;  // --trajectory (read once the view is loaded: its format is the view's)
     std::vector<std::string> show, hide;  // layers to switch on / off (checked against the view's layers)
     std::optional<TerrainLaunch> terrain;  // terrain mode; otherwise a scene (loaded by the runner)

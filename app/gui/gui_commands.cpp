@@ -230,7 +230,9 @@ int runGui(const GuiOptions& o, std::ostream& out) {
         bo.out = g.benchOut;
         rc = runBench(viewer, window, bo, out);
     } else {
-        rc = viewer.runInteractive();
+        std::function<void()> onReady;
+        if (!g.readyOut.empty()) onReady = [&] { writeState(g.readyOut, viewer); };
+        rc = viewer.runInteractive(onReady);
     }
     if (!g.stateOut.empty()) {
         viewer.finishScreenshots();  // the screenshot status says whether the last one was written

@@ -17,6 +17,9 @@
 //    --observers file; one entry with a single observer), "observers_seen": {"observers": K,
 //    "fraction_all", "fraction_any", "fraction_none"} (scene, only when the result drawn counted
 //    K > 1 observers: engine/multi_observer.h)}
+// `--ready-out FILE.json` writes the same JSON once, after the first frame that draws a result with
+// nothing pending (no solve, load or drag): a script driving the window waits for that file
+// rather than guessing how long the first solve takes.
 #pragma once
 
 #include "app/cli/gui_options.h"

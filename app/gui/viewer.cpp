@@ -336,7 +336,8 @@ FrameSample Viewer::frame(const std::function<void(InputController&, InputContex
     return sample;
 }
 
-int Viewer::runInteractive() {
+int Viewer::runInteractive(const std::function<void()>& onReady) {
+    bool readyReported = !onReady;
     while (!window_.shouldClose()) {
         // Busy (dragging, solving, loading): poll; otherwise sleep until an event (a worker posts
         // an empty event when a result is ready) or 50 ms (ImGui's hover states).
@@ -350,6 +351,11 @@ int Viewer::runInteractive() {
             continue;
         }
         frame();
+        if (!readyReported && active_ && resultsApplied_ > 0 && !active_->busy() && !(pending_ && pending_->busy()) &&
+            !input_.active()) {
+            readyReported = true;
+            onReady();
+        }
     }
     return 0;
 }

@@ -53,8 +53,10 @@ public:
     Viewer(const Viewer&) = delete;
     Viewer& operator=(const Viewer&) = delete;
 
-    // Runs until the window is closed. Returns the exit code.
-    int runInteractive();
+    // Runs until the window is closed. Returns the exit code. `onReady`, if set, is called once,
+    // after the first frame that draws a result with nothing pending (no solve, load or drag):
+    // `gui --ready-out` writes the state there, for scripts that drive the window.
+    int runInteractive(const std::function<void()>& onReady = {});
 
     // Blocks until the first mode and its first frame are ready (render, bench). Throws
     // InputError with the engine's message when it cannot be loaded.

@@ -192,8 +192,10 @@ public:
     // for its window.
     RunningGui(const PrivateDisplay& d, const fs::path& dir, std::vector<std::string> args) : d_(d), dir_(dir) {
         args.insert(args.begin(), {VANTAGE_BINARY, "gui"});
-        for (const char* a : {"--size", kSize.c_str(), "--state-out", "state.json"}) args.emplace_back(a);
+        for (const char* a : {"--size", kSize.c_str(), "--state-out", "state.json", "--ready-out", "ready.json"})
+            args.emplace_back(a);
         fs::remove(dir_ / "state.json");
+        fs::remove(dir_ / "ready.json");
         pid_ = ::fork();
         REQUIRE(pid_ >= 0);
         if (pid_ == 0) {
@@ -228,7 +230,8 @@ public:
 
     // The scene's part of the screen, once nothing in it has changed for `quiet` (the first
     // result, or the one for the last input, has been drawn: a pending solve changes the picture).
-    Shot waitQuiet(const SceneRect& r, std::chrono::milliseconds quiet = 1500ms) const {
+    Shot waitQuiet(const SceneRect& r, std::chrono::milliseconds quiet = 1500ms) {
+        waitReady();
         const auto t0 = Clock::now();
         Shot last = grab(d_);
         auto since = Clock::now();
@@ -244,6 +247,24 @@ public:
         }
         FAIL("the picture did not settle within 40 s");
         return last;
+    }
+
+    // Waits for --ready-out: the first result has been drawn (before it, the window may show
+    // nothing yet, a picture that is just as quiet; a slow first solve under ASan made a test
+    // compare the drag's result with an empty window).
+    void waitReady() {
+        if (ready_) return;
+        const auto t0 = Clock::now();
+        while (!fs::exists(dir_ / "ready.json")) {
+            int status = 0;
+            if (::waitpid(pid_, &status, WNOHANG) != 0) {
+                pid_ = -1;  // reaped: nothing for the destructor to kill
+                FAIL("vantage gui ended before its first result: " << readText(dir_ / "gui.log"));
+            }
+            REQUIRE_MESSAGE(secondsSince(t0) < 60.0, "no first result within 60 s; log: " << readText(dir_ / "gui.log"));
+            std::this_thread::sleep_for(50ms);
+        }
+        ready_ = true;
     }
 
     // Closes the window as a window manager would (WM_DELETE_WINDOW) and reads --state-out.
@@ -277,6 +298,7 @@ private:
     fs::path dir_;
     pid_t pid_ = -1;
     unsigned long window_ = 0;
+    bool ready_ = false;
 };
 
 SceneRect sceneRectOf(const nlohmann::json& state) {

@@ -208,6 +208,14 @@ TEST_CASE("gui --bench-out without --bench-frames, or into a missing directory, 
     r = box.run("gui --bench-frames 2 --bench-out nodir/b.json");
     CHECK(r.code != 0);
     CHECK(r.err.find("nodir") != std::string::npos);
+    // --ready-out (the interactive window's first result; tests/app/test_mouse_gl.cpp waits for it).
+    r = box.run("gui --ready-out nodir/r.json");
+    CHECK(r.code != 0);
+    CHECK(r.err.find("nodir") != std::string::npos);
+    r = box.run("gui --bench-frames 2 --ready-out r.json");
+    CHECK(r.code != 0);
+    CHECK(r.err.find("--ready-out") != std::string::npos);
+    CHECK(box.files().empty());
 }
 
 #endif  // VANTAGE_BINARY
