@@ -69,6 +69,8 @@ if(VANTAGE_BUILD_APP)
   else()
     message(STATUS "vantage: app/CMakeLists.txt not present yet; building the engine only")
   endif()
+elseif(VANTAGE_FUZZ)
+  add_subdirectory(app)   # vantage_app_lib only (the command line's readers), no GUI
 endif()
 if(VANTAGE_FUZZ)
   add_subdirectory(tests/fuzz)   # one libFuzzer executable per loader

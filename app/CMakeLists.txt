@@ -13,6 +13,12 @@ add_library(vantage_app_lib STATIC ${VANTAGE_CLI_SOURCES} ${VANTAGE_RENDER_GL_FR
 target_include_directories(vantage_app_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vantage_app_lib PUBLIC vantage_engine CLI11::CLI11 PRIVATE vantage_warnings)
 
+# The fuzz build (VANTAGE_FUZZ without VANTAGE_BUILD_APP) needs vantage_app_lib alone: the
+# points/observers readers live here (tests/fuzz/fuzz_points_file.cpp).
+if(NOT VANTAGE_BUILD_APP)
+  return()
+endif()
+
 # ---- GUI: app/gui + app/render -> vantage_gui (the `gui` and `render` commands) ----
 add_subdirectory(gui)
 # ---- end GUI ----
