@@ -42,40 +42,6 @@ std::uint8_t byteOption(std::string_view option, const std::string& text) {
     return std::uint8_t(v);
 }
 
-struct ObserverLine {
-    double x = 0, y = 0;
-    std::optional<double> height;
-    std::size_t line = 0;
-};
-
-std::vector<ObserverLine> readObserversFile(const std::string& path) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, expected an observers file");
-    std::ifstream in(path);
-    if (!in) {
-        int e = errno;
-        throw InputError(path + ": cannot open observers file: " + std::strerror(e));
-    }
-    std::vector<ObserverLine> obs;
-    forEachDataLine(in, path, [&](const DataLine& l) {
-        if (l.fields.size() != 2 && l.fields.size() != 3)
-            throw InputError(l.where + "expected \"X Y [height]\" (2 or 3 numbers), got " +
-                             std::to_string(l.fields.size()) + " values: \"" + l.text + "\"");
-        double v[3] = {0, 0, 0};
-        for (std::size_t k = 0; k < l.fields.size(); ++k)
-            if (!parseNumber(l.fields[k], v[k]))
-                throw InputError(l.where + "\"" + std::string(l.fields[k]) + "\" is not a finite number");
-        ObserverLine o;
-        o.x = v[0];
-        o.y = v[1];
-        if (l.fields.size() == 3) o.height = v[2];
-        o.line = l.number;
-        obs.push_back(o);
-    });
-    if (obs.empty()) throw InputError(path + ": no observers (expected lines \"X Y [height]\")");
-    return obs;
-}
-
 // Nodata value for a float output: the DEM's (finite) nodata value when no valid output takes it,
 // else -9999 if free, else -FLT_MAX.
 double chooseFloatNoData(const Dem& dem, const std::vector<float>& values) {
@@ -94,6 +60,34 @@ double chooseFloatNoData(const Dem& dem, const std::vector<float>& values) {
 std::string fmtMs(double ms) { return format("%.1f ms", ms); }
 
 }  // namespace
+
+std::vector<TerrainObserverLine> readTerrainObserversFile(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, expected an observers file");
+    std::ifstream in(path);
+    if (!in) {
+        int e = errno;
+        throw InputError(path + ": cannot open observers file: " + std::strerror(e));
+    }
+    std::vector<TerrainObserverLine> obs;
+    forEachDataLine(in, path, [&](const DataLine& l) {
+        if (l.fields.size() != 2 && l.fields.size() != 3)
+            throw InputError(l.where + "expected \"X Y [height]\" (2 or 3 numbers), got " +
+                             std::to_string(l.fields.size()) + " values: \"" + l.text + "\"");
+        double v[3] = {0, 0, 0};
+        for (std::size_t k = 0; k < l.fields.size(); ++k)
+            if (!parseNumber(l.fields[k], v[k]))
+                throw InputError(l.where + "\"" + std::string(l.fields[k]) + "\" is not a finite number");
+        TerrainObserverLine o;
+        o.x = v[0];
+        o.y = v[1];
+        if (l.fields.size() == 3) o.height = v[2];
+        o.line = l.number;
+        obs.push_back(o);
+    });
+    if (obs.empty()) throw InputError(path + ": no observers (expected lines \"X Y [height]\")");
+    return obs;
+}
 
 CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
     CLI::App* cmd = parent.add_subcommand(
@@ -233,7 +227,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         if (std::filesystem::path(opts.stats).lexically_normal() == std::filesystem::path(opts.out).lexically_normal())
             throw InputError("--stats: " + opts.stats + " is the same file as --out");
     }
-    std::vector<ObserverLine> observerLines;
+    std::vector<TerrainObserverLine> observerLines;
     double trajectoryStart = 0.0, trajectoryEnd = 0.0;
     if (trajectory) {
         // The samples of the moving observer are observers of a cumulative viewshed (their
@@ -244,7 +238,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         trajectoryStart = samples.front().t;
         trajectoryEnd = samples.back().t;
     } else if (cumulative) {
-        observerLines = readObserversFile(opts.observers);
+        observerLines = readTerrainObserversFile(opts.observers);
     }
 
     // ---- read ----
@@ -270,7 +264,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     if (cumulative) {
         std::vector<ObserverSpec> specs;
         specs.reserve(observerLines.size());
-        for (const ObserverLine& ol : observerLines) {
+        for (const TerrainObserverLine& ol : observerLines) {
             const std::string where = observersFile + ":" + std::to_string(ol.line);
             glm::ivec2 c = observerFromXY(dem, ol.x, ol.y, where);
             double h = ol.height ? *ol.height : vo.observerHeight;

@@ -52,7 +52,9 @@
 #include "app/cli/common.h"
 
 #include <iosfwd>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace vantage::cli {
 
@@ -83,5 +85,17 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts);
 
 // Runs the command; throws InputError on bad input (no output files then).
 int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostream& err);
+
+// One line of a `viewshed --observers` file: `X Y [height]` (georeferenced; the height above the
+// ground, unset: --observer-height) and its 1-based line.
+struct TerrainObserverLine {
+    double x = 0, y = 0;
+    std::optional<double> height;
+    std::size_t line = 0;
+};
+// Reads a `viewshed --observers` file (the format above: spaces, tabs or commas, # comments,
+// blank lines skipped). InputError "FILE:LINE: ..." for a bad line, "FILE: ..." when it cannot be
+// opened, is a directory or has no observers.
+std::vector<TerrainObserverLine> readTerrainObserversFile(const std::string& path);
 
 }  // namespace vantage::cli
