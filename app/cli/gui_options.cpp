@@ -13,6 +13,9 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
+#include <iterator>
+#include <system_error>
 #include <utility>
 
 namespace vantage::cli {
@@ -118,6 +121,24 @@ TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
     return launch;
 }
 
+// --bench-switch A,B,...: each a built-in name or a file that exists (read when it is opened: a
+// file that then fails to load ends the soak with its error); --bench-switch-every K needs it.
+void checkBenchSwitch(const GuiOptions& o) {
+    if (o.benchSwitchEvery != 0 && o.benchSwitch.empty())
+        throw InputError("--bench-switch-every needs --bench-switch FILE,...");
+    if (o.benchSwitch.empty()) return;
+    if (o.benchFrames <= 0) throw InputError("--bench-switch needs --bench-frames N");
+    std::string builtins;
+    for (std::string_view b : kBenchBuiltins) builtins += (builtins.empty() ? "" : ", ") + std::string(b);
+    for (const std::string& name : o.benchSwitch) {
+        if (std::find(std::begin(kBenchBuiltins), std::end(kBenchBuiltins), name) != std::end(kBenchBuiltins)) continue;
+        std::error_code ec;
+        if (name.empty() || !std::filesystem::is_regular_file(name, ec))
+            throw InputError("--bench-switch: no file \"" + name + "\" (a scene .json, a mesh, a raster, or one of " +
+                             builtins + ")");
+    }
+}
+
 }  // namespace
 
 bool isScenePath(const std::string& path) {
@@ -172,6 +193,11 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     if (!o.readyOut.empty()) checkOutputDirectory(o.readyOut);
     if (!o.readyOut.empty() && o.benchFrames > 0) throw InputError("--ready-out is for the interactive window, not --bench-frames");
     refuseTerrainOptions(o.scene, o.terrain);
+    checkBenchSwitch(o);
+    g.benchSwitch = o.benchSwitch;
+    g.benchSwitchEvery = o.benchSwitch.empty() ? 0 : (o.benchSwitchEvery > 0 ? o.benchSwitchEvery : 1000);
+    if (o.threads < 0) throw InputError("--threads: expected 0 (all hardware threads) or a positive number");
+    g.threads = o.threads;
     g.benchFrames = o.benchFrames;
     g.show = o.show;
     g.hide = o.hide;
@@ -184,6 +210,10 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     g.observers = o.observers;
     if (isTerrain(o.scene)) g.terrain = checkTerrain(o.scene, o.terrain);
     else g.request = frameRequest(o.scene);
+    // The scene mode's solves, and the terrain mode's (also of the rasters opened later: the
+    // viewer carries request.threads over to them).
+    g.request.threads = g.threads;
+    if (g.terrain) g.terrain->options.threads = g.threads;
     return g;
 }
 
@@ -240,6 +270,19 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
         ->type_name("N")
         ->check(CLI::Range(1, 1000000));
     gui->add_option("--bench-out", cmds.gui.benchOut, "Write the benchmark timings as JSON")->type_name("FILE.json");
+    gui->add_option("--bench-switch", cmds.gui.benchSwitch,
+                    "Soak: open these files in turn (scenes .json, meshes, rasters, or builtin:scene3d, "
+                    "builtin:scene2d, builtin:terrain, builtin:city), cycling, one per --bench-switch-every frames "
+                    "of the drag; the JSON gets per-segment memory, queue lengths and result digests")
+        ->type_name("FILE,...")
+        ->delimiter(',');
+    gui->add_option("--bench-switch-every", cmds.gui.benchSwitchEvery, "Soak: frames per file (default 1000)")
+        ->type_name("K")
+        ->check(CLI::Range(1, 1000000));
+    gui->add_option("--threads", cmds.gui.threads,
+                    "Engine solver threads (0: all hardware threads); results do not depend on it")
+        ->type_name("T")
+        ->check(CLI::Range(0, 1024));
     gui->add_option("--state-out", cmds.gui.stateOut,
                     "When the window closes, write the viewer's state as JSON (observer, its cell, the result "
                     "drawn, frames, camera; for scripts and tests)")

@@ -2,6 +2,7 @@
 //
 //   vantage gui [SCENE] [--observer X,Y[,Z] | --observers FILE] [--resolution N] [--method sweep|pde]
 //               [--size WxH] [--bench-frames N [--bench-out FILE.json]] [--state-out FILE.json]
+//               [--threads T] [--bench-switch FILE,... [--bench-switch-every K]]
 //   vantage render [SCENE] [--observer X,Y[,Z] | --observers FILE] [--camera ...] --screenshot OUT.png
 //                  [--size WxH] [--transparent] [--ui] [--resolution N] [--method M]
 //   SCENE: a scene file (.json) or a raster (.tif .hgt .asc .png ...: terrain mode, with the
@@ -53,6 +54,11 @@ struct GuiOptions {
     std::vector<std::string> show, hide;  // layer keys (render::layerKey)
     int benchFrames = 0;
     std::string benchOut;
+    // Soak (issue #13): --bench-switch A,B,... opens each file (or built-in, kBenchBuiltins) in
+    // turn, cycling, every --bench-switch-every frames of the --bench-frames drag.
+    std::vector<std::string> benchSwitch;
+    int benchSwitchEvery = 0;  // 0: not given (1000 with --bench-switch)
+    int threads = 0;           // --threads T: the engine's solver threads (0: all hardware threads)
     std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
     std::string readyOut;  // the same JSON, written once the first result has been drawn
     std::string trajectory;  // --trajectory FILE: loaded into the trajectory tools (app/gui/trajectory_tool.h)
@@ -106,6 +112,9 @@ struct GuiLaunch {
     glm::ivec2 size{1280, 800};
     int benchFrames = 0;  // > 0: the benchmark instead of the interactive loop
     std::string benchOut, stateOut, readyOut;
+    std::vector<std::string> benchSwitch;  // --bench-switch (checked: files that exist, or kBenchBuiltins)
+    int benchSwitchEvery = 0;              // > 0 with benchSwitch
+    int threads = 0;                       // in request.threads and terrain->options.threads too
     std::string trajectory;  // --trajectory (read once the view is loaded: its format is the view's)
     std::vector<std::string> show, hide;  // layers to switch on / off (checked against the view's layers)
     std::optional<TerrainLaunch> terrain;  // terrain mode; otherwise a scene (loaded by the runner)
@@ -133,6 +142,10 @@ struct RenderLaunch {
 // Throw InputError naming the option (nothing written, no window opened).
 GuiLaunch checkGuiOptions(const GuiOptions& o);
 RenderLaunch checkRenderOptions(const RenderOptions& o);
+
+// The names --bench-switch takes besides files: the viewer's built-in views (the panel's buttons).
+inline constexpr std::string_view kBenchBuiltins[] = {"builtin:scene3d", "builtin:scene2d", "builtin:terrain",
+                                                      "builtin:city"};
 
 // True for paths the viewer opens as scenes (.json, any case); everything else is a raster.
 bool isScenePath(const std::string& path);

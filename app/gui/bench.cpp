@@ -17,7 +17,27 @@
 #include <ostream>
 #include <thread>
 
+#include <cstdio>
+#include <string_view>
+#include <utility>
+
+#include <malloc.h>
 #include <time.h>
+#include <unistd.h>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define VANTAGE_BENCH_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VANTAGE_BENCH_ASAN 1
+#endif
+#endif
+#ifndef VANTAGE_BENCH_ASAN
+#define VANTAGE_BENCH_ASAN 0
+#endif
+#if VANTAGE_BENCH_ASAN
+#include <sanitizer/allocator_interface.h>
+#endif
 
 namespace vantage::gui {
 
@@ -67,6 +87,42 @@ DragPath chooseDragPath(const SceneModel& m, const glm::dvec3& start) {
     return best;
 }
 
+std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+        h ^= p[i];
+        h *= 1099511628211ull;  // the 64-bit FNV prime
+    }
+    return h;
+}
+
+double residentMb() {
+    long pages = 0, resident = 0;
+    if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+        if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+        std::fclose(f);
+    }
+    return double(resident) * double(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+double heapInUseMb() {
+#if VANTAGE_BENCH_ASAN
+    return double(__sanitizer_get_current_allocated_bytes()) / (1024.0 * 1024.0);
+#elif defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
+    const struct mallinfo2 mi = mallinfo2();
+    return double(mi.uordblks + mi.hblkhd) / (1024.0 * 1024.0);  // small chunks in use + mmapped ones
+#else
+    return 0.0;
+#endif
+}
+
+double trimmedResidentMb() {
+#if defined(__GLIBC__) && !VANTAGE_BENCH_ASAN
+    malloc_trim(0);
+#endif
+    return residentMb();
+}
+
 glm::dvec3 dragPathPoint(const DragPath& path, int k, int n) {
     glm::dvec3 p = path.start;
     p[path.axis] += path.amplitude * std::sin(2.0 * kPi * double(k) / double(std::max(n, 2)));
@@ -91,8 +147,13 @@ double cpuNowMs() {
     return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
 }
 
-template <class Script>
-DragRun runDrag(Viewer& viewer, int n, Script&& script) {
+struct NoHook {
+    void operator()(int, const FrameSample&) const {}
+};
+
+// after(k, sample) follows frame k (k = n: the release frame at the end).
+template <class Script, class After = NoHook>
+DragRun runDrag(Viewer& viewer, int n, Script&& script, After&& after = After{}) {
     DragRun r;
     r.frames = n;
     const auto t0 = std::chrono::steady_clock::now();
@@ -115,12 +176,97 @@ DragRun runDrag(Viewer& viewer, int n, Script&& script) {
             r.uploadMs.push_back(s.uploadMs);
             r.shadowTris.push_back(double(s.shadowTriangles));
         }
+        after(k, s);
     }
     r.totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     r.cpuMs = cpuNowMs() - cpu0;
     glfwPollEvents();
-    viewer.frame([](InputController& in, InputContext& ctx) { in.mouseUp(MouseButton::Left, ctx); }, true);
+    after(n, viewer.frame([](InputController& in, InputContext& ctx) { in.mouseUp(MouseButton::Left, ctx); }, true));
     return r;
+}
+
+// Frame k (of n) of the scene drag: a press on the observer at k = 0, then the mouse to the
+// path's point k + 1. A refused point of the path (not free): solve where the observer is, so
+// every frame still measures a solve. False when the move was refused.
+bool sceneDragStep(Viewer& viewer, const DragPath& path, int dim, int k, int n, InputController& in,
+                   InputContext& ctx) {
+    glm::ivec2 vp = ctx.viewport;
+    if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, dim), false, ctx);
+    bool accepted = false;
+    auto inner = ctx.moveObserver;
+    ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
+    in.mouseMove(toPixel(viewer, dragPathPoint(path, k + 1, n), vp, dim), ctx);
+    if (!accepted) inner(viewer.observer());
+    return accepted;
+}
+
+// The scene drag's path through the observer, the camera at the home view (3D: turned so that
+// the path's axis is the view's horizontal, right = (-sin yaw, cos yaw, 0)), then two frames to
+// settle the UI layout and the GL state before measuring.
+DragPath prepareSceneDrag(Viewer& viewer) {
+    const SceneModel& model = *viewer.sceneMode()->model();
+    const DragPath path = chooseDragPath(model, viewer.observer());
+    viewer.homeView();
+    if (model.dimension == 3) {
+        viewer.camera().orbit.yaw = path.axis == 0 ? -kPi / 2 : 0.0;
+        viewer.camera().orbit.target = model.scene.domainMin + 0.5 * (model.scene.domainMax - model.scene.domainMin);
+    }
+    for (int i = 0; i < 2; ++i) {
+        glfwPollEvents();
+        viewer.frame({}, true);
+    }
+    return path;
+}
+
+// Terrain mode: the observer marker is pressed and dragged across the terrain (the ray hitting
+// the heightfield), east-west through its start, +-25 % of the raster's width, with the camera
+// at the home view (north up).
+struct TerrainDrag {
+    glm::ivec2 startCell{0};
+    glm::dvec3 start{0.0};
+    double amplitude = 0.0, exaggeration = 1.0;
+};
+
+TerrainDrag prepareTerrainDrag(Viewer& viewer) {
+    TerrainMode& mode = *viewer.terrainMode();
+    const Heightfield& f = mode.model()->dem.field;
+    viewer.homeView();
+    for (int i = 0; i < 2; ++i) {
+        glfwPollEvents();
+        viewer.frame({}, true);
+    }
+    TerrainDrag d;
+    d.startCell = mode.observerCell();
+    d.exaggeration = mode.exaggeration();
+    d.start = cellCentreWorld(f, d.startCell, d.exaggeration);
+    d.amplitude = 0.25 * f.nx * f.cellX;
+    return d;
+}
+
+// Frame k (of n) of the terrain drag; a refused or unmoved step solves anyway, so every frame
+// measures a solve. False when the observer did not move.
+bool terrainDragStep(Viewer& viewer, TerrainMode& mode, const TerrainDrag& d, int k, int n, InputController& in,
+                     InputContext& ctx) {
+    const Heightfield& f = mode.model()->dem.field;
+    auto groundAt = [&](double x) {
+        glm::dvec3 p(std::clamp(x, 0.5 * f.cellX, (f.nx - 0.5) * f.cellX), d.start.y, d.start.z);
+        if (auto c = cellAtWorld(f, glm::dvec2(p)); c && f.valid(c->x, c->y))
+            p.z = double(f.z[f.index(c->x, c->y)]) * d.exaggeration;
+        return p;
+    };
+    glm::ivec2 vp = ctx.viewport;
+    if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, 3), false, ctx);
+    const glm::ivec2 before = mode.observerCell();
+    bool accepted = false;
+    auto inner = ctx.moveObserver;
+    ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
+    double x = d.start.x + d.amplitude * std::sin(2.0 * kPi * double(k + 1) / double(std::max(n, 2)));
+    in.mouseMove(toPixel(viewer, groundAt(x), vp, 3), ctx);
+    if (!accepted || mode.observerCell() == before) {
+        mode.post();  // solve anyway, so every frame measures a solve
+        return false;
+    }
+    return true;
 }
 
 // A short orbit of the camera (left drag on the background, the same input path): the cost of
@@ -171,42 +317,19 @@ void timingJson(nlohmann::ordered_json& j, const DragRun& r, GlWindow& window) {
     j["gl_renderer"] = window.glRenderer();
 }
 
-// Terrain mode: the observer marker is pressed and dragged across the terrain (mouse events
-// through the InputController, the ray hitting the heightfield), east-west through its start,
-// +-25 % of the raster's width, with the camera at the home view (north up).
+// Terrain mode: the drag of terrainDragStep (mouse events through the InputController), then a
+// short orbit.
 int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out) {
     TerrainMode& mode = *viewer.terrainMode();
     const TerrainModel& t = *mode.model();
     const Heightfield& f = t.dem.field;
-    viewer.homeView();
-    for (int i = 0; i < 2; ++i) {
-        glfwPollEvents();
-        viewer.frame({}, true);
-    }
-    const glm::ivec2 startCell = mode.observerCell();
-    const double e = mode.exaggeration();
-    const glm::dvec3 start = cellCentreWorld(f, startCell, e);
-    const double amplitude = 0.25 * f.nx * f.cellX;
+    const TerrainDrag d = prepareTerrainDrag(viewer);
+    const glm::ivec2 startCell = d.startCell;
+    const double e = d.exaggeration;
+    const double amplitude = d.amplitude;
     const int n = options.frames;
-    auto groundAt = [&](double x) {
-        glm::dvec3 p(std::clamp(x, 0.5 * f.cellX, (f.nx - 0.5) * f.cellX), start.y, start.z);
-        if (auto c = cellAtWorld(f, glm::dvec2(p)); c && f.valid(c->x, c->y)) p.z = double(f.z[f.index(c->x, c->y)]) * e;
-        return p;
-    };
     DragRun r = runDrag(viewer, n, [&](int k, InputController& in, InputContext& ctx) {
-        glm::ivec2 vp = ctx.viewport;
-        if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, 3), false, ctx);
-        const glm::ivec2 before = mode.observerCell();
-        bool accepted = false;
-        auto inner = ctx.moveObserver;
-        ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
-        double x = start.x + amplitude * std::sin(2.0 * kPi * double(k + 1) / double(std::max(n, 2)));
-        in.mouseMove(toPixel(viewer, groundAt(x), vp, 3), ctx);
-        if (!accepted || mode.observerCell() == before) {
-            mode.post();  // solve anyway, so every frame measures a solve
-            return false;
-        }
-        return true;
+        return terrainDragStep(viewer, mode, d, k, n, in, ctx);
     });
     r.orbitMs = runOrbit(viewer, std::min(n, 20));
     nlohmann::ordered_json j;
@@ -233,30 +356,240 @@ int runTerrainBench(Viewer& viewer, GlWindow& window, const BenchOptions& option
     return 0;
 }
 
+// ---- the soak (issue #13) ------------------------------------------------------------------------
+
+// The longest queues seen: the active mode's worker (LatestWinsWorker::Queues), the screenshot
+// writes in flight, and whether a mode was still loading during a drag frame.
+struct QueueMax {
+    std::size_t pending = 0, outcomes = 0, pooled = 0, screenshots = 0, opening = 0;
+    void note(std::size_t p, std::size_t o, std::size_t pool, std::size_t shots, bool loading) {
+        pending = std::max(pending, p);
+        outcomes = std::max(outcomes, o);
+        pooled = std::max(pooled, pool);
+        screenshots = std::max(screenshots, shots);
+        opening = std::max(opening, std::size_t(loading));
+    }
+    void merge(const QueueMax& q) {
+        note(q.pending, q.outcomes, q.pooled, q.screenshots, q.opening != 0);
+    }
+    nlohmann::ordered_json json() const {
+        return {{"pending", pending}, {"outcomes", outcomes}, {"pooled", pooled}, {"screenshots", screenshots},
+                {"opening", opening}};
+    }
+};
+
+void noteQueues(Viewer& viewer, QueueMax& q) {
+    auto note = [&](const auto& worker) {
+        q.note(worker.pending, worker.outcomes, worker.pooled, viewer.screenshotsInFlight(), viewer.opening());
+    };
+    if (SceneMode* m = viewer.sceneMode()) note(m->workerQueues());
+    else if (TerrainMode* t = viewer.terrainMode()) note(t->workerQueues());
+}
+
+// The digest of the result the active mode shows, continuing `h`: the scene's psi (its grid's
+// node counts, then every value's bits), or the terrain's observer cell, the viewshed's states
+// and its lowest visible altitudes (the shadow surface; empty when not computed).
+std::uint64_t resultDigest(Viewer& viewer, std::uint64_t h) {
+    if (SceneMode* m = viewer.sceneMode()) {
+        if (const FrameResult* r = m->result()) {
+            const bool three = r->dimension == 3;
+            const std::vector<float>& v = three ? r->psi3.values : r->psi2.values;
+            const std::int32_t n[3] = {three ? r->psi3.grid.n.x : r->psi2.grid.n.x,
+                                       three ? r->psi3.grid.n.y : r->psi2.grid.n.y, three ? r->psi3.grid.n.z : 1};
+            h = fnv1a(h, n, sizeof n);
+            return fnv1a(h, v.data(), v.size() * sizeof(float));
+        }
+    } else if (TerrainMode* t = viewer.terrainMode()) {
+        if (const TerrainFrame* f = t->frame()) {
+            const std::int32_t head[4] = {f->viewshed.nx, f->viewshed.ny, f->cell.x, f->cell.y};
+            h = fnv1a(h, head, sizeof head);
+            h = fnv1a(h, f->viewshed.state.data(), f->viewshed.state.size() * sizeof(CellState));
+            return fnv1a(h, f->viewshed.lowestVisible.data(), f->viewshed.lowestVisible.size() * sizeof(float));
+        }
+    }
+    return h;
+}
+
+std::string hex64(std::uint64_t v) {
+    char b[17];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+    return b;
+}
+
+// Opens a --bench-switch entry: a built-in view or a file.
+void openSoakEntry(Viewer& viewer, const std::string& name) {
+    static const std::pair<std::string_view, Viewer::BuiltIn> builtins[] = {
+        {"builtin:scene3d", Viewer::BuiltIn::Scene3D},
+        {"builtin:scene2d", Viewer::BuiltIn::Scene2D},
+        {"builtin:terrain", Viewer::BuiltIn::Terrain},
+        {"builtin:city", Viewer::BuiltIn::City}};
+    for (const auto& [key, which] : builtins)
+        if (name == key) return viewer.openBuiltIn(which);
+    viewer.openFile(name);
+}
+
+bool underAddressSanitizer() { return VANTAGE_BENCH_ASAN != 0; }
+
+// The soak: options.frames frames of the drag in segments of options.switchEvery, segment s on
+// switchTo[s % size] opened anew (the drag script restarts with each segment, so every visit
+// of a file makes the same moves and, the results not depending on the thread count or on
+// timing, the same digest).
+int runSoak(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out) {
+    const int total = options.frames, every = options.switchEvery;
+    const int segments = (total + every - 1) / every;
+    nlohmann::ordered_json segs = nlohmann::ordered_json::array();
+    std::optional<double> rssAt1000, trimmedAt1000, heapAt1000;
+    std::uint64_t digestAll = kFnvOffset;
+    QueueMax queuesAll;
+    std::size_t resultsAll = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = cpuNowMs();
+    int first = 0;
+    for (int seg = 0; seg < segments; ++seg) {
+        const std::string& name = options.switchTo[std::size_t(seg) % options.switchTo.size()];
+        const int n = std::min(every, total - first);
+        const double rss0 = residentMb(), heap0 = heapInUseMb();
+        const auto tl = std::chrono::steady_clock::now();
+        openSoakEntry(viewer, name);
+        viewer.waitUntilReady();  // InputError: the file could not be opened (the soak stops)
+        if (!viewer.waitIdle()) throw std::runtime_error("bench: timed out waiting for " + name);
+        const double loadMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tl).count();
+        const double rssReady = residentMb();
+
+        std::uint64_t digest = resultDigest(viewer, kFnvOffset);  // the load's frame
+        std::size_t results = 1;
+        QueueMax queues;
+        double rssMax = rssReady;
+        auto after = [&](int k, const FrameSample& fs) {
+            if (fs.newResult) {
+                digest = resultDigest(viewer, digest);
+                ++results;
+            }
+            noteQueues(viewer, queues);
+            if (k < n && first + k + 1 == 1000) {
+                rssAt1000 = residentMb();
+                trimmedAt1000 = trimmedResidentMb();
+                heapAt1000 = heapInUseMb();
+            }
+            if (k % 50 == 0) rssMax = std::max(rssMax, residentMb());
+        };
+        DragRun r;
+        std::string kind;
+        if (SceneMode* sm = viewer.sceneMode()) {
+            kind = "scene";
+            const DragPath path = prepareSceneDrag(viewer);
+            const int dim = sm->dimension();
+            r = runDrag(
+                viewer, n,
+                [&](int k, InputController& in, InputContext& ctx) {
+                    sm->dynamics().setFixedTime(double(k) / 60.0);  // the frame clock: the same in every visit
+                    return sceneDragStep(viewer, path, dim, k, n, in, ctx);
+                },
+                after);
+        } else {
+            kind = "terrain";
+            TerrainMode& tm = *viewer.terrainMode();
+            const TerrainDrag d = prepareTerrainDrag(viewer);
+            r = runDrag(
+                viewer, n,
+                [&](int k, InputController& in, InputContext& ctx) { return terrainDragStep(viewer, tm, d, k, n, in, ctx); },
+                after);
+        }
+        if (!viewer.waitIdle()) throw std::runtime_error("bench: timed out waiting for the last frame of " + name);
+        const double rssEnd = residentMb(), heapEnd = heapInUseMb(), trimmedEnd = trimmedResidentMb();
+        nlohmann::ordered_json j;
+        j["index"] = seg;
+        j["file"] = name;
+        j["mode"] = kind;
+        j["source"] = viewer.mode()->source();
+        j["first_frame"] = first;
+        j["frames"] = n;
+        j["results"] = results;
+        j["rejected_moves"] = r.rejected;
+        j["load_ms"] = loadMs;
+        j["frame_ms_p50"] = percentile(r.frameMs, 50);
+        j["fps"] = r.totalMs > 0.0 ? 1000.0 * n / r.totalMs : 0.0;
+        j["rss_mb_start"] = rss0;     // before the file was opened (the previous one still shown)
+        j["rss_mb_ready"] = rssReady; // loaded, its first frame applied
+        j["rss_mb_end"] = rssEnd;
+        j["rss_mb_max"] = std::max(rssMax, rssEnd);
+        j["rss_trimmed_mb_end"] = trimmedEnd;  // after malloc_trim (trimmedResidentMb)
+        j["heap_mb_start"] = heap0;
+        j["heap_mb_end"] = heapEnd;
+        j["max_queue"] = queues.json();
+        j["digest"] = hex64(digest);
+        segs.push_back(std::move(j));
+        digestAll = fnv1a(digestAll, &digest, sizeof digest);
+        queuesAll.merge(queues);
+        resultsAll += results;
+        first += n;
+    }
+    const double wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double cpuMs = cpuNowMs() - cpu0;
+
+    nlohmann::ordered_json j;
+    j["mode"] = "soak";
+    j["frames"] = total;
+    j["switch_every"] = every;
+    j["files"] = options.switchTo;
+    j["threads"] = options.threads;  // asked for (0: all hardware threads)
+    j["hardware_threads"] = std::thread::hardware_concurrency();
+    j["asan"] = underAddressSanitizer();  // RSS then includes the allocator's quarantine
+    j["results"] = resultsAll;
+    j["digest"] = hex64(digestAll);  // over the segments' digests, in order
+    j["max_queue"] = queuesAll.json();
+    const nlohmann::ordered_json& last = segs.back();
+    if (rssAt1000) {
+        j["rss_mb_at_1000"] = *rssAt1000;
+        j["rss_trimmed_mb_at_1000"] = *trimmedAt1000;
+        j["heap_mb_at_1000"] = *heapAt1000;
+    }
+    j["rss_mb_end"] = last["rss_mb_end"];
+    j["rss_trimmed_mb_end"] = last["rss_trimmed_mb_end"];
+    j["heap_mb_end"] = last["heap_mb_end"];
+    if (rssAt1000) {  // 0.05: 5 % more at the end than at frame 1000
+        j["rss_growth"] = double(last["rss_mb_end"]) / *rssAt1000 - 1.0;
+        j["rss_trimmed_growth"] = double(last["rss_trimmed_mb_end"]) / *trimmedAt1000 - 1.0;
+        j["heap_growth"] = *heapAt1000 > 0.0 ? double(last["heap_mb_end"]) / *heapAt1000 - 1.0 : 0.0;
+    }
+    j["wall_s"] = wallMs / 1000.0;
+    j["fps"] = wallMs > 0.0 ? 1000.0 * total / wallMs : 0.0;  // loads included
+    j["cpu_ms_per_frame"] = total > 0 ? cpuMs / total : 0.0;
+    glm::ivec2 win = window.windowSize(), fb = window.framebufferSize();
+    j["window"] = {win.x, win.y};
+    j["framebuffer"] = {fb.x, fb.y};
+    j["gl_renderer"] = window.glRenderer();
+    j["segments"] = std::move(segs);
+    if (!options.out.empty()) writeFileAtomic(options.out, j.dump(2) + "\n");
+
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "soak: %d frames, %d segments of %d, %zu results, digest %s; rss %.1f MB at frame 1000 -> %.1f MB at "
+                  "the end (%+.2f %%; trimmed %.1f -> %.1f MB), heap %.1f -> %.1f MB; longest queues: pending %zu, "
+                  "outcomes %zu, pooled %zu, screenshots %zu; %.1f s, %.1f fps\n",
+                  total, segments, every, resultsAll, hex64(digestAll).c_str(), rssAt1000.value_or(0.0),
+                  double(j["rss_mb_end"]), rssAt1000 ? 100.0 * double(j["rss_growth"]) : 0.0,
+                  trimmedAt1000.value_or(0.0), double(j["rss_trimmed_mb_end"]), heapAt1000.value_or(0.0),
+                  double(j["heap_mb_end"]), queuesAll.pending, queuesAll.outcomes, queuesAll.pooled,
+                  queuesAll.screenshots, wallMs / 1000.0, double(j["fps"]));
+    out << line;
+    if (!options.out.empty()) out << "bench: wrote " << options.out << "\n";
+    return 0;
+}
+
 }  // namespace
 
 int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out) {
     if (!options.out.empty()) checkOutputDirectory(options.out);
     viewer.waitUntilReady();
     window.setVsync(false);
+    if (!options.switchTo.empty()) return runSoak(viewer, window, options, out);
     if (viewer.terrainMode()) return runTerrainBench(viewer, window, options, out);
     SceneMode& mode = *viewer.sceneMode();
     const SceneModel& model = *mode.model();
     const int dim = model.dimension;
     const glm::dvec3 start = viewer.observer();
-    const DragPath path = chooseDragPath(model, start);
-
-    viewer.homeView();
-    if (dim == 3) {
-        // Turn the camera so the path axis is the view's horizontal (right = (-sin yaw, cos yaw, 0)).
-        viewer.camera().orbit.yaw = path.axis == 0 ? -kPi / 2 : 0.0;
-        viewer.camera().orbit.target = model.scene.domainMin + 0.5 * (model.scene.domainMax - model.scene.domainMin);
-    }
-    // Two frames to settle the UI layout and the GL state before measuring.
-    for (int i = 0; i < 2; ++i) {
-        glfwPollEvents();
-        viewer.frame({}, true);
-    }
+    const DragPath path = prepareSceneDrag(viewer);
 
     const int n = options.frames;
     int staticModeCount = 0;  // advected drag: the frames the tracker recomputed instead (autoStatic)
@@ -264,16 +597,7 @@ int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std:
     auto drag = [&](int k, InputController& in, InputContext& ctx) {
         if (const FrameResult* fr = mode.result(); counting && k > 0 && fr && fr->advected && fr->track.staticMode)
             ++staticModeCount;  // the previous frame's result
-        glm::ivec2 vp = ctx.viewport;
-        if (k == 0) in.mouseDown(MouseButton::Left, toPixel(viewer, ctx.observer, vp, dim), false, ctx);
-        bool accepted = false;
-        auto inner = ctx.moveObserver;
-        ctx.moveObserver = [&](const glm::dvec3& p) { return accepted = inner(p); };
-        in.mouseMove(toPixel(viewer, dragPathPoint(path, k + 1, n), vp, dim), ctx);
-        // A refused point of the path (not free): solve where the observer is, so every frame
-        // still measures a solve.
-        if (!accepted) inner(viewer.observer());
-        return accepted;
+        return sceneDragStep(viewer, path, dim, k, n, in, ctx);
     };
     DragRun r = runDrag(viewer, n, drag);
     // Issue #10: with the contours shown, the drag above advected them (the scene mode's default);

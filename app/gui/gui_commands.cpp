@@ -228,6 +228,9 @@ int runGui(const GuiOptions& o, std::ostream& out) {
         BenchOptions bo;
         bo.frames = g.benchFrames;
         bo.out = g.benchOut;
+        bo.switchTo = g.benchSwitch;
+        bo.switchEvery = g.benchSwitchEvery;
+        bo.threads = g.threads;
         rc = runBench(viewer, window, bo, out);
     } else {
         std::function<void()> onReady;

@@ -20,6 +20,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <exception>
 #include <functional>
@@ -60,6 +61,12 @@ public:
         bool busy = false;       // a job of this lane is running
         double elapsedMs = 0.0;  // of that job
         std::uint64_t latestPosted = 0, latestDone = 0;  // ids (done includes dropped)
+    };
+    // What the worker holds, over all lanes (the soak benchmark watches that none grows): jobs
+    // waiting in the slots (at most one per lane), outcomes not yet taken (at most one per lane),
+    // and results kept for recycling (at most 4 per recycled lane).
+    struct Queues {
+        std::size_t pending = 0, outcomes = 0, pooled = 0;
     };
     using RunFn = std::function<bool(int lane, Job& job, Result& out)>;
 
@@ -130,6 +137,17 @@ public:
         return s;
     }
 
+    Queues queues() const {
+        std::lock_guard lock(mutex_);
+        Queues q;
+        for (const Lane& l : lanes_) {
+            q.pending += l.pending ? 1 : 0;
+            q.outcomes += l.done ? 1 : 0;
+        }
+        q.pooled = pooled_;
+        return q;
+    }
+
 private:
     struct Pending {
         std::uint64_t id;
@@ -152,7 +170,11 @@ private:
         for (const auto& r : l.pool)
             if (r.use_count() == 1) return r;
         auto r = std::make_shared<Result>();
-        if (l.pool.size() < 4) l.pool.push_back(r);
+        if (l.pool.size() < 4) {
+            l.pool.push_back(r);
+            std::lock_guard lock(mutex_);  // (the pool itself is the worker's; its size is reported)
+            ++pooled_;
+        }
         return r;
     }
 
@@ -209,6 +231,7 @@ private:
     int running_ = -1;
     std::chrono::steady_clock::time_point jobStart_{};
     bool stop_ = false;
+    std::size_t pooled_ = 0;  // sum of the lanes' pool sizes
     RunFn run_;
     std::function<void()> onDone_;
     std::thread thread_;  // last: starts after everything above exists

@@ -29,6 +29,7 @@ public:
     // Messages of writes finished since the last call ("wrote PATH" or the error).
     std::vector<std::string> poll();
     bool pending() const { return !jobs_.empty(); }
+    std::size_t inFlight() const { return jobs_.size(); }  // writes not yet reported by poll()
     void waitAll();
 
 private:

@@ -103,6 +103,7 @@ void Viewer::openFile(const std::string& path) {
     }
     if (!isScenePath(path)) {
         ViewshedOptions o;
+        o.threads = request_.threads;  // (gui --threads)
         if (TerrainMode* t = terrainMode()) o = t->viewshedOptions();
         open(std::make_unique<TerrainMode>(terrainFileSource(path, o), host(), wake()));
         return;
@@ -114,6 +115,20 @@ void Viewer::openFile(const std::string& path) {
         open(std::make_unique<SceneMode>(std::move(s), so, host(), wake()));
     } catch (const std::exception& e) {
         openError_ = e.what();  // the current mode stays
+    }
+}
+
+void Viewer::openBuiltIn(BuiltIn which) {
+    const SceneModeOptions so{request_, options_.fullShadowDetail};
+    auto terrain = [&](TerrainSource src) {
+        src.options.threads = request_.threads;
+        open(std::make_unique<TerrainMode>(std::move(src), host(), wake()));
+    };
+    switch (which) {
+        case BuiltIn::Scene3D: open(std::make_unique<SceneMode>(viewerDefaultScene(), so, host(), wake())); break;
+        case BuiltIn::Scene2D: open(std::make_unique<SceneMode>(defaultScene2D(), so, host(), wake())); break;
+        case BuiltIn::Terrain: terrain(defaultTerrainSource()); break;
+        case BuiltIn::City: terrain(defaultCitySource()); break;
     }
 }
 
@@ -267,10 +282,10 @@ void Viewer::drawPanel() {
 
     PanelActions act = panel_.draw(info, edit);
     if (act.openFile) openFile(*act.openFile);
-    if (act.loadDefault3D) open(std::make_unique<SceneMode>(viewerDefaultScene(), SceneModeOptions{request_, options_.fullShadowDetail}, host(), wake()));
-    if (act.loadDefault2D) open(std::make_unique<SceneMode>(defaultScene2D(), SceneModeOptions{request_, options_.fullShadowDetail}, host(), wake()));
-    if (act.loadDefaultTerrain) open(std::make_unique<TerrainMode>(defaultTerrainSource(), host(), wake()));
-    if (act.loadDefaultCity) open(std::make_unique<TerrainMode>(defaultCitySource(), host(), wake()));
+    if (act.loadDefault3D) openBuiltIn(BuiltIn::Scene3D);
+    if (act.loadDefault2D) openBuiltIn(BuiltIn::Scene2D);
+    if (act.loadDefaultTerrain) openBuiltIn(BuiltIn::Terrain);
+    if (act.loadDefaultCity) openBuiltIn(BuiltIn::City);
     if (act.mode.replaceWith) open(std::move(act.mode.replaceWith), act.mode.keepCamera);
     if (act.screenshot) screenshotRequested_ = true;
     if (act.homeView) homeView();

@@ -106,6 +106,11 @@ public:
     void openFile(const std::string& path);
     // Opens a mode: it replaces the active one once ready.
     void open(std::unique_ptr<ViewMode> mode, bool keepCamera = false);
+    // Opens a built-in view (the panel's buttons): the 3D city, the 2D scene, the generated
+    // terrain, the city raster. The viewer's request (its solver threads) goes with it.
+    enum class BuiltIn { Scene3D, Scene2D, Terrain, City };
+    void openBuiltIn(BuiltIn which);
+    bool opening() const { return pending_ != nullptr; }  // a mode is loading
     const std::string& openError() const { return openError_; }
     // Blocks until the mode being opened (if any) and the posted frames are done and applied.
     bool waitIdle(std::chrono::milliseconds timeout = std::chrono::seconds(60));
@@ -117,6 +122,7 @@ public:
     void requestScreenshot() { screenshotRequested_ = true; }
     ScreenshotSettings& screenshotSettings() { return screenshot_; }
     const std::string& screenshotStatus() const { return screenshotStatus_; }
+    std::size_t screenshotsInFlight() const { return screenshotWriter_.inFlight(); }
     void finishScreenshots();  // waits for the PNG writes in flight
     InputController& input() { return input_; }
     // Record / play back / save / load a trajectory, and its cumulative layers (trajectory_tool.h).
@@ -139,7 +145,7 @@ private:
     void drawPanel();
     void takeScreenshot();
     void updateTitle();
-    ModeHost host() { return ModeHost{&history_}; }
+    ModeHost host() { return ModeHost{&history_, &input_}; }
     std::function<void()> wake() const;
 
     GlWindow& window_;

@@ -31,6 +31,8 @@ public:
     bool stale() const override { return postedId_ > appliedId_; }
     double solvingMs() const override { return worker_->status(kFrameLane).elapsedMs; }
     double expectedMs() const override { return host_.history ? host_.history->last(Stage::Engine) : 0.0; }
+    // What the mode's worker holds (the soak benchmark checks that it stays bounded).
+    typename Worker::Queues workerQueues() const { return worker_->queues(); }
 
     void poll(FrameSample& sample) override {
         if (auto o = worker_->take(kLoadLane)) apply(*o, sample);
