@@ -68,15 +68,19 @@ void checkOptions(const ViewshedOptions& o) {
         throw InputError("threads", "threads", "expected 0 (all hardware threads) or more, got " + std::to_string(o.threads));
 }
 
-void checkObserverCell(const Heightfield& dem, glm::ivec2 oc) {
+void checkObserverCell(int nx, int ny, glm::ivec2 oc, float ground) {
     const std::string cell = "observer cell (" + std::to_string(oc.x) + ", " + std::to_string(oc.y) + ")";
-    if (oc.x < 0 || oc.y < 0 || oc.x >= dem.nx || oc.y >= dem.ny)
-        throw InputError(cell + " is outside the raster (" + std::to_string(dem.nx) + " x " + std::to_string(dem.ny) +
-                             " cells: columns 0 .. " + std::to_string(dem.nx - 1) + ", rows 0 .. " +
-                             std::to_string(dem.ny - 1) + ")",
+    if (oc.x < 0 || oc.y < 0 || oc.x >= nx || oc.y >= ny)
+        throw InputError(cell + " is outside the raster (" + std::to_string(nx) + " x " + std::to_string(ny) +
+                             " cells: columns 0 .. " + std::to_string(nx - 1) + ", rows 0 .. " +
+                             std::to_string(ny - 1) + ")",
                          "observer");
-    if (!dem.valid(oc.x, oc.y))
-        throw InputError(cell + " is nodata; the observer must stand on a valid cell", "observer");
+    if (ground != ground) throw InputError(cell + " is nodata; the observer must stand on a valid cell", "observer");
+}
+
+void checkObserverCell(const Heightfield& dem, glm::ivec2 oc) {
+    const bool inside = oc.x >= 0 && oc.y >= 0 && oc.x < dem.nx && oc.y < dem.ny;
+    checkObserverCell(dem.nx, dem.ny, oc, inside ? dem.z[dem.index(oc.x, oc.y)] : 0.0f);
 }
 
 std::string_view viewshedMethodName(ViewshedMethod m) {

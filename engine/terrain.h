@@ -103,6 +103,9 @@ struct Viewshed {
 //     or on nodata ("observer cell (3, 3) is nodata; the observer must stand on a valid cell").
 void checkOptions(const ViewshedOptions& opt);
 void checkObserverCell(const Heightfield& dem, glm::ivec2 observerCell);
+// The same checks given the raster's size and the ground at the cell (NaN: nodata; not read when
+// the cell is outside), for callers without the whole raster (engine/terrain_stream.h).
+void checkObserverCell(int nx, int ny, glm::ivec2 observerCell, float ground);
 
 // Throws InputError when the observer cell or the options fail the checks above, or the DEM is
 // empty or has no positive cell size (field "dem").

@@ -113,11 +113,12 @@ struct SlopeSweep {
     // Axis half-line from the observer in direction (sx, sy) (one of them 0), cells at distance
     // k = 1..n - 1 (n = cells on the half-line, the observer included): x' is the previous node
     // on the line, S(k) = max(S(k - 1), slope(k - 1)); S(0) = S(1) = no crossing. Writes S into
-    // line[0..n) and classifies the cells k >= 1.
+    // line[0..n) and classifies the cells k >= 1. k0 > 1 resumes a line done up to k0 - 1
+    // (engine/terrain_stream.cpp, band by band): line[k0 - 1] and the DEM at k0 - 1 are read.
     template <bool kBracket>
-    void axisLine(int sx, int sy, int n, float* line, Tally& tally) const {
-        line[0] = kNoCrossing;
-        for (int k = 1; k < n; ++k) {
+    void axisLine(int sx, int sy, int n, float* line, Tally& tally, int k0 = 1) const {
+        if (k0 <= 1) line[0] = kNoCrossing;
+        for (int k = std::max(k0, 1); k < n; ++k) {
             const int i = oc + sx * k, j = orow + sy * k;
             if (k >= 2) {
                 const int pi = i - sx, pj = j - sy;

@@ -1,5 +1,6 @@
 #include "app/cli/viewshed.h"
 
+#include "app/cli/viewshed_stream.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/raster_io.h"
@@ -241,6 +242,26 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         observerLines = readTerrainObserversFile(opts.observers);
     }
 
+    // ---- streamed (app/cli/viewshed_stream.h): one observer, --method sweep, a GeoTIFF the
+    // fast path reads, a .tif output; otherwise (or when it declines) in memory below ----
+    if (!cumulative) {
+        StreamedViewshedRequest req;
+        req.opts = &opts;
+        req.vo = vo;
+        req.mode = mode == OutputMode::Visibility ? ViewshedOutput::Visibility
+                   : mode == OutputMode::Height   ? ViewshedOutput::Height
+                   : mode == OutputMode::Ground   ? ViewshedOutput::Ground
+                                                  : ViewshedOutput::Psi;
+        req.visibleValue = vv;
+        req.invisibleValue = iv;
+        req.outOfRangeValue = ov;
+        req.byXY = !opts.observer.empty();
+        req.observerXY = observerXY;
+        req.observerCell = observerCell;
+        req.start = start;
+        if (std::optional<int> rc = runViewshedStreamed(req, out)) return *rc;
+    }
+
     // ---- read ----
     auto t0 = SteadyClock::now();
     // Decoded on all threads (the GeoTIFF path's or GDAL's; raster_io keeps GDAL's worker
@@ -429,6 +450,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         s["write_ms"] = writeMs;
         s["total_ms"] = totalMs;
         s["peak_rss_mb"] = rss;
+        s["streamed"] = false;
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
         text += "stats      " + opts.stats + "\n";
     }

@@ -42,7 +42,17 @@
 //   geographic, observer (x, y, col, row, ground, height, altitude) or observers (count), options
 //   (observer_height, target_height, max_distance, curvature_coefficient), cells, valid_cells,
 //   visible_cells, invisible_cells, out_of_range_cells, exact_checks, read_ms, compute_ms (the
-//   engine alone), write_ms, total_ms, peak_rss_mb. A human summary goes to stdout.
+//   engine alone), write_ms, total_ms, peak_rss_mb, streamed. A human summary goes to stdout.
+//
+// Streaming (app/cli/viewshed_stream.h): a single observer with --method sweep, a DEM the GeoTIFF
+// fast path reads and a .tif output are computed band by band (engine/terrain_stream.h): the DEM
+// is decoded as the sweep reaches it (the next band on a second thread) and finished rows are
+// written strip by strip, so that neither the DEM nor the output is held whole; the results are
+// the in-memory path's bit for bit. "streamed": true in the stats then, with read_wait_ms (the
+// sweep waiting for a band), and read_ms is the reading thread's time, overlapping compute_ms.
+// --method exact (its R3 re-check walks back along rays over all rows), --observers,
+// --trajectory, other DEM or output formats, and a float output whose first-choice nodata value
+// a valid cell takes, run in memory ("streamed": false).
 //
 // Errors (observer outside the raster or on nodata, bad numbers, unreadable DEM, unknown output
 // extension, bad observers or trajectory file line): InputError, nothing written (outputs are atomic, and

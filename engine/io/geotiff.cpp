@@ -224,26 +224,50 @@ void convertBlock(const void* src, std::size_t srcStride, float* dst, std::size_
     }
 }
 
-}  // namespace
+enum class Kind { U8, U16, I16, U32, I32, F32, F64 };
 
-std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
+void convertKind(Kind kind, const void* src, std::size_t srcStride, float* dst, std::size_t dstStride, int w, int rows) {
+    switch (kind) {
+    case Kind::U8: convertBlock<std::uint8_t>(src, srcStride, dst, dstStride, w, rows); break;
+    case Kind::U16: convertBlock<std::uint16_t>(src, srcStride, dst, dstStride, w, rows); break;
+    case Kind::I16: convertBlock<std::int16_t>(src, srcStride, dst, dstStride, w, rows); break;
+    case Kind::U32: convertBlock<std::uint32_t>(src, srcStride, dst, dstStride, w, rows); break;
+    case Kind::I32: convertBlock<std::int32_t>(src, srcStride, dst, dstStride, w, rows); break;
+    case Kind::F32: convertBlock<float>(src, srcStride, dst, dstStride, w, rows); break;
+    case Kind::F64: convertBlock<double>(src, srcStride, dst, dstStride, w, rows); break;
+    }
+}
+
+// What parseHeader reads: the Dem without pixels, the sample kind and the value mapping, the blocks.
+struct Header {
+    Dem dem;
+    Kind kind = Kind::F32;
+    std::uint16_t bps = 0;
+    double scale = 1.0, offset = 0.0, vertical = 1.0;
+    bool tiled = false;
+    std::uint32_t bw = 0, bh = 0;  // block (tile or strip) width and height
+};
+
+// Magic bytes (not a TIFF: not ours, no libtiff messages to silence) and side files GDAL would
+// read: true when the fast path may read `path`.
+bool mayRead(const std::string& path) {
     {  // Magic bytes first: not a TIFF, not ours (no libtiff messages to silence).
         std::FILE* f = std::fopen(path.c_str(), "rb");
-        if (!f) return std::nullopt;
+        if (!f) return false;
         unsigned char m[4] = {0, 0, 0, 0};
         const std::size_t got = std::fread(m, 1, 4, f);
         std::fclose(f);
         const bool le = m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0;
         const bool be = m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43);
-        if (got != 4 || !(le || be)) return std::nullopt;
+        if (got != 4 || !(le || be)) return false;
     }
-    if (sideFileOverrides(path)) return std::nullopt;
+    if (sideFileOverrides(path)) return false;
 
-    Messages msgs;
-    TiffPtr tif = openTiff(path, "r", msgs);
-    if (!tif) return std::nullopt;
-    TIFF* t = tif.get();
+    return true;
+}
 
+// Everything readGeoTiff decides before the pixels (readGeoTiff, BlockReader): nullopt declines.
+std::optional<Header> parseHeader(TIFF* t) {
     std::uint32_t nx = 0, ny = 0;
     std::uint16_t spp = 1, bps = 0, format = SAMPLEFORMAT_UINT, photometric = PHOTOMETRIC_MINISBLACK,
                   planar = PLANARCONFIG_CONTIG;
@@ -256,7 +280,7 @@ std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
     if (nx == 0 || ny == 0 || std::size_t(nx) * ny > kMaxRasterCells) return std::nullopt;  // GDAL words it
     if (photometric != PHOTOMETRIC_MINISBLACK) return std::nullopt;
     if (spp != 1 && planar != PLANARCONFIG_SEPARATE) return std::nullopt;
-    enum class Kind { U8, U16, I16, U32, I32, F32, F64 } kind;
+    Kind kind;
     if (format == SAMPLEFORMAT_UINT && bps == 8) kind = Kind::U8;
     else if (format == SAMPLEFORMAT_UINT && bps == 16) kind = Kind::U16;
     else if (format == SAMPLEFORMAT_INT && bps == 16) kind = Kind::I16;
@@ -277,9 +301,9 @@ std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
         if (auto u = metadataRole(meta, "unittype")) vertical = raster_util::verticalUnitToMetres(*u);
     }
 
-    Dem dem;
+    Header h;
+    Dem& dem = h.dem;
     RasterInfo& info = dem.info;
-    info.path = path;
     info.driver = "GTiff";
 
     // Georeferencing.
@@ -363,24 +387,66 @@ std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
         info.noData = nd;
     }
 
-    // Pixels: blocks (tiles or strips) of band 1 decoded on several threads.
     f.nx = int(nx);
     f.ny = int(ny);
+    h.kind = kind;
+    h.bps = bps;
+    h.scale = scale;
+    h.offset = offset;
+    h.vertical = vertical;
+    h.tiled = TIFFIsTiled(t) != 0;
+    h.bw = nx;
+    if (h.tiled) {
+        TIFFGetField(t, TIFFTAG_TILEWIDTH, &h.bw);
+        TIFFGetField(t, TIFFTAG_TILELENGTH, &h.bh);
+    } else {
+        TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &h.bh);
+        h.bh = std::min(h.bh, ny);
+    }
+    if (h.bw == 0 || h.bh == 0) return std::nullopt;
+    return h;
+}
+
+// Nodata -> NaN, then scale, offset and unit (as raster_io's GDAL path), on converted samples.
+void mapValues(const RasterInfo& info, const Header& h, float* v, std::size_t n) {
+    const float nd = info.hasNoData ? float(info.noData) : 0.0f;
+    const bool ndIsNan = info.hasNoData && std::isnan(info.noData);
+    const bool transform = h.scale != 1.0 || h.offset != 0.0 || h.vertical != 1.0;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (std::size_t k = 0; k < n; ++k) {
+        if ((info.hasNoData && !ndIsNan && v[k] == nd) || !std::isfinite(v[k])) v[k] = nan;
+        else if (transform) v[k] = float((h.offset + h.scale * double(v[k])) * h.vertical);
+    }
+}
+
+}  // namespace
+
+std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
+    if (!mayRead(path)) return std::nullopt;
+
+    Messages msgs;
+    TiffPtr tif = openTiff(path, "r", msgs);
+    if (!tif) return std::nullopt;
+    TIFF* t = tif.get();
+
+    std::optional<Header> hd = parseHeader(t);
+    if (!hd) return std::nullopt;
+    Dem dem = std::move(hd->dem);
+    dem.info.path = path;
+    const RasterInfo& info = dem.info;
+    Heightfield& f = dem.field;
+    const std::uint32_t nx = std::uint32_t(f.nx), ny = std::uint32_t(f.ny);
+    const Kind kind = hd->kind;
+    const std::uint16_t bps = hd->bps;
+    const bool tiled = hd->tiled;
+    const std::uint32_t bw = hd->bw, bh = hd->bh;
+
+    // Pixels: blocks (tiles or strips) of band 1 decoded on several threads.
     try {
         f.z.resize(f.count());
     } catch (const std::bad_alloc&) {
         return std::nullopt;
     }
-    const bool tiled = TIFFIsTiled(t) != 0;
-    std::uint32_t bw = nx, bh = 0;
-    if (tiled) {
-        TIFFGetField(t, TIFFTAG_TILEWIDTH, &bw);
-        TIFFGetField(t, TIFFTAG_TILELENGTH, &bh);
-    } else {
-        TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &bh);
-        bh = std::min(bh, ny);
-    }
-    if (bw == 0 || bh == 0) return std::nullopt;
     const std::uint32_t across = (nx + bw - 1) / bw, down = (ny + bh - 1) / bh;
     const std::size_t blocks = std::size_t(across) * down;  // of band 1 (plane 0 comes first)
     const std::size_t blockBytes = std::size_t(bw) * bh * (bps / 8);
@@ -412,42 +478,87 @@ std::optional<Dem> readGeoTiff(const std::string& path, int decodeThreads) {
                 ok[tid] = 0;
                 return;
             }
-            float* dst = f.z.data() + std::size_t(by) * nx + bx;
-            switch (kind) {
-            case Kind::U8: convertBlock<std::uint8_t>(buf.data(), bw, dst, nx, w, rows); break;
-            case Kind::U16: convertBlock<std::uint16_t>(buf.data(), bw, dst, nx, w, rows); break;
-            case Kind::I16: convertBlock<std::int16_t>(buf.data(), bw, dst, nx, w, rows); break;
-            case Kind::U32: convertBlock<std::uint32_t>(buf.data(), bw, dst, nx, w, rows); break;
-            case Kind::I32: convertBlock<std::int32_t>(buf.data(), bw, dst, nx, w, rows); break;
-            case Kind::F32: convertBlock<float>(buf.data(), bw, dst, nx, w, rows); break;
-            case Kind::F64: convertBlock<double>(buf.data(), bw, dst, nx, w, rows); break;
-            }
+            convertKind(kind, buf.data(), bw, f.z.data() + std::size_t(by) * nx + bx, nx, w, rows);
         }
     });
     if (std::find(ok.begin(), ok.end(), 0) != ok.end() || !msgs.firstError.empty()) return std::nullopt;
 
     // Nodata -> NaN, then scale, offset and unit (as raster_io's GDAL path).
-    const float nd = info.hasNoData ? float(info.noData) : 0.0f;
-    const bool ndIsNan = info.hasNoData && std::isnan(info.noData);
-    const bool transform = scale != 1.0 || offset != 0.0 || vertical != 1.0;
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    for (float& v : f.z) {
-        if ((info.hasNoData && !ndIsNan && v == nd) || !std::isfinite(v)) v = nan;
-        else if (transform) v = float((offset + scale * double(v)) * vertical);
-    }
+    mapValues(info, *hd, f.z.data(), f.z.size());
     return dem;
 }
 
-bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int ny, SampleType type,
-                  const void* data, std::optional<double> noData) {
-    if (!info.crsWkt.empty() && !info.geoTiffKeys) return false;  // a CRS only GDAL can encode
-    const double* gt = info.geoTransform;
-    const bool defaultGt = gt[0] == 0.0 && gt[1] == 1.0 && gt[2] == 0.0 && gt[3] == 0.0 && gt[4] == 0.0 && gt[5] == 1.0;
+struct BlockReader::Impl {
+    Messages msgs;  // before tif: libtiff's handlers point here until it is closed
+    TiffPtr tif;
+    Header h;
+    std::vector<unsigned char> buf;  // one decoded block
+};
 
-    AtomicFile out(path);  // the temporary file libtiff writes; renamed over `path` on commit
-    {
-        Messages msgs;
-        TiffPtr tif = openTiff(out.tempPath(), std::size_t(nx) * ny * 4 > (std::size_t(1) << 31) ? "w8" : "w", msgs);
+std::unique_ptr<BlockReader> BlockReader::open(const std::string& path) {
+    if (!mayRead(path)) return nullptr;
+    auto impl = std::make_unique<Impl>();
+    impl->tif = openTiff(path, "r", impl->msgs);
+    if (!impl->tif) return nullptr;
+    std::optional<Header> hd = parseHeader(impl->tif.get());
+    if (!hd || !impl->msgs.firstError.empty()) return nullptr;
+    impl->h = std::move(*hd);
+    impl->h.dem.info.path = path;
+    impl->buf.resize(std::size_t(impl->h.bw) * impl->h.bh * (impl->h.bps / 8));
+    std::unique_ptr<BlockReader> r(new BlockReader);
+    r->impl_ = std::move(impl);
+    return r;
+}
+
+BlockReader::BlockReader() = default;
+BlockReader::~BlockReader() = default;
+
+const Dem& BlockReader::header() const { return impl_->h.dem; }
+int BlockReader::blockWidth() const { return int(impl_->h.bw); }
+int BlockReader::blockHeight() const { return int(impl_->h.bh); }
+
+bool BlockReader::decodeBlockRow(int b, int col0, int col1, float* dst, std::size_t stride) {
+    Impl& m = *impl_;
+    const Header& h = m.h;
+    const std::uint32_t nx = std::uint32_t(h.dem.field.nx), ny = std::uint32_t(h.dem.field.ny);
+    const std::uint32_t by = std::uint32_t(b) * h.bh;
+    if (b < 0 || by >= ny || col0 < 0 || col1 > int(nx) || col0 >= col1) return false;
+    const int rows = int(std::min(h.bh, ny - by));
+    const std::size_t blockBytes = m.buf.size();
+    const std::uint32_t across = (nx + h.bw - 1) / h.bw;
+    // The blocks of this block row that meet [col0, col1): tiles, or the one strip.
+    const std::uint32_t b0 = std::uint32_t(col0) / h.bw, b1 = (std::uint32_t(col1) - 1) / h.bw;
+    for (std::uint32_t bx = b0; bx <= b1; ++bx) {
+        const std::uint32_t index = std::uint32_t(b) * across + bx;
+        const tmsize_t got = h.tiled ? TIFFReadEncodedTile(m.tif.get(), index, m.buf.data(), tmsize_t(blockBytes))
+                                     : TIFFReadEncodedStrip(m.tif.get(), index, m.buf.data(), tmsize_t(blockBytes));
+        // A strip may be short (the last one); a tile always decodes whole.
+        const std::size_t need = h.tiled ? blockBytes : std::size_t(rows) * h.bw * (h.bps / 8);
+        if (got < 0 || std::size_t(got) < need || !m.msgs.firstError.empty()) return false;
+        const std::uint32_t x0 = std::max(bx * h.bw, std::uint32_t(col0));
+        const std::uint32_t x1 = std::min({(bx + 1) * h.bw, std::uint32_t(col1), nx});
+        const unsigned char* src = m.buf.data() + std::size_t(x0 - bx * h.bw) * (h.bps / 8);
+        float* d = dst + (x0 - std::uint32_t(col0));
+        convertKind(h.kind, src, h.bw, d, stride, int(x1 - x0), rows);
+        for (int r = 0; r < rows; ++r) mapValues(h.dem.info, h, d + std::size_t(r) * stride, x1 - x0);
+    }
+    return true;
+}
+
+struct StripWriter::Impl {
+    AtomicFile out;  // the temporary file libtiff writes; renamed over `path` on commit
+    Messages msgs;   // before tif: libtiff's handlers point here until it is closed
+    TiffPtr tif;
+    std::string path;
+    int ny = 0;
+    std::size_t rowBytes = 0;
+    std::uint32_t rowsPerStrip = 1;
+
+    Impl(const std::string& p, const RasterInfo& info, int nx, int nyIn, SampleType type, std::optional<double> noData)
+        : out(p), path(p), ny(nyIn) {
+        const double* gt = info.geoTransform;
+        const bool defaultGt = gt[0] == 0.0 && gt[1] == 1.0 && gt[2] == 0.0 && gt[3] == 0.0 && gt[4] == 0.0 && gt[5] == 1.0;
+        tif = openTiff(out.tempPath(), std::size_t(nx) * ny * 4 > (std::size_t(1) << 31) ? "w8" : "w", msgs);
         if (!tif) throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
         TIFF* t = tif.get();
         static const TIFFFieldInfo kFields[] = {
@@ -464,9 +575,9 @@ bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int n
 
         const std::uint16_t bps = type == SampleType::UInt8 ? 8 : type == SampleType::UInt16 ? 16 : 32;
         const std::uint16_t fmt = type == SampleType::Float32 ? SAMPLEFORMAT_IEEEFP : SAMPLEFORMAT_UINT;
-        const std::size_t rowBytes = std::size_t(nx) * (bps / 8);
+        rowBytes = std::size_t(nx) * (bps / 8);
         // Strips of about 64 KiB or more.
-        const std::uint32_t rowsPerStrip = std::uint32_t(std::clamp<std::size_t>((65536 + rowBytes - 1) / rowBytes, 1, std::size_t(ny)));
+        rowsPerStrip = std::uint32_t(std::clamp<std::size_t>((65536 + rowBytes - 1) / rowBytes, 1, std::size_t(ny)));
         TIFFSetField(t, TIFFTAG_IMAGEWIDTH, std::uint32_t(nx));
         TIFFSetField(t, TIFFTAG_IMAGELENGTH, std::uint32_t(ny));
         TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
@@ -512,27 +623,55 @@ bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int n
             else std::snprintf(buf, sizeof buf, "%.17g", *noData);
             TIFFSetField(t, kTagGdalNoData, buf);
         }
-
-        const unsigned char* bytes = static_cast<const unsigned char*>(data);
-        const std::uint32_t strips = (std::uint32_t(ny) + rowsPerStrip - 1) / rowsPerStrip;
-        for (std::uint32_t s = 0; s < strips; ++s) {
-            const std::uint32_t r0 = s * rowsPerStrip, rows = std::min<std::uint32_t>(rowsPerStrip, std::uint32_t(ny) - r0);
-            errno = 0;
-            if (TIFFWriteRawStrip(t, s, const_cast<unsigned char*>(bytes + std::size_t(r0) * rowBytes),
-                                  tmsize_t(std::size_t(rows) * rowBytes)) < 0) {
-                // libtiff's message says where ("Write error at scanline N"); errno says why (a
-                // full disk, a file size limit).
-                writeFailed(path, msgs.firstError, errno);
-            }
-        }
-        errno = 0;
-        if (!TIFFWriteDirectory(t) || !msgs.firstError.empty()) writeFailed(path, msgs.firstError, errno);
-        TIFF* raw = tif.release();
-        errno = 0;
-        TIFFClose(raw);
-        if (!msgs.firstError.empty()) writeFailed(path, msgs.firstError, errno);
     }
-    out.commit();
+};
+
+std::unique_ptr<StripWriter> StripWriter::open(const std::string& path, const RasterInfo& info, int nx, int ny,
+                                               SampleType type, std::optional<double> noData) {
+    if (!info.crsWkt.empty() && !info.geoTiffKeys) return nullptr;  // a CRS only GDAL can encode
+    std::unique_ptr<StripWriter> w(new StripWriter);
+    w->impl_ = std::make_unique<Impl>(path, info, nx, ny, type, noData);
+    return w;
+}
+
+StripWriter::StripWriter() = default;
+StripWriter::~StripWriter() = default;
+
+int StripWriter::rowsPerStrip() const { return int(impl_->rowsPerStrip); }
+int StripWriter::strips() const { return int((std::uint32_t(impl_->ny) + impl_->rowsPerStrip - 1) / impl_->rowsPerStrip); }
+
+void StripWriter::writeStrip(int strip, const void* data) {
+    Impl& m = *impl_;
+    const std::uint32_t s = std::uint32_t(strip);
+    const std::uint32_t r0 = s * m.rowsPerStrip, rows = std::min<std::uint32_t>(m.rowsPerStrip, std::uint32_t(m.ny) - r0);
+    errno = 0;
+    // Each strip is appended to the file and its offset recorded: strips may come in any order.
+    if (TIFFWriteRawStrip(m.tif.get(), s, const_cast<void*>(data), tmsize_t(std::size_t(rows) * m.rowBytes)) < 0) {
+        // libtiff's message says where ("Write error at scanline N"); errno says why (a full
+        // disk, a file size limit).
+        writeFailed(m.path, m.msgs.firstError, errno);
+    }
+}
+
+void StripWriter::finish() {
+    Impl& m = *impl_;
+    errno = 0;
+    if (!TIFFWriteDirectory(m.tif.get()) || !m.msgs.firstError.empty()) writeFailed(m.path, m.msgs.firstError, errno);
+    TIFF* raw = m.tif.release();
+    errno = 0;
+    TIFFClose(raw);
+    if (!m.msgs.firstError.empty()) writeFailed(m.path, m.msgs.firstError, errno);
+    m.out.commit();
+}
+
+bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int ny, SampleType type,
+                  const void* data, std::optional<double> noData) {
+    std::unique_ptr<StripWriter> w = StripWriter::open(path, info, nx, ny, type, noData);
+    if (!w) return false;
+    const unsigned char* bytes = static_cast<const unsigned char*>(data);
+    const std::size_t rowBytes = std::size_t(nx) * (type == SampleType::UInt8 ? 1 : type == SampleType::UInt16 ? 2 : 4);
+    for (int s = 0; s < w->strips(); ++s) w->writeStrip(s, bytes + std::size_t(s) * std::size_t(w->rowsPerStrip()) * rowBytes);
+    w->finish();
     return true;
 }
 

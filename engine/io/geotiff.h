@@ -27,7 +27,9 @@
 
 #include "engine/io/raster_io.h"
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -43,5 +45,47 @@ enum class SampleType { UInt8, UInt16, UInt32, Float32 };
 // Throws InputError naming `path` on write errors.
 bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int ny, SampleType type,
                   const void* data, std::optional<double> noData);
+
+// Streaming (engine/io/raster_stream.h). BlockReader: a GeoTIFF that readGeoTiff would read,
+// opened for its header alone, then decoded one block row (a row of tiles, or one strip) at a
+// time, with the values readGeoTiff gives (nodata NaN, scale, offset, vertical unit).
+class BlockReader {
+public:
+    // nullptr where readGeoTiff declines the file (before any pixel is decoded).
+    static std::unique_ptr<BlockReader> open(const std::string& path);
+    ~BlockReader();
+    const Dem& header() const;  // info and field (nx, ny, cell sizes); field.z empty
+    int blockWidth() const;
+    int blockHeight() const;  // rows of a block row (the last one may have fewer)
+    // Block row b (rows b * blockHeight() ..), columns [col0, col1), into dst (`stride` floats a
+    // row). false on a decoding failure (a truncated or corrupt file). One thread at a time.
+    bool decodeBlockRow(int b, int col0, int col1, float* dst, std::size_t stride);
+
+private:
+    BlockReader();
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// StripWriter: writeGeoTiff's file (same tags, uncompressed strips of rowsPerStrip() rows),
+// written a strip at a time in any order, atomically: nothing at `path` until finish()
+// succeeds; destroyed before, the temporary file is removed. open() returns nullptr where
+// writeGeoTiff returns false (a CRS known only as WKT); errors are InputErrors naming `path`.
+class StripWriter {
+public:
+    static std::unique_ptr<StripWriter> open(const std::string& path, const RasterInfo& info, int nx, int ny,
+                                             SampleType type, std::optional<double> noData);
+    ~StripWriter();
+    int rowsPerStrip() const;
+    int strips() const;
+    // Strip s: its rows (rowsPerStrip(), fewer for the last strip), row-major, packed. Each once.
+    void writeStrip(int s, const void* data);
+    void finish();
+
+private:
+    StripWriter();
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace vantage::geotiff
