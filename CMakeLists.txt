@@ -55,6 +55,15 @@ endif()
 include(GNUInstallDirs)   # bin/, lib/, include/ for `cmake --install` and the .deb (see the end)
 
 find_package(Threads REQUIRED)
+# MPI (Open MPI from Debian: openmpi-bin, libopenmpi-dev): `mpirun -np N vantage viewshed DEM
+# --observers F` splits the observers across ranks (app/cli/mpi_ranks.h, docs/scale.md). On by
+# default when found; without it the same commands run as one process. Only the C API is used.
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+option(VANTAGE_MPI "Link MPI into the vantage binary: mpirun splits viewshed --observers across ranks" ${MPI_CXX_FOUND})
+if(VANTAGE_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "VANTAGE_MPI is ON but MPI (C++) was not found: install openmpi-bin libopenmpi-dev (scripts/install-deps) or configure with -DVANTAGE_MPI=OFF")
+endif()
 find_package(glm REQUIRED)
 find_package(nlohmann_json REQUIRED)
 

@@ -12,6 +12,12 @@ set(VANTAGE_RENDER_GL_FREE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/render/colormap.c
 add_library(vantage_app_lib STATIC ${VANTAGE_CLI_SOURCES} ${VANTAGE_RENDER_GL_FREE_SOURCES})
 target_include_directories(vantage_app_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vantage_app_lib PUBLIC vantage_engine CLI11::CLI11 PRIVATE vantage_warnings)
+if(VANTAGE_MPI)
+  # cli/mpi_ranks.cpp calls MPI (its one-rank fallback otherwise); MPI's headers come as SYSTEM
+  # includes of the imported target, so our warnings do not apply to them.
+  target_link_libraries(vantage_app_lib PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(vantage_app_lib PRIVATE VANTAGE_HAVE_MPI=1)
+endif()
 
 # The fuzz build (VANTAGE_FUZZ without VANTAGE_BUILD_APP) needs vantage_app_lib alone: the
 # points/observers readers live here (tests/fuzz/fuzz_points_file.cpp).

@@ -14,6 +14,7 @@
 // 2 for command-line usage errors.
 #include "app/cli/common.h"
 #include "app/cli/contours.h"
+#include "app/cli/mpi_ranks.h"
 #include "app/cli/query.h"
 #include "app/cli/solve.h"
 #include "app/cli/track.h"
@@ -33,6 +34,8 @@ namespace {
 using namespace vantage::cli;
 
 int reportParseError(const CLI::App& app, const CLI::ParseError& e) {
+    // Under mpirun every rank parses the same line: rank 0 alone prints.
+    if (mpiRank() != 0) return e.get_exit_code() == int(CLI::ExitCodes::Success) ? kExitOk : kExitUsage;
     // --help / --help-all: CLI11 prints the help of the selected command on stdout.
     if (e.get_exit_code() == int(CLI::ExitCodes::Success)) return app.exit(e);
     std::cerr << kErrorPrefix << e.what() << "\n";
@@ -45,6 +48,8 @@ int reportParseError(const CLI::App& app, const CLI::ParseError& e) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // MPI_Init only when started by mpirun (app/cli/mpi_ranks.h): otherwise a plain process.
+    MpiSession mpiSession(argc, argv);
     CLI::App app{"vantage: visibility from a vantage point in a level set framework\n"
                  "(Tsai, Cheng, Osher, Burchard & Sapiro, JCP 2004)",
                  "vantage"};
@@ -71,9 +76,11 @@ int main(int argc, char** argv) {
     }
 
     try {
+        if (mpiSize() > 1 && !viewshed->parsed())  // across ranks: viewshed only
+            return refuseOnRanks(app.get_subcommands().empty() ? "gui" : app.get_subcommands()[0]->get_name(), std::cerr);
         if (query->parsed()) return runQuery(queryOpts, std::cin, std::cout, std::cerr);
         if (solve->parsed()) return runSolve(solveOpts, std::cout, std::cerr);
-        if (viewshed->parsed()) return runViewshed(viewshedOpts, std::cout, std::cerr);
+        if (viewshed->parsed()) return runViewshedOnRanks(viewshedOpts, std::cout, std::cerr);
         if (contours->parsed()) return runContours(contoursOpts, std::cout, std::cerr);
         if (track->parsed()) return runTrack(trackOpts, std::cin, std::cout, std::cerr);
         if (auto rc = vantage::gui::runGuiCommands(app, guiCmds, std::cout, std::cerr)) return *rc;

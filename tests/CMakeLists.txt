@@ -46,6 +46,10 @@ if(VANTAGE_BUILD_TESTS)
   file(GLOB VANTAGE_APP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp)
   list(SORT VANTAGE_ENGINE_TESTS)
   list(SORT VANTAGE_APP_TESTS)
+  # tests/app/test_mpi_cli.cpp runs `mpirun -np 2 vantage ...`: only in a build with MPI.
+  if(NOT VANTAGE_MPI)
+    list(FILTER VANTAGE_APP_TESTS EXCLUDE REGEX "/test_mpi_cli\\.cpp$")
+  endif()
 
   # doctest_discover_tests() always appends "LABELS <suite labels>" after PROPERTIES, which
   # would wipe a label passed through PROPERTIES; so labels are set in a ctest include file
@@ -105,6 +109,10 @@ if(VANTAGE_BUILD_TESTS)
       endforeach()
     endif()
   endforeach()
+
+  if(TARGET test_mpi_cli)
+    target_compile_definitions(test_mpi_cli PRIVATE VANTAGE_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
 
   # The engine as a library: install this build into a temporary prefix, build the ten-line
   # program of tests/consumer against it with find_package(vantage), run it (tests/consumer/check.cmake).

@@ -1,5 +1,6 @@
 #include "app/cli/viewshed.h"
 
+#include "app/cli/mpi_ranks.h"
 #include "app/cli/viewshed_stream.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
@@ -291,8 +292,21 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             double h = ol.height ? *ol.height : vo.observerHeight;
             specs.push_back({c, h});
         }
+        // Across MPI ranks (app/cli/mpi_ranks.h; one rank without mpirun): every rank has read
+        // the DEM and checked every observer, computes the counts of its contiguous block, and
+        // the counts are summed onto rank 0, which alone writes. compute_ms: until the sum is on
+        // rank 0; compute_ms_per_rank: each rank's own block.
+        ranksAgree(nullptr);
+        const RankBlock block = rankBlock(specs.size(), mpiRank(), mpiSize());
+        const std::vector<ObserverSpec> mine(specs.begin() + std::ptrdiff_t(block.begin),
+                                             specs.begin() + std::ptrdiff_t(block.end));
         auto t1 = SteadyClock::now();
-        std::vector<std::uint32_t> counts = cumulativeViewshed(f, specs, vo);
+        std::vector<std::uint32_t> counts = cumulativeViewshed(f, mine, vo);
+        const double blockMs = msSince(t1);
+        ranksAgree(nullptr);
+        const std::vector<double> rankComputeMs = ranksGatherToRoot(blockMs);
+        const std::vector<double> rankRssMb = ranksGatherToRoot(peakRssMb());
+        ranksSumToRoot(counts);
         computeMs = msSince(t1);
         std::uint32_t maxCount = 0;
         for (std::size_t i = 0; i < cells; ++i) {
@@ -300,7 +314,9 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             maxCount = std::max(maxCount, counts[i]);
         }
         auto t2 = SteadyClock::now();
-        if (specs.size() <= 65535) {
+        if (mpiRank() != 0) {
+            // only rank 0 holds the sums and writes
+        } else if (specs.size() <= 65535) {
             std::vector<std::uint16_t> c16(counts.begin(), counts.end());
             writeRaster(opts.out, dem.info, f.nx, f.ny, c16);
         } else {
@@ -308,6 +324,15 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         }
         writeMs = msSince(t2);
         stats["observers"] = specs.size();
+        stats["ranks"] = mpiSize();
+        stats["observers_per_rank"] = rankBlockSizes(specs.size(), mpiSize());
+        stats["compute_ms_per_rank"] = rankComputeMs;
+        stats["peak_rss_mb_per_rank"] = rankRssMb;
+        if (mpiSize() > 1) {
+            std::string split;
+            for (int n : rankBlockSizes(specs.size(), mpiSize())) split += (split.empty() ? "" : ", ") + std::to_string(n);
+            text += format("ranks      %d (MPI), observers per rank: %s\n", mpiSize(), split.c_str());
+        }
         stats["max_count"] = maxCount;
         if (trajectory) {
             stats["trajectory"] = {{"file", opts.trajectory},
@@ -419,7 +444,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
             ", total " + fmtMs(totalMs) + format("; peak RSS %.1f MiB\n", rss);
     text += "wrote      " + opts.out + " (" + (cumulative ? std::string("observer counts") : opts.mode) + ")\n";
 
-    if (!opts.stats.empty()) {
+    if (!opts.stats.empty() && mpiRank() == 0) {
         nlohmann::ordered_json s;
         s["command"] = "viewshed";
         s["dem"] = opts.dem;

@@ -1,0 +1,236 @@
+// `mpirun -np 2 vantage viewshed DEM --observers F` (app/cli/mpi_ranks.h; built with VANTAGE_MPI
+// only): on localhost, 2 ranks give the single process's output byte for byte (the shipped
+// assets DEM always, a ../shared DEM when present), the stats name the ranks and the split, and
+// bad input fails on every rank (non-zero exit, one message, no output) without hanging, also
+// when only one of the ranks meets the bad file. Every mpirun is under `timeout 120`, so a hang
+// is a failure (exit 124), never a stuck CI job.
+#include "tests/temp_dir.h"
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using vantage::testing::TempDir;
+
+std::string slurp(const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::string q(const std::string& s) { return "'" + s + "'"; }
+
+struct Run {
+    int rc = -1;
+    std::string out, err;
+};
+
+Run shell(const TempDir& tmp, const std::string& cmd) {
+    const std::string o = tmp / ".stdout", e = tmp / ".stderr";
+    const std::string full = cmd + " >" + q(o) + " 2>" + q(e) + " </dev/null";
+    const int status = std::system(full.c_str());
+    Run r;
+    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(o);
+    r.err = slurp(e);
+    fs::remove(o);
+    fs::remove(e);
+    return r;
+}
+
+// The launcher for N ranks on this machine: bounded by `timeout`; the isolated launcher (one
+// node, no ssh needed inside a container); root allowed when the tests run as root; no CMA single
+// copy (refused by some container seccomp profiles).
+std::string mpirunPrefix() {
+    std::string cmd = "env OMPI_MCA_plm=isolated OMPI_MCA_btl_vader_single_copy_mechanism=none "
+                      "OMPI_MCA_rmaps_base_oversubscribe=1 timeout 120 " +
+                      q(VANTAGE_MPIEXEC) + " --oversubscribe";
+    if (::geteuid() == 0) cmd += " --allow-run-as-root";
+    return cmd;
+}
+std::string mpirun(int ranks) { return mpirunPrefix() + " -np " + std::to_string(ranks) + " "; }
+
+std::string vantageBin() { return q(VANTAGE_BINARY) + " "; }
+
+int countOf(const std::string& text, const std::string& what) {
+    int n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+}
+
+// `n` observers on a regular grid inside [x0, x1] x [y0, y1] (georeferenced), heights varying.
+void writeObservers(const std::string& path, int n, double x0, double x1, double y0, double y1) {
+    std::ofstream f(path);
+    f << "# observers for the MPI test\n";
+    const int side = 1 + int(std::sqrt(double(n)));
+    for (int k = 0; k < n; ++k) {
+        const double u = (k % side + 0.5) / side, v = (k / side + 0.5) / side;
+        f.precision(17);
+        f << x0 + u * (x1 - x0) << " " << y0 + v * (y1 - y0);
+        if (k % 3 == 1) f << " " << 5 + k;  // some with their own height
+        f << "\n";
+    }
+}
+
+// One process and 2 ranks on the same DEM and observers: the same bytes, the split in the stats.
+void checkSplitMatches(const TempDir& tmp, const std::string& dem, const std::string& observers, int count,
+                       const std::string& extra) {
+    const std::string one = tmp / "one.tif", two = tmp / "two.tif";
+    const std::string oneStats = tmp / "one.json", twoStats = tmp / "two.json";
+    const std::string args = "viewshed " + q(dem) + " --observers " + q(observers) + extra;
+    Run a = shell(tmp, vantageBin() + args + " --out " + q(one) + " --stats " + q(oneStats));
+    REQUIRE_MESSAGE(a.rc == 0, a.err);
+    Run b = shell(tmp, mpirun(2) + vantageBin() + args + " --out " + q(two) + " --stats " + q(twoStats));
+    REQUIRE_MESSAGE(b.rc == 0, b.err);
+    const std::string bytesOne = slurp(one), bytesTwo = slurp(two);
+    CHECK(!bytesOne.empty());
+    CHECK(bytesOne.size() == bytesTwo.size());
+    CHECK_MESSAGE(bytesOne == bytesTwo, "2 ranks wrote other bytes than one process");
+
+    const nlohmann::json s1 = nlohmann::json::parse(slurp(oneStats));
+    const nlohmann::json s2 = nlohmann::json::parse(slurp(twoStats));
+    CHECK(s1["ranks"] == 1);
+    CHECK(s1["observers_per_rank"] == nlohmann::json::array({count}));
+    CHECK(s2["ranks"] == 2);
+    CHECK(s2["observers_per_rank"] == nlohmann::json::array({(count + 1) / 2, count / 2}));
+    CHECK(s2["peak_rss_mb_per_rank"].size() == 2);
+    CHECK(s2["compute_ms_per_rank"].size() == 2);
+    CHECK(s1["observers"] == count);
+    CHECK(s2["observers"] == count);
+    CHECK(s1["visible_cells"] == s2["visible_cells"]);
+    CHECK(s1["max_count"] == s2["max_count"]);
+    // rank 0 alone prints (one summary, not two)
+    CHECK(countOf(b.out, "wrote ") == 1);
+    CHECK(b.out.find("ranks      2 (MPI)") != std::string::npos);
+}
+
+}  // namespace
+
+TEST_CASE("mpi viewshed --observers: 2 ranks == 1 process byte for byte (assets DEM)") {
+    TempDir tmp;
+    const std::string dem = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_terrain.tif";
+    REQUIRE(fs::exists(dem));
+    // 512 x 512 cells of 20 m from (0, 0) to (10240, 10240); 7 observers: split 4 + 3.
+    writeObservers(tmp / "obs.txt", 7, 500, 9700, 500, 9700);
+    checkSplitMatches(tmp, dem, tmp / "obs.txt", 7, " --threads 1");
+}
+
+TEST_CASE("mpi viewshed --observers: 2 ranks == 1 process byte for byte (shared DEM)") {
+    const std::string dem = std::string(VANTAGE_SHARED_DIR) + "/data/dems/N48W125_south_utm10n_30m.tif";
+    if (!fs::exists(dem)) {
+        MESSAGE("skipped: " << dem << " is not present");
+        return;
+    }
+    TempDir tmp;
+    // 2512 x 1903 cells of 30 m, origin (350790, 5373840); 5 observers inland (3 + 2), 20 km range.
+    writeObservers(tmp / "obs.txt", 5, 400000, 420000, 5330000, 5350000);
+    checkSplitMatches(tmp, dem, tmp / "obs.txt", 5, " --max-distance 20000");
+}
+
+TEST_CASE("mpi viewshed --trajectory: 2 ranks == 1 process byte for byte") {
+    TempDir tmp;
+    const std::string dem = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_terrain.tif";
+    {
+        std::ofstream f(tmp / "traj.txt");
+        for (int k = 0; k < 5; ++k) f << k << " " << 1000 + 1500 * k << " " << 2000 + 1000 * k << "\n";
+    }
+    const std::string args = "viewshed " + q(dem) + " --trajectory " + q(tmp / "traj.txt") + " --threads 1";
+    Run a = shell(tmp, vantageBin() + args + " --out " + q(tmp / "one.tif") + " --stats " + q(tmp / "one.json"));
+    REQUIRE_MESSAGE(a.rc == 0, a.err);
+    Run b = shell(tmp, mpirun(2) + vantageBin() + args + " --out " + q(tmp / "two.tif") + " --stats " + q(tmp / "two.json"));
+    REQUIRE_MESSAGE(b.rc == 0, b.err);
+    CHECK(slurp(tmp / "one.tif") == slurp(tmp / "two.tif"));
+    const nlohmann::json s2 = nlohmann::json::parse(slurp(tmp / "two.json"));
+    const nlohmann::json s1 = nlohmann::json::parse(slurp(tmp / "one.json"));
+    CHECK(s2["observers_per_rank"] == nlohmann::json::array({3, 2}));
+    CHECK(s1["visible_always_cells"] == s2["visible_always_cells"]);
+}
+
+TEST_CASE("mpi viewshed: bad input fails on every rank, non-zero, one message, no output") {
+    TempDir tmp;
+    const std::string dem = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_terrain.tif";
+    fs::create_directory(tmp / "good");
+    fs::create_directory(tmp / "bad");
+    writeObservers(tmp / "good/obs.txt", 4, 500, 9700, 500, 9700);
+    {
+        std::ofstream f(tmp / "bad/obs.txt");
+        f << "1000 2000\n3000 abc\n";
+        std::ofstream o(tmp / "outside.txt");
+        o << "1000 2000\n\n-50000 2000\n";
+        std::ofstream g(tmp / "garbage.tif");
+        g << "not a raster\n";
+    }
+    const std::string out = tmp / "out.tif", stats = tmp / "out.json";
+    const std::string outArgs = " --out " + q(out) + " --stats " + q(stats);
+    struct Case {
+        std::string name, command, expect;
+    };
+    const std::string n2 = mpirun(2) + vantageBin() + "viewshed ";
+    // MPMD: one rank per working directory, the relative obs.txt good for one, bad for the other.
+    const auto split = [&](const std::string& dir0, const std::string& dir1) {
+        const std::string one = "-np 1 --wdir " + q(tmp / dir0) + " " + vantageBin() + "viewshed " + q(dem) +
+                                " --observers obs.txt" + outArgs;
+        const std::string two = "-np 1 --wdir " + q(tmp / dir1) + " " + vantageBin() + "viewshed " + q(dem) +
+                                " --observers obs.txt" + outArgs;
+        return mpirunPrefix() + " " + one + " : " + two;
+    };
+    const std::vector<Case> cases = {
+        {"bad observer line, both ranks", n2 + q(dem) + " --observers " + q(tmp / "bad/obs.txt") + outArgs, "obs.txt:2"},
+        {"missing observers file", n2 + q(dem) + " --observers " + q(tmp / "none.txt") + outArgs, "none.txt"},
+        {"garbage DEM", n2 + q(tmp / "garbage.tif") + " --observers " + q(tmp / "good/obs.txt") + outArgs, "garbage.tif"},
+        {"observer outside the DEM", n2 + q(dem) + " --observers " + q(tmp / "outside.txt") + outArgs, "outside.txt:3"},
+        {"bad option", n2 + q(dem) + " --observers " + q(tmp / "good/obs.txt") + " --max-distance -5" + outArgs,
+         "--max-distance"},
+        {"bad file on rank 1 only", split("good", "bad"), "rank 1: obs.txt:2"},
+        {"bad file on rank 0 only", split("bad", "good"), "obs.txt:2"},
+        {"single observer across ranks", n2 + q(dem) + " --observer-cell 10,10" + outArgs, "--observers or --trajectory"},
+    };
+    for (const Case& c : cases) {
+        CAPTURE(c.name);
+        CAPTURE(c.command);
+        Run r = shell(tmp, c.command);
+        CHECK(r.rc != 0);
+        CHECK(r.rc != 124);  // not the timeout: the ranks agreed instead of hanging
+        CHECK(r.err.find(c.expect) != std::string::npos);
+        CHECK(countOf(r.err, "vantage: error: ") == 1);  // rank 0 alone prints it
+        CHECK(!fs::exists(out));
+        CHECK(!fs::exists(stats));
+        // nothing left behind (temporary files of an atomic write included)
+        for (const auto& e : fs::directory_iterator(tmp.path)) {
+            const std::string name = e.path().filename().string();
+            CHECK_MESSAGE(name.find("out.tif") == std::string::npos, name);
+            CHECK_MESSAGE(name.find("out.json") == std::string::npos, name);
+        }
+    }
+
+    // The other commands are refused across ranks (each rank would do everything).
+    Run r = shell(tmp, mpirun(2) + vantageBin() + "solve --out " + q(tmp / "psi.vtk"));
+    CHECK(r.rc != 0);
+    CHECK(r.rc != 124);
+    CHECK(r.err.find("only `vantage viewshed") != std::string::npos);
+    CHECK(!fs::exists(tmp / "psi.vtk"));
+}
+
+TEST_CASE("mpi build: without mpirun the binary is a plain process") {
+    TempDir tmp;
+    const std::string dem = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_terrain.tif";
+    // A launcher's variables absent (as ctest runs it): no MPI_Init, so no orted or PMIx needed.
+    Run r = shell(tmp, "env -u OMPI_COMM_WORLD_SIZE -u PMI_SIZE -u PMIX_RANK " + vantageBin() + "viewshed " + q(dem) +
+                           " --observer-cell 100,100 --out " + q(tmp / "v.tif"));
+    REQUIRE_MESSAGE(r.rc == 0, r.err);
+    CHECK(fs::exists(tmp / "v.tif"));
+    CHECK(r.out.find("ranks") == std::string::npos);
+}
