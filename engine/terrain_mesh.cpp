@@ -243,7 +243,8 @@ std::optional<glm::ivec2> cellAtWorld(const Heightfield& field, glm::dvec2 xy) {
     return glm::ivec2(int(c), int(r));
 }
 
-std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, const Ray& ray, double exaggeration) {
+std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, const Ray& ray, double exaggeration,
+                                                   const glm::dvec2* knownRange) {
     if (field.nx < 1 || field.ny < 1) return std::nullopt;
     const double W = field.nx * field.cellX, H = field.ny * field.cellY;
     // Clip to the raster's footprint (slabs in x and y; z unbounded).
@@ -251,7 +252,7 @@ std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, con
     const auto span = clipRayToBox(ray, glm::dvec3(0.0, 0.0, -inf), glm::dvec3(W, H, inf));
     if (!span) return std::nullopt;
     double t0 = span->x, t1 = span->y;
-    const glm::dvec2 range = heightRange(field);
+    const glm::dvec2 range = knownRange ? *knownRange : heightRange(field);
     if (!std::isfinite(range.y)) return std::nullopt;
     const double top = range.y * exaggeration;
 

@@ -84,6 +84,9 @@ struct HeightfieldHit {
 // -infinity up to height * exaggeration over its footprint (flat top, vertical sides; the same
 // walls the mesh has on a city model), walked cell by cell along the ray (2D DDA). Nodata cells
 // are holes. nullopt when the ray misses (or only meets the raster from below its top outside).
-std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, const Ray& ray, double exaggeration = 1.0);
+// heightRange: heightRange(field) when the caller has it (it is otherwise computed: a scan of every
+// cell, 100 ms on a 76 M-cell raster, which a drag would pay on every mouse move).
+std::optional<HeightfieldHit> intersectHeightfield(const Heightfield& field, const Ray& ray, double exaggeration = 1.0,
+                                                   const glm::dvec2* heightRange = nullptr);
 
 }  // namespace vantage

@@ -22,7 +22,7 @@ void main() {
     vec3 n = normalize(vNormal);
     bool wall = abs(vGeomNormal.z) < 1e-4;
     if (uPass == 1) {
-        uint state = uHaveFrame ? texelFetch(uState, shadeCell(vWorld.xy, wall, vGeomNormal.xy), 0).r : 2u;
+        uint state = uHaveFrame ? texelFetch(uState, stateCell(shadeCell(vWorld.xy, wall, vGeomNormal.xy)), 0).r : 2u;
         if (state != 0u || wall) discard;
         float d = abs(dot(n, normalize(kSun)));
         // Far from the observer the shadow surface climbs far above the ground and would veil

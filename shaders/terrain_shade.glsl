@@ -10,6 +10,7 @@
 uniform usampler2D uState;   // R8UI: 0 hidden, 1 visible, 2 out of range, 3 nodata
 uniform sampler2D uLowest;   // R32F: lowest visible altitude, metres
 uniform ivec2 uCells;
+uniform int uLevel;          // the viewshed's level: full-resolution cell (c, r) is its texel (c, r) / uLevel
 uniform vec2 uCellSize;
 uniform bool uTint;
 uniform bool uHaveFrame;
@@ -23,6 +24,10 @@ ivec2 cellAt(vec2 xy) {
     int r = uCells.y - 1 - int(floor(xy.y / uCellSize.y));
     return clamp(ivec2(c, r), ivec2(0), uCells - 1);
 }
+
+// The viewshed texel of a full-resolution cell (a drag's viewshed may be of the raster's level-k
+// copy; unset, uLevel is 0: full resolution).
+ivec2 stateCell(ivec2 cell) { return cell / max(uLevel, 1); }
 
 vec3 ramp(float t) {
     vec3 c0 = vec3(0.56, 0.62, 0.50);  // low: grey-green
@@ -60,13 +65,13 @@ vec3 hiddenTint(vec3 base) { return mix(base * 0.78, vec3(0.36, 0.34, 0.42), 0.2
 // the mesh normal's horizontal part.
 vec3 terrainColor(vec2 xy, float height, float light, bool wall, vec2 wallNormal) {
     ivec2 cell = shadeCell(xy, wall, wallNormal);
-    uint state = uHaveFrame ? texelFetch(uState, cell, 0).r : 2u;
+    uint state = uHaveFrame ? texelFetch(uState, stateCell(cell), 0).r : 2u;
     vec3 base = baseColor(height);
     if (uTint && uHaveFrame) {
         bool seen;
         bool known = state < 2u;
         if (wall) {
-            float lowest = texelFetch(uLowest, cell, 0).r;
+            float lowest = texelFetch(uLowest, stateCell(cell), 0).r;
             seen = known && height >= lowest - 0.05 && dot(wallNormal, uObserverXY - xy) > 0.0;
         } else {
             seen = state == 1u;

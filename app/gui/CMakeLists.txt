@@ -21,7 +21,7 @@ vantage_embed_shaders(vantage_gui)
 function(_vantage_gui_link_tests)
   foreach(t IN ITEMS test_viewer_gl test_terrain_gl test_mouse_gl test_contours_gl test_latest_wins_worker test_scene_jobs
                     test_terrain_jobs test_trajectory_recorder test_trajectory_gl test_dynamics_gl
-                    test_multi_observer_gl test_mesh_drop_gl)
+                    test_multi_observer_gl test_mesh_drop_gl test_drag_lod_gl test_drag_lod_jobs)
     if(TARGET ${t})
       target_link_libraries(${t} PRIVATE vantage_gui)
       target_compile_definitions(${t} PRIVATE VANTAGE_HAVE_GUI=1)

@@ -43,8 +43,16 @@ void fileSection(const PanelInfo& info, PanelActions& act, std::string& path) {
     ImGui::SameLine();
     if (ImGui::Button("City DSM")) act.loadDefaultCity = true;
     if (ImGui::IsItemHovered()) ImGui::SetTooltip("The default city surface model (300 x 300 cells of 1 m)");
-    if (info.loading)
+    if (info.loading) {
         ImGui::TextColored(kWarnColor, "loading %s ... %.1f s", info.loadingWhat.c_str(), info.loadingMs / 1000.0);
+        // A load that takes over a second shows its stage (the window stays live: loads run on
+        // the mode's worker).
+        if (!info.loadingProgress.stage.empty() && info.loadingMs > 1000.0) {
+            char overlay[96];
+            std::snprintf(overlay, sizeof overlay, "%s ...", info.loadingProgress.stage.c_str());
+            ImGui::ProgressBar(float(std::clamp(info.loadingProgress.fraction, 0.0, 1.0)), ImVec2(-1.0f, 0.0f), overlay);
+        }
+    }
     if (!info.openError.empty()) wrappedColored(kErrorColor, info.openError);
 }
 

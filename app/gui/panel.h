@@ -22,6 +22,7 @@ struct PanelInfo {
     bool loading = false;            // a new mode is loading
     double loadingMs = 0.0;
     std::string loadingWhat;
+    LoadProgress loadingProgress;    // its stage, if the mode reports one
     std::string openError;           // the last open that failed
     std::string screenshotStatus;
     const TimingHistory* history = nullptr;

@@ -3,6 +3,7 @@
 #include "engine/error.h"
 #include "engine/timing.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vantage::gui {
@@ -21,7 +22,28 @@ glm::ivec2 centralValidCell(const Heightfield& f) {
     return cell;
 }
 
+const char* terrainLoadStageName(int stage) {
+    switch (stage) {
+        case TerrainLoadProgress::Reading: return "reading the raster";
+        case TerrainLoadProgress::BuildingMesh: return "building the mesh";
+        case TerrainLoadProgress::BuildingLevels: return "building the drag level";
+        case TerrainLoadProgress::FirstViewshed: return "first viewshed";
+        default: return "done";
+    }
+}
+
+double terrainLoadStageStart(int stage) {
+    // Shares of the load of a 76 M-cell GeoTIFF (DEFLATE, 2 cores): reading ~75 %, the mesh and
+    // the scans ~10 %, the drag level ~5 %, the first viewshed ~10 %.
+    static constexpr double kStart[] = {0.0, 0.75, 0.85, 0.9, 1.0};
+    return kStart[std::clamp(stage, 0, 4)];
+}
+
 namespace {
+
+void setStage(const TerrainJob& job, int stage) {
+    if (job.progress) job.progress->stage.store(stage, std::memory_order_relaxed);
+}
 
 struct TerrainJobs {
     ViewshedSolver solver;
@@ -30,7 +52,18 @@ struct TerrainJobs {
     std::shared_ptr<const TerrainModel> current;
 
     void solve(const TerrainModel& m, glm::ivec2 cell, const TerrainJob& job, TerrainFrame& f) {
-        const ViewshedOptions& o = job.options;
+        // On the drag level: the observer's coarse cell, its eye at the same altitude
+        // (lodRequest); the rest of the options are in metres and hold on any level.
+        const int k = job.coarse && m.dragFactor > 1 ? m.dragFactor : 1;
+        const Heightfield& field = k > 1 ? m.dragField : m.dem.field;
+        ViewshedOptions o = job.options;
+        glm::ivec2 at = cell;
+        if (k > 1) {
+            checkObserverCell(m.dem.field, cell);  // (lodRequest reads its height)
+            const LodRequest q = lodRequest(m.dem.field, m.dragField, k, cell, job.options);
+            at = q.cell;
+            o = q.options;
+        }
         if (job.contours) {
             TerrainContourOptions co;
             co.viewshed = o;
@@ -38,29 +71,41 @@ struct TerrainJobs {
             co.minLengthCells = job.minLineCells;
             contours.viewshed = std::move(f.viewshed);  // reuse the recycled frame's buffers
             contours.lines = std::move(f.lines);
-            contourSolver.solve(m.dem.field, cell, co, contours);
+            contourSolver.solve(field, at, co, contours);
             f.viewshed = std::move(contours.viewshed);
             f.lines = std::move(contours.lines);
+            if (k > 1)  // to the full raster's coordinates
+                for (TerrainLine& l : f.lines)
+                    for (glm::dvec3& p : l.points) {
+                        const glm::dvec2 q = fineRasterCoordinates(glm::dvec2(p), k);
+                        p.x = q.x;
+                        p.y = q.y;
+                    }
             f.solveMs = contours.viewshedMs;
             f.linesMs = contours.extractMs;
         } else {
             const auto t0 = SteadyClock::now();
-            solver.solve(m.dem.field, cell, o, f.viewshed);
+            solver.solve(field, at, o, f.viewshed);
             f.solveMs = msSince(t0);
             f.lines.clear();
             f.linesMs = 0.0;
         }
         f.haveLines = job.contours;
         f.cell = cell;
-        f.options = o;
+        f.options = job.options;
+        f.factor = k;
     }
 
     bool run(int lane, TerrainJob& job, TerrainJobResult& out) {
         if (lane == kTerrainLoad) {
             const auto t0 = SteadyClock::now();
+            setStage(job, TerrainLoadProgress::Reading);
             auto m = std::make_shared<TerrainModel>();
             m->dem = job.load();
             m->source = job.source;
+            m->readMs = msSince(t0);
+            const auto t1 = SteadyClock::now();
+            setStage(job, TerrainLoadProgress::BuildingMesh);
             const Heightfield& f = m->dem.field;
             TerrainMeshOptions mo;
             mo.stride = terrainStrideFor(f, kTerrainMeshCells);
@@ -69,8 +114,19 @@ struct TerrainJobs {
             m->suggestedExaggeration = suggestedExaggeration(f);
             for (float z : f.z) m->validCells += std::isfinite(z) ? 1u : 0u;
             const glm::ivec2 cell = job.observerCell ? *job.observerCell : centralValidCell(f);
+            m->meshMs = msSince(t1);
+            const auto t2 = SteadyClock::now();
+            setStage(job, TerrainLoadProgress::BuildingLevels);
+            m->dragFactor = lodFactorFor(f.nx, f.ny, job.dragCellBudget);
+            if (m->dragFactor > 1) {
+                m->dragField = decimateByFactor(f, m->dragFactor);
+                for (float z : m->dragField.z) m->dragValidCells += std::isfinite(z) ? 1u : 0u;
+            }
+            m->levelMs = msSince(t2);
             m->buildMs = msSince(t0);
+            setStage(job, TerrainLoadProgress::FirstViewshed);
             solve(*m, cell, job, out.frame);
+            setStage(job, TerrainLoadProgress::Done);
             out.model = m;
             current = m;
             return true;

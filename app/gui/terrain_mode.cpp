@@ -22,6 +22,11 @@ constexpr double kPi = 3.14159265358979323846;
 
 }
 
+std::string viewshedLevelText(int factor) {
+    if (factor <= 1) return "viewshed: full resolution";
+    return "viewshed: 1/" + std::to_string(factor) + " resolution while dragging (full when you pause)";
+}
+
 TerrainSource defaultTerrainSource() {
     TerrainSource t;
     t.load = [] { return defaultTerrain(); };
@@ -48,7 +53,8 @@ TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& 
 
 TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> wake)
     : WorkerMode(t.source, host, makeTerrainWorker(std::move(wake))), options_(t.options),
-      requestedExaggeration_(t.exaggeration) {
+      requestedExaggeration_(t.exaggeration), dragPauseMs_(t.dragPauseMs),
+      progress_(std::make_shared<TerrainLoadProgress>()) {
     layers_.add<render::TerrainSurfaceLayer>(gpu_, style_);
     marker_ = &layers_.add<render::ObserverMarkerLayer>(render::ObserverMarkerLayer::Shape::Mast, style_.observerColor);
     contourLayers_ = std::make_unique<render::ContourLayers>(layers_, false, 2.25f);
@@ -58,8 +64,26 @@ TerrainMode::TerrainMode(TerrainSource t, ModeHost host, std::function<void()> w
     job.source = t.source;
     job.observerCell = t.observerCell;
     job.options = t.options;
+    job.dragCellBudget = t.dragCellBudget;
+    job.progress = progress_;
     fillJob(job);
     postLoad(std::move(job));
+}
+
+LoadProgress TerrainMode::loadProgress() const {
+    if (ready() || !loadError_.empty()) return {};
+    const int stage = progress_->stage.load(std::memory_order_relaxed);
+    if (stage != seenStage_) {
+        seenStage_ = stage;
+        stageSince_ = SteadyClock::now();
+    }
+    // Within a stage the bar creeps towards the next one (the reader reports no progress of its
+    // own): half the way in 2 s.
+    const double a = terrainLoadStageStart(stage), b = terrainLoadStageStart(stage + 1);
+    LoadProgress p;
+    p.stage = terrainLoadStageName(stage);
+    p.fraction = a + (b - a) * (1.0 - std::exp2(-msSince(stageSince_) / 2000.0));
+    return p;
 }
 
 void TerrainMode::fillJob(TerrainJob& job) {
@@ -73,9 +97,22 @@ void TerrainMode::fillJob(TerrainJob& job) {
 
 void TerrainMode::poll(FrameSample& sample) {
     WorkerMode::poll(sample);
-    if (model_ && (contourLayers_->anyShown() != postedContours_ ||
-                   contourLayers_->hiddenHorizons->visible != postedHidden_))
-        post();
+    if (!model_) return;
+    if (postedFactor_ > 1 && dragPaused()) postSolve(false);  // the drag paused or ended: full resolution
+    else if (contourLayers_->anyShown() != postedContours_ || contourLayers_->hiddenHorizons->visible != postedHidden_)
+        postSolve(postedFactor_ > 1);
+}
+
+bool TerrainMode::observerDragged() const { return host_.input && host_.input->draggingObserver(); }
+
+bool TerrainMode::dragPaused() const {
+    if (!observerDragged()) return true;
+    // Not while the coarse solve of the last move is in flight, and counted from when it was
+    // shown (a frame that waited for it is no pause). Frames slower than the pause (a slow
+    // renderer) space the moves out: a pause is then twice the last interval between moves.
+    if (stale()) return false;
+    const auto since = std::max(lastDragMove_, coarseShown_);
+    return msSince(since) > std::max(dragPauseMs_, 2.0 * std::min(dragMoveIntervalMs_, 1000.0));
 }
 
 TerrainMode::~TerrainMode() = default;
@@ -111,7 +148,8 @@ void TerrainMode::apply(const Outcome& o, FrameSample& sample) {
     }
     const auto t0 = SteadyClock::now();
     frame_ = o.result;
-    gpu_.setViewshed(frame_->frame.viewshed);
+    if (frame_->frame.factor > 1) coarseShown_ = t0;
+    gpu_.setViewshed(frame_->frame.viewshed, frame_->frame.factor);
     if (frame_->frame.haveLines) contourLayers_->upload(frame_->frame.lines, model_->dem.field);
     else contourLayers_->clear();
     sample.uploadMs = msSince(t0);
@@ -134,11 +172,23 @@ void TerrainMode::apply(const Outcome& o, FrameSample& sample) {
 
 void TerrainMode::post() {
     if (!model_) return;
+    const bool dragged = observerDragged();
+    if (dragged) {  // a move (or an option change) while the marker is dragged
+        const auto now = SteadyClock::now();
+        dragMoveIntervalMs_ = postedFactor_ > 1 ? msSince(lastDragMove_) : 0.0;
+        lastDragMove_ = now;
+    }
+    postSolve(dragged);
+}
+
+void TerrainMode::postSolve(bool coarse) {
     updateEye();
     TerrainJob job;
     job.model = model_;
     job.cell = cell_;
     job.options = options_;
+    job.coarse = coarse && model_->dragFactor > 1;
+    postedFactor_ = job.coarse ? model_->dragFactor : 1;
     fillJob(job);
     postFrame(std::move(job));
 }
@@ -239,7 +289,7 @@ void TerrainMode::fillInput(InputContext& c) {
     c.step = std::min(f.cellX, f.cellY) * std::max(1, model_->mesh.stride);
     c.pickSurface = [this](const Ray& ray) -> std::optional<glm::dvec3> {
         if (!model_) return std::nullopt;
-        auto hit = intersectHeightfield(model_->dem.field, ray, style_.exaggeration);
+        auto hit = intersectHeightfield(model_->dem.field, ray, style_.exaggeration, &model_->range);
         if (!hit) return std::nullopt;
         return hit->point;
     };
@@ -260,6 +310,8 @@ void TerrainMode::drawPanel(ModeRequests&) {
         ImGui::Text("mesh: %zu triangles (%zu walls), stride %d", t.mesh.mesh.triangleCount(), t.mesh.wallTriangles,
                     t.mesh.stride);
         if (t.mesh.stride > 1) wrappedColored(kDimColor, "display mesh decimated; the viewshed uses every cell");
+        if (t.dragFactor > 1)
+            ImGui::TextColored(kDimColor, "drag level: 1/%d (%d x %d cells)", t.dragFactor, t.dragField.nx, t.dragField.ny);
         float e = float(style_.exaggeration);
         if (ImGui::SliderFloat("exaggeration", &e, 0.1f, 50.0f, "%.2f x", ImGuiSliderFlags_Logarithmic))
             setExaggeration(e);
@@ -313,9 +365,14 @@ void TerrainMode::drawPanel(ModeRequests&) {
         if (changed) post();
         if (frame_) {
             const Viewshed& v = frame_->frame.viewshed;
-            ImGui::Text("visible: %zu cells (%.1f %% of the valid ones)", v.visibleCount,
-                        100.0 * double(v.visibleCount) / double(std::max<std::size_t>(t.validCells, 1)));
-            ImGui::Text("solved in %.1f ms", frame_->frame.solveMs);
+            const int k = frame_->frame.factor;
+            const std::size_t valid = k > 1 ? t.dragValidCells : t.validCells;
+            const std::string level = viewshedLevelText(k);
+            if (k > 1) wrappedColored(kWarnColor, level);
+            else ImGui::TextUnformatted(level.c_str());
+            ImGui::Text("visible: %zu%s cells (%.1f %% of the valid ones)", v.visibleCount, k > 1 ? " coarse" : "",
+                        100.0 * double(v.visibleCount) / double(std::max<std::size_t>(valid, 1)));
+            ImGui::Text("solved in %.1f ms (%d x %d cells)", frame_->frame.solveMs, v.nx, v.ny);
             if (frame_->frame.haveLines) {
                 std::size_t horizons = 0, terminators = 0;
                 for (const TerrainLine& l : frame_->frame.lines)

@@ -6,6 +6,12 @@
 // the pick ray), the arrows move it one mesh cell, PgUp / PgDn change its height above the
 // ground. The vertical exaggeration scales the drawing only (a shader uniform), never the
 // viewshed.
+//
+// Drags over big rasters (issue 13): while the input says the marker is being dragged, a raster
+// with a drag level (terrain_jobs.h: more cells than TerrainSource::dragCellBudget) is solved on
+// that level, so a frame's solve stays within the frame budget; once the drag pauses (no move
+// for dragPauseMs after the last coarse result was shown, or twice the last interval between
+// moves when frames are slower than that) or ends, the full raster is solved. The panel says which one is shown (viewshedLevelText).
 #pragma once
 
 #include "app/gui/terrain_jobs.h"
@@ -14,6 +20,7 @@
 #include "app/render/contour_layers.h"
 #include "app/render/marker_layer.h"
 #include "app/render/terrain_layers.h"
+#include "engine/timing.h"
 
 #include <glm/glm.hpp>
 
@@ -33,7 +40,13 @@ struct TerrainSource {
     std::optional<glm::ivec2> observerCell;
     ViewshedOptions options;
     double exaggeration = 0.0;
+    std::size_t dragCellBudget = kDragCellBudget;  // cells a drag solves on at most (terrain_jobs.h)
+    double dragPauseMs = 150.0;                     // no move this long: the drag has paused
 };
+
+// The panel's line about the viewshed shown: "viewshed: full resolution" (factor 1) or
+// "viewshed: 1/k resolution while dragging (full when you pause)".
+std::string viewshedLevelText(int factor);
 TerrainSource defaultTerrainSource();  // engine/default_terrain.h, generated in memory
 TerrainSource defaultCitySource();
 TerrainSource terrainFileSource(const std::string& path, const ViewshedOptions& options);  // decoded on all cores
@@ -45,6 +58,7 @@ public:
 
     std::string_view kind() const override { return "terrain"; }
     bool ready() const override { return model_ && frame_; }
+    LoadProgress loadProgress() const override;
     void post() override;
 
     glm::dvec3 observer() const override { return eye_; }
@@ -72,11 +86,17 @@ public:
     render::LowestVisibleLayer& lowestVisibleLayer() { return *lowest_; }
     render::TerrainStyle& style() { return style_; }
     render::ContourLayers& contourLayers() { return *contourLayers_; }
+    // The level of the last posted solve (1: full raster) and of the viewshed shown.
+    int postedFactor() const { return postedFactor_; }
+    int shownFactor() const { return frame_ ? frame_->frame.factor : 1; }
+    bool observerDragged() const;  // the input is dragging the marker
 
 private:
     void apply(const Outcome& o, FrameSample& sample) override;
     void poll(FrameSample& sample) override;
     void fillJob(TerrainJob& job);
+    void postSolve(bool coarse);
+    bool dragPaused() const;
     void updateEye();
     void box(glm::dvec3& lo, glm::dvec3& hi) const;
 
@@ -99,6 +119,16 @@ private:
     // Lines shorter than this are not drawn: on a DEM, single cells seen through a gap make
     // one-cell rings by the hundred (the panel's slider; 0 shows all).
     float minLineCells_ = 3.0f;
+
+    // Drags (see the top).
+    double dragPauseMs_ = 150.0;
+    int postedFactor_ = 1;
+    SteadyClock::time_point lastDragMove_{}, coarseShown_{};
+    double dragMoveIntervalMs_ = 0.0;  // between the last two moves of the drag
+    // The load's stage (shared with the job), and when the UI saw it change.
+    std::shared_ptr<TerrainLoadProgress> progress_;
+    mutable int seenStage_ = -1;
+    mutable SteadyClock::time_point stageSince_{};
 };
 
 }  // namespace vantage::gui

@@ -49,6 +49,14 @@ struct ModeRequests {
 // What the viewer lends a mode: the timing history it reports its stages into.
 struct ModeHost {
     TimingHistory* history = nullptr;
+    const InputController* input = nullptr;  // whether the observer is being dragged (terrain: coarse solves)
+};
+
+// A load's progress for the panel: its stage in words and the part done (0 .. 1); an empty stage
+// when the mode has none to report.
+struct LoadProgress {
+    std::string stage;
+    double fraction = 0.0;
 };
 
 class ViewMode {
@@ -64,6 +72,7 @@ public:
     // The load failed (ready() stays false); the message names the source.
     virtual const std::string& loadError() const = 0;
     virtual double loadingMs() const = 0;  // since the load was posted
+    virtual LoadProgress loadProgress() const { return {}; }
     // A load or a solve is in flight, or a result waits to be applied (the loop then polls).
     virtual bool busy() const = 0;
     // Applies the results that have arrived (non-blocking).

@@ -272,6 +272,7 @@ void Viewer::drawPanel() {
     if (pending_) {
         info.loadingWhat = pending_->source();
         info.loadingMs = pending_->loadingMs();
+        info.loadingProgress = pending_->loadProgress();
     }
     info.openError = openError_;
     info.screenshotStatus = screenshotStatus_;

@@ -83,6 +83,7 @@ void TerrainLayer::setTerrain(const TerrainMesh& t, const Heightfield& f, glm::d
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     glBindTexture(GL_TEXTURE_2D, 0);
     haveFrame_ = false;
+    factor_ = 1;
     ++meshVersion_;
     gbuffer_.invalidate();
     lastKey_ = {};
@@ -145,36 +146,72 @@ void TerrainLayer::setTerrain(const TerrainMesh& t, const Heightfield& f, glm::d
     shadowVersion_ = ~std::uint64_t(0);
 }
 
-void TerrainLayer::setViewshed(const Viewshed& v) {
-    if (v.nx != cells_.x || v.ny != cells_.y) return;
+void TerrainLayer::setViewshed(const Viewshed& v, int k) {
+    k = std::max(k, 1);
+    if (v.nx != (cells_.x + k - 1) / k || v.ny != (cells_.y + k - 1) / k) return;
     static_assert(sizeof(CellState) == 1);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glBindTexture(GL_TEXTURE_2D, state_.id());
-    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED_INTEGER, GL_UNSIGNED_BYTE, v.state.data());
-    glBindTexture(GL_TEXTURE_2D, lowest_.id());
     const bool haveLowest = v.lowestVisible.size() == v.state.size();
-    if (haveLowest)  // (optional in the engine; the viewer always asks for it)
-        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED, GL_FLOAT, v.lowestVisible.data());
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    if (k == 1) {
+        glBindTexture(GL_TEXTURE_2D, state_.id());
+        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED_INTEGER, GL_UNSIGNED_BYTE, v.state.data());
+        glBindTexture(GL_TEXTURE_2D, lowest_.id());
+        if (haveLowest)  // (optional in the engine; the viewer always asks for it)
+            glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED, GL_FLOAT, v.lowestVisible.data());
+    } else {
+        const bool fresh = !coarseState_ || coarseSize_ != glm::ivec2(v.nx, v.ny);
+        if (fresh) {
+            coarseState_ = makeTexture();
+            coarseLowest_ = makeTexture();
+            coarseSize_ = {v.nx, v.ny};
+            nearestTexture(coarseState_.id());
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_R8UI, v.nx, v.ny, 0, GL_RED_INTEGER, GL_UNSIGNED_BYTE, nullptr);
+            nearestTexture(coarseLowest_.id());
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, v.nx, v.ny, 0, GL_RED, GL_FLOAT, nullptr);
+        }
+        glBindTexture(GL_TEXTURE_2D, coarseState_.id());
+        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED_INTEGER, GL_UNSIGNED_BYTE, v.state.data());
+        glBindTexture(GL_TEXTURE_2D, coarseLowest_.id());
+        if (haveLowest) glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, v.nx, v.ny, GL_RED, GL_FLOAT, v.lowestVisible.data());
+    }
     glBindTexture(GL_TEXTURE_2D, 0);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     haveFrame_ = true;
+    factor_ = k;
     ++viewshedVersion_;
 
     // For the shadow surface's culling: which blocks hold a hidden cell, and each vertex's lifted
-    // altitude as terrain.vert computes it (the mean over the four cells around the corner).
+    // altitude as terrain.vert computes it (the mean over the four cells around the corner; on a
+    // level-k viewshed the cells are looked up at (c / k, r / k), as the shaders do).
     std::fill(hiddenBlocks_.begin(), hiddenBlocks_.end(), std::uint8_t(0));
     static_assert(std::uint8_t(CellState::Invisible) == 0);
     const std::size_t nx = std::size_t(v.nx), b = std::size_t(blockSize_);
-    for (int r = 0; r < v.ny; ++r) {
-        const auto* row = reinterpret_cast<const unsigned char*>(v.state.data()) + std::size_t(r) * nx;
-        std::uint8_t* out = hiddenBlocks_.data() + std::size_t(r / blockSize_) * std::size_t(blocks_.x);
-        // memchr skims the visible runs; after a hit, the rest of that block needs no look.
-        for (std::size_t c = 0; c < nx;) {
-            const void* hit = std::memchr(row + c, 0, nx - c);
-            if (!hit) break;
-            const std::size_t block = std::size_t(static_cast<const unsigned char*>(hit) - row) / b;
-            out[block] = 1;
-            c = (block + 1) * b;
+    if (k == 1) {
+        for (int r = 0; r < v.ny; ++r) {
+            const auto* row = reinterpret_cast<const unsigned char*>(v.state.data()) + std::size_t(r) * nx;
+            std::uint8_t* out = hiddenBlocks_.data() + std::size_t(r / blockSize_) * std::size_t(blocks_.x);
+            // memchr skims the visible runs; after a hit, the rest of that block needs no look.
+            for (std::size_t c = 0; c < nx;) {
+                const void* hit = std::memchr(row + c, 0, nx - c);
+                if (!hit) break;
+                const std::size_t block = std::size_t(static_cast<const unsigned char*>(hit) - row) / b;
+                out[block] = 1;
+                c = (block + 1) * b;
+            }
+        }
+    } else {
+        // A coarse cell covers full-resolution cells [kC, kC + k) x [kR, kR + k) (clipped): it
+        // marks every block those touch.
+        for (int R = 0; R < v.ny; ++R) {
+            const auto* row = reinterpret_cast<const unsigned char*>(v.state.data()) + std::size_t(R) * nx;
+            const int br0 = R * k / blockSize_, br1 = (std::min((R + 1) * k, cells_.y) - 1) / blockSize_;
+            for (std::size_t C = 0; C < nx; ++C) {
+                if (row[C] != 0) continue;
+                const int bc0 = int(C) * k / blockSize_, bc1 = (std::min((int(C) + 1) * k, cells_.x) - 1) / blockSize_;
+                for (int br = br0; br <= br1; ++br)
+                    for (int bc = bc0; bc <= bc1; ++bc)
+                        hiddenBlocks_[std::size_t(br) * std::size_t(blocks_.x) + std::size_t(bc)] = 1;
+            }
         }
     }
     depthCull_ = haveLowest;
@@ -186,8 +223,8 @@ void TerrainLayer::setViewshed(const Viewshed& v) {
             for (int dj = -1; dj <= 0; ++dj)
                 for (int di = -1; di <= 0; ++di) {
                     const glm::ivec2 c = corner + glm::ivec2(di, dj);
-                    if (c.x >= 0 && c.y >= 0 && c.x < v.nx && c.y < v.ny) {
-                        sum += v.lowestVisible[std::size_t(c.y) * nx + std::size_t(c.x)];
+                    if (c.x >= 0 && c.y >= 0 && c.x < cells_.x && c.y < cells_.y) {
+                        sum += v.lowestVisible[std::size_t(c.y / k) * nx + std::size_t(c.x / k)];
                         n += 1.0f;
                     }
                 }
@@ -247,12 +284,13 @@ void TerrainLayer::setUniforms(const ShaderProgram& p, const ViewContext& ctx, c
 
 void TerrainLayer::bindViewshed(const ShaderProgram& p) const {
     glActiveTexture(GL_TEXTURE0 + kUnitState);
-    glBindTexture(GL_TEXTURE_2D, state_.id());
+    glBindTexture(GL_TEXTURE_2D, factor_ > 1 ? coarseState_.id() : state_.id());
     glActiveTexture(GL_TEXTURE0 + kUnitLowest);
-    glBindTexture(GL_TEXTURE_2D, lowest_.id());
+    glBindTexture(GL_TEXTURE_2D, factor_ > 1 ? coarseLowest_.id() : lowest_.id());
     glActiveTexture(GL_TEXTURE0);
     p.set("uState", kUnitState);
     p.set("uLowest", kUnitLowest);
+    p.set("uLevel", factor_);
 }
 
 void TerrainLayer::drawMesh(GLuint vao, std::size_t count) const {
@@ -304,9 +342,10 @@ void TerrainLayer::draw(const ViewContext& ctx, const TerrainStyle& s, int pass)
     c->set("uTint", s.tint);
     c->set("uHaveFrame", haveFrame_);
     glActiveTexture(GL_TEXTURE0 + kUnitState);
-    glBindTexture(GL_TEXTURE_2D, state_.id());
+    glBindTexture(GL_TEXTURE_2D, factor_ > 1 ? coarseState_.id() : state_.id());
     glActiveTexture(GL_TEXTURE0);
     c->set("uState", kUnitState);
+    c->set("uLevel", factor_);
     gbuffer_.drawComposite();
     lastCached_ = true;
     if (wallIndexCount_ > 0) {

@@ -2,7 +2,10 @@
 // viewshed, and the shadow surface (the same mesh lifted to the lowest visible altitude, only
 // over hidden cells, translucent), with shaders/terrain.*. The viewshed is uploaded per frame as
 // two full-resolution textures (cell state R8UI, lowest visible altitude R32F); the mesh only
-// when the terrain changes; the vertical exaggeration is a uniform.
+// when the terrain changes; the vertical exaggeration is a uniform. A viewshed computed on the
+// raster's level-k copy (a drag over a big raster: app/gui/terrain_jobs.h) goes to a second pair
+// of textures of that size, and the shaders look a full-resolution cell (c, r) up at (c / k, r / k)
+// (uLevel): a drag uploads k^2 times less, and the full-resolution pair keeps its allocation.
 //
 // What a frame costs on a software rasteriser is kept down in two ways:
 //   - In the window (a single-sampled target), once the camera has stayed still for a frame the
@@ -36,7 +39,10 @@ public:
     TerrainLayer();
     // Throws std::runtime_error when the raster exceeds GL_MAX_TEXTURE_SIZE.
     void setTerrain(const TerrainMesh& mesh, const Heightfield& field, glm::dvec2 heightRange);
-    void setViewshed(const Viewshed& v);
+    // factor: the level the viewshed was computed at (1: the full raster; k: its level-k copy,
+    // ceil(nx / k) x ceil(ny / k) cells). A viewshed of another size is ignored.
+    void setViewshed(const Viewshed& v, int factor = 1);
+    int viewshedFactor() const { return factor_; }
     void clearViewshed() { haveFrame_ = false; }
     bool hasFrame() const { return haveFrame_; }
     std::size_t triangleCount() const { return indexCount_ / 3; }
@@ -57,6 +63,9 @@ private:
     VertexArrayName vao_, shadowVao_, topVao_, wallVao_;
     BufferName positions_, normals_, indices_, shadowIndices_, topIndices_, wallIndices_;
     TextureName state_, lowest_;
+    TextureName coarseState_, coarseLowest_;  // a level-k viewshed (allocated on first use)
+    glm::ivec2 coarseSize_{0};
+    int factor_ = 1;                          // the level of the viewshed shown
     BufferName lowestBuffer_;  // pass 1's attribute 2: vertexLowest_
     std::size_t indexCount_ = 0, topIndexCount_ = 0, wallIndexCount_ = 0;
     glm::ivec2 cells_{0};
