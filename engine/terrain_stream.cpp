@@ -7,8 +7,9 @@
 // row, so that the kernels, which only ever use offsets from the observer (oc, orow) and the
 // raster's row length, run on it unchanged with oc and orow moved into the window's frame
 // (orow falls outside the window: only rows of the window are touched). The outputs of a step
-// (state, altitudes) go to buffers laid out like the window; the finished rows are handed to the
-// sink, then the next window, read meanwhile by a second thread into the other buffer, is swept.
+// (state, altitudes) go to buffers laid out like the window. Two windows and two output buffers
+// a side: while the worker threads sweep band k, the calling thread hands band k - 1 to the sink
+// and reads band k + 1 into the window that band k - 1 has released.
 //
 // Same computation as ViewshedSolver::Impl::solve, step by step: the observer and the x
 // half-lines once (on the observer's row), the y half-lines resumed band by band
@@ -51,8 +52,8 @@ struct Side {
     int c0 = 0, c1 = 0;   // columns held
     Heightfield win[2];   // the windows (the one swept, the one being read)
     int tw0[2] = {0, 0}, tw1[2] = {0, 0};  // t range each window holds
-    SweepVector<CellState> state;          // outputs of the window swept, laid out like it
-    SweepVector<float> alt, shadow;
+    SweepVector<CellState> state[2];       // outputs of each window, laid out like it
+    SweepVector<float> alt[2], shadow[2];
 
     int width() const { return c1 - c0; }
     // The window's row of t, and the raster row of the window's row 0.
@@ -164,11 +165,13 @@ StreamedViewshed streamViewshed(DemRowSource& src, glm::ivec2 obs, const Viewshe
             w.cellY = cellY;
             w.z.resize(cap);
         }
-        sd.state.resize(cap);
-        if (wantAlt) sd.alt.resize(cap);
-        if (wantShadow) sd.shadow.resize(cap);
+        for (int b = 0; b < 2; ++b) {
+            sd.state[b].resize(cap);
+            if (wantAlt) sd.alt[b].resize(cap);
+            if (wantShadow) sd.shadow[b].resize(cap);
+        }
         axis[s == 0 ? 2 : 3].resize(std::size_t(sd.tEnd));
-        res.peakBandBytes += cap * (2 * sizeof(float) + 1 + (wantAlt ? 4 : 0) + (wantShadow ? 4 : 0));
+        res.peakBandBytes += 2 * cap * (sizeof(float) + 1 + (wantAlt ? 4 : 0) + (wantShadow ? 4 : 0));
     }
     QuadrantRing rings[4];
     bool ringOn[4] = {false, false, false, false};
@@ -199,7 +202,7 @@ StreamedViewshed streamViewshed(DemRowSource& src, glm::ivec2 obs, const Viewshe
         tw1 = std::min(tA + B, sd.tEnd);
         return true;
     };
-    double readMsPrefetch = 0.0;  // written by whichever thread reads (one at a time)
+    double readMsPrefetch = 0.0;  // (the calling thread reads)
     auto readStep = [&](int k) {
         const int b = k & 1;
         for (Side& sd : sides) {
@@ -226,7 +229,7 @@ StreamedViewshed streamViewshed(DemRowSource& src, glm::ivec2 obs, const Viewshe
             if (!stepRange(sd, k, tw0, tw1)) continue;
             const int orowView = obs.y - sd.firstRasterRow(obs.y, b);
             sw[s].emplace(SlopeSweep{sd.win[b], obs.x - sd.c0, orowView, zo, cellX, cellY, ccOverD, opt.targetHeight, md2,
-                                     kA ? sd.alt.data() : nullptr, kS ? sd.shadow.data() : nullptr, sd.state.data(),
+                                     kA ? sd.alt[b].data() : nullptr, kS ? sd.shadow[b].data() : nullptr, sd.state[b].data(),
                                      invU.data(), fracU.data(), invFracU.data()});
             // The y half-line of this side, rows tA .. tw1 - 1 (resumed: it reads row tA - 1).
             sw[s]->axisLine<false>(0, sd.sy, tw1, axis[s == 0 ? 2 : 3].data(), tallies[0], tA);
@@ -259,24 +262,8 @@ StreamedViewshed streamViewshed(DemRowSource& src, glm::ivec2 obs, const Viewshe
         });
     };
 
-    if (steps > 0) {
-        const auto t0 = SteadyClock::now();
-        readStep(0);
-        res.waitMs += msSince(t0);
-    }
-    for (int k = 0; k < steps; ++k) {
-        std::future<void> next;
-        if (so.prefetch && k + 1 < steps) next = std::async(std::launch::async, readStep, k + 1);
-        const auto t0 = SteadyClock::now();
-        if (wantAlt) {
-            if (wantShadow) sweepStep(k, std::true_type{}, std::true_type{});
-            else sweepStep(k, std::true_type{}, std::false_type{});
-        } else {
-            if (wantShadow) sweepStep(k, std::false_type{}, std::true_type{});
-            else sweepStep(k, std::false_type{}, std::false_type{});
-        }
-        res.computeMs += msSince(t0);
-        // The finished rows: each side's rows of this band, outward.
+    // The finished rows of step k: each side's rows of its band, outward.
+    auto emitStep = [&](int k) {
         const auto t1 = SteadyClock::now();
         const int b = k & 1;
         for (Side& sd : sides) {
@@ -285,16 +272,46 @@ StreamedViewshed streamViewshed(DemRowSource& src, glm::ivec2 obs, const Viewshe
             const std::size_t w = std::size_t(sd.width());
             for (int t = 1 + k * B; t < tw1; ++t) {
                 const std::size_t off = std::size_t(sd.windowRow(b, t)) * w;
-                sink(ViewshedRow{obs.y + sd.sy * t, sd.c0, sd.width(), sd.win[b].z.data() + off, sd.state.data() + off,
-                                 wantAlt ? sd.alt.data() + off : nullptr, wantShadow ? sd.shadow.data() + off : nullptr});
+                sink(ViewshedRow{obs.y + sd.sy * t, sd.c0, sd.width(), sd.win[b].z.data() + off, sd.state[b].data() + off,
+                                 wantAlt ? sd.alt[b].data() + off : nullptr,
+                                 wantShadow ? sd.shadow[b].data() + off : nullptr});
             }
         }
         res.sinkMs += msSince(t1);
+    };
+    double sweepMs = 0.0;  // written by the sweep's thread, read after it is joined
+    auto sweepAt = [&](int k) {
+        const auto t0 = SteadyClock::now();
+        if (wantAlt) {
+            if (wantShadow) sweepStep(k, std::true_type{}, std::true_type{});
+            else sweepStep(k, std::true_type{}, std::false_type{});
+        } else {
+            if (wantShadow) sweepStep(k, std::false_type{}, std::true_type{});
+            else sweepStep(k, std::false_type{}, std::false_type{});
+        }
+        sweepMs += msSince(t0);
+    };
+
+    // Pipeline: while the sweep's threads do band k (window and outputs k & 1), the calling
+    // thread hands band k - 1 to the sink and then reads band k + 1 into the window band k - 1
+    // has just released. Without prefetch: read, sweep, emit in turn on the calling thread.
+    if (steps > 0) readStep(0);
+    for (int k = 0; k < steps; ++k) {
+        if (!so.prefetch) {
+            sweepAt(k);
+            emitStep(k);
+            if (k + 1 < steps) readStep(k + 1);
+            continue;
+        }
+        std::future<void> job = std::async(std::launch::async, sweepAt, k);
+        if (k > 0) emitStep(k - 1);
+        if (k + 1 < steps) readStep(k + 1);
         const auto t2 = SteadyClock::now();
-        if (next.valid()) next.get();  // rethrows the source's error
-        else if (k + 1 < steps) readStep(k + 1);
+        job.get();  // rethrows what the sweep threw
         res.waitMs += msSince(t2);
     }
+    if (so.prefetch && steps > 0) emitStep(steps - 1);
+    res.computeMs += sweepMs;
     res.readMs += readMsPrefetch;
     for (const Tally& t : tallies) res.visibleCount += t.visible;
     return res;

@@ -5,9 +5,10 @@
 // (K = ViewshedOptions::sweepLines, 1 for the one-line sweep) and the DEM rows t - K .. t. So
 // the DEM can be read in bands of rows going outward from the observer's row, north and south
 // at once, and an output row is finished as soon as the quadrants on its side have done it.
-// streamViewshed holds, per side, two windows of B + K DEM rows (the one being swept and the
-// next one, read by a second thread meanwhile) and B + K rows of outputs, plus the quadrants'
-// rings of slopes: memory O((B + K) nx) instead of the full rasters.
+// streamViewshed holds, per side, two windows of B + K DEM rows and their outputs (the band
+// being swept by the worker threads, and the previous one, handed to the sink by the calling
+// thread, which then reads the next band into its window), plus the quadrants' rings of slopes:
+// memory O((B + K) nx) instead of the full rasters.
 //
 // Results are bit-identical to computeViewshed's (ViewshedMethod::Sweep): the same kernels
 // (engine/terrain_sweep.h) run on the same values, pointed at the windows (a window is a
@@ -39,8 +40,8 @@ public:
     virtual int blockRows() const { return 0; }
     // Copies rows [row0, row0 + rows) x columns [col0, col0 + cols) into dst, row-major with
     // `stride` floats a row, nodata as NaN. The rows of one call are inside the raster. Called
-    // by one thread at a time (not necessarily the caller's of streamViewshed). Throws on a
-    // read failure (streamViewshed then throws it on, having emitted some rows).
+    // on the calling thread of streamViewshed. Throws on a read failure (streamViewshed then
+    // throws it on, having emitted some rows).
     virtual void readRows(int row0, int rows, int col0, int cols, float* dst, std::size_t stride) = 0;
 };
 
@@ -78,8 +79,8 @@ struct StreamOptions {
     // Rows a band adds per step on each side; 0: the source's blockRows() within 64 .. 512,
     // else 256. Results do not depend on it.
     int bandRows = 0;
-    // Read the next band on a second thread while the current one is swept (false: on the
-    // calling thread, in turn).
+    // Sweep a band on worker threads while the calling thread hands the previous band to the
+    // sink and reads the next one (false: read, sweep, emit in turn on the calling thread).
     bool prefetch = true;
 };
 
@@ -94,18 +95,20 @@ struct ViewshedRow {
     const float* lowestVisible = nullptr;
     const float* shadowAltitude = nullptr;
 };
-// Rows come out each once: the observer's row first, then, step by step, the finished rows of
-// the south side and of the north side, each side outward. Called on the calling thread.
+// Rows come out each once: the observer's row first, then, band by band, the finished rows of
+// the south side and of the north side, each side outward. Called on the calling thread (while
+// the worker threads sweep the next band).
 using ViewshedRowSink = std::function<void(const ViewshedRow&)>;
 
 struct StreamedViewshed {
     std::size_t visibleCount = 0;   // over the emitted cells
     glm::ivec2 observerCell{0};
     double observerAltitude = 0.0;  // ground + observer height
-    double readMs = 0.0;     // in DemRowSource::readRows (on the prefetch thread: overlaps the sweep)
-    double computeMs = 0.0;  // the kernels (the calling thread's wall time in the sweep)
-    double sinkMs = 0.0;     // in the sink
-    double waitMs = 0.0;     // the calling thread waiting for a band to be read
+    // Wall times. With prefetch, reading and the sink overlap the sweep.
+    double readMs = 0.0;     // in DemRowSource::readRows (the calling thread)
+    double computeMs = 0.0;  // the sweep (its threads' wall time)
+    double sinkMs = 0.0;     // in the sink (the calling thread)
+    double waitMs = 0.0;     // the calling thread idle, waiting for the sweep of a band
     std::size_t peakBandBytes = 0;  // the windows, outputs and rings held
 };
 

@@ -46,10 +46,10 @@
 //
 // Streaming (app/cli/viewshed_stream.h): a single observer with --method sweep, a DEM the GeoTIFF
 // fast path reads and a .tif output are computed band by band (engine/terrain_stream.h): the DEM
-// is decoded as the sweep reaches it (the next band on a second thread) and finished rows are
-// written strip by strip, so that neither the DEM nor the output is held whole; the results are
-// the in-memory path's bit for bit. "streamed": true in the stats then, with read_wait_ms (the
-// sweep waiting for a band), and read_ms is the reading thread's time, overlapping compute_ms.
+// is decoded as the sweep reaches it and finished rows are written strip by strip, both while
+// worker threads sweep the next band, so that neither the DEM nor the output is held whole; the
+// results are the in-memory path's bit for bit. "streamed": true in the stats then, with wait_ms
+// (reading and writing waiting for the sweep); read_ms and write_ms then overlap compute_ms.
 // --method exact (its R3 re-check walks back along rays over all rows), --observers,
 // --trajectory, other DEM or output formats, and a float output whose first-choice nodata value
 // a valid cell takes, run in memory ("streamed": false).

@@ -78,22 +78,26 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
     std::vector<std::uint8_t> px(vis ? std::size_t(nx) : 0);
     std::vector<float> val(vis ? 0 : std::size_t(nx));
     const double ht = vo.targetHeight;
+    const std::uint8_t vv = req.visibleValue, iv = req.invisibleValue, ov = req.outOfRangeValue;
     auto sink = [&](const ViewshedRow& r) {
         if (r.row == cell.y) ground = r.z[cell.x - r.col0];
-        for (int c = 0; c < r.cols; ++c) {
-            const CellState s = r.state[c];
-            validCells += s != CellState::NoData;
-            invisibleCells += s == CellState::Invisible;
-            outOfRange += s == CellState::OutOfRange;
+        // Counts and values in local variables through restrict pointers: the states are bytes,
+        // which may alias anything, and would otherwise keep every counter in memory.
+        const std::uint8_t* __restrict st = reinterpret_cast<const std::uint8_t*>(r.state);
+        const int n = r.cols;
+        std::size_t nd = 0, inv = 0, oor = 0;
+        for (int c = 0; c < n; ++c) {
+            nd += st[c] == std::uint8_t(CellState::NoData);
+            inv += st[c] == std::uint8_t(CellState::Invisible);
+            oor += st[c] == std::uint8_t(CellState::OutOfRange);
         }
+        validCells += std::size_t(n) - nd;
+        invisibleCells += inv;
+        outOfRange += oor;
         if (vis) {
-            for (int c = 0; c < r.cols; ++c) {
-                switch (r.state[c]) {
-                case CellState::Visible: px[std::size_t(c)] = req.visibleValue; break;
-                case CellState::Invisible: px[std::size_t(c)] = req.invisibleValue; break;
-                default: px[std::size_t(c)] = req.outOfRangeValue; break;
-                }
-            }
+            std::uint8_t* __restrict p = px.data();
+            for (int c = 0; c < n; ++c)
+                p[c] = st[c] == std::uint8_t(CellState::Visible) ? vv : (st[c] == std::uint8_t(CellState::Invisible) ? iv : ov);
             writer->writeRow(r.row, px.data());
             return;
         }
@@ -198,7 +202,7 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
         s["total_ms"] = totalMs;
         s["peak_rss_mb"] = rss;
         s["streamed"] = true;
-        s["read_wait_ms"] = res.waitMs;
+        s["wait_ms"] = res.waitMs;
         s["stream_ms"] = streamMs;
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
         text += "stats      " + opts.stats + "\n";

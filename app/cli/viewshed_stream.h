@@ -1,11 +1,11 @@
 // The streamed path of `vantage viewshed` (app/cli/viewshed.h): one observer, --method sweep,
 // a DEM the GeoTIFF fast path reads (engine/io/raster_stream.h) and a .tif output. The DEM is
-// read band by band as the sweep reaches it (engine/terrain_stream.h), the next band decoded on
-// a second thread while the current one is swept, and finished rows go to a GeoTIFF written
-// strip by strip (atomically): peak memory is a few hundred rows instead of the DEM, the state
+// read band by band as the sweep reaches it (engine/terrain_stream.h): while worker threads
+// sweep a band, this thread writes the rows of the previous one to a GeoTIFF, strip by strip
+// (atomically), and decodes the next one: peak memory is a few hundred rows instead of the DEM, the state
 // and the output. Outputs, stdout and --stats are those of the in-memory path (bit for bit:
-// tests/app/test_viewshed_stream_cli.cpp), plus "streamed": true and "read_wait_ms" (the
-// sweep's wait for a band); read_ms then overlaps compute_ms (the reading thread's busy time).
+// tests/app/test_viewshed_stream_cli.cpp), plus "streamed": true and "wait_ms" (this thread
+// idle, waiting for the sweep); read_ms and write_ms then overlap compute_ms.
 // Internal to app/cli.
 #pragma once
 

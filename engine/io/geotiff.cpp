@@ -408,14 +408,37 @@ std::optional<Header> parseHeader(TIFF* t) {
 }
 
 // Nodata -> NaN, then scale, offset and unit (as raster_io's GDAL path), on converted samples.
+// Branch-free when there is no transform (the common case), so that the loop vectorises:
+// !isfinite(v) is written !(|v| <= FLT_MAX) (false for NaN too).
 void mapValues(const RasterInfo& info, const Header& h, float* v, std::size_t n) {
     const float nd = info.hasNoData ? float(info.noData) : 0.0f;
-    const bool ndIsNan = info.hasNoData && std::isnan(info.noData);
+    const bool useNd = info.hasNoData && !std::isnan(info.noData);
     const bool transform = h.scale != 1.0 || h.offset != 0.0 || h.vertical != 1.0;
     const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float fmax = std::numeric_limits<float>::max();
+    if (!transform) {
+        for (std::size_t k = 0; k < n; ++k) {
+            const float x = v[k];
+            const bool bad = (useNd & (x == nd)) | !(std::fabs(x) <= fmax);
+            v[k] = bad ? nan : x;
+        }
+        return;
+    }
     for (std::size_t k = 0; k < n; ++k) {
-        if ((info.hasNoData && !ndIsNan && v[k] == nd) || !std::isfinite(v[k])) v[k] = nan;
-        else if (transform) v[k] = float((h.offset + h.scale * double(v[k])) * h.vertical);
+        if ((useNd && v[k] == nd) || !std::isfinite(v[k])) v[k] = nan;
+        else v[k] = float((h.offset + h.scale * double(v[k])) * h.vertical);
+    }
+}
+
+// Samples of `kind` to heights (convertBlock, then mapValues), one row of n samples, in one pass
+// through a small buffer.
+void samplesToHeights(const Header& h, const void* src, std::size_t n, float* dst) {
+    constexpr std::size_t kChunk = 1024;
+    const std::size_t bytes = h.bps / 8;
+    for (std::size_t k = 0; k < n; k += kChunk) {
+        const std::size_t m = std::min(kChunk, n - k);
+        convertKind(h.kind, static_cast<const unsigned char*>(src) + k * bytes, 0, dst + k, 0, int(m), 1);
+        mapValues(h.dem.info, h, dst + k, m);
     }
 }
 
@@ -504,7 +527,7 @@ std::unique_ptr<BlockReader> BlockReader::open(const std::string& path) {
     if (!hd || !impl->msgs.firstError.empty()) return nullptr;
     impl->h = std::move(*hd);
     impl->h.dem.info.path = path;
-    impl->buf.resize(std::size_t(impl->h.bw) * impl->h.bh * (impl->h.bps / 8));
+    impl->buf.resize(std::size_t(impl->h.bw) * impl->h.bh * (impl->h.bps / 8));  // (its size: blockBytes)
     std::unique_ptr<BlockReader> r(new BlockReader);
     r->impl_ = std::move(impl);
     return r;
@@ -517,32 +540,28 @@ const Dem& BlockReader::header() const { return impl_->h.dem; }
 int BlockReader::blockWidth() const { return int(impl_->h.bw); }
 int BlockReader::blockHeight() const { return int(impl_->h.bh); }
 
-bool BlockReader::decodeBlockRow(int b, int col0, int col1, float* dst, std::size_t stride) {
+int BlockReader::sampleBytes() const { return impl_->h.bps / 8; }
+
+void BlockReader::toHeights(const void* samples, std::size_t n, float* dst) const {
+    samplesToHeights(impl_->h, samples, n, dst);
+}
+
+std::size_t BlockReader::blockBytes() const { return impl_->buf.size(); }
+
+bool BlockReader::decodeBlock(int blockRow, int blockCol, void* dst) {
     Impl& m = *impl_;
     const Header& h = m.h;
     const std::uint32_t nx = std::uint32_t(h.dem.field.nx), ny = std::uint32_t(h.dem.field.ny);
-    const std::uint32_t by = std::uint32_t(b) * h.bh;
-    if (b < 0 || by >= ny || col0 < 0 || col1 > int(nx) || col0 >= col1) return false;
-    const int rows = int(std::min(h.bh, ny - by));
-    const std::size_t blockBytes = m.buf.size();
-    const std::uint32_t across = (nx + h.bw - 1) / h.bw;
-    // The blocks of this block row that meet [col0, col1): tiles, or the one strip.
-    const std::uint32_t b0 = std::uint32_t(col0) / h.bw, b1 = (std::uint32_t(col1) - 1) / h.bw;
-    for (std::uint32_t bx = b0; bx <= b1; ++bx) {
-        const std::uint32_t index = std::uint32_t(b) * across + bx;
-        const tmsize_t got = h.tiled ? TIFFReadEncodedTile(m.tif.get(), index, m.buf.data(), tmsize_t(blockBytes))
-                                     : TIFFReadEncodedStrip(m.tif.get(), index, m.buf.data(), tmsize_t(blockBytes));
-        // A strip may be short (the last one); a tile always decodes whole.
-        const std::size_t need = h.tiled ? blockBytes : std::size_t(rows) * h.bw * (h.bps / 8);
-        if (got < 0 || std::size_t(got) < need || !m.msgs.firstError.empty()) return false;
-        const std::uint32_t x0 = std::max(bx * h.bw, std::uint32_t(col0));
-        const std::uint32_t x1 = std::min({(bx + 1) * h.bw, std::uint32_t(col1), nx});
-        const unsigned char* src = m.buf.data() + std::size_t(x0 - bx * h.bw) * (h.bps / 8);
-        float* d = dst + (x0 - std::uint32_t(col0));
-        convertKind(h.kind, src, h.bw, d, stride, int(x1 - x0), rows);
-        for (int r = 0; r < rows; ++r) mapValues(h.dem.info, h, d + std::size_t(r) * stride, x1 - x0);
-    }
-    return true;
+    const std::uint32_t across = (nx + h.bw - 1) / h.bw, down = (ny + h.bh - 1) / h.bh;
+    if (blockRow < 0 || std::uint32_t(blockRow) >= down || blockCol < 0 || std::uint32_t(blockCol) >= across) return false;
+    const std::uint32_t index = std::uint32_t(blockRow) * across + std::uint32_t(blockCol);  // band 1: plane 0
+    const std::size_t bytes = m.buf.size();
+    const tmsize_t got = h.tiled ? TIFFReadEncodedTile(m.tif.get(), index, dst, tmsize_t(bytes))
+                                 : TIFFReadEncodedStrip(m.tif.get(), index, dst, tmsize_t(bytes));
+    // A strip may be short (the last one); a tile always decodes whole.
+    const std::uint32_t rows = std::min(h.bh, ny - std::uint32_t(blockRow) * h.bh);
+    const std::size_t need = h.tiled ? bytes : std::size_t(rows) * h.bw * (h.bps / 8);
+    return got >= 0 && std::size_t(got) >= need && m.msgs.firstError.empty();
 }
 
 struct StripWriter::Impl {

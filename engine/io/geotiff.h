@@ -47,8 +47,8 @@ bool writeGeoTiff(const std::string& path, const RasterInfo& info, int nx, int n
                   const void* data, std::optional<double> noData);
 
 // Streaming (engine/io/raster_stream.h). BlockReader: a GeoTIFF that readGeoTiff would read,
-// opened for its header alone, then decoded one block row (a row of tiles, or one strip) at a
-// time, with the values readGeoTiff gives (nodata NaN, scale, offset, vertical unit).
+// opened for its header alone, then decoded one block (a tile or a strip) at a time; toHeights
+// gives the values readGeoTiff gives (nodata NaN, scale, offset, vertical unit).
 class BlockReader {
 public:
     // nullptr where readGeoTiff declines the file (before any pixel is decoded).
@@ -57,9 +57,14 @@ public:
     const Dem& header() const;  // info and field (nx, ny, cell sizes); field.z empty
     int blockWidth() const;
     int blockHeight() const;  // rows of a block row (the last one may have fewer)
-    // Block row b (rows b * blockHeight() ..), columns [col0, col1), into dst (`stride` floats a
-    // row). false on a decoding failure (a truncated or corrupt file). One thread at a time.
-    bool decodeBlockRow(int b, int col0, int col1, float* dst, std::size_t stride);
+    int sampleBytes() const;  // bytes of a sample as stored (1, 2, 4 or 8)
+    // Block (tile or strip) (blockRow, blockCol) decoded into dst, blockBytes() bytes of stored
+    // samples, blockWidth() a row (a short last strip fills fewer rows). false on a decoding
+    // failure (a truncated or corrupt file). One thread at a time.
+    std::size_t blockBytes() const;
+    bool decodeBlock(int blockRow, int blockCol, void* dst);
+    // n stored samples to heights exactly as readGeoTiff converts them.
+    void toHeights(const void* samples, std::size_t n, float* dst) const;
 
 private:
     BlockReader();

@@ -12,21 +12,22 @@ namespace vantage {
 
 struct GeoTiffRowSource::Impl {
     std::unique_ptr<geotiff::BlockReader> reader;
-    int bh = 1;
-    // Decoded block rows over a column range, least recently used first out.
+    int bw = 1, bh = 1;
+    // Decoded block rows: the blocks meeting a column range, as stored (block after block,
+    // each blockBytes()), least recently used first out.
     struct Entry {
-        int blockRow = -1, col0 = 0, col1 = 0;
-        std::vector<float> z;  // rows of the block row x (col1 - col0)
+        int blockRow = -1, bx0 = 0, bx1 = 0;  // blocks bx0 .. bx1 - 1
+        std::vector<unsigned char> samples;
         std::uint64_t used = 0;
     };
     std::vector<Entry> cache;
     std::size_t capacity = 4;
     std::uint64_t clock = 0;
 
-    const Entry& get(int b, int col0, int col1) {
+    const Entry& get(int b, int bx0, int bx1) {
         ++clock;
         for (Entry& e : cache)
-            if (e.blockRow == b && e.col0 == col0 && e.col1 == col1) {
+            if (e.blockRow == b && e.bx0 == bx0 && e.bx1 == bx1) {
                 e.used = clock;
                 return e;
             }
@@ -38,17 +39,17 @@ struct GeoTiffRowSource::Impl {
             slot = &*std::min_element(cache.begin(), cache.end(),
                                       [](const Entry& a, const Entry& c) { return a.used < c.used; });
         }
-        const int ny = reader->header().field.ny;
-        const int rows = std::min(bh, ny - b * bh);
+        const std::size_t bytes = reader->blockBytes();
         slot->blockRow = -1;
-        slot->z.resize(std::size_t(rows) * std::size_t(col1 - col0));
-        if (!reader->decodeBlockRow(b, col0, col1, slot->z.data(), std::size_t(col1 - col0)))
-            throw StreamReadError(reader->header().info.path + ": cannot decode " +
-                                  std::string(reader->blockWidth() < reader->header().field.nx ? "tile row " : "strip ") +
-                                  std::to_string(b) + " (truncated or corrupt file)");
+        slot->samples.resize(std::size_t(bx1 - bx0) * bytes);
+        for (int bx = bx0; bx < bx1; ++bx)
+            if (!reader->decodeBlock(b, bx, slot->samples.data() + std::size_t(bx - bx0) * bytes))
+                throw StreamReadError(reader->header().info.path + ": cannot decode " +
+                                      std::string(bw < reader->header().field.nx ? "tile row " : "strip ") +
+                                      std::to_string(b) + " (truncated or corrupt file)");
         slot->blockRow = b;
-        slot->col0 = col0;
-        slot->col1 = col1;
+        slot->bx0 = bx0;
+        slot->bx1 = bx1;
         slot->used = clock;
         return *slot;
     }
@@ -62,6 +63,7 @@ std::unique_ptr<GeoTiffRowSource> GeoTiffRowSource::open(const std::string& path
     if (!r) return nullptr;
     std::unique_ptr<GeoTiffRowSource> s(new GeoTiffRowSource);
     s->impl_ = std::make_unique<Impl>();
+    s->impl_->bw = r->blockWidth();
     s->impl_->bh = r->blockHeight();
     // Enough block rows for the two sides' windows and their overlaps: 4, or, for short strips,
     // some 64 rows a side more.
@@ -80,19 +82,27 @@ int GeoTiffRowSource::blockRows() const { return impl_->bh; }
 
 std::size_t GeoTiffRowSource::cacheBytes() const {
     std::size_t n = 0;
-    for (const Impl::Entry& e : impl_->cache) n += e.z.capacity() * sizeof(float);
+    for (const Impl::Entry& e : impl_->cache) n += e.samples.capacity();
     return n;
 }
 
 void GeoTiffRowSource::readRows(int row0, int rows, int col0, int cols, float* dst, std::size_t stride) {
     Impl& m = *impl_;
-    const int bh = m.bh;
+    const int bw = m.bw, bh = m.bh;
+    const int bx0 = col0 / bw, bx1 = (col0 + cols - 1) / bw + 1;
+    const std::size_t sb = std::size_t(m.reader->sampleBytes()), blockBytes = m.reader->blockBytes();
     for (int b = row0 / bh; b * bh < row0 + rows; ++b) {
-        const Impl::Entry& e = m.get(b, col0, col0 + cols);
+        const Impl::Entry& e = m.get(b, bx0, bx1);
         const int r0 = std::max(row0, b * bh), r1 = std::min(row0 + rows, (b + 1) * bh);
-        for (int r = r0; r < r1; ++r)
-            std::memcpy(dst + std::size_t(r - row0) * stride, e.z.data() + std::size_t(r - b * bh) * std::size_t(cols),
-                        std::size_t(cols) * sizeof(float));
+        for (int r = r0; r < r1; ++r) {
+            float* d = dst + std::size_t(r - row0) * stride;
+            for (int bx = bx0; bx < bx1; ++bx) {
+                const int x0 = std::max(col0, bx * bw), x1 = std::min(col0 + cols, (bx + 1) * bw);
+                const unsigned char* block = e.samples.data() + std::size_t(bx - bx0) * blockBytes;
+                m.reader->toHeights(block + (std::size_t(r - b * bh) * std::size_t(bw) + std::size_t(x0 - bx * bw)) * sb,
+                                    std::size_t(x1 - x0), d + (x0 - col0));
+            }
+        }
     }
 }
 

@@ -4,8 +4,9 @@
 //
 // GeoTiffRowSource: the GeoTIFFs the fast path reads (engine/io/geotiff.h: what readGeoTiff
 // accepts, same values), decoded one block row (a row of tiles, or a strip) at a time over the
-// requested columns only, with a small cache of decoded block rows (the sweep asks for each side
-// in turn, and its windows overlap by a few rows and need not start on block boundaries).
+// requested columns only, with a small cache of decoded block rows as stored samples (the sweep
+// asks for each side in turn, and its windows overlap by a few rows and need not start on block
+// boundaries); samples become heights (readGeoTiff's conversion) as they are copied out.
 // Anything else (other formats, what the fast path declines) is for readDem.
 //
 // StreamedGeoTiffWriter: writeGeoTiff's file (engine/io/geotiff.h: same tags, uncompressed

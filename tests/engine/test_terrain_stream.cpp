@@ -4,7 +4,7 @@
 // each corner, with nodata, --max-distance, one and several sweep lines, small and odd bands,
 // one and two threads, with and without the prefetch thread, and for every single quadrant
 // (which reads only its own rectangle). The GeoTIFF row source gives readDem's values; a
-// truncated tiled GeoTIFF fails with StreamReadError naming the file.
+// damaged tiled GeoTIFF fails with StreamReadError naming the file.
 #include "engine/io/raster_io.h"
 #include "engine/io/raster_stream.h"
 #include "engine/terrain.h"
@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -287,7 +288,7 @@ TEST_CASE("streamViewshed refuses what computeViewshed refuses, and the exact me
     CHECK(message({1, 1}, o, none).find("quadrant") != std::string::npos);
 }
 
-TEST_CASE("GeoTiffRowSource gives readDem's values, and a truncated tiled GeoTIFF fails with StreamReadError") {
+TEST_CASE("GeoTiffRowSource gives readDem's values, and a damaged tiled GeoTIFF fails with StreamReadError") {
     TempDir tmp;
     GDALAllRegister();
     const int nx = 300, ny = 200;
@@ -301,12 +302,13 @@ TEST_CASE("GeoTiffRowSource gives readDem's values, and a truncated tiled GeoTIF
     GDALSetRasterNoDataValue(band, -32768);
     const double gt[6] = {1000, 10, 0, 5000, 0, -10};
     GDALSetGeoTransform(mem, const_cast<double*>(gt));
-    for (const char* layout : {"tiled", "striped"}) {
+    for (const char* layoutName : {"tiled", "striped"}) {
+        const std::string layout(layoutName);
         CAPTURE(layout);
-        const bool tiled = std::string(layout) == "tiled";
+        const bool tiled = layout == "tiled";
         const char* coTiled[] = {"COMPRESS=DEFLATE", "TILED=YES", "BLOCKXSIZE=64", "BLOCKYSIZE=32", nullptr};
         const char* coStriped[] = {"COMPRESS=DEFLATE", "BLOCKYSIZE=7", nullptr};
-        const std::string full = tmp / (std::string(layout) + ".tif"), cut = tmp / (std::string(layout) + "_cut.tif");
+        const std::string full = tmp / (layout + ".tif"), cut = tmp / (layout + "_cut.tif");
         GDALDatasetH out = GDALCreateCopy(GDALGetDriverByName("GTiff"), full.c_str(), mem, FALSE,
                                           const_cast<char**>(tiled ? coTiled : coStriped), nullptr, nullptr);
         REQUIRE(out);
@@ -343,8 +345,16 @@ TEST_CASE("GeoTiffRowSource gives readDem's values, and a truncated tiled GeoTIF
         });
         CHECK(wrong == 0);
 
+        // Tile data overwritten past the middle of the file (its size and header kept: the fast
+        // path opens it; the damaged blocks fail their zlib checksum as they are decoded).
         fs::copy_file(full, cut);
-        fs::resize_file(cut, fs::file_size(full) * 6 / 10);
+        {
+            std::fstream f(cut, std::ios::in | std::ios::out | std::ios::binary);
+            const std::size_t size = fs::file_size(cut);
+            f.seekp(std::streamoff(size / 2));
+            const std::string junk(size * 4 / 10, '\xff');
+            f.write(junk.data(), std::streamsize(junk.size()));
+        }
         std::unique_ptr<GeoTiffRowSource> bad = GeoTiffRowSource::open(cut);
         REQUIRE(bad);  // the header is whole
         std::string err;
