@@ -163,6 +163,44 @@ void ranksSumToRoot([[maybe_unused]] std::vector<std::uint32_t>& counts) {
 #endif
 }
 
+void ranksGatherRectsToRoot([[maybe_unused]] const std::vector<RankRect>& rects,
+                            [[maybe_unused]] const std::vector<std::uint8_t>& mine,
+                            [[maybe_unused]] std::vector<std::uint8_t>& full, [[maybe_unused]] int nx) {
+#ifdef VANTAGE_HAVE_MPI
+    const int size = mpiSize();
+    if (size == 1) return;
+    const int rank = mpiRank();
+    // In chunks of rows: an MPI count (and a datatype's size) is an int.
+    const auto chunkRows = [](const RankRect& r) {
+        return std::max(1, int(std::min<std::size_t>(std::size_t(r.rows), (std::size_t(1) << 30) / std::size_t(std::max(r.cols, 1)))));
+    };
+    if (rank != 0) {
+        const RankRect& r = rects[std::size_t(rank)];
+        if (r.cells() == 0) return;
+        const int step = chunkRows(r);
+        for (int at = 0, tag = 0; at < r.rows; at += step, ++tag) {
+            const int n = std::min(step, r.rows - at);
+            MPI_Send(mine.data() + std::size_t(at) * std::size_t(r.cols), n * r.cols, MPI_BYTE, 0, tag, MPI_COMM_WORLD);
+        }
+        return;
+    }
+    for (int src = 1; src < size; ++src) {
+        const RankRect& r = rects[std::size_t(src)];
+        if (r.cells() == 0) continue;
+        const int step = chunkRows(r);
+        for (int at = 0, tag = 0; at < r.rows; at += step, ++tag) {
+            const int n = std::min(step, r.rows - at);
+            MPI_Datatype rows;  // n rows of r.cols bytes, nx apart
+            MPI_Type_vector(n, r.cols, nx, MPI_BYTE, &rows);
+            MPI_Type_commit(&rows);
+            std::uint8_t* dst = full.data() + std::size_t(r.row0 + at) * std::size_t(nx) + std::size_t(r.col0);
+            MPI_Recv(dst, 1, rows, src, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+            MPI_Type_free(&rows);
+        }
+    }
+#endif
+}
+
 std::vector<double> ranksGatherToRoot(double value) {
 #ifdef VANTAGE_HAVE_MPI
     const int size = mpiSize();
@@ -184,10 +222,6 @@ int runViewshedOnRanks(const ViewshedCommandOptions& opts, std::ostream& out, st
     std::optional<std::string> failure;
     int rc = kExitInputError;
     try {
-        if (opts.observers.empty() && opts.trajectory.empty())
-            throw InputError("across MPI ranks (mpirun -np " + std::to_string(mpiSize()) +
-                             ") viewshed splits --observers or --trajectory; a single observer is one process's "
-                             "work: run it without mpirun");
         ViewshedCommandOptions o = opts;
         // --threads 0 (all hardware threads) shares this node's threads among its ranks.
         if (o.threads == 0) {
@@ -219,7 +253,7 @@ int runViewshedOnRanks(const ViewshedCommandOptions& opts, std::ostream& out, st
 
 int refuseOnRanks(const std::string& command, std::ostream& err) {
     if (mpiRank() == 0)
-        err << kErrorPrefix << "only `vantage viewshed --observers|--trajectory` runs across MPI ranks (mpirun -np "
+        err << kErrorPrefix << "only `vantage viewshed` runs across MPI ranks (mpirun -np "
             << mpiSize() << "); run `vantage " << command << "` without mpirun\n";
     return kExitUsage;
 }

@@ -78,6 +78,17 @@ std::vector<int> rankBlockSizes(std::size_t count, int size);
 // Collective (after ranksAgree(nullptr)): sums `counts` element-wise onto rank 0 (MPI_Reduce,
 // MPI_UINT32_T, MPI_SUM); other ranks' vectors are left as they were. No-op with one rank.
 void ranksSumToRoot(std::vector<std::uint32_t>& counts);
+// A rectangle of a raster: rows [row0, row0 + rows), columns [col0, col0 + cols).
+struct RankRect {
+    int row0 = 0, rows = 0, col0 = 0, cols = 0;
+    std::size_t cells() const { return std::size_t(rows) * std::size_t(cols); }
+};
+// Collective (after ranksAgree(nullptr)): every rank r > 0 sends `mine`, the bytes of its
+// rectangle rects[r] (row-major, rows x cols), and rank 0 receives each straight into its place
+// in `full` (a raster `nx` bytes wide; an MPI vector type, no staging copy). rects: every rank's,
+// the same on all ranks; rank 0's own is not sent. No-op with one rank.
+void ranksGatherRectsToRoot(const std::vector<RankRect>& rects, const std::vector<std::uint8_t>& mine,
+                            std::vector<std::uint8_t>& full, int nx);
 // Collective: every rank's `value` on rank 0, in rank order (other ranks: an empty vector). One
 // rank: {value}.
 std::vector<double> ranksGatherToRoot(double value);
@@ -86,7 +97,8 @@ std::vector<double> ranksGatherToRoot(double value);
 // several, runViewshed on every rank (its stdout text on rank 0 only, --threads 0 sharing the
 // node among its ranks), any exception agreed on (ranksAgree) so that every rank exits non-zero;
 // rank 0 rethrows the agreed error for main to print, the others return kExitInputError quietly.
-// Only the cumulative modes (--observers, --trajectory) split across ranks; others are refused.
+// --observers / --trajectory split the observers; a single observer splits its quadrants
+// (app/cli/mpi_quadrants.h).
 struct ViewshedCommandOptions;
 int runViewshedOnRanks(const ViewshedCommandOptions& opts, std::ostream& out, std::ostream& err);
 

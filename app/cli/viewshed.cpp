@@ -1,5 +1,6 @@
 #include "app/cli/viewshed.h"
 
+#include "app/cli/mpi_quadrants.h"
 #include "app/cli/mpi_ranks.h"
 #include "app/cli/viewshed_stream.h"
 #include "engine/error.h"
@@ -260,6 +261,8 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         req.observerXY = observerXY;
         req.observerCell = observerCell;
         req.start = start;
+        // Under mpirun -np N (N > 1): the quadrants on different ranks (app/cli/mpi_quadrants.h).
+        if (mpiSize() > 1) return runViewshedQuadrants(req, out);
         if (std::optional<int> rc = runViewshedStreamed(req, out)) return *rc;
     }
 

@@ -4,11 +4,14 @@
 // bad input fails on every rank (non-zero exit, one message, no output) without hanging, also
 // when only one of the ranks meets the bad file. Every mpirun is under `timeout 120`, so a hang
 // is a failure (exit 124), never a stuck CI job.
+#include "engine/io/raster_io.h"
+
 #include "tests/temp_dir.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -196,7 +199,12 @@ TEST_CASE("mpi viewshed: bad input fails on every rank, non-zero, one message, n
          "--max-distance"},
         {"bad file on rank 1 only", split("good", "bad"), "rank 1: obs.txt:2"},
         {"bad file on rank 0 only", split("bad", "good"), "obs.txt:2"},
-        {"single observer across ranks", n2 + q(dem) + " --observer-cell 10,10" + outArgs, "--observers or --trajectory"},
+        {"quadrants: observer outside", n2 + q(dem) + " --observer-cell 9999,10" + outArgs, "outside the raster"},
+        {"quadrants: --mode height", n2 + q(dem) + " --observer-cell 10,10 --mode height" + outArgs,
+         "for --mode visibility only"},
+        {"quadrants: --method exact", n2 + q(dem) + " --observer-cell 10,10 --method exact" + outArgs,
+         "for --method sweep only"},
+        {"quadrants: not a GeoTIFF", n2 + q(tmp / "garbage.tif") + " --observer-cell 10,10" + outArgs, "garbage.tif"},
     };
     for (const Case& c : cases) {
         CAPTURE(c.name);
@@ -222,6 +230,59 @@ TEST_CASE("mpi viewshed: bad input fails on every rank, non-zero, one message, n
     CHECK(r.rc != 124);
     CHECK(r.err.find("only `vantage viewshed") != std::string::npos);
     CHECK(!fs::exists(tmp / "psi.vtk"));
+}
+
+TEST_CASE("mpi viewshed --observer: the quadrants on 2, 3, 4 ranks == 1 process") {
+    TempDir tmp;
+    const std::string assets = std::string(VANTAGE_SOURCE_DIR) + "/assets/terrain/default_terrain.tif";
+    const std::string shared = std::string(VANTAGE_SHARED_DIR) + "/data/dems/N48W125_south_utm10n_30m.tif";
+    struct Dem {
+        std::string path, observer;
+    };
+    std::vector<Dem> dems = {{assets, " --observer-cell 200,300"}};  // off centre: quadrants of 4 sizes
+    if (fs::exists(shared)) dems.push_back({shared, " --observer 390000,5340000 --max-distance 40000"});
+    else MESSAGE("shared DEM skipped: " << shared << " is not present");
+    for (const Dem& d : dems) {
+        CAPTURE(d.path);
+        const std::string args = "viewshed " + q(d.path) + d.observer + " --visible-value 200 --out-of-range-value 7";
+        // The ASCII grid is written in memory by both (the same writer): the files' bytes. The
+        // GeoTIFF: the single process streams it (strips in the order they finish), rank 0
+        // writes it whole, so the rasters (values, georeferencing, nodata) are compared.
+        Run a = shell(tmp, vantageBin() + args + " --out " + q(tmp / "one.asc"));
+        REQUIRE_MESSAGE(a.rc == 0, a.err);
+        Run at = shell(tmp, vantageBin() + args + " --out " + q(tmp / "one.tif") + " --stats " + q(tmp / "one.json"));
+        REQUIRE_MESSAGE(at.rc == 0, at.err);
+        const vantage::Dem one = vantage::readDem(tmp / "one.tif");
+        const nlohmann::json s1 = nlohmann::json::parse(slurp(tmp / "one.json"));
+        for (int n : {2, 3, 4}) {
+            CAPTURE(n);
+            Run b = shell(tmp, mpirun(n) + vantageBin() + args + " --out " + q(tmp / "n.asc"));
+            REQUIRE_MESSAGE(b.rc == 0, b.err);
+            CHECK(slurp(tmp / "one.asc") == slurp(tmp / "n.asc"));
+            Run bt = shell(tmp, mpirun(n) + vantageBin() + args + " --out " + q(tmp / "n.tif") + " --stats " +
+                                    q(tmp / "n.json"));
+            REQUIRE_MESSAGE(bt.rc == 0, bt.err);
+            const vantage::Dem many = vantage::readDem(tmp / "n.tif");
+            CHECK(many.field.nx == one.field.nx);
+            CHECK(many.field.ny == one.field.ny);
+            CHECK(many.info.hasNoData == one.info.hasNoData);
+            CHECK(many.info.noData == one.info.noData);
+            CHECK(std::equal(std::begin(one.info.geoTransform), std::end(one.info.geoTransform),
+                             std::begin(many.info.geoTransform)));
+            REQUIRE(many.field.z.size() == one.field.z.size());
+            std::size_t differ = 0;
+            for (std::size_t i = 0; i < one.field.z.size(); ++i)
+                differ += !(one.field.z[i] == many.field.z[i] || (one.field.z[i] != one.field.z[i] && many.field.z[i] != many.field.z[i]));
+            CHECK(differ == 0);
+            const nlohmann::json sn = nlohmann::json::parse(slurp(tmp / "n.json"));
+            CHECK(sn["ranks"] == n);
+            CHECK(sn["quadrants_per_rank"].size() == std::size_t(n));
+            CHECK(sn["peak_rss_mb_per_rank"].size() == std::size_t(n));
+            for (const char* k : {"visible_cells", "invisible_cells", "out_of_range_cells", "valid_cells", "observer"})
+                CHECK_MESSAGE(sn[k] == s1[k], k);
+            CHECK(countOf(bt.out, "wrote ") == 1);
+        }
+    }
 }
 
 TEST_CASE("mpi build: without mpirun the binary is a plain process") {
