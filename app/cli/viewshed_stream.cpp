@@ -96,8 +96,9 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
         outOfRange += oor;
         if (vis) {
             std::uint8_t* __restrict p = px.data();
+            const std::uint8_t v1 = vv, v0 = iv, vr = ov;  // (locals: not reloaded through p)
             for (int c = 0; c < n; ++c)
-                p[c] = st[c] == std::uint8_t(CellState::Visible) ? vv : (st[c] == std::uint8_t(CellState::Invisible) ? iv : ov);
+                p[c] = st[c] == std::uint8_t(CellState::Visible) ? v1 : (st[c] == std::uint8_t(CellState::Invisible) ? v0 : vr);
             writer->writeRow(r.row, px.data());
             return;
         }
