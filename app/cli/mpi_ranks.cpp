@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <iostream>
 #include <new>
 #include <optional>
 #include <ostream>
@@ -67,6 +68,14 @@ MpiSession::MpiSession([[maybe_unused]] int& argc, [[maybe_unused]] char**& argv
     if (!launchedByMpiLauncher()) return;
     int provided = 0;
     if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) == MPI_SUCCESS) gMpiActive = true;
+#else
+    // Started by mpirun -np N > 1 but built without MPI: every process would do all of the work
+    // (and write the same files): say so once (the launcher's rank 0).
+    const char* n = std::getenv("OMPI_COMM_WORLD_SIZE");
+    const char* r = std::getenv("OMPI_COMM_WORLD_RANK");
+    if (n && std::atoi(n) > 1 && (!r || std::atoi(r) == 0))
+        std::cerr << "vantage: warning: started by an MPI launcher with " << n
+                  << " processes, but built without MPI (VANTAGE_MPI=OFF): each process does all of the work\n";
 #endif
 }
 

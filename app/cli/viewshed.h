@@ -44,6 +44,13 @@
 //   visible_cells, invisible_cells, out_of_range_cells, exact_checks, read_ms, compute_ms (the
 //   engine alone), write_ms, total_ms, peak_rss_mb, streamed. A human summary goes to stdout.
 //
+// Across MPI ranks (mpirun -np N, app/cli/mpi_ranks.h, docs/scale.md): --observers and
+// --trajectory split the observers in contiguous blocks (counts summed onto rank 0: the same
+// file), a single observer on a GeoTIFF splits the quadrants (app/cli/mpi_quadrants.h); rank 0
+// alone writes and prints. Cumulative stats add ranks (1 without mpirun), observers_per_rank,
+// compute_ms_per_rank, peak_rss_mb_per_rank; quadrants add ranks, quadrants_per_rank,
+// cells_per_rank and the same per-rank times and memory.
+//
 // Streaming (app/cli/viewshed_stream.h): a single observer with --method sweep, a DEM the GeoTIFF
 // fast path reads and a .tif output are computed band by band (engine/terrain_stream.h): the DEM
 // is decoded as the sweep reaches it and finished rows are written strip by strip, both while
