@@ -82,7 +82,11 @@ StreamedViewshed streamViewshed(DemRowSource& src, glm::ivec2 obs, const Viewshe
     const bool wantAlt = opt.lowestVisible, wantShadow = opt.shadowAltitude;
     const int lines = opt.sweepLines;
     const int H = lines;  // rows before t that row t reads (DEM and slopes)
-    const int T = parallel::resolveThreads(opt.threads);
+    // Sweep threads: as asked; 0 (all hardware threads): one fewer with prefetch, since the
+    // calling thread reads and writes meanwhile (on 2 cores, 2 sweep threads and the I/O thread
+    // took 15 % more CPU time and 10 % more wall time than 1 and 1 under load).
+    const int T = opt.threads == 0 && so.prefetch ? std::max(1, parallel::resolveThreads(0) - 1)
+                                                  : parallel::resolveThreads(opt.threads);
     int B = so.bandRows;
     if (B <= 0) B = src.blockRows() > 0 ? std::clamp(src.blockRows(), 64, 512) : 256;
     const double ccOverD = opt.curvatureCoefficient / kEarthDiameter;

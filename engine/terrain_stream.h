@@ -81,6 +81,8 @@ struct StreamOptions {
     int bandRows = 0;
     // Sweep a band on worker threads while the calling thread hands the previous band to the
     // sink and reads the next one (false: read, sweep, emit in turn on the calling thread).
+    // The sweep runs on ViewshedOptions::threads threads; 0: all hardware threads, less one
+    // with prefetch (the calling thread's), at least one.
     bool prefetch = true;
 };
 

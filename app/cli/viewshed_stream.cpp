@@ -86,19 +86,27 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
         const std::uint8_t* __restrict st = reinterpret_cast<const std::uint8_t*>(r.state);
         const int n = r.cols;
         std::size_t nd = 0, inv = 0, oor = 0;
-        for (int c = 0; c < n; ++c) {
-            nd += st[c] == std::uint8_t(CellState::NoData);
-            inv += st[c] == std::uint8_t(CellState::Invisible);
-            oor += st[c] == std::uint8_t(CellState::OutOfRange);
+        if (vis) {  // counts and values in one pass
+            std::uint8_t* __restrict p = px.data();
+            const std::uint8_t v1 = vv, v0 = iv, vr = ov;  // (locals: not reloaded through p)
+            for (int c = 0; c < n; ++c) {
+                const std::uint8_t x = st[c];
+                nd += x == std::uint8_t(CellState::NoData);
+                inv += x == std::uint8_t(CellState::Invisible);
+                oor += x == std::uint8_t(CellState::OutOfRange);
+                p[c] = x == std::uint8_t(CellState::Visible) ? v1 : (x == std::uint8_t(CellState::Invisible) ? v0 : vr);
+            }
+        } else {
+            for (int c = 0; c < n; ++c) {
+                nd += st[c] == std::uint8_t(CellState::NoData);
+                inv += st[c] == std::uint8_t(CellState::Invisible);
+                oor += st[c] == std::uint8_t(CellState::OutOfRange);
+            }
         }
         validCells += std::size_t(n) - nd;
         invisibleCells += inv;
         outOfRange += oor;
         if (vis) {
-            std::uint8_t* __restrict p = px.data();
-            const std::uint8_t v1 = vv, v0 = iv, vr = ov;  // (locals: not reloaded through p)
-            for (int c = 0; c < n; ++c)
-                p[c] = st[c] == std::uint8_t(CellState::Visible) ? v1 : (st[c] == std::uint8_t(CellState::Invisible) ? v0 : vr);
             writer->writeRow(r.row, px.data());
             return;
         }
@@ -152,8 +160,9 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
     const glm::dvec2 centre = cellCentre(info, cell.x, cell.y);
     text += format("observer   cell (%d, %d), centre (%.10g, %.10g); ground %.6g m, eye at %.6g m\n", cell.x, cell.y,
                    centre.x, centre.y, ground, res.observerAltitude);
-    text += format("method     %s, %d thread%s, streamed\n", std::string(viewshedMethodName(vo.method)).c_str(), threads,
-                   threads == 1 ? "" : "s");
+    const int sweepThreads = opts.threads == 0 ? std::max(1, threads - 1) : threads;  // (streamViewshed's choice)
+    text += format("method     %s, %d thread%s, streamed (%d sweeping, 1 reading and writing)\n",
+                   std::string(viewshedMethodName(vo.method)).c_str(), threads, threads == 1 ? "" : "s", sweepThreads);
     text += format("visible    %zu of %zu valid cells (%.2f %%)", visibleCells, validCells,
                    validCells ? 100.0 * double(visibleCells) / double(validCells) : 0.0);
     if (outOfRange) text += format("; %zu beyond --max-distance", outOfRange);

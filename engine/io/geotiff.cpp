@@ -430,16 +430,36 @@ void mapValues(const RasterInfo& info, const Header& h, float* v, std::size_t n)
     }
 }
 
-// Samples of `kind` to heights (convertBlock, then mapValues), one row of n samples, in one pass
-// through a small buffer.
-void samplesToHeights(const Header& h, const void* src, std::size_t n, float* dst) {
-    constexpr std::size_t kChunk = 1024;
-    const std::size_t bytes = h.bps / 8;
-    for (std::size_t k = 0; k < n; k += kChunk) {
-        const std::size_t m = std::min(kChunk, n - k);
-        convertKind(h.kind, static_cast<const unsigned char*>(src) + k * bytes, 0, dst + k, 0, int(m), 1);
-        mapValues(h.dem.info, h, dst + k, m);
+// Samples of `kind` to heights: convertBlock then mapValues, in one pass when there is no
+// transform (the same values: the float conversion, then the same nodata test).
+template <class T>
+void samplesToHeightsOf(const Header& h, const T* __restrict src, std::size_t n, float* __restrict dst) {
+    const RasterInfo& info = h.dem.info;
+    const float nd = info.hasNoData ? float(info.noData) : 0.0f;
+    const bool useNd = info.hasNoData && !std::isnan(info.noData);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float fmax = std::numeric_limits<float>::max();
+    for (std::size_t k = 0; k < n; ++k) {
+        const float x = float(src[k]);
+        const bool bad = (useNd & (x == nd)) | !(std::fabs(x) <= fmax);
+        dst[k] = bad ? nan : x;
     }
+}
+
+void samplesToHeights(const Header& h, const void* src, std::size_t n, float* dst) {
+    if (h.scale == 1.0 && h.offset == 0.0 && h.vertical == 1.0) {
+        switch (h.kind) {
+        case Kind::U8: return samplesToHeightsOf(h, static_cast<const std::uint8_t*>(src), n, dst);
+        case Kind::U16: return samplesToHeightsOf(h, static_cast<const std::uint16_t*>(src), n, dst);
+        case Kind::I16: return samplesToHeightsOf(h, static_cast<const std::int16_t*>(src), n, dst);
+        case Kind::U32: return samplesToHeightsOf(h, static_cast<const std::uint32_t*>(src), n, dst);
+        case Kind::I32: return samplesToHeightsOf(h, static_cast<const std::int32_t*>(src), n, dst);
+        case Kind::F32: return samplesToHeightsOf(h, static_cast<const float*>(src), n, dst);
+        case Kind::F64: return samplesToHeightsOf(h, static_cast<const double*>(src), n, dst);
+        }
+    }
+    convertKind(h.kind, src, 0, dst, 0, int(n), 1);
+    mapValues(h.dem.info, h, dst, n);
 }
 
 }  // namespace
