@@ -19,6 +19,8 @@
 
 #include <tiffio.h>
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -266,6 +268,47 @@ bool mayRead(const std::string& path) {
     return true;
 }
 
+// True when band 1's blocks lie inside the file and their bytes, at the codec's largest
+// expansion, can hold the declared cells. libtiff computes missing byte counts from the image
+// size, and a damaged header can declare far more cells than the file holds: fuzz_geotiff found a
+// 220-byte file declaring 63248 x 16642 cells, for which the reader allocated 4.2 GB and spent
+// 28 s before failing. Declined here instead (GDAL then words the error). The largest expansions:
+// DEFLATE 1032:1 (a 258-byte match per 2 bits at best), LZW 4096:1 (one 9..12-bit code emits at
+// most 4096 bytes), PackBits 64:1 (2 bytes emit at most 128); uncompressed 1:1. Other codecs are
+// not bounded by ratio, only by the file.
+bool blocksCanHold(TIFF* t, const Header& h, std::uint32_t nx, std::uint32_t ny) {
+    struct stat st {};
+    if (::fstat(TIFFFileno(t), &st) != 0 || st.st_size <= 0) return false;
+    const std::uint64_t fileSize = std::uint64_t(st.st_size);
+    const std::uint64_t across = (std::uint64_t(nx) + h.bw - 1) / h.bw, down = (std::uint64_t(ny) + h.bh - 1) / h.bh;
+    const std::uint64_t blocks = across * down;  // of band 1 (plane 0 comes first)
+    const std::uint64_t have = h.tiled ? std::uint64_t(TIFFNumberOfTiles(t)) : std::uint64_t(TIFFNumberOfStrips(t));
+    std::uint64_t *offsets = nullptr, *counts = nullptr;
+    if (blocks == 0 || have < blocks ||
+        !TIFFGetField(t, h.tiled ? TIFFTAG_TILEOFFSETS : TIFFTAG_STRIPOFFSETS, &offsets) ||
+        !TIFFGetField(t, h.tiled ? TIFFTAG_TILEBYTECOUNTS : TIFFTAG_STRIPBYTECOUNTS, &counts) || !offsets || !counts)
+        return false;
+    std::uint64_t stored = 0;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+        if (offsets[b] > fileSize || counts[b] > fileSize - offsets[b]) return false;
+        stored += counts[b];
+    }
+    std::uint16_t compression = COMPRESSION_NONE;
+    TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
+    std::uint64_t ratio = 0;  // 0: not bounded
+    switch (compression) {
+    case COMPRESSION_NONE: ratio = 1; break;
+    case COMPRESSION_PACKBITS: ratio = 64; break;
+    case COMPRESSION_LZW: ratio = 4096; break;
+    case COMPRESSION_ADOBE_DEFLATE:
+    case COMPRESSION_DEFLATE: ratio = 1032; break;
+    default: break;
+    }
+    // The cells' bytes (a short last strip or partial edge tiles need no more than this).
+    const std::uint64_t needed = std::uint64_t(nx) * ny * (h.bps / 8);
+    return ratio == 0 || stored * ratio >= needed;
+}
+
 // Everything readGeoTiff decides before the pixels (readGeoTiff, BlockReader): nullopt declines.
 std::optional<Header> parseHeader(TIFF* t) {
     std::uint32_t nx = 0, ny = 0;
@@ -404,6 +447,8 @@ std::optional<Header> parseHeader(TIFF* t) {
         h.bh = std::min(h.bh, ny);
     }
     if (h.bw == 0 || h.bh == 0) return std::nullopt;
+    // Before anything of the declared size is allocated: the blocks must be able to hold it.
+    if (!blocksCanHold(t, h, nx, ny)) return std::nullopt;
     return h;
 }
 

@@ -16,19 +16,30 @@
 #include <map>
 #include <string>
 
+#include <sys/resource.h>
+
 using namespace vantage;
 namespace fs = std::filesystem;
 
 TEST_CASE("fuzz regressions: each found input is refused with an InputError naming the file") {
     const std::map<std::string, std::function<void(const std::string&)>> loaders = {
         {"png_heightmap", [](const std::string& p) { (void)readPngHeightmap(p, 1.0, 1.0); }},
-        {"geotiff", [](const std::string& p) { (void)geotiff::readGeoTiff(p, 1); }},
+        // The fast path may decline (nullopt: GDAL's turn); readDem, which runs it first, must refuse.
+        {"geotiff", [](const std::string& p) { (void)geotiff::readGeoTiff(p, 1), (void)readDem(p, 1); }},
         {"gdal_raster", [](const std::string& p) { (void)readDem(p, 1); }},
         {"scene_json", [](const std::string& p) { (void)loadScene(p); }},
         {"trajectory", [](const std::string& p) { (void)readTrajectory<3>(p); }},
         {"volume", [](const std::string& p) { (void)readVolume<3>(p); }},
     };
     const fs::path root = fs::path(VANTAGE_SOURCE_DIR) / "tests/fuzz/regressions";
+    // Peak resident memory (KiB), to see that no input made a loader fill a buffer of its declared
+    // size: several of them declare 1-6 GB of cells in a few hundred bytes.
+    auto peakKiB = [] {
+        rusage u{};
+        getrusage(RUSAGE_SELF, &u);
+        return long(u.ru_maxrss);
+    };
+    const long peakBefore = peakKiB();
     int count = 0;
     for (const auto& dir : fs::directory_iterator(root)) {
         const std::string target = dir.path().filename().string();
@@ -48,4 +59,6 @@ TEST_CASE("fuzz regressions: each found input is refused with an InputError nami
         }
     }
     CHECK(count >= 1);
+    MESSAGE("peak resident memory grew by " << (peakKiB() - peakBefore) / 1024 << " MiB over the regressions");
+    CHECK(peakKiB() - peakBefore < 256 * 1024);
 }

@@ -263,6 +263,28 @@ Dem readDemGdal(const std::string& path, int decodeThreads) {
     Heightfield& f = dem.field;
     f.nx = nx;
     f.ny = ny;
+    // Before the whole raster is allocated: the file(s) must be able to hold it. A damaged or
+    // hostile header can declare far more cells than it has (an ASCII grid's nrows), and the
+    // allocation would come first; reading the last row first to prove it is no cure (GDAL's
+    // ASCII grid driver then walks every missing row back, one error each).
+    // More than 4096 bytes of float32 cells per byte of file is beyond DEFLATE's (1032:1) and
+    // LZW's (4096:1) largest expansion: refused, naming both sizes.
+    {
+        std::uint64_t fileBytes = 0;
+        if (char** files = GDALGetFileList(h)) {
+            for (char** p = files; *p; ++p) {
+                std::error_code ec;
+                const auto sz = std::filesystem::file_size(*p, ec);
+                if (!ec) fileBytes += sz;
+            }
+            CSLDestroy(files);
+        }
+        const std::uint64_t cellBytes = std::uint64_t(nx) * std::uint64_t(ny) * sizeof(float);
+        if (fileBytes > 0 && cellBytes / 4096 > fileBytes)
+            throw InputError(path + ": declares " + std::to_string(nx) + " x " + std::to_string(ny) + " cells (" +
+                             std::to_string(cellBytes >> 20) + " MiB as float32) in " + std::to_string(fileBytes) +
+                             " bytes of file: more than any codec's 4096:1 expansion (truncated or corrupt header?)");
+    }
     try {
         f.z.resize(f.count());
     } catch (const std::bad_alloc&) {
