@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace vantage::gui {
 
@@ -312,6 +313,10 @@ void TerrainMode::drawPanel(ModeRequests&) {
         if (t.mesh.stride > 1) wrappedColored(kDimColor, "display mesh decimated; the viewshed uses every cell");
         if (t.dragFactor > 1)
             ImGui::TextColored(kDimColor, "drag level: 1/%d (%d x %d cells)", t.dragFactor, t.dragField.nx, t.dragField.ny);
+        char loaded[128];
+        std::snprintf(loaded, sizeof loaded, "loaded in %.2f s (read %.2f, mesh %.2f, drag level %.2f)",
+                      t.buildMs / 1000.0, t.readMs / 1000.0, t.meshMs / 1000.0, t.levelMs / 1000.0);
+        wrappedColored(kDimColor, loaded);
         float e = float(style_.exaggeration);
         if (ImGui::SliderFloat("exaggeration", &e, 0.1f, 50.0f, "%.2f x", ImGuiSliderFlags_Logarithmic))
             setExaggeration(e);

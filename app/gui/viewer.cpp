@@ -355,13 +355,15 @@ FrameSample Viewer::frame(const std::function<void(InputController&, InputContex
 int Viewer::runInteractive(const std::function<void()>& onReady) {
     bool readyReported = !onReady;
     while (!window_.shouldClose()) {
-        // Busy (dragging, solving, loading): poll; otherwise sleep until an event (a worker posts
-        // an empty event when a result is ready) or 50 ms (ImGui's hover states).
-        const bool busy = input_.active() || screenshotWriter_.pending() || (active_ && active_->busy()) ||
-                          trajectory_.busy() ||
-                          (pending_ && pending_->busy());
-        if (busy) glfwPollEvents();
-        else glfwWaitEventsTimeout(0.05);
+        // Interacting (dragging, playing, writing a screenshot): poll; otherwise sleep until an
+        // event (a worker posts an empty event when a result is ready) or 50 ms (ImGui's hover
+        // states). Waiting on a worker (a load, a solve) with no input: at most 30 frames a second
+        // for the panel's progress bars (the result still wakes the loop at once); spinning frames
+        // there took one of two cores from a big raster's load.
+        const bool interacting = input_.active() || screenshotWriter_.pending() || trajectory_.busy();
+        const bool working = (active_ && active_->busy()) || (pending_ && pending_->busy());
+        if (interacting) glfwPollEvents();
+        else glfwWaitEventsTimeout(working ? 1.0 / 30.0 : 0.05);
         if (window_.minimized()) {
             glfwWaitEventsTimeout(0.1);
             continue;
