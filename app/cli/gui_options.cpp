@@ -126,6 +126,7 @@ TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
 void checkBenchSwitch(const GuiOptions& o) {
     if (o.benchSwitchEvery != 0 && o.benchSwitch.empty())
         throw InputError("--bench-switch-every needs --bench-switch FILE,...");
+    if (o.benchWarmup != 0 && o.benchSwitch.empty()) throw InputError("--bench-warmup needs --bench-switch FILE,...");
     if (o.benchSwitch.empty()) return;
     if (o.benchFrames <= 0) throw InputError("--bench-switch needs --bench-frames N");
     std::string builtins;
@@ -196,6 +197,7 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     checkBenchSwitch(o);
     g.benchSwitch = o.benchSwitch;
     g.benchSwitchEvery = o.benchSwitch.empty() ? 0 : (o.benchSwitchEvery > 0 ? o.benchSwitchEvery : 1000);
+    g.benchWarmup = o.benchWarmup;
     if (o.threads < 0) throw InputError("--threads: expected 0 (all hardware threads) or a positive number");
     g.threads = o.threads;
     g.benchFrames = o.benchFrames;
@@ -277,6 +279,12 @@ void addGuiCommands(CLI::App& app, GuiCommands& cmds) {
         ->type_name("FILE,...")
         ->delimiter(',');
     gui->add_option("--bench-switch-every", cmds.gui.benchSwitchEvery, "Soak: frames per file (default 1000)")
+        ->type_name("K")
+        ->check(CLI::Range(1, 1000000));
+    gui->add_option("--bench-warmup", cmds.gui.benchWarmup,
+                    "Soak: first open every --bench-switch file once and drag K frames (not counted in the frames, "
+                    "digests or memory figures), so that later visits are compared after every file's first-use "
+                    "allocations (caches, the GL driver's buffers)")
         ->type_name("K")
         ->check(CLI::Range(1, 1000000));
     gui->add_option("--threads", cmds.gui.threads,

@@ -2,7 +2,7 @@
 //
 //   vantage gui [SCENE] [--observer X,Y[,Z] | --observers FILE] [--resolution N] [--method sweep|pde]
 //               [--size WxH] [--bench-frames N [--bench-out FILE.json]] [--state-out FILE.json]
-//               [--threads T] [--bench-switch FILE,... [--bench-switch-every K]]
+//               [--threads T] [--bench-switch FILE,... [--bench-switch-every K] [--bench-warmup K]]
 //   vantage render [SCENE] [--observer X,Y[,Z] | --observers FILE] [--camera ...] --screenshot OUT.png
 //                  [--size WxH] [--transparent] [--ui] [--resolution N] [--method M]
 //   SCENE: a scene file (.json) or a raster (.tif .hgt .asc .png ...: terrain mode, with the
@@ -58,6 +58,7 @@ struct GuiOptions {
     // turn, cycling, every --bench-switch-every frames of the --bench-frames drag.
     std::vector<std::string> benchSwitch;
     int benchSwitchEvery = 0;  // 0: not given (1000 with --bench-switch)
+    int benchWarmup = 0;       // --bench-warmup K: each --bench-switch file once for K frames first
     int threads = 0;           // --threads T: the engine's solver threads (0: all hardware threads)
     std::string stateOut;  // JSON written when the window closes (see app/gui/gui_commands.h)
     std::string readyOut;  // the same JSON, written once the first result has been drawn
@@ -114,6 +115,7 @@ struct GuiLaunch {
     std::string benchOut, stateOut, readyOut;
     std::vector<std::string> benchSwitch;  // --bench-switch (checked: files that exist, or kBenchBuiltins)
     int benchSwitchEvery = 0;              // > 0 with benchSwitch
+    int benchWarmup = 0;                   // with benchSwitch
     int threads = 0;                       // in request.threads and terrain->options.threads too
     std::string trajectory;  // --trajectory (read once the view is loaded: its format is the view's)
     std::vector<std::string> show, hide;  // layers to switch on / off (checked against the view's layers)

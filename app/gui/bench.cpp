@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <thread>
@@ -36,7 +37,9 @@
 #define VANTAGE_BENCH_ASAN 0
 #endif
 #if VANTAGE_BENCH_ASAN
-#include <sanitizer/allocator_interface.h>
+// The allocator's live bytes (compiler-rt's sanitizer/allocator_interface.h; GCC 12 ships no
+// such header, libasan exports the function).
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
 #endif
 
 namespace vantage::gui {
@@ -428,6 +431,44 @@ void openSoakEntry(Viewer& viewer, const std::string& name) {
     viewer.openFile(name);
 }
 
+// Opens a --bench-switch entry and waits until it is shown with its first frame; returns the
+// milliseconds that took. InputError: it could not be opened (the soak stops).
+double openAndWait(Viewer& viewer, const std::string& name) {
+    const auto tl = std::chrono::steady_clock::now();
+    openSoakEntry(viewer, name);
+    viewer.waitUntilReady();
+    if (!viewer.waitIdle()) throw std::runtime_error("bench: timed out waiting for " + name);
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tl).count();
+}
+
+// n frames of the active mode's drag (scenes on the fixed frame clock k / 60 s, the same in every
+// visit); after(k, sample) follows each frame (k = n: the release). kind: "scene" or "terrain".
+DragRun soakDrag(Viewer& viewer, int n, std::string& kind, const std::function<void(int, const FrameSample&)>& after) {
+    DragRun r;
+    if (SceneMode* sm = viewer.sceneMode()) {
+        kind = "scene";
+        const DragPath path = prepareSceneDrag(viewer);
+        const int dim = sm->dimension();
+        r = runDrag(
+            viewer, n,
+            [&](int k, InputController& in, InputContext& ctx) {
+                sm->dynamics().setFixedTime(double(k) / 60.0);
+                return sceneDragStep(viewer, path, dim, k, n, in, ctx);
+            },
+            after);
+    } else {
+        kind = "terrain";
+        TerrainMode& tm = *viewer.terrainMode();
+        const TerrainDrag d = prepareTerrainDrag(viewer);
+        r = runDrag(
+            viewer, n,
+            [&](int k, InputController& in, InputContext& ctx) { return terrainDragStep(viewer, tm, d, k, n, in, ctx); },
+            after);
+    }
+    if (!viewer.waitIdle()) throw std::runtime_error("bench: timed out waiting for the last frame of a drag");
+    return r;
+}
+
 bool underAddressSanitizer() { return VANTAGE_BENCH_ASAN != 0; }
 
 // The soak: options.frames frames of the drag in segments of options.switchEvery, segment s on
@@ -442,6 +483,20 @@ int runSoak(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::
     std::uint64_t digestAll = kFnvOffset;
     QueueMax queuesAll;
     std::size_t resultsAll = 0;
+    // The warm-up (--bench-warmup K): every file once, K frames each, nothing recorded but memory.
+    nlohmann::ordered_json warm = nlohmann::ordered_json::array();
+    if (options.warmup > 0)
+        for (const std::string& name : options.switchTo) {
+            const double loadMs = openAndWait(viewer, name);
+            std::string kind;
+            soakDrag(viewer, options.warmup, kind, [](int, const FrameSample&) {});
+            warm.push_back({{"file", name},
+                            {"mode", kind},
+                            {"frames", options.warmup},
+                            {"load_ms", loadMs},
+                            {"rss_mb_end", residentMb()},
+                            {"heap_mb_end", heapInUseMb()}});
+        }
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = cpuNowMs();
     int first = 0;
@@ -449,18 +504,15 @@ int runSoak(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::
         const std::string& name = options.switchTo[std::size_t(seg) % options.switchTo.size()];
         const int n = std::min(every, total - first);
         const double rss0 = residentMb(), heap0 = heapInUseMb();
-        const auto tl = std::chrono::steady_clock::now();
-        openSoakEntry(viewer, name);
-        viewer.waitUntilReady();  // InputError: the file could not be opened (the soak stops)
-        if (!viewer.waitIdle()) throw std::runtime_error("bench: timed out waiting for " + name);
-        const double loadMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tl).count();
+        const double loadMs = openAndWait(viewer, name);
         const double rssReady = residentMb();
 
         std::uint64_t digest = resultDigest(viewer, kFnvOffset);  // the load's frame
         std::size_t results = 1;
         QueueMax queues;
         double rssMax = rssReady;
-        auto after = [&](int k, const FrameSample& fs) {
+        std::string kind;
+        const DragRun r = soakDrag(viewer, n, kind, [&](int k, const FrameSample& fs) {
             if (fs.newResult) {
                 digest = resultDigest(viewer, digest);
                 ++results;
@@ -472,30 +524,7 @@ int runSoak(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::
                 heapAt1000 = heapInUseMb();
             }
             if (k % 50 == 0) rssMax = std::max(rssMax, residentMb());
-        };
-        DragRun r;
-        std::string kind;
-        if (SceneMode* sm = viewer.sceneMode()) {
-            kind = "scene";
-            const DragPath path = prepareSceneDrag(viewer);
-            const int dim = sm->dimension();
-            r = runDrag(
-                viewer, n,
-                [&](int k, InputController& in, InputContext& ctx) {
-                    sm->dynamics().setFixedTime(double(k) / 60.0);  // the frame clock: the same in every visit
-                    return sceneDragStep(viewer, path, dim, k, n, in, ctx);
-                },
-                after);
-        } else {
-            kind = "terrain";
-            TerrainMode& tm = *viewer.terrainMode();
-            const TerrainDrag d = prepareTerrainDrag(viewer);
-            r = runDrag(
-                viewer, n,
-                [&](int k, InputController& in, InputContext& ctx) { return terrainDragStep(viewer, tm, d, k, n, in, ctx); },
-                after);
-        }
-        if (!viewer.waitIdle()) throw std::runtime_error("bench: timed out waiting for the last frame of " + name);
+        });
         const double rssEnd = residentMb(), heapEnd = heapInUseMb(), trimmedEnd = trimmedResidentMb();
         nlohmann::ordered_json j;
         j["index"] = seg;
@@ -532,6 +561,7 @@ int runSoak(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::
     j["frames"] = total;
     j["switch_every"] = every;
     j["files"] = options.switchTo;
+    j["warmup_frames"] = options.warmup;  // per file, before the frames counted here
     j["threads"] = options.threads;  // asked for (0: all hardware threads)
     j["hardware_threads"] = std::thread::hardware_concurrency();
     j["asan"] = underAddressSanitizer();  // RSS then includes the allocator's quarantine
@@ -559,6 +589,7 @@ int runSoak(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::
     j["window"] = {win.x, win.y};
     j["framebuffer"] = {fb.x, fb.y};
     j["gl_renderer"] = window.glRenderer();
+    if (!warm.empty()) j["warmup"] = std::move(warm);
     j["segments"] = std::move(segs);
     if (!options.out.empty()) writeFileAtomic(options.out, j.dump(2) + "\n");
 

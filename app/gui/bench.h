@@ -54,6 +54,7 @@ struct BenchOptions {
     // and rss_mb_at_1000, rss_mb_end, the growth, the digest over the segments.
     std::vector<std::string> switchTo;
     int switchEvery = 0;
+    int warmup = 0;   // frames on each file of switchTo, once, before the measured frames (not counted)
     int threads = 0;  // the engine threads asked for (--threads; reported in the JSON)
 };
 

@@ -230,6 +230,7 @@ int runGui(const GuiOptions& o, std::ostream& out) {
         bo.out = g.benchOut;
         bo.switchTo = g.benchSwitch;
         bo.switchEvery = g.benchSwitchEvery;
+        bo.warmup = g.benchWarmup;
         bo.threads = g.threads;
         rc = runBench(viewer, window, bo, out);
     } else {

@@ -129,7 +129,7 @@ TEST_CASE("gui --bench-switch: a short soak over scenes and a raster, the same r
     }
 }
 
-TEST_CASE("gui --bench-switch, --bench-switch-every and --threads: bad values are refused before any window") {
+TEST_CASE("gui --bench-switch, --bench-switch-every, --bench-warmup and --threads: bad values are refused before any window") {
     Sandbox box;
     writeInputs(box);
     struct Case {
@@ -140,6 +140,7 @@ TEST_CASE("gui --bench-switch, --bench-switch-every and --threads: bad values ar
         {"--bench-frames 5 --bench-switch s2.json,missing.json", "--bench-switch: no file \"missing.json\""},
         {"--bench-frames 5 --bench-switch builtin:nothing", "--bench-switch: no file \"builtin:nothing\""},
         {"--bench-frames 5 --bench-switch-every 3", "--bench-switch-every needs --bench-switch"},
+        {"--bench-frames 5 --bench-warmup 3", "--bench-warmup needs --bench-switch"},
         {"--bench-frames 5 --threads -1", "--threads"},
     };
     for (const Case& c : cases) {
