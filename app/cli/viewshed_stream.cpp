@@ -132,7 +132,6 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
     so.lowestVisible = !vis;
     so.shadowAltitude = false;
     StreamedViewshed res;
-    const auto t1 = SteadyClock::now();
     try {
         res = streamViewshed(*src, cell, so, sink);
     } catch (const FallBack&) {
@@ -143,7 +142,6 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
         if (e.field == "observer") throw InputError(where + ": " + info.path + ": " + e.what(), e.field);
         throw;
     }
-    const double streamMs = msSince(t1);
     const auto t2 = SteadyClock::now();
     writer->finish();
     const double finishMs = msSince(t2);
@@ -213,7 +211,6 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
         s["peak_rss_mb"] = rss;
         s["streamed"] = true;
         s["wait_ms"] = res.waitMs;
-        s["stream_ms"] = streamMs;
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
         text += "stats      " + opts.stats + "\n";
     }
