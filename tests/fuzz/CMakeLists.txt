@@ -8,3 +8,5 @@ foreach(src IN LISTS VANTAGE_FUZZ_TARGETS)
   target_link_libraries(${name} PRIVATE vantage_engine vantage_warnings)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The command line's readers (points / observers files) are in vantage_app_lib.
+target_link_libraries(fuzz_points_file PRIVATE vantage_app_lib)
