@@ -68,7 +68,11 @@ double residentMb();
 double heapInUseMb();
 // The resident set after malloc_trim(0) has handed the free pages of every malloc arena back to
 // the system (glibc keeps what a freed model used; the difference is not a leak). Without
-// glibc's malloc (AddressSanitizer): residentMb().
+// glibc's malloc (AddressSanitizer): residentMb(). The soak trims at frame 1000 and at the end of
+// every segment, so its raw resident figures after frame 1000 are those of a trimmed process.
+// (Mesa's llvmpipe keeps 64 KB blocks of its binned frames, about 35 MB after a 512 x 512
+// terrain, after the terrain is gone; they count as heap in use, at the same level on every
+// visit of a file once each file has been drawn: hence --bench-warmup.)
 double trimmedResidentMb();
 
 int runBench(Viewer& viewer, GlWindow& window, const BenchOptions& options, std::ostream& out);
