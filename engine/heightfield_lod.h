@@ -20,7 +20,7 @@
 // lowers ridges and raises valleys alike, where the maximum would raise every target with every
 // occluder (valleys fill up to their rims); a sample ignores k^2 - 1 of the cells.
 //
-// Pure functions; decimateByFactor reads the raster once, row by row (about 1 ns a cell).
+// Pure functions; decimateByFactor reads the raster once, row by row, on all cores.
 #pragma once
 
 #include "engine/heightfield.h"
@@ -33,9 +33,10 @@
 
 namespace vantage {
 
-// The level-`factor` raster (see above). factor 1 returns a copy. Throws InputError when factor
-// < 1 or the field's z does not have nx * ny values.
-Heightfield decimateByFactor(const Heightfield& field, int factor);
+// The level-`factor` raster (see above). factor 1 returns a copy. threads: 0 = hardware
+// concurrency; the result is the same for any count. Throws InputError when factor < 1 or the
+// field's z does not have nx * ny values.
+Heightfield decimateByFactor(const Heightfield& field, int factor, int threads = 0);
 
 // The geotransform of the level-`factor` raster (GDAL convention, RasterInfo::geoTransform): the
 // same origin (corner (0, 0)), the four pixel terms times factor, so that its corner (C, R) is the

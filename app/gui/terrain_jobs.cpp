@@ -9,15 +9,24 @@
 namespace vantage::gui {
 
 glm::ivec2 centralValidCell(const Heightfield& f) {
+    // Rows in order of their distance from the centre, until no row can hold a nearer cell (on
+    // a raster whose centre is valid: the two middle rows, not all 76 M cells of a big one);
+    // ties go to the first cell in row-major order.
     const double cx = 0.5 * (f.nx - 1), cy = 0.5 * (f.ny - 1);
     double best = -1.0;
     glm::ivec2 cell(-1);
-    for (int r = 0; r < f.ny; ++r)
+    const int r0 = int(std::floor(cy));
+    for (int i = 0; i < 2 * f.ny; ++i) {
+        const int r = i % 2 == 0 ? r0 - i / 2 : r0 + 1 + i / 2;  // r0, r0 + 1, r0 - 1, r0 + 2, ...
+        if (r < 0 || r >= f.ny) continue;
+        const double dr2 = (r - cy) * (r - cy);
+        if (best >= 0.0 && dr2 > best) break;  // (|r - cy| never decreases along the sequence)
         for (int c = 0; c < f.nx; ++c) {
             if (!f.valid(c, r)) continue;
-            double d = (c - cx) * (c - cx) + (r - cy) * (r - cy);
-            if (best < 0.0 || d < best) best = d, cell = {c, r};
+            const double d = (c - cx) * (c - cx) + dr2;
+            if (best < 0.0 || d < best || (d == best && (r < cell.y || (r == cell.y && c < cell.x)))) best = d, cell = {c, r};
         }
+    }
     if (best < 0.0) throw InputError("the raster has no valid cell (all nodata)");
     return cell;
 }

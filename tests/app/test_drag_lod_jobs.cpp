@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <future>
+#include <random>
 #include <thread>
 
 using namespace vantage;
@@ -157,4 +158,29 @@ TEST_CASE("terrain worker: a load reports its stages in order, then done") {
         CHECK(terrainLoadStageStart(s) < terrainLoadStageStart(s + 1));
     CHECK(terrainLoadStageStart(TerrainLoadProgress::Reading) == 0.0);
     CHECK(terrainLoadStageStart(TerrainLoadProgress::Done) == 1.0);
+}
+
+TEST_CASE("centralValidCell: the nearest valid cell to the centre, first in row-major order on ties (brute force)") {
+    // (It searches rows outward from the centre; a big raster's load no longer scans every cell.)
+    std::mt19937 rng(11);
+    for (int trial = 0; trial < 60; ++trial) {
+        Heightfield f;
+        f.nx = 1 + int(rng() % 17);
+        f.ny = 1 + int(rng() % 13);
+        f.z.assign(f.count(), 1.0f);
+        const double holes = double(rng() % 100) / 100.0;
+        for (float& z : f.z)
+            if (double(rng() % 1000) / 1000.0 < holes) z = std::numeric_limits<float>::quiet_NaN();
+        const double cx = 0.5 * (f.nx - 1), cy = 0.5 * (f.ny - 1);
+        double best = -1.0;
+        glm::ivec2 want(-1);
+        for (int r = 0; r < f.ny; ++r)
+            for (int c = 0; c < f.nx; ++c) {
+                if (!f.valid(c, r)) continue;
+                const double d = (c - cx) * (c - cx) + (r - cy) * (r - cy);
+                if (best < 0.0 || d < best) best = d, want = {c, r};
+            }
+        if (best < 0.0) CHECK_THROWS_AS(centralValidCell(f), InputError);
+        else CHECK(centralValidCell(f) == want);
+    }
 }

@@ -91,6 +91,13 @@ TEST_CASE("decimateByFactor: nodata only where a whole block is nodata, the mean
                 }
             }
         if (k <= 4) CHECK(nodataBlocks >= 1);
+        // The same bits on any thread count.
+        for (int threads : {1, 3}) {
+            const Heightfield t = decimateByFactor(f, k, threads);
+            REQUIRE(t.z.size() == d.z.size());
+            for (std::size_t i = 0; i < d.z.size(); ++i)
+                CHECK((t.z[i] == d.z[i] || (std::isnan(t.z[i]) && std::isnan(d.z[i]))));
+        }
         // Every valid fine cell lies in a valid coarse one.
         for (int r = 0; r < f.ny; ++r)
             for (int c = 0; c < f.nx; ++c)
