@@ -57,10 +57,18 @@ Run shell(const TempDir& tmp, const std::string& cmd) {
 // The launcher for N ranks on this machine: bounded by `timeout`; the isolated launcher (one
 // node, no ssh needed inside a container); root allowed when the tests run as root; no CMA single
 // copy (refused by some container seccomp profiles).
+//
+// Under the sanitizer build (scripts/test exports ASAN_OPTIONS), the ranks run without leak
+// detection: Open MPI keeps about 3300 allocations (116 KB) alive past MPI_Finalize, in frames
+// LeakSanitizer cannot symbolise ("<unknown module>"), so no suppression can name them. ASan's
+// other checks and UBSan stay on; the commands' own code runs with leak detection in the
+// single-process runs here and in test_viewshed_cli.
 std::string mpirunPrefix() {
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    const std::string asanOptions = (asan && *asan ? std::string(asan) + ":" : std::string()) + "detect_leaks=0";
     std::string cmd = "env OMPI_MCA_plm=isolated OMPI_MCA_btl_vader_single_copy_mechanism=none "
-                      "OMPI_MCA_rmaps_base_oversubscribe=1 timeout 120 " +
-                      q(VANTAGE_MPIEXEC) + " --oversubscribe";
+                      "OMPI_MCA_rmaps_base_oversubscribe=1 " +
+                      q("ASAN_OPTIONS=" + asanOptions) + " timeout 120 " + q(VANTAGE_MPIEXEC) + " --oversubscribe";
     if (::geteuid() == 0) cmd += " --allow-run-as-root";
     return cmd;
 }
