@@ -3,6 +3,7 @@
 
 #include "app/cli/common.h"
 #include "app/cli/mpi_ranks.h"
+#include "app/cli/viewshed_report.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/raster_io.h"
@@ -22,7 +23,6 @@ namespace vantage::cli {
 
 namespace {
 
-std::string fmtMs(double ms) { return format("%.1f ms", ms); }
 
 // The rectangle streamViewshed emits for `quadrants` around cell (oc, orow) of an nx x ny raster:
 // the union of the quadrants' columns (east: oc .. nx - 1, west: 0 .. oc) and rows (south:
@@ -162,18 +162,20 @@ int runViewshedQuadrants(const StreamedViewshedRequest& req, std::ostream& out) 
     std::string text;
     text += format("dem        %s: %d x %d cells, %.6g x %.6g m%s, %zu valid\n", opts.dem.c_str(), nx, ny, hdr.field.cellX,
                    hdr.field.cellY, info.geographic ? " (geographic: from the latitude)" : "", validCells);
-    const glm::dvec2 centre = cellCentre(info, cell.x, cell.y);
-    text += format("observer   cell (%d, %d), centre (%.10g, %.10g); ground %.6g m, eye at %.6g m\n", cell.x, cell.y,
-                   centre.x, centre.y, ground, res.observerAltitude);
+    ViewshedObserverReport obs;
+    obs.centre = cellCentre(info, cell.x, cell.y);
+    obs.given = req.byXY ? req.observerXY : obs.centre;
+    obs.cell = cell;
+    obs.ground = ground;
+    obs.height = vo.observerHeight;
+    obs.altitude = res.observerAltitude;
+    text += observerSummaryLine(obs);
     std::string split;
     for (int r = 0; r < size; ++r) split.append(r ? ", " : "").append(quadrantNames(quadrantsOfRank(r, size)));
     text += format("ranks      %d (MPI), quadrants per rank: %s\n", size, split.c_str());
     text += format("method     %s, %d thread%s a rank, streamed by quadrants\n",
                    std::string(viewshedMethodName(vo.method)).c_str(), threads, threads == 1 ? "" : "s");
-    text += format("visible    %zu of %zu valid cells (%.2f %%)", visibleCells, validCells,
-                   validCells ? 100.0 * double(visibleCells) / double(validCells) : 0.0);
-    if (outOfRange) text += format("; %zu beyond --max-distance", outOfRange);
-    text += "\n";
+    text += visibleSummaryLine(visibleCells, validCells, outOfRange);
     const double totalMs = msSince(req.start);
     const double rss = peakRssMb();
     std::string rssText;
@@ -183,44 +185,30 @@ int runViewshedQuadrants(const StreamedViewshedRequest& req, std::ostream& out) 
     text += "wrote      " + opts.out + " (" + opts.mode + ")\n";
 
     if (!opts.stats.empty()) {
-        nlohmann::ordered_json s;
-        s["command"] = "viewshed";
-        s["dem"] = opts.dem;
-        s["out"] = opts.out;
-        s["mode"] = opts.mode;
-        s["method"] = std::string(viewshedMethodName(vo.method));
-        s["threads"] = threads;
-        s["nx"] = nx;
-        s["ny"] = ny;
-        s["cell_size_m"] = {hdr.field.cellX, hdr.field.cellY};
-        s["geographic"] = info.geographic;
-        s["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
-        nlohmann::ordered_json o;
-        o["x"] = req.byXY ? req.observerXY.x : centre.x;
-        o["y"] = req.byXY ? req.observerXY.y : centre.y;
-        o["col"] = cell.x;
-        o["row"] = cell.y;
-        o["ground"] = ground;
-        o["height"] = vo.observerHeight;
-        o["altitude"] = res.observerAltitude;
-        s["observer"] = o;
-        s["sweep_lines"] = vo.sweepLines;
-        s["options"] = {{"observer_height", vo.observerHeight},
-                        {"target_height", vo.targetHeight},
-                        {"max_distance", vo.maxDistance},
-                        {"curvature_coefficient", vo.curvatureCoefficient}};
-        s["cells"] = cells;
-        s["valid_cells"] = validCells;
-        s["visible_cells"] = visibleCells;
-        s["invisible_cells"] = invisibleCells;
-        s["out_of_range_cells"] = outOfRange;
-        s["exact_checks"] = 0;
-        s["read_ms"] = openMs;
-        s["compute_ms"] = computeMs;
-        s["write_ms"] = writeMs;
-        s["total_ms"] = totalMs;
-        s["peak_rss_mb"] = rss;
-        s["streamed"] = true;
+        ViewshedStatsReport rep;
+        rep.mode = opts.mode;
+        rep.method = vo.method;
+        rep.threads = threads;
+        rep.nx = nx;
+        rep.ny = ny;
+        rep.cellX = hdr.field.cellX;
+        rep.cellY = hdr.field.cellY;
+        rep.geographic = info.geographic;
+        rep.middle["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
+        rep.middle["observer"] = observerStatsJson(obs);
+        rep.sweepLines = vo.sweepLines;
+        rep.cells = cells;
+        rep.validCells = validCells;
+        rep.visibleCells = visibleCells;
+        rep.invisibleCells = invisibleCells;
+        rep.outOfRangeCells = outOfRange;
+        rep.readMs = openMs;
+        rep.computeMs = computeMs;
+        rep.writeMs = writeMs;
+        rep.totalMs = totalMs;
+        rep.peakRssMb = rss;
+        rep.streamed = true;
+        nlohmann::ordered_json s = viewshedStatsJson(opts, vo, rep);
         s["ranks"] = size;
         nlohmann::ordered_json q = nlohmann::ordered_json::array();
         for (int r = 0; r < size; ++r) q.push_back(quadrantNames(quadrantsOfRank(r, size)));

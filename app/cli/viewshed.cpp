@@ -1,5 +1,7 @@
 #include "app/cli/viewshed.h"
 
+#include "app/cli/viewshed_report.h"
+
 #include "app/cli/mpi_quadrants.h"
 #include "app/cli/mpi_ranks.h"
 #include "app/cli/viewshed_stream.h"
@@ -60,7 +62,6 @@ double chooseFloatNoData(const Dem& dem, const std::vector<float>& values) {
     return -double(std::numeric_limits<float>::max());
 }
 
-std::string fmtMs(double ms) { return format("%.1f ms", ms); }
 
 }  // namespace
 
@@ -413,72 +414,53 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
         }
         writeMs = msSince(t2);
 
-        const glm::dvec2 centre = cellCentre(dem.info, observerCell.x, observerCell.y);
-        const double ground = f.z[f.index(observerCell.x, observerCell.y)];
-        nlohmann::ordered_json o;
-        if (!opts.observer.empty()) {
-            o["x"] = observerXY.x;
-            o["y"] = observerXY.y;
-        } else {
-            o["x"] = centre.x;
-            o["y"] = centre.y;
-        }
-        o["col"] = observerCell.x;
-        o["row"] = observerCell.y;
-        o["ground"] = ground;
-        o["height"] = vo.observerHeight;
-        o["altitude"] = v.observerAltitude;
-        stats["observer"] = o;
-        text += format("observer   cell (%d, %d), centre (%.10g, %.10g); ground %.6g m, eye at %.6g m\n",
-                       observerCell.x, observerCell.y, centre.x, centre.y, ground, v.observerAltitude);
+        ViewshedObserverReport obs;
+        obs.centre = cellCentre(dem.info, observerCell.x, observerCell.y);
+        obs.given = opts.observer.empty() ? obs.centre : observerXY;
+        obs.cell = observerCell;
+        obs.ground = f.z[f.index(observerCell.x, observerCell.y)];
+        obs.height = vo.observerHeight;
+        obs.altitude = v.observerAltitude;
+        stats["observer"] = observerStatsJson(obs);
+        text += observerSummaryLine(obs);
         text += format("method     %s, %d thread%s", std::string(viewshedMethodName(vo.method)).c_str(), threads,
                        threads == 1 ? "" : "s");
         if (vo.method == ViewshedMethod::Exact) text += format(", %zu exact re-checks", exactChecks);
         text += "\n";
-        text += format("visible    %zu of %zu valid cells (%.2f %%)", visibleCells, validCells,
-                       validCells ? 100.0 * double(visibleCells) / double(validCells) : 0.0);
-        if (outOfRange) text += format("; %zu beyond --max-distance", outOfRange);
-        text += "\n";
+        text += visibleSummaryLine(visibleCells, validCells, outOfRange);
     }
 
     const double totalMs = msSince(start);
     const double rss = peakRssMb();
-    text += "time       read " + fmtMs(readMs) + ", compute " + fmtMs(computeMs) + ", write " + fmtMs(writeMs) +
-            ", total " + fmtMs(totalMs) + format("; peak RSS %.1f MiB\n", rss);
+    text += timeSummaryLine(readMs, computeMs, writeMs, totalMs, rss);
     text += "wrote      " + opts.out + " (" + (cumulative ? std::string("observer counts") : opts.mode) + ")\n";
 
     if (!opts.stats.empty() && mpiRank() == 0) {
-        nlohmann::ordered_json s;
-        s["command"] = "viewshed";
-        s["dem"] = opts.dem;
-        s["out"] = opts.out;
-        s["mode"] = cumulative ? std::string("cumulative") : opts.mode;
-        s["method"] = std::string(viewshedMethodName(vo.method));
-        s["threads"] = threads;
-        s["nx"] = f.nx;
-        s["ny"] = f.ny;
-        s["cell_size_m"] = {f.cellX, f.cellY};
-        s["geographic"] = dem.info.geographic;
-        for (auto& [k, val] : stats.items()) s[k] = val;
-        s["sweep_lines"] = vo.method == ViewshedMethod::Sweep ? vo.sweepLines : 1;
-        s["options"] = {{"observer_height", vo.observerHeight},
-                        {"target_height", vo.targetHeight},
-                        {"max_distance", vo.maxDistance},
-                        {"curvature_coefficient", vo.curvatureCoefficient}};
-        s["cells"] = cells;
-        s["valid_cells"] = validCells;
-        s["visible_cells"] = visibleCells;
-        if (!cumulative) {
-            s["invisible_cells"] = invisibleCells;
-            s["out_of_range_cells"] = outOfRange;
-        }
-        s["exact_checks"] = exactChecks;
-        s["read_ms"] = readMs;
-        s["compute_ms"] = computeMs;
-        s["write_ms"] = writeMs;
-        s["total_ms"] = totalMs;
-        s["peak_rss_mb"] = rss;
-        s["streamed"] = false;
+        ViewshedStatsReport r;
+        r.mode = cumulative ? std::string("cumulative") : opts.mode;
+        r.method = vo.method;
+        r.threads = threads;
+        r.nx = f.nx;
+        r.ny = f.ny;
+        r.cellX = f.cellX;
+        r.cellY = f.cellY;
+        r.geographic = dem.info.geographic;
+        r.middle = stats;
+        r.sweepLines = vo.method == ViewshedMethod::Sweep ? vo.sweepLines : 1;
+        r.cells = cells;
+        r.validCells = validCells;
+        r.visibleCells = visibleCells;
+        r.invisibleCells = invisibleCells;
+        r.outOfRangeCells = outOfRange;
+        r.cumulative = cumulative;
+        r.exactChecks = exactChecks;
+        r.readMs = readMs;
+        r.computeMs = computeMs;
+        r.writeMs = writeMs;
+        r.totalMs = totalMs;
+        r.peakRssMb = rss;
+        r.streamed = false;
+        const nlohmann::ordered_json s = viewshedStatsJson(opts, vo, r);
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
         text += "stats      " + opts.stats + "\n";
     }

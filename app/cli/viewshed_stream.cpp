@@ -2,6 +2,7 @@
 #include "app/cli/viewshed_stream.h"
 
 #include "app/cli/common.h"
+#include "app/cli/viewshed_report.h"
 #include "engine/error.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/raster_io.h"
@@ -24,7 +25,6 @@ namespace {
 // Not streamed after all: the in-memory path runs (nothing was written).
 struct FallBack {};
 
-std::string fmtMs(double ms) { return format("%.1f ms", ms); }
 
 }  // namespace
 
@@ -155,61 +155,48 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
     std::string text;
     text += format("dem        %s: %d x %d cells, %.6g x %.6g m%s, %zu valid\n", opts.dem.c_str(), nx, ny,
                    hdr.field.cellX, hdr.field.cellY, info.geographic ? " (geographic: from the latitude)" : "", validCells);
-    const glm::dvec2 centre = cellCentre(info, cell.x, cell.y);
-    text += format("observer   cell (%d, %d), centre (%.10g, %.10g); ground %.6g m, eye at %.6g m\n", cell.x, cell.y,
-                   centre.x, centre.y, ground, res.observerAltitude);
+    ViewshedObserverReport obs;
+    obs.centre = cellCentre(info, cell.x, cell.y);
+    obs.given = req.byXY ? req.observerXY : obs.centre;
+    obs.cell = cell;
+    obs.ground = ground;
+    obs.height = vo.observerHeight;
+    obs.altitude = res.observerAltitude;
+    text += observerSummaryLine(obs);
     const int sweepThreads = opts.threads == 0 ? std::max(1, threads - 1) : threads;  // (streamViewshed's choice)
     text += format("method     %s, %d thread%s, streamed (%d sweeping, 1 reading and writing)\n",
                    std::string(viewshedMethodName(vo.method)).c_str(), threads, threads == 1 ? "" : "s", sweepThreads);
-    text += format("visible    %zu of %zu valid cells (%.2f %%)", visibleCells, validCells,
-                   validCells ? 100.0 * double(visibleCells) / double(validCells) : 0.0);
-    if (outOfRange) text += format("; %zu beyond --max-distance", outOfRange);
-    text += "\n";
+    text += visibleSummaryLine(visibleCells, validCells, outOfRange);
     const double totalMs = msSince(req.start);
     const double rss = peakRssMb();
-    text += "time       read " + fmtMs(readMs) + ", compute " + fmtMs(computeMs) + ", write " + fmtMs(writeMs) +
-            ", total " + fmtMs(totalMs) + format("; peak RSS %.1f MiB\n", rss);
+    text += timeSummaryLine(readMs, computeMs, writeMs, totalMs, rss);
     text += "wrote      " + opts.out + " (" + opts.mode + ")\n";
 
     if (!opts.stats.empty()) {
-        nlohmann::ordered_json s;
-        s["command"] = "viewshed";
-        s["dem"] = opts.dem;
-        s["out"] = opts.out;
-        s["mode"] = opts.mode;
-        s["method"] = std::string(viewshedMethodName(vo.method));
-        s["threads"] = threads;
-        s["nx"] = nx;
-        s["ny"] = ny;
-        s["cell_size_m"] = {hdr.field.cellX, hdr.field.cellY};
-        s["geographic"] = info.geographic;
-        s["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
-        nlohmann::ordered_json o;
-        o["x"] = req.byXY ? req.observerXY.x : centre.x;
-        o["y"] = req.byXY ? req.observerXY.y : centre.y;
-        o["col"] = cell.x;
-        o["row"] = cell.y;
-        o["ground"] = ground;
-        o["height"] = vo.observerHeight;
-        o["altitude"] = res.observerAltitude;
-        s["observer"] = o;
-        s["sweep_lines"] = vo.sweepLines;
-        s["options"] = {{"observer_height", vo.observerHeight},
-                        {"target_height", vo.targetHeight},
-                        {"max_distance", vo.maxDistance},
-                        {"curvature_coefficient", vo.curvatureCoefficient}};
-        s["cells"] = cells;
-        s["valid_cells"] = validCells;
-        s["visible_cells"] = visibleCells;
-        s["invisible_cells"] = invisibleCells;
-        s["out_of_range_cells"] = outOfRange;
-        s["exact_checks"] = 0;
-        s["read_ms"] = readMs;
-        s["compute_ms"] = computeMs;
-        s["write_ms"] = writeMs;
-        s["total_ms"] = totalMs;
-        s["peak_rss_mb"] = rss;
-        s["streamed"] = true;
+        ViewshedStatsReport r;
+        r.mode = opts.mode;
+        r.method = vo.method;
+        r.threads = threads;
+        r.nx = nx;
+        r.ny = ny;
+        r.cellX = hdr.field.cellX;
+        r.cellY = hdr.field.cellY;
+        r.geographic = info.geographic;
+        r.middle["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
+        r.middle["observer"] = observerStatsJson(obs);
+        r.sweepLines = vo.sweepLines;
+        r.cells = cells;
+        r.validCells = validCells;
+        r.visibleCells = visibleCells;
+        r.invisibleCells = invisibleCells;
+        r.outOfRangeCells = outOfRange;
+        r.readMs = readMs;
+        r.computeMs = computeMs;
+        r.writeMs = writeMs;
+        r.totalMs = totalMs;
+        r.peakRssMb = rss;
+        r.streamed = true;
+        nlohmann::ordered_json s = viewshedStatsJson(opts, vo, r);
         s["wait_ms"] = res.waitMs;
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
         text += "stats      " + opts.stats + "\n";
