@@ -6,6 +6,7 @@
 // is a failure (exit 124), never a stuck CI job.
 #include "engine/io/raster_io.h"
 
+#include "tests/command_run.h"
 #include "tests/temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -29,30 +30,10 @@ namespace {
 
 using vantage::testing::TempDir;
 
-std::string slurp(const std::string& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-std::string q(const std::string& s) { return "'" + s + "'"; }
-
-struct Run {
-    int rc = -1;
-    std::string out, err;
-};
-
-Run shell(const TempDir& tmp, const std::string& cmd) {
-    const std::string o = tmp / ".stdout", e = tmp / ".stderr";
-    const std::string full = cmd + " >" + q(o) + " 2>" + q(e) + " </dev/null";
-    const int status = std::system(full.c_str());
-    Run r;
-    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(o);
-    r.err = slurp(e);
-    fs::remove(o);
-    fs::remove(e);
-    return r;
-}
+using vantage::testing::q;
+using vantage::testing::slurp;
+using Run = vantage::testing::CommandRun;
+Run shell(const TempDir& tmp, const std::string& cmd) { return vantage::testing::runShell(tmp, cmd); }
 
 // The launcher for N ranks on this machine: bounded by `timeout`; the isolated launcher (one
 // node, no ssh needed inside a container); root allowed when the tests run as root; no CMA single

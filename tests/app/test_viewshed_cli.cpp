@@ -5,6 +5,7 @@
 #include "engine/io/raster_io.h"
 #include "engine/terrain.h"
 
+#include "tests/command_run.h"
 #include "tests/temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -31,31 +32,10 @@ namespace {
 
 using vantage::testing::TempDir;
 
-std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-std::string q(const std::string& path);
-
-struct Run {
-    int rc = -1;
-    std::string out, err;
-};
-
-// Runs `vantage viewshed ARGS` with stdout/stderr captured into files of `tmp`.
-Run viewshed(const TempDir& tmp, const std::string& args) {
-    const std::string o = tmp / ".stdout", e = tmp / ".stderr";
-    const std::string cmd = q(VANTAGE_BINARY) + " viewshed " + args + " >" + q(o) + " 2>" + q(e);
-    int status = std::system(cmd.c_str());
-    Run r;
-    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(o);
-    r.err = slurp(e);
-    fs::remove(o);
-    fs::remove(e);
-    return r;
-}
+using vantage::testing::q;
+using vantage::testing::slurp;
+using Run = vantage::testing::CommandRun;
+Run viewshed(const TempDir& tmp, const std::string& args) { return vantage::testing::runViewshed(tmp, args); }
 
 // The wall scene: nx x ny cells of 1 m, ground 0, a wall of height kWall on column kWallCol over
 // every row, one nodata cell. Georeferenced: cell (c, r) has its centre at
@@ -79,12 +59,6 @@ void writeWallDem(const std::string& path) {
 }
 
 // 'path' for the shell (built with append: GCC 12 warns falsely on "'" + std::string).
-std::string q(const std::string& path) {
-    std::string s(1, '\'');
-    s.append(path).append(1, '\'');
-    return s;
-}
-
 float at(const Dem& d, int c, int r) { return d.field.z[d.field.index(c, r)]; }
 
 // Lowest visible altitude behind the wall, eye at height h0 over flat ground at column oc,

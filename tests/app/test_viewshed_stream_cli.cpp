@@ -9,6 +9,7 @@
 #include "engine/terrain.h"
 
 #include "tests/engine/raster_fixtures.h"
+#include "tests/command_run.h"
 #include "tests/temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -33,30 +34,10 @@ namespace {
 
 using vantage::testing::TempDir;
 
-std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-std::string q(const std::string& path) { return "'" + path + "'"; }
-
-struct Run {
-    int rc = -1;
-    std::string out, err;
-};
-
-Run viewshed(const TempDir& tmp, const std::string& args) {
-    const std::string o = tmp / ".stdout", e = tmp / ".stderr";
-    const std::string cmd = q(VANTAGE_BINARY) + " viewshed " + args + " >" + q(o) + " 2>" + q(e);
-    const int status = std::system(cmd.c_str());
-    Run r;
-    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(o);
-    r.err = slurp(e);
-    fs::remove(o);
-    fs::remove(e);
-    return r;
-}
+using vantage::testing::q;
+using vantage::testing::slurp;
+using Run = vantage::testing::CommandRun;
+Run viewshed(const TempDir& tmp, const std::string& args) { return vantage::testing::runViewshed(tmp, args); }
 
 std::string sharedDem(const std::string& name) { return std::string(VANTAGE_SHARED_DIR) + "/data/dems/" + name; }
 

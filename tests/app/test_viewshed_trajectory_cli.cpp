@@ -5,6 +5,7 @@
 // cases: a message naming FILE:LINE, non-zero exit, no output file.
 #include "engine/io/raster_io.h"
 
+#include "tests/command_run.h"
 #include "tests/temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -28,35 +29,10 @@ using vantage::testing::TempDir;
 
 namespace {
 
-std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-// 'path' for the shell.
-std::string q(const std::string& path) {
-    std::string s(1, '\'');
-    s.append(path).append(1, '\'');
-    return s;
-}
-
-struct Run {
-    int rc = -1;
-    std::string out, err;
-};
-
-Run viewshed(const TempDir& tmp, const std::string& args) {
-    const std::string o = tmp / ".stdout", e = tmp / ".stderr";
-    const std::string cmd = q(VANTAGE_BINARY) + " viewshed " + args + " >" + q(o) + " 2>" + q(e);
-    const int status = std::system(cmd.c_str());
-    Run r;
-    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(o);
-    r.err = slurp(e);
-    fs::remove(o);
-    fs::remove(e);
-    return r;
-}
+using vantage::testing::q;
+using vantage::testing::slurp;
+using Run = vantage::testing::CommandRun;
+Run viewshed(const TempDir& tmp, const std::string& args) { return vantage::testing::runViewshed(tmp, args); }
 
 // The wall scene of test_viewshed_cli: 41 x 21 cells of 1 m, ground 0, a 10 m wall on column 15,
 // one nodata cell; cell (c, r) centred at (1000 + c + 0.5, 2000 - r - 0.5).
