@@ -185,18 +185,7 @@ int runViewshedQuadrants(const StreamedViewshedRequest& req, std::ostream& out) 
     text += "wrote      " + opts.out + " (" + opts.mode + ")\n";
 
     if (!opts.stats.empty()) {
-        ViewshedStatsReport rep;
-        rep.mode = opts.mode;
-        rep.method = vo.method;
-        rep.threads = threads;
-        rep.nx = nx;
-        rep.ny = ny;
-        rep.cellX = hdr.field.cellX;
-        rep.cellY = hdr.field.cellY;
-        rep.geographic = info.geographic;
-        rep.middle["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
-        rep.middle["observer"] = observerStatsJson(obs);
-        rep.sweepLines = vo.sweepLines;
+        ViewshedStatsReport rep = streamedStatsReport(opts, vo, threads, hdr, noData, obs);
         rep.cells = cells;
         rep.validCells = validCells;
         rep.visibleCells = visibleCells;
@@ -207,7 +196,6 @@ int runViewshedQuadrants(const StreamedViewshedRequest& req, std::ostream& out) 
         rep.writeMs = writeMs;
         rep.totalMs = totalMs;
         rep.peakRssMb = rss;
-        rep.streamed = true;
         nlohmann::ordered_json s = viewshedStatsJson(opts, vo, rep);
         s["ranks"] = size;
         nlohmann::ordered_json q = nlohmann::ordered_json::array();

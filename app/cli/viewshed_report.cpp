@@ -35,6 +35,25 @@ std::string timeSummaryLine(double readMs, double computeMs, double writeMs, dou
            ", total " + fmtMs(totalMs) + format("; peak RSS %.1f MiB\n", rssMb);
 }
 
+ViewshedStatsReport streamedStatsReport(const ViewshedCommandOptions& opts, const ViewshedOptions& vo, int threads,
+                                        const Dem& header, std::optional<double> noData,
+                                        const ViewshedObserverReport& observer) {
+    ViewshedStatsReport r;
+    r.mode = opts.mode;
+    r.method = vo.method;
+    r.threads = threads;
+    r.nx = header.field.nx;
+    r.ny = header.field.ny;
+    r.cellX = header.field.cellX;
+    r.cellY = header.field.cellY;
+    r.geographic = header.info.geographic;
+    r.middle["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
+    r.middle["observer"] = observerStatsJson(observer);
+    r.sweepLines = vo.sweepLines;
+    r.streamed = true;
+    return r;
+}
+
 nlohmann::ordered_json viewshedStatsJson(const ViewshedCommandOptions& opts, const ViewshedOptions& vo,
                                          const ViewshedStatsReport& r) {
     nlohmann::ordered_json s;

@@ -4,12 +4,14 @@
 #pragma once
 
 #include "app/cli/viewshed.h"
+#include "engine/io/raster_io.h"
 #include "engine/terrain.h"
 
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
+#include <optional>
 #include <string>
 
 namespace vantage::cli {
@@ -49,6 +51,12 @@ struct ViewshedStatsReport {
 // command, dem, out, mode, method, threads, nx, ny, cell_size_m, geographic, the middle keys,
 // sweep_lines, options, cells, valid_cells, visible_cells, [invisible_cells, out_of_range_cells],
 // exact_checks, read_ms, compute_ms, write_ms, total_ms, peak_rss_mb, streamed.
+// The part of the report a streamed single-observer viewshed takes from its header, options and
+// observer (viewshed_stream.cpp, mpi_quadrants.cpp): mode .. the middle's nodata and observer,
+// sweep_lines, streamed; the counts and times are the caller's.
+ViewshedStatsReport streamedStatsReport(const ViewshedCommandOptions& opts, const ViewshedOptions& vo, int threads,
+                                        const Dem& header, std::optional<double> noData,
+                                        const ViewshedObserverReport& observer);
 nlohmann::ordered_json viewshedStatsJson(const ViewshedCommandOptions& opts, const ViewshedOptions& vo,
                                          const ViewshedStatsReport& r);
 

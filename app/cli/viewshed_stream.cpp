@@ -173,18 +173,7 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
     text += "wrote      " + opts.out + " (" + opts.mode + ")\n";
 
     if (!opts.stats.empty()) {
-        ViewshedStatsReport r;
-        r.mode = opts.mode;
-        r.method = vo.method;
-        r.threads = threads;
-        r.nx = nx;
-        r.ny = ny;
-        r.cellX = hdr.field.cellX;
-        r.cellY = hdr.field.cellY;
-        r.geographic = info.geographic;
-        r.middle["nodata"] = noData ? nlohmann::ordered_json(*noData) : nlohmann::ordered_json(nullptr);
-        r.middle["observer"] = observerStatsJson(obs);
-        r.sweepLines = vo.sweepLines;
+        ViewshedStatsReport r = streamedStatsReport(opts, vo, threads, hdr, noData, obs);
         r.cells = cells;
         r.validCells = validCells;
         r.visibleCells = visibleCells;
@@ -195,7 +184,6 @@ std::optional<int> runViewshedStreamed(const StreamedViewshedRequest& req, std::
         r.writeMs = writeMs;
         r.totalMs = totalMs;
         r.peakRssMb = rss;
-        r.streamed = true;
         nlohmann::ordered_json s = viewshedStatsJson(opts, vo, r);
         s["wait_ms"] = res.waitMs;
         writeFileAtomic(opts.stats, s.dump(2) + "\n");
