@@ -597,3 +597,50 @@ TEST_CASE("cellCentre / pixelOf / cellOf: inverse geotransform, outside is an er
     std::copy(g3, g3 + 6, bad.geoTransform);
     CHECK_THROWS_AS(pixelOf(bad, 1.0, 1.0), InputError);
 }
+
+TEST_CASE("readDem: GDAL reads DEM formats only; VANTAGE_GDAL_DRIVERS replaces the list") {
+    TempDir tmp;
+    // A grid-shift file (CTable2, the NAD datum shifts) is a raster to GDAL but not a DEM: its open
+    // allocates a scanline of the width its header declares, so it is not even opened.
+    const std::vector<double> v = {1, 2, 3, 4, 5, 6};
+    const double gt[6] = {-80.0, 0.5, 0.0, 45.0, 0.0, -0.5};
+    {
+        GDALAllRegister();
+        GDALDatasetH ct = GDALCreate(GDALGetDriverByName("CTable2"), (tmp / "shift.ct2").c_str(), 3, 2, 2,
+                                     GDT_Float32, nullptr);
+        REQUIRE(ct);
+        double g[6];
+        std::copy(gt, gt + 6, g);
+        GDALSetGeoTransform(ct, g);
+        std::vector<float> shift = {1, 2, 3, 4, 5, 6};
+        for (int b = 1; b <= 2; ++b)
+            REQUIRE(GDALRasterIO(GDALGetRasterBand(ct, b), GF_Write, 0, 0, 3, 2, shift.data(), 3, 2, GDT_Float32, 0,
+                                 0) == CE_None);
+        GDALClose(ct);
+    }
+    ::unsetenv("VANTAGE_GDAL_DRIVERS");
+    std::string m = messageOf([&] { readDem(tmp / "shift.ct2"); });
+    CHECK(m.find("shift.ct2") != std::string::npos);
+    CHECK(m.find("'CTable2'") != std::string::npos);
+    CHECK(m.find("VANTAGE_GDAL_DRIVERS") != std::string::npos);
+
+    createRaster(tmp / "g.asc", "AAIGrid", 3, 2, GDT_Float32, v, gt, "", nullptr);
+    CHECK(readDem(tmp / "g.asc").info.driver == "AAIGrid");
+
+    // Allowed on request: the user names the driver (or ALL).
+    ::setenv("VANTAGE_GDAL_DRIVERS", "CTable2", 1);
+    CHECK(readDem(tmp / "shift.ct2").info.driver == "CTable2");
+    // ... and then the list is that list: an ASCII grid is refused.
+    m = messageOf([&] { readDem(tmp / "g.asc"); });
+    CHECK(m.find("g.asc") != std::string::npos);
+    CHECK(m.find("'AAIGrid'") != std::string::npos);
+    ::setenv("VANTAGE_GDAL_DRIVERS", "ALL", 1);
+    CHECK(readDem(tmp / "shift.ct2").info.driver == "CTable2");
+    CHECK(readDem(tmp / "g.asc").info.driver == "AAIGrid");
+    // A name GDAL does not have is an error naming the variable and the name.
+    ::setenv("VANTAGE_GDAL_DRIVERS", "AAIGrid,NoSuchDriver", 1);
+    m = messageOf([&] { readDem(tmp / "g.asc"); });
+    CHECK(m.find("VANTAGE_GDAL_DRIVERS") != std::string::npos);
+    CHECK(m.find("'NoSuchDriver'") != std::string::npos);
+    ::unsetenv("VANTAGE_GDAL_DRIVERS");
+}

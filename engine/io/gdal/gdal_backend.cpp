@@ -22,6 +22,8 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include <cstdlib>
 #include <unistd.h>
@@ -95,11 +97,85 @@ GDALDataType gdalTypeOf(gdal_backend::BandType t) {
     return GDT_Byte;
 }
 
+// The GDAL drivers a DEM is read with. GDAL sniffs a file's content, not its name, so with every
+// driver registered a damaged .asc can be taken for a grid-shift file (CTable2), whose open
+// allocates a scanline of whatever width the header declares before anything can check it (found
+// by the fuzz_gdal_raster target: 1.4 GB from a 96-byte file). The list holds the raster formats
+// elevation, bathymetry and image data come in; it leaves out grid-shift and geoid-shift grids,
+// satellite product and radar formats, network services (WMS, WCS, HTTP, ...), MEM (whose file
+// names are raw memory pointers) and DERIVED. VANTAGE_GDAL_DRIVERS=NAME,NAME,... replaces the
+// list, VANTAGE_GDAL_DRIVERS=ALL allows every driver GDAL has.
+const std::vector<std::string>& defaultDemDrivers() {
+    static const std::vector<std::string> kDrivers = {
+        "GTiff", "COG", "VRT", "HFA", "AIG", "AAIGrid", "GRASSASCIIGrid", "ISG", "SDTS", "DTED", "PNG",
+        "JPEG", "GIF", "BMP", "PCIDSK", "PCRaster", "ILWIS", "SRTMHGT", "Leveller", "Terragen", "netCDF",
+        "ISIS3", "ISIS2", "PDS", "PDS4", "VICAR", "ERS", "JP2OpenJPEG", "FIT", "RMF", "RST", "GSAG", "GSBG",
+        "GS7BG", "WEBP", "MRF", "PNM", "MFF", "MFF2", "BT", "LAN", "LCP", "ACE2", "SNODAS", "KRO", "RRASTER",
+        "ARG", "USGSDEM", "GXF", "BAG", "NWT_GRD", "SAGA", "XYZ", "HF2", "ZMap", "SIGDEM", "GPKG", "ENVI",
+        "EHdr", "Zarr", "GTX", "BYN", "NGSGEOID", "HDF5", "HDF5Image", "HDF4", "HDF4Image", "GRIB", "NITF"};
+    return kDrivers;
+}
+
+// The allowed drivers as GDAL wants them (a null-terminated array of names), or an empty list for
+// every driver. `names` keeps the strings alive.
+std::vector<const char*> allowedDrivers(std::vector<std::string>& names) {
+    names.clear();
+    const char* env = std::getenv("VANTAGE_GDAL_DRIVERS");
+    if (env && std::string(env) == "ALL") return {};
+    if (env && *env) {
+        std::string s(env);
+        std::size_t start = 0;
+        while (start <= s.size()) {
+            std::size_t comma = s.find(',', start);
+            if (comma == std::string::npos) comma = s.size();
+            std::string name = s.substr(start, comma - start);
+            if (!name.empty()) {
+                if (!GDALGetDriverByName(name.c_str()))
+                    throw InputError("VANTAGE_GDAL_DRIVERS: '" + name +
+                                     "' is not a GDAL driver here (expected names as `gdalinfo --formats` "
+                                     "lists them, comma-separated, or ALL)");
+                names.push_back(name);
+            }
+            start = comma + 1;
+        }
+        if (names.empty())
+            throw InputError("VANTAGE_GDAL_DRIVERS: no driver names (expected NAME,NAME,... or ALL)");
+    } else {
+        names = defaultDemDrivers();
+    }
+    std::vector<const char*> list;
+    for (const std::string& n : names) list.push_back(n.c_str());
+    list.push_back(nullptr);
+    return list;
+}
+
+// Opens `path` read-only as a raster with the allowed drivers. When none of them takes it, the
+// error says which driver of GDAL's would have (identification reads only the header), so a user
+// with an unusual format knows what to allow.
+DatasetPtr openDemDataset(const std::string& path, const char* const* openOptions, GdalErrorCapture& cap,
+                          const char* what) {
+    std::vector<std::string> names;
+    const std::vector<const char*> allowed = allowedDrivers(names);
+    DatasetPtr ds(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR,
+                             allowed.empty() ? nullptr : allowed.data(), openOptions, nullptr));
+    if (ds) return ds;
+    std::string message = path + ": " + what + cap.suffix();
+    if (!allowed.empty()) {
+        if (GDALDriverH other = GDALIdentifyDriverEx(path.c_str(), GDAL_OF_RASTER, nullptr, nullptr)) {
+            const std::string name = GDALGetDriverShortName(other);
+            if (std::find(names.begin(), names.end(), name) == names.end())
+                message += "; GDAL would read it as '" + name +
+                           "', which is not a DEM format vantage reads (set VANTAGE_GDAL_DRIVERS=" + name +
+                           " or ALL to allow it)";
+        }
+    }
+    throw InputError(message);
+}
+
 std::string crsWktOf(const std::string& path) {
     gdalInit();
     GdalErrorCapture cap;
-    DatasetPtr ds(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
-    if (!ds) throw InputError(path + ": GDAL cannot read the CRS" + cap.suffix());
+    DatasetPtr ds = openDemDataset(path, nullptr, cap, "GDAL cannot read the CRS");
     const char* wkt = GDALGetProjectionRef(static_cast<GDALDatasetH>(ds.get()));
     return wkt ? std::string(wkt) : std::string();
 }
@@ -183,9 +259,7 @@ Dem readDemGdal(const std::string& path, int decodeThreads) {
     std::string threadsOption = decodeThreads == 0 ? std::string("NUM_THREADS=ALL_CPUS")
                                                    : "NUM_THREADS=" + std::to_string(std::max(1, decodeThreads));
     const char* const openOptions[] = {threadsOption.c_str(), nullptr};
-    DatasetPtr ds(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR, nullptr,
-                             decodeThreads == 1 ? nullptr : openOptions, nullptr));
-    if (!ds) throw InputError(path + ": not a raster GDAL can read" + cap.suffix());
+    DatasetPtr ds = openDemDataset(path, decodeThreads == 1 ? nullptr : openOptions, cap, "not a raster GDAL can read");
     GDALDatasetH h = static_cast<GDALDatasetH>(ds.get());
 
     Dem dem;
