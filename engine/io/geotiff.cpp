@@ -19,7 +19,9 @@
 
 #include <tiffio.h>
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -629,20 +631,97 @@ bool BlockReader::decodeBlock(int blockRow, int blockCol, void* dst) {
     return got >= 0 && std::size_t(got) >= need && m.msgs.firstError.empty();
 }
 
+// The file StripWriter writes, as libtiff sees it (TIFFClientOpenExt): a descriptor written with
+// pwrite at a position kept here. While `reserving`, a write only moves the position on (the
+// file gets a hole there). StripWriter reserves every strip in row order when it opens, so libtiff
+// lays the file out exactly as for strips written in order (header, strip 0, 1, ..., directory),
+// and a strip's bytes, whenever they come, are written into its place. So the file's bytes do not
+// depend on the order the rows were finished in: the streamed viewshed, the MPI ranks' gathered
+// quadrants and the in-memory writer produce the same file.
+struct ReservingFile {
+    int fd = -1;
+    std::uint64_t pos = 0, size = 0;
+    bool reserving = false;
+};
+ReservingFile& fileOf(thandle_t h) { return *static_cast<ReservingFile*>(static_cast<void*>(h)); }
+tmsize_t rfRead(thandle_t h, void* buf, tmsize_t n) {
+    ReservingFile& f = fileOf(h);
+    const ssize_t got = ::pread(f.fd, buf, std::size_t(n), off_t(f.pos));
+    if (got > 0) f.pos += std::uint64_t(got);
+    return tmsize_t(got);
+}
+// pwrite all of `n` bytes at `at`; false (errno set) on failure.
+bool pwriteAll(int fd, const unsigned char* p, std::size_t n, std::uint64_t at) {
+    while (n > 0) {
+        const ssize_t w = ::pwrite(fd, p, n, off_t(at));
+        if (w < 0) {
+            if (errno == EINTR) continue;
+            return false;
+        }
+        if (w == 0) {
+            errno = EIO;
+            return false;
+        }
+        p += w;
+        n -= std::size_t(w);
+        at += std::uint64_t(w);
+    }
+    return true;
+}
+tmsize_t rfWrite(thandle_t h, void* buf, tmsize_t n) {
+    ReservingFile& f = fileOf(h);
+    if (!f.reserving && !pwriteAll(f.fd, static_cast<const unsigned char*>(buf), std::size_t(n), f.pos)) return -1;
+    f.pos += std::uint64_t(n);
+    f.size = std::max(f.size, f.pos);
+    return n;
+}
+toff_t rfSeek(thandle_t h, toff_t off, int whence) {
+    ReservingFile& f = fileOf(h);
+    // libtiff passes negative offsets as their two's complement: unsigned wrap-around adds them.
+    f.pos = whence == SEEK_SET ? off : whence == SEEK_CUR ? f.pos + off : f.size + off;
+    return f.pos;
+}
+int rfClose(thandle_t) { return 0; }  // the descriptor is StripWriter's
+toff_t rfSize(thandle_t h) { return fileOf(h).size; }
+int rfMap(thandle_t, void**, toff_t*) { return 0; }
+void rfUnmap(thandle_t, void*, toff_t) {}
+
 struct StripWriter::Impl {
     AtomicFile out;  // the temporary file libtiff writes; renamed over `path` on commit
     Messages msgs;   // before tif: libtiff's handlers point here until it is closed
+    ReservingFile file;  // before tif: libtiff writes through it until it is closed
     TiffPtr tif;
     std::string path;
     int ny = 0;
     std::size_t rowBytes = 0;
     std::uint32_t rowsPerStrip = 1;
+    std::vector<std::uint64_t> offsets;  // of each strip, reserved when opened
+
+    ~Impl() {
+        tif.reset();
+        if (file.fd >= 0) ::close(file.fd);
+    }
 
     Impl(const std::string& p, const RasterInfo& info, int nx, int nyIn, SampleType type, std::optional<double> noData)
         : out(p), path(p), ny(nyIn) {
         const double* gt = info.geoTransform;
         const bool defaultGt = gt[0] == 0.0 && gt[1] == 1.0 && gt[2] == 0.0 && gt[3] == 0.0 && gt[4] == 0.0 && gt[5] == 1.0;
-        tif = openTiff(out.tempPath(), std::size_t(nx) * ny * 4 > (std::size_t(1) << 31) ? "w8" : "w", msgs);
+        file.fd = ::open(out.tempPath().c_str(), O_RDWR | O_CLOEXEC);
+        if (file.fd < 0) {
+            const int err = errno;
+            throw InputError(path + ": cannot write the GeoTIFF (" + std::strerror(err) + ")");
+        }
+        {
+            TIFFOpenOptions* o = TIFFOpenOptionsAlloc();
+            if (!o) throw InputError(path + ": cannot write the GeoTIFF (out of memory)");
+            TIFFOpenOptionsSetErrorHandlerExtR(o, &onError, &msgs);
+            TIFFOpenOptionsSetWarningHandlerExtR(o, &onWarning, &msgs);
+            tif.reset(TIFFClientOpenExt(out.tempPath().c_str(),
+                                        std::size_t(nx) * ny * 4 > (std::size_t(1) << 31) ? "w8" : "w",
+                                        static_cast<thandle_t>(static_cast<void*>(&file)), &rfRead, &rfWrite, &rfSeek,
+                                        &rfClose, &rfSize, &rfMap, &rfUnmap, o));
+            TIFFOpenOptionsFree(o);
+        }
         if (!tif) throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
         TIFF* t = tif.get();
         static const TIFFFieldInfo kFields[] = {
@@ -707,6 +786,25 @@ struct StripWriter::Impl {
             else std::snprintf(buf, sizeof buf, "%.17g", *noData);
             TIFFSetField(t, kTagGdalNoData, buf);
         }
+
+        // Every strip's place, in row order (see ReservingFile): libtiff appends each at the end
+        // of the file and records the offset; nothing is written. The data pointer is not read.
+        const std::uint32_t strips = (std::uint32_t(ny) + rowsPerStrip - 1) / rowsPerStrip;
+        offsets.resize(strips);
+        unsigned char none = 0;
+        file.reserving = true;
+        for (std::uint32_t st = 0; st < strips; ++st) {
+            const std::uint32_t rows = std::min<std::uint32_t>(rowsPerStrip, std::uint32_t(ny) - st * rowsPerStrip);
+            const tmsize_t bytes = tmsize_t(std::size_t(rows) * rowBytes);
+            const std::uint64_t before = file.size;
+            if (TIFFWriteRawStrip(t, st, &none, bytes) != bytes) {
+                file.reserving = false;
+                throw InputError(path + ": cannot write the GeoTIFF (" + msgs.firstError + ")");
+            }
+            offsets[st] = file.size - std::uint64_t(bytes);
+            if (offsets[st] < before) throw std::logic_error("geotiff: a strip was not appended at the end");
+        }
+        file.reserving = false;
     }
 };
 
@@ -728,12 +826,14 @@ void StripWriter::writeStrip(int strip, const void* data) {
     Impl& m = *impl_;
     const std::uint32_t s = std::uint32_t(strip);
     const std::uint32_t r0 = s * m.rowsPerStrip, rows = std::min<std::uint32_t>(m.rowsPerStrip, std::uint32_t(m.ny) - r0);
-    errno = 0;
-    // Each strip is appended to the file and its offset recorded: strips may come in any order.
-    if (TIFFWriteRawStrip(m.tif.get(), s, const_cast<void*>(data), tmsize_t(std::size_t(rows) * m.rowBytes)) < 0) {
-        // libtiff's message says where ("Write error at scanline N"); errno says why (a full
-        // disk, a file size limit).
-        writeFailed(m.path, m.msgs.firstError, errno);
+    if (s >= m.offsets.size()) throw std::logic_error("geotiff: no strip " + std::to_string(strip));
+    // Into the place reserved for it when the file was opened: strips may come in any order.
+    if (!pwriteAll(m.file.fd, static_cast<const unsigned char*>(data), std::size_t(rows) * m.rowBytes, m.offsets[s])) {
+        // errno says why (a full disk, a file size limit).
+        const int err = errno;
+        writeFailed(m.path, "write error at strip " + std::to_string(s) + ", rows " + std::to_string(r0) + " .. " +
+                                std::to_string(r0 + rows - 1),
+                    err);
     }
 }
 

@@ -234,9 +234,10 @@ TEST_CASE("mpi viewshed --observer: the quadrants on 2, 3, 4 ranks == 1 process"
     for (const Dem& d : dems) {
         CAPTURE(d.path);
         const std::string args = "viewshed " + q(d.path) + d.observer + " --visible-value 200 --out-of-range-value 7";
-        // The ASCII grid is written in memory by both (the same writer): the files' bytes. The
-        // GeoTIFF: the single process streams it (strips in the order they finish), rank 0
-        // writes it whole, so the rasters (values, georeferencing, nodata) are compared.
+        // The files' bytes, in both formats: the ASCII grid is written in memory by both; the
+        // GeoTIFF is streamed by the single process (strips as their rows finish) and written
+        // whole by rank 0, and its strips have their places in row order either way
+        // (geotiff::StripWriter). The rasters are compared too, for a readable failure.
         Run a = shell(tmp, vantageBin() + args + " --out " + q(tmp / "one.asc"));
         REQUIRE_MESSAGE(a.rc == 0, a.err);
         Run at = shell(tmp, vantageBin() + args + " --out " + q(tmp / "one.tif") + " --stats " + q(tmp / "one.json"));
@@ -263,6 +264,7 @@ TEST_CASE("mpi viewshed --observer: the quadrants on 2, 3, 4 ranks == 1 process"
             for (std::size_t i = 0; i < one.field.z.size(); ++i)
                 differ += !(one.field.z[i] == many.field.z[i] || (one.field.z[i] != one.field.z[i] && many.field.z[i] != many.field.z[i]));
             CHECK(differ == 0);
+            CHECK_MESSAGE(slurp(tmp / "one.tif") == slurp(tmp / "n.tif"), "the .tif of " << n << " ranks has other bytes");
             const nlohmann::json sn = nlohmann::json::parse(slurp(tmp / "n.json"));
             CHECK(sn["ranks"] == n);
             CHECK(sn["quadrants_per_rank"].size() == std::size_t(n));

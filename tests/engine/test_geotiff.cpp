@@ -12,7 +12,10 @@
 #include <gdal.h>
 #include <ogr_srs_api.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <iterator>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -216,4 +219,60 @@ TEST_CASE("GeoTIFF fast path: a truncated file is declined, and readDem reports 
     }
     CHECK(!geotiff::readGeoTiff(cut, 2).has_value());
     CHECK_THROWS_AS(readDem(cut, 2), InputError);
+}
+
+TEST_CASE("GeoTIFF StripWriter: strips in any order give the bytes of strips in row order, and read back") {
+    TempDir tmp;
+    // No ../shared needed: a synthetic raster with several strips, the last one short (float32:
+    // 12 strips of 55 rows; bytes: 3 of 219), with and without georeferencing.
+    const int nx = 300, ny = 617;
+    RasterInfo georef;
+    const double gt[6] = {500000.0, 30.0, 0.0, 4200000.0, 0.0, -30.0};
+    std::copy(gt, gt + 6, georef.geoTransform);
+    for (const RasterInfo& info : {RasterInfo{}, georef}) {
+        for (geotiff::SampleType type : {geotiff::SampleType::Float32, geotiff::SampleType::UInt8}) {
+            const std::size_t sb = type == geotiff::SampleType::Float32 ? 4 : 1, rowBytes = std::size_t(nx) * sb;
+            std::vector<unsigned char> data(rowBytes * std::size_t(ny));
+            for (std::size_t i = 0; i < data.size(); ++i) data[i] = (unsigned char)((i * 2654435761u) >> 13);
+            if (type == geotiff::SampleType::Float32) {  // finite floats: GDAL reads them back exactly
+                for (std::size_t i = 0; i < data.size() / 4; ++i) {
+                    const float v = float(i % 9973) * 0.25f - 100.0f;
+                    std::memcpy(data.data() + 4 * i, &v, 4);
+                }
+            }
+            const std::string inOrder = tmp / "in_order.tif", shuffled = tmp / "shuffled.tif";
+            REQUIRE(geotiff::writeGeoTiff(inOrder, info, nx, ny, type, data.data(), 7.0));
+            fs::remove(shuffled);
+            auto w = geotiff::StripWriter::open(shuffled, info, nx, ny, type, 7.0);
+            REQUIRE(w);
+            const int strips = w->strips(), rps = w->rowsPerStrip();
+            REQUIRE(strips >= 3);
+            // Outward from a middle strip, alternating sides (as the streamed sweep finishes them).
+            std::vector<int> order;
+            const int mid = strips / 2;
+            order.push_back(mid);
+            for (int d = 1; int(order.size()) < strips; ++d) {
+                if (mid + d < strips) order.push_back(mid + d);
+                if (mid - d >= 0) order.push_back(mid - d);
+            }
+            for (int s : order) w->writeStrip(s, data.data() + std::size_t(s) * std::size_t(rps) * rowBytes);
+            CHECK_FALSE(fs::exists(shuffled));  // nothing at the destination before finish()
+            w->finish();
+            std::ifstream a(inOrder, std::ios::binary), b(shuffled, std::ios::binary);
+            const std::string ba((std::istreambuf_iterator<char>(a)), {}), bb((std::istreambuf_iterator<char>(b)), {});
+            CHECK(ba.size() > data.size());
+            CHECK_MESSAGE(ba == bb, "strips written out of order gave other bytes");
+            const GdalRead g = gdalRead(shuffled);
+            REQUIRE(g.nx == nx);
+            REQUIRE(g.ny == ny);
+            std::size_t wrong = 0;
+            for (std::size_t i = 0; i < std::size_t(nx) * ny; ++i) {
+                float want = 0.0f;
+                if (type == geotiff::SampleType::Float32) std::memcpy(&want, data.data() + 4 * i, 4);
+                else want = float(data[i]);
+                wrong += !(want == 7.0f ? std::isnan(g.z[i]) : g.z[i] == want);
+            }
+            CHECK(wrong == 0);
+        }
+    }
 }
