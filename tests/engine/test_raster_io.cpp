@@ -598,7 +598,7 @@ TEST_CASE("cellCentre / pixelOf / cellOf: inverse geotransform, outside is an er
     CHECK_THROWS_AS(pixelOf(bad, 1.0, 1.0), InputError);
 }
 
-TEST_CASE("readDem: GDAL reads DEM formats only; VANTAGE_GDAL_DRIVERS replaces the list") {
+TEST_CASE("readDem: GDAL reads DEM formats only, and VANTAGE_GDAL_DRIVERS replaces the list") {
     TempDir tmp;
     // A grid-shift file (CTable2, the NAD datum shifts) is a raster to GDAL but not a DEM: its open
     // allocates a scanline of the width its header declares, so it is not even opened.

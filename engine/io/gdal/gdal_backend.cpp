@@ -103,7 +103,9 @@ GDALDataType gdalTypeOf(gdal_backend::BandType t) {
 // by the fuzz_gdal_raster target: 1.4 GB from a 96-byte file). The list holds the raster formats
 // elevation, bathymetry and image data come in; it leaves out grid-shift and geoid-shift grids,
 // satellite product and radar formats, network services (WMS, WCS, HTTP, ...), MEM (whose file
-// names are raw memory pointers) and DERIVED. VANTAGE_GDAL_DRIVERS=NAME,NAME,... replaces the
+// names are raw memory pointers), DERIVED, and HDF4 (Debian's libdfalt keeps 660 KB it never
+// frees from the first HDF4 open: the fuzz target's leak check stops on it; HDF4 DEMs are rare,
+// HDF5's are read). VANTAGE_GDAL_DRIVERS=NAME,NAME,... replaces the
 // list, VANTAGE_GDAL_DRIVERS=ALL allows every driver GDAL has.
 const std::vector<std::string>& defaultDemDrivers() {
     static const std::vector<std::string> kDrivers = {
@@ -112,7 +114,7 @@ const std::vector<std::string>& defaultDemDrivers() {
         "ISIS3", "ISIS2", "PDS", "PDS4", "VICAR", "ERS", "JP2OpenJPEG", "FIT", "RMF", "RST", "GSAG", "GSBG",
         "GS7BG", "WEBP", "MRF", "PNM", "MFF", "MFF2", "BT", "LAN", "LCP", "ACE2", "SNODAS", "KRO", "RRASTER",
         "ARG", "USGSDEM", "GXF", "BAG", "NWT_GRD", "SAGA", "XYZ", "HF2", "ZMap", "SIGDEM", "GPKG", "ENVI",
-        "EHdr", "Zarr", "GTX", "BYN", "NGSGEOID", "HDF5", "HDF5Image", "HDF4", "HDF4Image", "GRIB", "NITF"};
+        "EHdr", "Zarr", "GTX", "BYN", "NGSGEOID", "HDF5", "HDF5Image", "GRIB", "NITF"};
     return kDrivers;
 }
 
