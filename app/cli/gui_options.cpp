@@ -5,6 +5,7 @@
 #include "engine/io/atomic_file.h"
 #include "engine/io/mesh_source.h"  // isMeshFile
 #include "engine/io/raster_io.h"
+#include "engine/io/raster_stream.h"
 #include "engine/visibility.h"
 
 #include <CLI/CLI.hpp>
@@ -74,8 +75,16 @@ FrameRequest frameRequest(const SceneOptions& scene) {
     return r;
 }
 
-// Reads the raster now (a bad file fails before any window opens) and checks the options.
-TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
+// Rasters of more cells than this are read by the viewer's load job when `gui` opens them, so
+// that the window shows the reading's progress (about 0.3 s of decoding and more).
+constexpr std::size_t kReadInWindowCells = std::size_t(4) << 20;
+
+// Reads the raster now (a bad file fails before any window opens) and checks the options. With
+// `readLargeInWindow` (gui), a GeoTIFF the streaming reader takes and of more than
+// kReadInWindowCells cells is only opened: its header (size, georeferencing) and the observer's
+// cell (inside, and its ground not nodata: one block row decoded) are checked here, and the
+// cells are read in the window, with the panel's progress bar (TerrainLaunch::dem null).
+TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t, bool readLargeInWindow) {
     if (!s.resolution.empty()) throw InputError("--resolution: not for rasters (the viewshed uses every cell)");
     if (!s.groupScale.empty()) throw InputError("--group-scale: not for rasters (it groups a scene's occluders)");
     ViewshedOptions vo;
@@ -91,26 +100,42 @@ TerrainLaunch checkTerrain(const SceneOptions& s, const TerrainCliOptions& t) {
     checkViewshedOptions(vo);  // the engine's checks, named by the options here
     if (!(t.exaggeration >= 0.0) || !std::isfinite(t.exaggeration))
         throw InputError("--exaggeration: expected a positive number (0 = automatic)");
-    auto dem = std::make_shared<const Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0, 0));
     TerrainLaunch launch;
     launch.source = s.scenePath;
     launch.options = vo;
     launch.exaggeration = t.exaggeration;
-    const Heightfield& f = dem->field;
+    std::unique_ptr<GeoTiffRowSource> header;
+    if (readLargeInWindow) {
+        header = GeoTiffRowSource::open(s.scenePath);  // nullptr: not one the streaming reader takes
+        if (header && std::size_t(header->width()) * std::size_t(header->height()) <= kReadInWindowCells) header.reset();
+    }
+    std::shared_ptr<const Dem> dem;
+    if (!header) dem = std::make_shared<const Dem>(readDemOrHeightmap(s.scenePath, 1.0, 1.0, 0));
+    const Dem& d = header ? header->header() : *dem;  // the header's field has no heights
+    const Heightfield& f = d.field;
     std::optional<glm::ivec2> cell;
     if (!t.observerCell.empty()) {
         cell = parseCellOption("--observer-cell", t.observerCell);
     } else if (!s.observer.empty()) {
         auto v = parseNumberList("--observer", s.observer, 2, 2, "X,Y (georeferenced coordinates of the raster)");
         try {
-            cell = cellOf(dem->info, f.nx, f.ny, v[0], v[1]);
+            cell = cellOf(d.info, f.nx, f.ny, v[0], v[1]);
         } catch (const InputError& e) {
             throw InputError(std::string("--observer: ") + e.what());
         }
     }
     if (cell) {
         try {
-            checkObserverCell(f, *cell);  // the engine's check; the option named here
+            if (header) {  // the ground under the observer: one block row decoded
+                float ground = 0.0f;
+                const bool inside = cell->x >= 0 && cell->y >= 0 && cell->x < f.nx && cell->y < f.ny;
+                if (inside) header->readRows(cell->y, 1, cell->x, 1, &ground, 1);
+                checkObserverCell(f.nx, f.ny, *cell, ground);
+            } else {
+                checkObserverCell(f, *cell);  // the engine's check; the option named here
+            }
+        } catch (const StreamReadError&) {
+            throw;  // a block that does not decode: the file's error, not the option's
         } catch (const InputError& e) {
             throw InputError(std::string(t.observerCell.empty() ? "--observer" : "--observer-cell") + ": " + e.what(),
                              e.field);
@@ -210,7 +235,7 @@ GuiLaunch checkGuiOptions(const GuiOptions& o) {
     g.scene = o.scene;
     refuseObserversOnTerrain(o.scene, o.observers);
     g.observers = o.observers;
-    if (isTerrain(o.scene)) g.terrain = checkTerrain(o.scene, o.terrain);
+    if (isTerrain(o.scene)) g.terrain = checkTerrain(o.scene, o.terrain, true);
     else g.request = frameRequest(o.scene);
     // The scene mode's solves, and the terrain mode's (also of the rasters opened later: the
     // viewer carries request.threads over to them).
@@ -259,7 +284,7 @@ RenderLaunch checkRenderOptions(const RenderOptions& o) {
     checkObserverPath(o, r);
     refuseObserversOnTerrain(o.scene, o.observers);
     r.observers = o.observers;
-    if (isTerrain(o.scene)) r.terrain = checkTerrain(o.scene, o.terrain);
+    if (isTerrain(o.scene)) r.terrain = checkTerrain(o.scene, o.terrain, false);
     else r.request = frameRequest(o.scene);
     return r;
 }

@@ -103,6 +103,8 @@ ViewerCommand selectedViewerCommand(const CLI::App& app, const GuiCommands& cmds
 // A raster opened in terrain mode, read and checked (a bad file or observer fails here).
 struct TerrainLaunch {
     std::string source;                      // the path
+    // The raster; null when `gui` reads it in the window (a large GeoTIFF: its header and the
+    // observer's cell were checked, the cells are read by the viewer's load job, with progress).
     std::shared_ptr<const Dem> dem;
     std::optional<glm::ivec2> observerCell;  // from --observer-cell or --observer X,Y; else the viewer's default
     ViewshedOptions options;

@@ -81,12 +81,13 @@ cli::LoadedScene loadViewerScene(const cli::SceneOptions& opts) {
 }
 
 TerrainSource terrainSource(const cli::TerrainLaunch& t) {
-    TerrainSource src;
+    // Read already, or (dem null: a large raster) read by the load job as a dropped file is.
+    TerrainSource src = t.dem ? TerrainSource{} : terrainFileSource(t.source, t.options);
     src.source = t.source;
     src.options = t.options;
     src.exaggeration = t.exaggeration;
     src.observerCell = t.observerCell;
-    src.load = [dem = t.dem] { return *dem; };
+    if (t.dem) src.load = [dem = t.dem] { return *dem; };
     return src;
 }
 
