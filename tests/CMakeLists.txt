@@ -145,3 +145,12 @@ if(VANTAGE_BUILD_BENCH)
     endforeach()
   endif()
 endif()
+
+# The frozen terrain sweep (tests/bench/terrain_sweep_reference.h) is compiled as the engine
+# compiles its kernels (-fno-math-errno, engine/CMakeLists.txt): otherwise GCC contracts some of
+# its multiply-adds differently and its bits are not those of the kernel it froze.
+foreach(_terrain_ref_user test_terrain_reference bench_viewshed)
+  if(TARGET ${_terrain_ref_user})
+    target_compile_options(${_terrain_ref_user} PRIVATE -fno-math-errno)
+  endif()
+endforeach()
