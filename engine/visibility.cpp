@@ -318,246 +318,194 @@ struct Sweeper {
 
     // Sweep one region with the generic update: far axes outward, near axes over {c, c+1}.
     void sweepRegionGeneric(const Region<D>& r) {
-        if (K > 1) star::forEachInRegion<D>(ax, r, [&](const int* c) { updateStretch(c); });
+        if (K > 1) star::forEachInRegion<D>(ax, r, [&](const int* c) { updateKink(c); });
         else star::forEachInRegion<D>(ax, r, [&](const int* c) { updateGeneric(c); });
     }
 
-    // Outward positions [t0, t1) of the row (j[, k]) of a quadrant / octant on side sx with
-    // K >= 2. The nodes within K cells of the observer on every axis (m <= K: the first outward
-    // positions of the rows with max(v, w) <= K) by updateStretch; the others by
-    // rowStretchFast, the same update in float arithmetic organised in passes over the row:
-    //   pass 1, per plane family P and q = 1 .. K-1 (vectorised, gathers): Q_i = min(Q_i, phi at
-    //     the q-th plane of P crossed by the ray from node i), kept where the crossing lies inside
-    //     the stretch (q m < K |d_P|, always true for the dominant family);
-    //   pass 2 (vectorised): psi interpolated on the K-th plane of the dominant axis, split as
-    //     a_i psi_{i - K} + b_i, where a_i is the weight on the one node of the face that can lie
-    //     on this row (x dominant and the face's corner on this row and layer), b_i the rest;
-    //   pass 3: psi_i = min(Q_i, a_i psi_{i-K} + b_i), a recurrence of distance K along the row.
-    // scratch: 4 rows (U = |i - o_x|, Q, a, b).
-    void rowSegmentStretch(int sx, int j, int k, int t0, int t1, float* scratch) {
-        const int iFirst = ax[0].farFirst(sx);
-        const double vv = std::abs(j - o[1]), ww = D == 3 ? std::abs(k - o[2]) : 0.0;
-        int tNear = t0;
-        if (std::max(vv, ww) <= double(K))
-            while (tNear < t1 && std::abs(iFirst + sx * tNear - o[0]) <= double(K)) ++tNear;
-        int c[3] = {0, j, k};
-        for (int t = t0; t < tNear; ++t) {
-            c[0] = iFirst + sx * t;
+    // ---- K >= 2: the ray followed back K cells where the upwind face straddles a kink. ------
+    //
+    // Following the ray K cells (updateStretch) is what keeps a shadow edge sharp, but it costs
+    // about 2K interpolations of phi a node. It is needed only where the interpolation of psi on
+    // the upwind face is wrong by more than rounding: where psi has a kink between the face's
+    // nodes (a shadow edge, or a crease of phi carried along a ray). Elsewhere psi is smooth on
+    // the face and the one-cell update (eq. 2.3, updateGeneric / rowSegment) gives the same
+    // answer to O(h^2). So for K >= 2 every node n first looks at the second difference of psi
+    // along each in-plane axis b of its upwind face (App. A.1), at the face's first node x_f
+    // (axis A stepped toward the observer):
+    //     D_b = psi(x_f) - 2 psi(x_f - sign(d_b) e_b) + psi(x_f - 2 sign(d_b) e_b),
+    // nodes between n and the observer, computed before n in the star-shaped order. Where psi is
+    // smooth |D_b| ~ h^2 |psi''|; across a kink |D_b| ~ h |jump of the slope|. If every
+    // |D_b| <= kKinkSlope h (h the smallest spacing) and |d_b| >= 2 on every in-plane axis, n gets
+    // the one-cell update; otherwise it gets updateStretch (as it does within K cells of the
+    // observer). kKinkSlope = 0.03, a jump of the slope of psi of 3 %, was chosen on the analytic
+    // scenes (docs/visibility.md): 0.01 flags twice as many nodes for the same largest error,
+    // 0.1 lets smeared edges through (2D 1025^2, K = 8: 2.7h instead of 1.7h).
+    static constexpr double kKinkSlope = 0.03;
+
+    // One node with K >= 2 (observer's cell, strips, slabs, and the rows' fallback): as above.
+    inline void updateKink(const int* c) {
+        double d[D], ad[D];
+        std::size_t idx = 0;
+        for (int a = 0; a < D; ++a) {
+            d[a] = c[a] - o[a];
+            ad[a] = std::abs(d[a]);
+            idx += std::size_t(c[a]) * std::size_t(stride[a]);
+        }
+        int A = 0;
+        for (int a = 1; a < D; ++a)
+            if (ad[a] > ad[A]) A = a;
+        if (ad[A] <= double(K)) {
             updateStretch(c);
+            return;
         }
-        if (tNear < t1) rowStretchFast(sx, j, k, tNear, t1, scratch);
-    }
-
-    // See rowSegmentStretch. Offsets count toward the observer from node i: a point at offsets
-    // (f_x, f_y, f_z) lies between the nodes at integer offsets l_b = floor(f_b) and l_b + 1 on
-    // each axis, with weight f_b - l_b on the latter; l_b <= ceil(|d_b|) - 1 (the node past the
-    // observer is never read; the nodes read lie between node i and the observer's near nodes,
-    // all computed before it in the star-shaped order).
-    struct RowGeom {
-        const float* F;  // phi at the row's node 0
-        float* P0;       // psi at the row's node 0
-        int i0, sx;      // node of position 0 (of the segment), outward step
-        float v, w;
-        int Ly, Lz;      // ceil(|d_y|) - 1, ceil(|d_z|) - 1
-        int tx, ty, tz;  // steps toward the observer in the linear index
-    };
-
-    // ceil(u) - 1 for u > 0, in integer operations (GCC 12 does not vectorise int(ceil(u))).
-    static int ceilMinusOne(float u) {
-        const int ui = int(u);
-        return float(ui) == u ? ui - 1 : ui;
-    }
-
-    // f interpolated on the plane of axis P at integer offset q, the other offsets (>= 0) given
-    // (Lx = ceil(u) - 1). Offsets are >= 0, so int() is floor().
-    template <int P>
-    static float samplePlane(const float* __restrict f, const RowGeom& r, int i, int q, float fx, float fy,
-                             float fz, int Lx) {
-        int base = i;
-        float wx = 0.0f, wy = 0.0f, wz = 0.0f;
-        if constexpr (P == 0) base += q * r.tx;
-        else {
-            const int lx = std::min(int(fx), Lx);
-            wx = fx - float(lx);
-            base += lx * r.tx;
-        }
-        if constexpr (P == 1) base += q * r.ty;
-        else {
-            const int ly = std::min(int(fy), r.Ly);
-            wy = fy - float(ly);
-            base += ly * r.ty;
-        }
-        if constexpr (D == 3) {
-            if constexpr (P == 2) base += q * r.tz;
-            else {
-                const int lz = std::min(int(fz), r.Lz);
-                wz = fz - float(lz);
-                base += lz * r.tz;
+        const std::ptrdiff_t base = std::ptrdiff_t(idx) - (d[A] > 0 ? stride[A] : -stride[A]);
+        const float tau = kinkTau();
+        for (int b = 0; b < D; ++b) {
+            if (b == A) continue;
+            const std::ptrdiff_t sb = d[b] > 0 ? -stride[b] : stride[b];
+            if (ad[b] < 2.0 || !(std::abs(psi[base] - 2.0f * psi[base + sb] + psi[base + 2 * sb]) <= tau)) {
+                updateStretch(c);
+                return;
             }
         }
-        (void)wz;
-        // The in-plane axes: a (x, or y on an x plane) and, in 3D, b (z, or y on a z plane).
-        const int sa = P == 0 ? r.ty : r.tx;
-        const float wa = P == 0 ? wy : wx;
-        if constexpr (D == 2) {
-            const float f0 = f[base], f1 = f[base + sa];
-            return f0 + wa * (f1 - f0);
-        } else {
-            const int sb = P == 2 ? r.ty : r.tz;
-            const float wb = P == 2 ? wy : wz;
-            const float f00 = f[base], f10 = f[base + sa], f01 = f[base + sb], f11 = f[base + sa + sb];
-            const float r0 = f00 + wa * (f10 - f00), r1 = f01 + wa * (f11 - f01);
-            return r0 + wb * (r1 - r0);
-        }
+        updateGeneric(c);
     }
+    float kinkTau() const { return float(kKinkSlope * g.minSpacing()); }
 
-    // Pass 1 for the planes of axis P: Q_t = min(Q_t, phi at the q-th crossing) where it lies
-    // inside the stretch.
-    template <int P>
-    void crossingPass(const RowGeom& rg, int n, const float* __restrict U, float* __restrict Q) const {
-        const RowGeom r = rg;  // a local copy: its fields become loop-invariant scalars
-        const float fK = float(K);
-        for (int q = 1; q < K; ++q) {
-            const float fq = float(q);
-            auto insideAt = [&](int t) {
-                const float u = U[t];
-                const float m = std::max(u, std::max(r.v, r.w));
-                return fq * m < fK * (P == 0 ? u : P == 1 ? r.v : r.w);
-            };
-            // The crossing lies inside the stretch on a prefix of the row (P = y, z: m grows with
-            // t) or a suffix (P = x): the loop runs there only (the test stays in it, so the
-            // values are the same as over the whole row).
-            int lo = 0, hi = n;
-            if constexpr (P == 0) {
-                int a = 0, b = n;  // first inside position: insideAt is false, then true
-                while (a < b) {
-                    const int mid = (a + b) / 2;
-                    if (insideAt(mid)) b = mid;
-                    else a = mid + 1;
-                }
-                lo = a;
-            } else {
-                int a = 0, b = n;  // first outside position
-                while (a < b) {
-                    const int mid = (a + b) / 2;
-                    if (insideAt(mid)) a = mid + 1;
-                    else b = mid;
-                }
-                hi = a;
-            }
-            // Gathers from phi, stores to Q (scratch): independent.
-#pragma GCC ivdep
-            for (int t = lo; t < hi; ++t) {
-                const float u = U[t];
-                const float m = std::max(u, std::max(r.v, r.w));
-                const float dP = P == 0 ? u : P == 1 ? r.v : r.w;
-                const bool inside = fq * m < fK * dP;
-                const float sp = fq / dP;
-                const float fx = std::min(sp * u, u), fy = std::min(sp * r.v, r.v), fz = std::min(sp * r.w, r.w);
-                const float val = samplePlane<P>(r.F, r, r.i0 + r.sx * t, q, fx, fy, fz, ceilMinusOne(u));
-                Q[t] = inside ? std::min(Q[t], val) : Q[t];
+    // Outward positions [t0, t1) of the row (j[, k]) of a quadrant / octant on side sx with
+    // K >= 2: the nodes within K cells of the observer (m <= K: the first outward positions of
+    // the rows with max(v, w) <= K) by updateStretch; the others as rowSegment (K = 1: range A
+    // vectorised, range B the recurrence along the row), with the kink test of updateKink and
+    // updateStretch where it fails. Range A: the one-cell update and the test vectorised over
+    // the row (the face lies on earlier rows / layers), then updateStretch on the flagged nodes
+    // (a y- or z-dominant node reads nothing of its own row). Range B: the coefficients and the
+    // test's terms off this row vectorised, then the recurrence, node by node, which finishes
+    // each node's test with psi of the node before it and takes updateStretch where it fails.
+    // scratch: 5 rows.
+    template <bool k3>
+    void rowSegmentKink(int sx, int j, int k, int t0, int t1, float* scratch) {
+        const AxisSplit& X = ax[0];
+        const int iFirst = X.farFirst(sx);
+        const double v = std::abs(j - o[1]), w = k3 ? std::abs(k - o[2]) : 0.0;
+        int c[3] = {0, j, k};
+        if (std::max(v, w) <= double(K)) {
+            while (t0 < t1 && std::abs(iFirst + sx * t0 - o[0]) <= double(K)) {
+                c[0] = iFirst + sx * t0++;
+                updateStretch(c);
             }
         }
-    }
-
-    // Pass 2 where the dominant axis is A (1 or 2: y or z, for positions [t0, t1)): psi on the
-    // K-th plane of A, all of it on earlier rows or layers (a = 0).
-    template <int A>
-    void farEndPass(const RowGeom& rg, int t0, int t1, const float* __restrict U, float* __restrict Cb) const {
-        const RowGeom r = rg;
-        const float fK = float(K);
-        const float m = A == 1 ? r.v : r.w;
-        const float sp = fK / m;
-        const float fy = std::min(sp * r.v, r.v), fz = std::min(sp * r.w, r.w);
-        // Gathers from earlier rows of psi, stores to Cb (scratch): independent.
-#pragma GCC ivdep
-        for (int t = t0; t < t1; ++t) {
-            const float u = U[t];
-            const float fx = std::min(sp * u, u);
-            Cb[t] = samplePlane<A>(r.P0, r, r.i0 + r.sx * t, K, fx, fy, fz, ceilMinusOne(u));
-        }
-    }
-
-    void rowStretchFast(int sx, int j, int k, int t0, int t1, float* scratch) {
-        const int n = t1 - t0;
-        float* __restrict U = scratch;
-        float* __restrict Q = U + g.n[0];
-        float* __restrict Ca = Q + g.n[0];
-        float* __restrict Cb = Ca + g.n[0];
-        RowGeom r;
+        if (t0 >= t1) return;
         const std::size_t rowBase = std::size_t(j) * std::size_t(stride[1]) +
-                                    (D == 3 ? std::size_t(k) * std::size_t(stride[D - 1]) : 0);
-        r.F = phi + rowBase;
-        r.P0 = psi + rowBase;
-        r.sx = sx;
-        r.i0 = ax[0].farFirst(sx) + sx * t0;
-        r.v = float(std::abs(j - o[1]));
-        r.w = D == 3 ? float(std::abs(k - o[D - 1])) : 0.0f;
-        r.Ly = int(std::ceil(r.v)) - 1;
-        r.Lz = D == 3 ? int(std::ceil(r.w)) - 1 : 0;
-        r.tx = -sx;
-        r.ty = int(j > o[1] ? -stride[1] : stride[1]);
-        r.tz = D == 3 ? int(k > o[D - 1] ? -stride[D - 1] : stride[D - 1]) : 0;
+                                    (k3 ? std::size_t(k) * std::size_t(stride[D - 1]) : 0);
+        float* P0 = psi + rowBase;
+        const float* F = phi + rowBase;
+        const std::ptrdiff_t dy = j > o[1] ? -stride[1] : stride[1];
+        const std::ptrdiff_t dz = k3 ? (k > o[D - 1] ? -stride[D - 1] : stride[D - 1]) : 0;
+        // Rows two steps toward the observer exist (and are upwind) only where |d| >= 2.
+        const bool y2 = v >= 2.0, z2 = !k3 || w >= 2.0;
+        const float* Py = P0 + dy;
+        const float* Pz = k3 ? P0 + dz : nullptr;
+        const float* Pyz = k3 ? P0 + dy + dz : nullptr;
+        const float* Pyy = y2 ? P0 + 2 * dy : Py;          // row j - 2 sy
+        const float* Pzz = k3 && z2 ? P0 + 2 * dz : Pz;    // row k - 2 sz
         const float ox = float(o[0]);
-        const float* __restrict F = r.F;
-        float* P0 = r.P0;
-        for (int t = 0; t < n; ++t) {
-            const int i = r.i0 + sx * t;
-            U[t] = float(sx) * (float(i) - ox);
-            Q[t] = F[i];
-        }
-        // Pass 1: the crossings.
-        crossingPass<0>(r, n, U, Q);
-        crossingPass<1>(r, n, U, Q);
-        if constexpr (D == 3) crossingPass<2>(r, n, U, Q);
-        // Pass 2: the far end. x dominates (u >= max(v, w)) from tB on (u grows with t).
-        const float mvw = std::max(r.v, r.w);
-        int tB = 0;
-        while (tB < n && U[tB] < mvw) ++tB;
-        if (tB > 0) {
-            if (D == 2 || r.v >= r.w) farEndPass<1>(r, 0, tB, U, Cb);
-            else if constexpr (D == 3) farEndPass<2>(r, 0, tB, U, Cb);
-            for (int t = 0; t < tB; ++t) Ca[t] = 0.0f;
-        }
-        const float fK = float(K);
-        // Reads of psi on earlier rows (the node on this row goes to a, not read), stores to
-        // scratch: independent.
-#pragma GCC ivdep
-        for (int t = tB; t < n; ++t) {
-            const float u = U[t];
-            const float sp = fK / u;
-            const float fy = std::min(sp * r.v, r.v), fz = std::min(sp * r.w, r.w);
-            const int i = r.i0 + sx * t;
-            const int ly = std::min(int(fy), r.Ly);
-            const float wy = fy - float(ly);
-            int base = i + K * r.tx + ly * r.ty;
-            float a, b;
-            if constexpr (D == 2) {
-                // The node at (K, 0) is on this row: its weight goes to a.
-                const bool onRow = ly == 0;
-                const float f0 = onRow ? 0.0f : P0[base];
-                a = onRow ? 1.0f - wy : 0.0f;
-                b = (1.0f - wy) * f0 + wy * P0[base + r.ty];
+        const float tau = kinkTau();
+        const double m = k3 ? std::max(v, w) : v;
+        const double iB = sx > 0 ? std::ceil(o[0] + m) : std::floor(o[0] - m);
+        const int tB = int(std::clamp(sx * (iB - iFirst), 0.0, double(X.farCount(sx))));
+        const int a0 = t0, a1 = std::min(t1, tB);
+        if (a0 < a1) {
+            // Range A: the face on row j - sy (y dominant) or layer k - sz (z dominant).
+            const float* R1;
+            const float* R2 = nullptr;
+            const float* R3;  // two steps along the face's other in-plane axis (3D)
+            float c2 = 0.0f;
+            bool other2;
+            if (!k3 || v >= w) {
+                R1 = Py;
+                R2 = Pyz;
+                c2 = k3 ? float(w / v) : 0.0f;
+                R3 = k3 && z2 ? P0 + dy + 2 * dz : Py;
+                other2 = z2;
             } else {
-                (void)fz;
-                const int lz = std::min(int(fz), r.Lz);
-                const float wz = fz - float(lz);
-                base += lz * r.tz;
-                const bool onRow = ly == 0 && lz == 0;
-                const float f00 = onRow ? 0.0f : P0[base];
-                a = onRow ? (1.0f - wy) * (1.0f - wz) : 0.0f;
-                b = (1.0f - wy) * (1.0f - wz) * f00 + wy * (1.0f - wz) * P0[base + r.ty] +
-                    (1.0f - wy) * wz * P0[base + r.tz] + wy * wz * P0[base + r.ty + r.tz];
+                R1 = Pz;
+                R2 = Pyz;
+                c2 = float(v / w);
+                R3 = y2 ? P0 + 2 * dy + dz : Pz;
+                other2 = y2;
             }
-            Ca[t] = a;
-            Cb[t] = b;
+            const float invM = float(1.0 / m);
+            const int ilo = std::min(iFirst + sx * a0, iFirst + sx * (a1 - 1));
+            const int ihi = std::max(iFirst + sx * a0, iFirst + sx * (a1 - 1));
+            const float fsx = float(sx);
+            const float oneMinusC2 = 1.0f - c2;
+            float* __restrict flag = scratch;  // by i - ilo
+            const float tauOther = other2 ? tau : -1.0f;  // |D| <= -1 fails: every node flagged
+            for (int i = ilo; i <= ihi; ++i) {
+                const float u = fsx * (float(i) - ox);
+                const float wx = std::min(1.0f, u * invM);
+                const float r1 = R1[i] + wx * (R1[i - sx] - R1[i]);
+                float val = r1;
+                if constexpr (k3) {
+                    const float r2 = R2[i] + wx * (R2[i - sx] - R2[i]);
+                    val = oneMinusC2 * r1 + c2 * r2;
+                }
+                P0[i] = std::min(F[i], val);
+                // The test along x on the face (u >= 2: node i - 2 sx lies on this side), and
+                // along its other in-plane axis (3D).
+                const float dx = R1[i] - 2.0f * R1[i - sx] + R1[i - 2 * sx];
+                bool bad = !(std::abs(dx) <= tau) || !(u >= 2.0f);
+                if constexpr (k3) bad = bad || !(std::abs(R1[i] - 2.0f * R2[i] + R3[i]) <= tauOther);
+                flag[i - ilo] = bad ? 1.0f : 0.0f;
+            }
+            for (int i = ilo; i <= ihi; ++i) {
+                if (flag[i - ilo] == 0.0f) continue;
+                c[0] = i;
+                updateStretch(c);
+            }
         }
-        // Pass 3: the recurrence (distance K: the node at offset K on this row).
-        const int back = K * r.tx;
-        for (int t = 0; t < n; ++t) {
-            const int i = r.i0 + sx * t;
-            const float tail = Ca[t] != 0.0f ? Ca[t] * P0[i + back] + Cb[t] : Cb[t];
-            P0[i] = std::min(Q[t], tail);
+        // Range B: the face on column i - sx. Coefficients as rowSegment's, and the terms of the
+        // test off this row: D_y = psi_{i-sx} - (2 Py[i-sx] - Pyy[i-sx]), likewise D_z.
+        const int b0 = std::max(t0, tB);
+        const int nB = t1 - b0;
+        if (nB <= 0) return;
+        const float fv = float(v), fw = float(w);
+        const int ib = iFirst + sx * b0;
+        float* __restrict ca = scratch;
+        float* __restrict cb = ca + X.n;
+        float* __restrict ey = cb + X.n;
+        float* __restrict ez = ey + X.n;
+        for (int q = 0; q < nB; ++q) {
+            const int i = ib + sx * q;
+            const float u = float(sx) * (float(i) - ox);
+            const float inv = 1.0f / u;
+            const float wy = std::min(1.0f, fv * inv);
+            if constexpr (k3) {
+                const float wz = std::min(1.0f, fw * inv);
+                ca[q] = (1.0f - wy) * (1.0f - wz);
+                cb[q] = (1.0f - wz) * (wy * Py[i - sx]) + wz * ((1.0f - wy) * Pz[i - sx] + wy * Pyz[i - sx]);
+                ez[q] = 2.0f * Pz[i - sx] - Pzz[i - sx];
+            } else {
+                (void)fw;
+                ca[q] = 1.0f - wy;
+                cb[q] = wy * Py[i - sx];
+            }
+            ey[q] = 2.0f * Py[i - sx] - Pyy[i - sx];
+        }
+        const float tauY = y2 ? tau : -1.0f, tauZ = z2 ? tau : -1.0f;
+        float p = P0[ib - sx];
+        for (int q = 0; q < nB; ++q) {
+            const int i = ib + sx * q;
+            bool bad = !(std::abs(p - ey[q]) <= tauY);
+            if constexpr (k3) bad = bad || !(std::abs(p - ez[q]) <= tauZ);
+            if (bad) {
+                c[0] = i;
+                updateStretch(c);
+                p = P0[i];
+            } else {
+                p = std::min(F[i], ca[q] * p + cb[q]);
+                P0[i] = p;
+            }
         }
     }
 
@@ -797,8 +745,8 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
     for (std::size_t i = 0; i < items.size(); ++i) progress[i].value.store(0, std::memory_order_relaxed);
 
     const std::size_t rowLen = std::size_t(g.n[0]);
-    // Per thread: 2 rows (K = 1: range B's coefficients) or 4 (K >= 2: rowStretchFast).
-    const std::size_t scratchRows = sw.K > 1 ? 4 : 2;
+    // Per thread: 2 rows (K = 1: range B's coefficients) or 5 (K >= 2: rowSegmentKink).
+    const std::size_t scratchRows = sw.K > 1 ? 5 : 2;
     if (impl_->scratch.size() < scratchRows * rowLen * threads)
         impl_->scratch.assign(scratchRows * rowLen * threads, 0.0f);
 
@@ -851,7 +799,7 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
                     for (int t0 = 0; t0 < nxFar; t0 += kChunk, ++chunk) {
                         int t1 = std::min(nxFar, t0 + kChunk);
                         if (item.prev >= 0) spinWaitAtLeast(progress[item.prev].value, chunk + 1);
-                        if (sw.K > 1) sw.rowSegmentStretch(sx, j, 0, t0, t1, scratchA);
+                        if (sw.K > 1) sw.template rowSegmentKink<false>(sx, j, 0, t0, t1, scratchA);
                         else sw.template rowSegment<false>(sx, rowBase, dy, 0, v, 0.0, t0, t1, scratchA,
                                                            scratchB);
                         parallel::publish(progress[it], chunk + 1);
@@ -869,7 +817,7 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
                     int j = Y.farFirst(sy) + sy * tj;
                     double v = std::abs(j - sw.o[1]);
                     for (int sx = -1; sx <= 1; sx += 2) {
-                        if (sw.K > 1) sw.rowSegmentStretch(sx, j, k, 0, X.farCount(sx), scratchA);
+                        if (sw.K > 1) sw.template rowSegmentKink<true>(sx, j, k, 0, X.farCount(sx), scratchA);
                         else sw.template rowSegment<true>(sx, g.index(0, j, k), dy, dz, v, w, 0,
                                                           X.farCount(sx), scratchA, scratchB);
                     }
@@ -907,7 +855,7 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
                 const int j = Y.farFirst(sy) + sy * tj;
                 const double v = std::abs(j - sw.o[1]);
                 for (int sx = -1; sx <= 1; sx += 2) {
-                    if (sw.K > 1) sw.rowSegmentStretch(sx, j, k, 0, X.farCount(sx), scratchA);
+                    if (sw.K > 1) sw.template rowSegmentKink<true>(sx, j, k, 0, X.farCount(sx), scratchA);
                     else sw.template rowSegment<true>(sx, g.index(0, j, k), dy, dz, v, w, 0, X.farCount(sx),
                                                       scratchA, scratchB);
                 }
