@@ -51,6 +51,7 @@
 #include <limits>
 #include <thread>
 #include <vector>
+#include <cstdlib>
 
 
 namespace vantage {
@@ -362,15 +363,78 @@ struct Sweeper {
         const float tau = kinkTau();
         for (int b = 0; b < D; ++b) {
             if (b == A) continue;
+            if (ad[b] < 2.0) continue;  // a near axis: weight <= 2 / |d_A| on the face (see top)
             const std::ptrdiff_t sb = d[b] > 0 ? -stride[b] : stride[b];
-            if (ad[b] < 2.0 || !(std::abs(psi[base] - 2.0f * psi[base + sb] + psi[base + 2 * sb]) <= tau)) {
+            if (!(std::abs(psi[base] - 2.0f * psi[base + sb] + psi[base + 2 * sb]) <= tau)) {
                 updateStretch(c);
                 return;
             }
         }
         updateGeneric(c);
     }
-    float kinkTau() const { return float(kKinkSlope * g.minSpacing()); }
+    float kinkTau() const { static const double a = getenv("KS") ? atof(getenv("KS")) : kKinkSlope; return float(a * g.minSpacing()); }
+
+    // updateStretch for a node of a quadrant / octant row (every axis far, m > K), in float:
+    // the same crossings and the same far end, for the flagged nodes of rowSegmentKink. Offsets
+    // count toward the observer; on each axis b the integer offset is clamped to ceil(|d_b|) - 1
+    // (the node past the observer is never read) and f interpolated between it and the next.
+    struct FarRow {
+        float ad[3];               // |d_y|, |d_z| filled per row; |d_x| per node
+        int lmax[3];               // ceil(|d_b|) - 1 (x per node)
+        std::ptrdiff_t step[3];    // memory step toward the observer
+    };
+    FarRow farRow(int sx, int j, int k) const {
+        FarRow r{};
+        r.step[0] = -sx;
+        r.ad[1] = float(std::abs(j - o[1]));
+        r.lmax[1] = int(std::ceil(std::abs(j - o[1]))) - 1;
+        r.step[1] = j > o[1] ? -stride[1] : stride[1];
+        if constexpr (D == 3) {
+            r.ad[2] = float(std::abs(k - o[2]));
+            r.lmax[2] = int(std::ceil(std::abs(k - o[2]))) - 1;
+            r.step[2] = k > o[2] ? -stride[2] : stride[2];
+        }
+        return r;
+    }
+    // f on the plane of axis P at integer offset q from node idx, at the point s d back.
+    static float farSample(const float* f, const FarRow& r, std::size_t idx, int P, int q, float s) {
+        std::ptrdiff_t base = std::ptrdiff_t(idx) + q * r.step[P];
+        float wt[2];
+        std::ptrdiff_t st[2];
+        int nb = 0;
+        for (int b = 0; b < D; ++b) {
+            if (b == P) continue;
+            const float fb = std::min(s * r.ad[b], r.ad[b]);
+            const int l = std::min(int(fb), r.lmax[b]);
+            wt[nb] = fb - float(l);
+            st[nb++] = r.step[b];
+            base += l * r.step[b];
+        }
+        const float* p = f + base;
+        const float r0 = p[0] + wt[0] * (p[st[0]] - p[0]);
+        if constexpr (D == 2) {
+            return r0;
+        } else {
+            const float r1 = p[st[1]] + wt[0] * (p[st[0] + st[1]] - p[st[1]]);
+            return r0 + wt[1] * (r1 - r0);
+        }
+    }
+    // Out of line: rare (flagged nodes), and it would crowd the rows' loops.
+    [[gnu::noinline]] void walkFar(FarRow r, int i, std::size_t idx) {
+        r.ad[0] = std::abs(float(i) - float(o[0]));
+        r.lmax[0] = int(std::ceil(r.ad[0])) - 1;
+        int A = 0;
+        for (int a = 1; a < D; ++a)
+            if (r.ad[a] > r.ad[A]) A = a;
+        const float m = r.ad[A], fK = float(K);
+        float best = phi[idx];
+        for (int P = 0; P < D; ++P) {
+            const float inv = 1.0f / r.ad[P];
+            for (int q = 1; q < K && float(q) * m < fK * r.ad[P]; ++q)
+                best = std::min(best, farSample(phi, r, idx, P, q, float(q) * inv));
+        }
+        psi[idx] = std::min(best, farSample(psi, r, idx, A, K, fK / m));
+    }
 
     // Outward positions [t0, t1) of the row (j[, k]) of a quadrant / octant on side sx with
     // K >= 2: the nodes within K cells of the observer (m <= K: the first outward positions of
@@ -384,6 +448,12 @@ struct Sweeper {
     // scratch: 5 rows.
     template <bool k3>
     void rowSegmentKink(int sx, int j, int k, int t0, int t1, float* scratch) {
+        // sx as a constant: the loops over the row then vectorise for either direction.
+        if (sx > 0) rowSegmentKinkSx<k3, 1>(j, k, t0, t1, scratch);
+        else rowSegmentKinkSx<k3, -1>(j, k, t0, t1, scratch);
+    }
+    template <bool k3, int sx>
+    void rowSegmentKinkSx(int j, int k, int t0, int t1, float* scratch) {
         const AxisSplit& X = ax[0];
         const int iFirst = X.farFirst(sx);
         const double v = std::abs(j - o[1]), w = k3 ? std::abs(k - o[2]) : 0.0;
@@ -410,6 +480,7 @@ struct Sweeper {
         const float* Pzz = k3 && z2 ? P0 + 2 * dz : Pz;    // row k - 2 sz
         const float ox = float(o[0]);
         const float tau = kinkTau();
+        const FarRow fr = farRow(sx, j, k);
         const double m = k3 ? std::max(v, w) : v;
         const double iB = sx > 0 ? std::ceil(o[0] + m) : std::floor(o[0] - m);
         const int tB = int(std::clamp(sx * (iB - iFirst), 0.0, double(X.farCount(sx))));
@@ -440,7 +511,7 @@ struct Sweeper {
             const float fsx = float(sx);
             const float oneMinusC2 = 1.0f - c2;
             float* __restrict flag = scratch;  // by i - ilo
-            const float tauOther = other2 ? tau : -1.0f;  // |D| <= -1 fails: every node flagged
+            const float tauOther = other2 ? tau : 1e30f;  // |d| < 2 on that axis: no test (see updateKink)
             for (int i = ilo; i <= ihi; ++i) {
                 const float u = fsx * (float(i) - ox);
                 const float wx = std::min(1.0f, u * invM);
@@ -454,15 +525,12 @@ struct Sweeper {
                 // The test along x on the face (u >= 2: node i - 2 sx lies on this side), and
                 // along its other in-plane axis (3D).
                 const float dx = R1[i] - 2.0f * R1[i - sx] + R1[i - 2 * sx];
-                bool bad = !(std::abs(dx) <= tau) || !(u >= 2.0f);
-                if constexpr (k3) bad = bad || !(std::abs(R1[i] - 2.0f * R2[i] + R3[i]) <= tauOther);
+                bool bad = (u >= 2.0f) & !(std::abs(dx) <= tau);  // u < 2: no test (see updateKink)
+                if constexpr (k3) bad = bad | !(std::abs(R1[i] - 2.0f * R2[i] + R3[i]) <= tauOther);
                 flag[i - ilo] = bad ? 1.0f : 0.0f;
             }
-            for (int i = ilo; i <= ihi; ++i) {
-                if (flag[i - ilo] == 0.0f) continue;
-                c[0] = i;
-                updateStretch(c);
-            }
+            for (int i = ilo; i <= ihi; ++i)
+                if (flag[i - ilo] != 0.0f) walkFar(fr, i, rowBase + std::size_t(i));
         }
         // Range B: the face on column i - sx. Coefficients as rowSegment's, and the terms of the
         // test off this row: D_y = psi_{i-sx} - (2 Py[i-sx] - Pyy[i-sx]), likewise D_z.
@@ -492,21 +560,49 @@ struct Sweeper {
             }
             ey[q] = 2.0f * Py[i - sx] - Pyy[i - sx];
         }
-        const float tauY = y2 ? tau : -1.0f, tauZ = z2 ? tau : -1.0f;
+        const float tauY = y2 ? tau : 1e30f, tauZ = z2 ? tau : 1e30f;
+        // The recurrence four nodes per dependent step, as rowSegment's (the maps
+        // p -> min(C, A p + B) compose), then the four tests with the psi now known before each
+        // node; a block where one fails is redone node by node.
+        auto passes = [&](float prev, int q) {
+            bool ok = std::abs(prev - ey[q]) <= tauY;
+            if constexpr (k3) ok = ok && std::abs(prev - ez[q]) <= tauZ;
+            return ok;
+        };
         float p = P0[ib - sx];
-        for (int q = 0; q < nB; ++q) {
-            const int i = ib + sx * q;
-            bool bad = !(std::abs(p - ey[q]) <= tauY);
-            if constexpr (k3) bad = bad || !(std::abs(p - ez[q]) <= tauZ);
-            if (bad) {
-                c[0] = i;
-                updateStretch(c);
-                p = P0[i];
-            } else {
-                p = std::min(F[i], ca[q] * p + cb[q]);
-                P0[i] = p;
+        int q = 0;
+        for (; q + 4 <= nB; q += 4) {
+            float A[4], B[4], C[4];
+            float Ap = 1.0f, Bp = 0.0f, Cp = std::numeric_limits<float>::max();
+            for (int t = 0; t < 4; ++t) {
+                const float f = F[ib + sx * (q + t)];
+                const float a = ca[q + t], b = cb[q + t];
+                Cp = std::min(f, a * Cp + b);
+                Bp = a * Bp + b;
+                Ap = a * Ap;
+                A[t] = Ap;
+                B[t] = Bp;
+                C[t] = Cp;
             }
+            float out[4];
+            for (int t = 0; t < 4; ++t) out[t] = std::min(C[t], A[t] * p + B[t]);
+            bool ok = passes(p, q);
+            for (int t = 1; t < 4; ++t) ok = ok && passes(out[t - 1], q + t);
+            if (ok) {
+                for (int t = 0; t < 4; ++t) P0[ib + sx * (q + t)] = out[t];
+                p = out[3];
+                continue;
+            }
+            for (int t = 0; t < 4; ++t) p = kinkStep(fr, rowBase, ib + sx * (q + t), p, passes(p, q + t), ca[q + t], cb[q + t]);
         }
+        for (; q < nB; ++q) p = kinkStep(fr, rowBase, ib + sx * q, p, passes(p, q), ca[q], cb[q]);
+    }
+    // One node of rowSegmentKink's range B, psi of the node before it p: the one-cell update
+    // if the kink test passed, else updateStretch (walkFar). Returns psi of the node.
+    float kinkStep(const FarRow& fr, std::size_t rowBase, int i, float p, bool ok, float a, float b) {
+        if (ok) return psi[rowBase + std::size_t(i)] = std::min(phi[rowBase + std::size_t(i)], a * p + b);
+        walkFar(fr, i, rowBase + std::size_t(i));
+        return psi[rowBase + std::size_t(i)];
     }
 
     // ---- Fast kernels for the quadrants / octants (all axes far). --------------------------
@@ -751,7 +847,7 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
         impl_->scratch.assign(scratchRows * rowLen * threads, 0.0f);
 
     // 3D, K = 1: the regions with x near run on a compact copy of the x-near slab (compactX).
-    const bool compact = D == 3 && sw.K == 1;
+    const bool compact = D == 3;
     if (compact && impl_->slabPhi.size() < 2 * g.count() / std::size_t(g.n[0])) {
         impl_->slabPhi.assign(2 * g.count() / std::size_t(g.n[0]), 0.0f);
         impl_->slabPsi.assign(impl_->slabPhi.size(), 0.0f);
