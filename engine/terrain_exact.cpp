@@ -20,6 +20,7 @@
 // with no curvature (c = 0) and float heights plus a height offset they are the data itself.
 // Crossings are located with integer arithmetic (no floor of a rounded fraction).
 #include "engine/terrain.h"
+#include "engine/terrain_exact_pyramid.h"
 #include "engine/terrain_sweep.h"
 
 #include "engine/parallel.h"
@@ -28,6 +29,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <chrono>
+#include <cstdio>
 #include <limits>
 
 namespace vantage {
@@ -81,9 +84,39 @@ int crossingAboveSign(double n, double a, double k, double z0, double z1, double
     return exactSignOfProducts(ca, cb);
 }
 
+// The double quantities of one crossing (the inputs of the predicate): its fraction a/n of the way
+// from the observer, its terrain height (linear between the two nodes; k/n the weight of z1), its
+// distance and its curvature drop. One function for every walk, so that each walk gives every
+// crossing the same doubles (the verdict at an exact tie depends on them).
+struct CrossingValues {
+    double frac, zc, d, curv;
+};
+inline CrossingValues crossingValues(long long num, long long k, float z0, float z1, double invN, double D,
+                                     double ccOverD) {
+    const double numd = double(num), kd = double(k);
+    const double frac = numd * invN;
+    const double zc = k == 0 ? double(z0) : double(z0) + (kd * invN) * (double(z1) - double(z0));
+    const double d = frac * D;
+    return {frac, zc, d, ccOverD * d * d};  // the crossing's curvature drop: an input of the predicate
+}
+
+// Whether the crossing's terrain lies strictly above the sight line from zo to the target
+// altitude zt (rise = zt - zo), exactly: the height above the sight line in double decides unless
+// it is within a bound far above its rounding error (a few units in the last place of the heights
+// involved), then the exact predicate (top of the file).
+inline bool crossingAbove(const CrossingValues& v, long long n, long long num, long long k, float z0, float z1,
+                          double zo, double zt, double rise) {
+    const double above = v.zc - v.curv - (zo + v.frac * rise);
+    const double tol =
+        1e-12 * (std::abs(double(z0)) + std::abs(double(z1)) + std::abs(v.curv) + std::abs(zo) + std::abs(zt));
+    return above > tol || (above >= -tol && crossingAboveSign(double(n), double(num), double(k), double(z0),
+                                                              double(z1), v.curv, zo, zt) > 0);
+}
+
 struct WalkResult {
     double maxSlope = -std::numeric_limits<double>::infinity();
     bool blocked = false;
+    bool complete = true;  // false: stopped after maxCrossings crossings, neither blocked nor done
 };
 
 // Walks the crossings of the grid lines strictly between o and t, outward from the observer
@@ -94,7 +127,8 @@ struct WalkResult {
 // stopWhenBlocked, or as soon as the max slope exceeds stopAbove.
 template <bool kSlope>
 WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t, double ccOverD, double zt,
-                  bool decide, bool stopWhenBlocked, double stopAbove) {
+                  bool decide, bool stopWhenBlocked, double stopAbove,
+                  long long maxCrossings = std::numeric_limits<long long>::max()) {
     WalkResult r;
     const long long dx = t.x - o.x, dy = t.y - o.y;
     const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
@@ -109,9 +143,13 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
     long long qa = nxl > 0 ? nyl / nxl : 0, ra = nxl > 0 ? nyl % nxl : 0;
     long long qb = nyl > 0 ? nxl / nyl : 0, rb = nyl > 0 ? nxl % nyl : 0;
     const long long stepQa = qa, stepRa = ra, stepQb = qb, stepRb = rb;
-    while (true) {
+    for (long long visited = 0;; ++visited) {
         const bool haveA = a < nxl, haveB = b < nyl;
         if (!haveA && !haveB) break;
+        if (visited == maxCrossings) {
+            r.complete = false;
+            break;
+        }
         // Fraction a/nxl vs b/nyl: vertical first on a tie (both lines through one node).
         const bool vertical = haveA && (!haveB || a * nyl <= b * nxl);
         long long n, num, k;
@@ -164,33 +202,108 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
             }
         }
         if (z0 != z0 || z1 != z1) continue;  // nodata never blocks
-        const double numd = double(num), kd = double(k);
-        const double frac = numd * invN;
-        const double zc = k == 0 ? double(z0) : double(z0) + (kd * invN) * (double(z1) - double(z0));
-        const double d = frac * D;
-        const double curv = ccOverD * d * d;  // the crossing's curvature drop: an input of the predicate
-        if (decide && !r.blocked) {
-            // The terrain's height above the sight line, in double: decided here unless it is
-            // within a bound far above its rounding error (a few units in the last place of the
-            // heights involved), then by the exact predicate.
-            const double above = zc - curv - (zo + frac * rise);
-            const double tol =
-                1e-12 * (std::abs(double(z0)) + std::abs(double(z1)) + std::abs(curv) + std::abs(zo) + std::abs(zt));
-            const bool blocks = above > tol ||
-                                (above >= -tol && crossingAboveSign(double(n), numd, kd, double(z0), double(z1), curv,
-                                                                    zo, zt) > 0);
-            if (blocks) {
-                r.blocked = true;
-                if (stopWhenBlocked) break;
-            }
+        const CrossingValues v = crossingValues(num, k, z0, z1, invN, D, ccOverD);
+        if (decide && !r.blocked && crossingAbove(v, n, num, k, z0, z1, zo, zt, rise)) {
+            r.blocked = true;
+            if (stopWhenBlocked) break;
         }
         if constexpr (kSlope) {
-            const double slope = (zc - curv - zo) / d;
+            const double slope = (v.zc - v.curv - zo) / v.d;
             if (slope > r.maxSlope) r.maxSlope = slope;
             if (r.maxSlope > stopAbove) break;
         }
     }
     return r;
+}
+
+
+// The verdict of target t by the pyramid walk (engine/terrain_exact_pyramid.h): true if visible.
+// The crossings it decides exactly are R3's (walkR3's arithmetic: the same doubles).
+bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr, glm::ivec2 o, double zo,
+                      glm::ivec2 t, double ccOverD, double zt, terrain_exact::WalkCount& count) {
+    const long long dx = t.x - o.x, dy = t.y - o.y;
+    const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
+    const double D = std::sqrt(D2);
+    const double invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0, invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
+    const double rise = zt - zo;
+    const double ts = rise / D;
+    const double thr = ts - 1e-12 * std::abs(ts);
+    const float* Z = dem.z.data();
+    auto blocksV = [&](long long a) {
+        const long long qa = a * nyl / nxl, ra = a * nyl % nxl;
+        long long y0, k;
+        if (sy > 0 || ra == 0) {
+            y0 = o.y + sy * qa;
+            k = ra;
+        } else {
+            y0 = o.y - qa - 1;
+            k = nxl - ra;
+        }
+        const int i = o.x + sx * int(a);
+        const float z0 = Z[dem.index(i, int(y0))];
+        const float z1 = k != 0 ? Z[dem.index(i, int(y0) + 1)] : 0.0f;
+        if (z0 != z0 || z1 != z1) return false;  // nodata never blocks
+        return crossingAbove(crossingValues(a, k, z0, z1, invNx, D, ccOverD), nxl, a, k, z0, z1, zo, zt, rise);
+    };
+    auto blocksH = [&](long long b) {
+        const long long qb = b * nxl / nyl, rb = b * nxl % nyl;
+        long long x0, k;
+        if (sx > 0 || rb == 0) {
+            x0 = o.x + sx * qb;
+            k = rb;
+        } else {
+            x0 = o.x - qb - 1;
+            k = nyl - rb;
+        }
+        const int j = o.y + sy * int(b);
+        const float z0 = Z[dem.index(int(x0), j)];
+        const float z1 = k != 0 ? Z[dem.index(int(x0) + 1, j)] : 0.0f;
+        if (z0 != z0 || z1 != z1) return false;
+        return crossingAbove(crossingValues(b, k, z0, z1, invNy, D, ccOverD), nyl, b, k, z0, z1, zo, zt, rise);
+    };
+    const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(int(dx), int(dy))];
+    return !terrain_exact::pyramidBlocked(q, nxl, nyl, thr, blocksV, blocksH, count);
+}
+
+// Builds the pyramids of the quadrants that hold targets, over the nodes their sight lines cross
+// (the rectangle from the observer to the farthest target of each quadrant), on T threads.
+void buildPyramid(const Heightfield& dem, glm::ivec2 o, double zo, double ccOverD,
+                  const std::vector<std::size_t>& targets, int T, terrain_exact::SlopePyramid& pyr) {
+    for (int qi = 0; qi < 4; ++qi) {
+        pyr.quad[qi] = {};
+        pyr.quad[qi].sx = (qi & 1) ? -1 : 1;
+        pyr.quad[qi].sy = (qi & 2) ? -1 : 1;
+    }
+    const int nx = dem.nx;
+    for (std::size_t c : targets) {
+        const int dx = int(c % std::size_t(nx)) - o.x, dy = int(c / std::size_t(nx)) - o.y;
+        terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(dx, dy)];
+        q.umax = std::max(q.umax, std::abs(dx));
+        q.tmax = std::max(q.tmax, std::abs(dy));
+    }
+    struct Job {
+        int q, bt;
+    };
+    std::vector<Job> jobs;
+    for (int qi = 0; qi < 4; ++qi) {
+        terrain_exact::QuadrantPyramid& q = pyr.quad[qi];
+        if (q.umax < 0) continue;
+        terrain_exact::sizeLevels(q);
+        for (int bt = 0; bt < q.nbt[0]; ++bt) jobs.push_back({qi, bt});
+    }
+    std::atomic<std::size_t> next{0};
+    parallel::runThreads(T, [&](int) {
+        std::vector<float> rowMax;
+        for (std::size_t k; (k = next.fetch_add(1)) < jobs.size();)
+            terrain_exact::buildBaseRow(dem, o, zo, ccOverD, pyr.quad[jobs[k].q], jobs[k].bt, rowMax);
+    });
+    std::atomic<int> nextQ{0};
+    parallel::runThreads(std::min(T, 4), [&](int) {
+        for (int qi; (qi = nextQ.fetch_add(1)) < 4;)
+            if (pyr.quad[qi].umax >= 0) terrain_exact::buildUpperLevels(pyr.quad[qi]);
+    });
 }
 
 }  // namespace
@@ -215,9 +328,40 @@ bool lineOfSightR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t
     return !walkR3<false>(dem, o, zo, t, ccOverD, target, true, true, std::numeric_limits<double>::infinity()).blocked;
 }
 
+std::vector<std::uint8_t> terrain_exact::pyramidVisibility(const Heightfield& dem, glm::ivec2 o, double observerHeight,
+                                                         double targetHeight, double curvatureCoefficient,
+                                                         int threads) {
+    const double zo = double(dem.z[dem.index(o.x, o.y)]) + observerHeight;
+    const double ccOverD = curvatureCoefficient / terrain_sweep::kEarthDiameter;
+    std::vector<std::size_t> targets;
+    for (int j = 0; j < dem.ny; ++j)
+        for (int i = 0; i < dem.nx; ++i)
+            if (dem.valid(i, j) && glm::ivec2(i, j) != o) targets.push_back(dem.index(i, j));
+    std::vector<std::uint8_t> vis(dem.count(), 2);
+    vis[dem.index(o.x, o.y)] = 1;
+    if (targets.empty()) return vis;
+    const int T = parallel::resolveThreads(threads);
+    SlopePyramid pyr;
+    buildPyramid(dem, o, zo, ccOverD, targets, T, pyr);
+    std::atomic<std::size_t> next{0};
+    parallel::runThreads(T, [&](int) {
+        WalkCount count;
+        for (std::size_t k; (k = next.fetch_add(1)) < targets.size();) {
+            const std::size_t c = targets[k];
+            const glm::ivec2 t(int(c % std::size_t(dem.nx)), int(c / std::size_t(dem.nx)));
+            const double dx = (t.x - o.x) * dem.cellX, dy = (t.y - o.y) * dem.cellY;
+            const double zt = double(dem.z[c]) + targetHeight - ccOverD * (dx * dx + dy * dy);
+            vis[c] = visibleByPyramid(dem, pyr, o, zo, t, ccOverD, zt, count) ? 1 : 0;
+        }
+    });
+    return vis;
+}
+
 long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, double zo, double ccOverD,
                                    double targetHeight, const std::vector<std::size_t>& uncertain, int T,
                                    Viewshed& out) {
+    using Clk = std::chrono::steady_clock;  // TEMP
+    auto tA = Clk::now();
     const int nx = dem.nx;
     const bool wantAlt = !out.lowestVisible.empty();
     const bool wantShadow = !out.shadowAltitude.empty();
@@ -236,52 +380,94 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
             if (z == z) maxAbsZ = std::max(maxAbsZ, double(std::abs(z)));
     const double cellMin = std::min(dem.cellX, dem.cellY);
     std::vector<long long> delta(T, 0);
+    std::vector<std::vector<std::size_t>> later(static_cast<std::size_t>(T));
+    std::vector<terrain_exact::WalkCount> counts(static_cast<std::size_t>(T));
+    auto setState = [&](int tid, std::size_t c, bool vis) {
+        const bool was = out.state[c] == CellState::Visible;
+        if (vis != was) delta[std::size_t(tid)] += vis ? 1 : -1;
+        out.state[c] = vis ? CellState::Visible : CellState::Invisible;
+    };
+    auto targetAltitude = [&](std::size_t c, glm::ivec2 t) {  // z_t less its curvature drop, as lineOfSightR3
+        const double dx = (t.x - obs.x) * dem.cellX, dy = (t.y - obs.y) * dem.cellY;
+        return double(dem.z[c]) + targetHeight - ccOverD * (dx * dx + dy * dy);
+    };
     // Cells taken in chunks from a shared counter: walk lengths differ from cell to cell.
     constexpr std::size_t kChunk = 256;
+    // Visibility alone: the first crossings outward are walked for every cell (most hidden cells'
+    // blockers are near the observer: a few crossings); the cells still undecided then take the
+    // pyramid walk from the target (engine/terrain_exact_pyramid.h), whose pyramid is built over
+    // their rectangles only.
+    constexpr long long kFirstCrossings = 8;
     std::atomic<std::size_t> next{0};
     parallel::runThreads(T, [&](int tid) {
         for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < uncertain.size();) {
             const std::size_t k1 = std::min(uncertain.size(), k0 + kChunk);
             for (std::size_t k = k0; k < k1; ++k) {
-                std::size_t c = uncertain[k];
-                glm::ivec2 t(int(c % nx), int(c / nx));
-                double dx = (t.x - obs.x) * dem.cellX, dy = (t.y - obs.y) * dem.cellY;
-                double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
-                double curv = ccOverD * d2;
-                double zc = dem.z[c];
-                const double zt = zc + targetHeight - curv;
-                bool vis;
-                double s = -inf;
-                if (wantAlt) {
-                    // Every crossing walked: the max slope, the altitudes exact on every
-                    // re-checked cell. (The shadow altitude alone does not ask for the full
-                    // walk: its user, the terrain contours, walks the cells next to its lines
-                    // itself, far fewer.)
-                    s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
-                    const double targetSlope = (zt - zo) / d;
-                    const double curvMax = ccOverD * d2;
-                    const double margin =
-                        1e-12 * ((maxAbsZ + curvMax + std::abs(zo) + std::abs(targetHeight)) / cellMin + std::abs(targetSlope));
-                    if (!std::isfinite(s) || s < targetSlope - margin) vis = true;
-                    else if (s > targetSlope + margin) vis = false;
-                    else vis = !walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf).blocked;
-                } else {
-                    // Visibility alone: stop at the first crossing above the sight line.
-                    vis = !walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf).blocked;
+                const std::size_t c = uncertain[k];
+                const glm::ivec2 t(int(c % nx), int(c / nx));
+                const double zt = targetAltitude(c, t);
+                if (!wantAlt) {
+                    const WalkResult w =
+                        walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf, kFirstCrossings);
+                    counts[std::size_t(tid)].crossings += 0;  // TEMP
+                    if (w.complete) setState(tid, c, !w.blocked);
+                    else later[std::size_t(tid)].push_back(c);
+                    continue;
                 }
-                bool was = out.state[c] == CellState::Visible;
-                if (vis != was) delta[tid] += vis ? 1 : -1;
-                out.state[c] = vis ? CellState::Visible : CellState::Invisible;
-                if (wantAlt)
-                    out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
-                if (wantShadow && wantAlt)
+                // Every crossing walked: the max slope, the altitudes exact on every re-checked
+                // cell. (The shadow altitude alone does not ask for the full walk: its user, the
+                // terrain contours, walks the cells next to its lines itself, far fewer.)
+                const double dx = (t.x - obs.x) * dem.cellX, dy = (t.y - obs.y) * dem.cellY;
+                const double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
+                const double curv = ccOverD * d2;
+                const double zc = dem.z[c];
+                const double s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
+                const double targetSlope = (zt - zo) / d;
+                const double margin =
+                    1e-12 * ((maxAbsZ + curv + std::abs(zo) + std::abs(targetHeight)) / cellMin + std::abs(targetSlope));
+                bool vis;
+                if (!std::isfinite(s) || s < targetSlope - margin) vis = true;
+                else if (s > targetSlope + margin) vis = false;
+                else vis = !walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf).blocked;
+                setState(tid, c, vis);
+                out.lowestVisible[c] = std::isfinite(s) ? float(std::max(zc, zo + s * d + curv)) : float(zc);
+                if (wantShadow)
                     out.shadowAltitude[c] = std::isfinite(s) ? float(zo + s * d + curv)
                                                              : -std::numeric_limits<float>::infinity();
             }
         }
     });
+    auto tB = Clk::now();
+    std::vector<std::size_t> rest;
+    for (auto& l : later) rest.insert(rest.end(), l.begin(), l.end());
+    auto tC = tB, tD = tB;
+    if (!rest.empty()) {
+        terrain_exact::SlopePyramid pyr;
+        buildPyramid(dem, obs, zo, ccOverD, rest, T, pyr);
+        tC = Clk::now();
+        next = 0;
+        parallel::runThreads(T, [&](int tid) {
+            for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < rest.size();) {
+                const std::size_t k1 = std::min(rest.size(), k0 + kChunk);
+                for (std::size_t k = k0; k < k1; ++k) {
+                    const std::size_t c = rest[k];
+                    const glm::ivec2 t(int(c % nx), int(c / nx));
+                    setState(tid, c,
+                             visibleByPyramid(dem, pyr, obs, zo, t, ccOverD, targetAltitude(c, t), counts[std::size_t(tid)]));
+                }
+            }
+        });
+        tD = Clk::now();
+    }
     long long sum = 0;
     for (long long dlt : delta) sum += dlt;
+    if (std::getenv("VANTAGE_EXACT_STATS")) {  // TEMP
+        long long b = 0, cr = 0;
+        for (auto& w : counts) b += w.blocks, cr += w.crossings;
+        auto ms = [](auto a, auto b2) { return std::chrono::duration<double, std::milli>(b2 - a).count(); };
+        std::fprintf(stderr, "exact stats: checks %zu later %zu blocks %lld crossings %lld | first %.2f build %.2f pyr %.2f ms\n",
+                     uncertain.size(), rest.size(), b, cr, ms(tA, tB), ms(tB, tC), ms(tC, tD));
+    }
     return sum;
 }
 

@@ -1,0 +1,162 @@
+// Tests of the exact method's visibility certificate (engine/terrain_exact_pyramid.h): the pyramid
+// walk alone gives R3's verdict (lineOfSightR3) on every valid cell of grids built to defeat its
+// shortcuts (terraces of ties, spikes, walls and holes of nodata, observers on edges and corners,
+// curvature of either sign, cells that are not square), and the exact method that uses it after
+// its first outward crossings equals R3 on every cell, for any thread count, on a sea horizon
+// where nearly every re-checked cell goes through the pyramid.
+#include "engine/terrain.h"
+#include "engine/terrain_exact_pyramid.h"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace vantage;
+
+namespace {
+
+Heightfield grid(int nx, int ny, double cx, double cy, float z = 0.0f) {
+    Heightfield h;
+    h.nx = nx;
+    h.ny = ny;
+    h.cellX = cx;
+    h.cellY = cy;
+    h.z.assign(h.count(), z);
+    return h;
+}
+
+// Cells where the pyramid walk and lineOfSightR3 disagree.
+std::size_t pyramidWrong(const Heightfield& h, glm::ivec2 o, double oh, double th, double cc, int threads = 0) {
+    const std::vector<std::uint8_t> v = terrain_exact::pyramidVisibility(h, o, oh, th, cc, threads);
+    const double zo = double(h.z[h.index(o.x, o.y)]) + oh;
+    std::size_t wrong = 0;
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < h.nx; ++i) {
+            if (!h.valid(i, j) || glm::ivec2(i, j) == o) continue;
+            wrong += (v[h.index(i, j)] == 1) != lineOfSightR3(h, o, zo, {i, j}, th, cc);
+        }
+    return wrong;
+}
+
+std::size_t exactWrong(const Heightfield& h, const Viewshed& v, const ViewshedOptions& o) {
+    std::size_t wrong = 0;
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < h.nx; ++i) {
+            if (!h.valid(i, j) || v.state[h.index(i, j)] == CellState::OutOfRange) continue;
+            wrong += (v.state[h.index(i, j)] == CellState::Visible) !=
+                     lineOfSightR3(h, v.observerCell, v.observerAltitude, {i, j}, o.targetHeight, o.curvatureCoefficient);
+        }
+    return wrong;
+}
+
+// Observers: the middle, the four corners, the middle of each edge, one cell in from a corner.
+std::vector<glm::ivec2> observers(const Heightfield& h) {
+    const int X = h.nx - 1, Y = h.ny - 1;
+    return {{X / 2, Y / 2}, {0, 0}, {X, 0}, {0, Y}, {X, Y}, {X / 2, 0}, {0, Y / 2}, {X, Y / 3}, {X / 3, Y}, {1, 1}};
+}
+
+}  // namespace
+
+TEST_CASE("exact pyramid: terraces of integer heights (ties everywhere), every observer class, R3's verdict on every cell") {
+    // Heights on a few levels with flat runs: sight lines graze terrace edges and land on
+    // crossings exactly (P = 0 in the tie predicate), and whole blocks have bounds equal to the
+    // target's slope, which must not be skipped.
+    for (unsigned seed : {1u, 2u, 3u}) {
+        Heightfield h = grid(45, 38, seed == 2 ? 30.0 : 1.0, seed == 3 ? 2.0 : (seed == 2 ? 30.0 : 1.0));
+        std::mt19937 rng(seed);
+        for (int j = 0; j < h.ny; ++j)
+            for (int i = 0; i < h.nx; ++i) h.z[h.index(i, j)] = float(((i / 3 + j / 4) % 4) + (rng() % 7 == 0 ? 1 : 0));
+        for (glm::ivec2 o : observers(h))
+            for (double oh : {0.0, 1.0, 2.0})
+                for (double th : {0.0, 1.0}) {
+                    CAPTURE(seed);
+                    CAPTURE(o.x);
+                    CAPTURE(o.y);
+                    CAPTURE(oh);
+                    CAPTURE(th);
+                    CHECK(pyramidWrong(h, o, oh, th, 0.0) == 0);
+                }
+    }
+}
+
+TEST_CASE("exact pyramid: spikes, walls with nodata holes, curvature of either sign, cells not square") {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    for (int variant = 0; variant < 4; ++variant) {
+        Heightfield h = grid(73, 61, variant == 1 ? 25.0 : 10.0, variant == 1 ? 40.0 : 10.0, 100.0f);
+        // Gentle hills, then single-node spikes (a spike between the nodes of a block's corner
+        // is what a bound taken over the wrong nodes would miss), then walls, then holes.
+        for (int j = 0; j < h.ny; ++j)
+            for (int i = 0; i < h.nx; ++i)
+                h.z[h.index(i, j)] += float(20.0 * std::sin(i * 0.21) * std::cos(j * 0.17));
+        for (int k = 0; k < 40; ++k) h.z[h.index(int(U(rng) * h.nx), int(U(rng) * h.ny))] += float(30 + U(rng) * 200);
+        for (int k = 0; k < 6; ++k) {
+            const int x0 = int(U(rng) * h.nx), y0 = int(U(rng) * h.ny), len = 5 + int(U(rng) * 20);
+            const bool horizontal = U(rng) < 0.5;
+            for (int s = 0; s < len; ++s) {
+                const int i = horizontal ? std::min(h.nx - 1, x0 + s) : x0, j = horizontal ? y0 : std::min(h.ny - 1, y0 + s);
+                h.z[h.index(i, j)] = 180.0f;
+            }
+        }
+        for (int k = 0; k < 120; ++k) h.z[h.index(int(U(rng) * h.nx), int(U(rng) * h.ny))] = NAN;
+        const double cc = variant == 2 ? -3000.0 : (variant == 3 ? 0.0 : 3000.0);  // curvature strong enough to matter here
+        for (glm::ivec2 o : observers(h)) {
+            if (!h.valid(o.x, o.y)) h.z[h.index(o.x, o.y)] = 100.0f;
+            for (double oh : {1.0, 40.0}) {
+                CAPTURE(variant);
+                CAPTURE(o.x);
+                CAPTURE(o.y);
+                CAPTURE(oh);
+                CHECK(pyramidWrong(h, o, oh, 0.0, cc) == 0);
+                CHECK(pyramidWrong(h, o, oh, 5.0, cc) == 0);
+            }
+        }
+    }
+}
+
+TEST_CASE("exact pyramid: a sea horizon (the bound meets the target's slope within 1e-6) and long visible rays") {
+    // Flat sea with curvature, the observer 20 m up on the coast: crossing slopes rise toward
+    // the horizon, so a visible target's steepest crossing is the last one, a hair below its own
+    // slope, and the walk must certify hundreds of crossings behind it by bounds alone.
+    Heightfield h = grid(401, 331, 100.0, 100.0, 0.0f);
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < 30; ++i) h.z[h.index(i, j)] = float(5 + (i * 7 + j * 3) % 11);  // the coast
+    for (int k = 0; k < 9; ++k) h.z[h.index(60 + 37 * k, 40 + 29 * k)] = 35.0f;           // islands
+    h.z[h.index(200, 160)] = NAN;
+    for (glm::ivec2 o : {glm::ivec2(29, 165), glm::ivec2(0, 0), glm::ivec2(200, 330)}) {
+        CAPTURE(o.x);
+        CAPTURE(o.y);
+        CHECK(pyramidWrong(h, o, 20.0, 0.0, 0.85714) == 0);
+        CHECK(pyramidWrong(h, o, 20.0, 2.0, 0.85714, 3) == 0);
+    }
+}
+
+TEST_CASE("exact method on a sea horizon: R3 on every cell, most re-checks through the pyramid, any thread count") {
+    Heightfield h = grid(361, 301, 100.0, 100.0, 0.0f);
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < 20; ++i) h.z[h.index(i, j)] = float(3 + (i * 5 + j * 7) % 13);
+    for (int k = 0; k < 7; ++k) h.z[h.index(90 + 31 * k, 30 + 37 * k)] = 25.0f;
+    for (int j = 100; j < 110; ++j) h.z[h.index(150, j)] = NAN;
+    ViewshedOptions o;
+    o.method = ViewshedMethod::Exact;
+    o.observerHeight = 20.0;
+    o.lowestVisible = false;
+    for (double md : {0.0, 15000.0}) {
+        o.maxDistance = md;
+        o.threads = 1;
+        const Viewshed ref = computeViewshed(h, {19, 150}, o);
+        CAPTURE(md);
+        MESSAGE("sea, max distance " << md << ": " << ref.exactChecks << " re-checked, " << ref.visibleCount << " visible");
+        CHECK(ref.exactChecks > 2000);  // the case does reach the pyramid walk
+        CHECK(exactWrong(h, ref, o) == 0);
+        for (int t : {2, 3}) {
+            o.threads = t;
+            const Viewshed v = computeViewshed(h, {19, 150}, o);
+            CHECK(v.state == ref.state);
+            CHECK(v.visibleCount == ref.visibleCount);
+        }
+    }
+}
