@@ -176,7 +176,12 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             sw.axisLine<kB>(dirX[a], dirY[a], len[a], axis[a].data(), tallies[0]);
         }
         // Quadrants: rows outward (t >= 1); a row depends on the previous row of its quadrant:
-        // four independent chains of rows, pipelined on the threads (parallel::RowChains).
+        // four independent chains of rows, pipelined on the threads (parallel::RowChains). The
+        // 1-line sweep of the states alone (no altitude wanted: see SlopeSweep::classifyRow) runs
+        // groups of G = kGroupRows rows (SlopeSweep::rowGroup: their sequential chains
+        // interleaved), the others one row at a time.
+        constexpr int G = !kB && !kA && !kS ? SlopeSweep::kGroupRows : 1;
+        const int rowsPerUnit = lines == 1 ? G : 1;
         std::array<parallel::RowChains<4>::Chain, 4> chains{};
         for (int q = 0; q < 4; ++q) {
             QuadrantRing& r = rings[q];
@@ -185,7 +190,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             r.uMax = len[r.sx > 0 ? 0 : 1] - 1;
             r.tMax = len[r.sy > 0 ? 2 : 3] - 1;
             if (r.uMax < 1 || r.tMax < 1) continue;
-            r.rows = std::min(T + lines + 1, r.tMax + 1);
+            r.rows = std::min(rowsPerUnit * (T + 1) + lines, r.tMax + 1);
             r.stride = (std::size_t(r.uMax) + 1 + 15) & ~std::size_t(15);
             r.s.resize(std::size_t(r.rows) * r.stride);
             if constexpr (kB) {
@@ -200,12 +205,16 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                 std::copy(xl.begin(), xl.end(), r.hi.begin() + std::ptrdiff_t(r.slot(0)));
             }
             // Positions u = 1 .. uMax. Row t reuses the ring slot of row t - rows, which rows up
-            // to t - rows + lines read: it may start once row t - (rows - lines) is complete.
-            // When the ring holds every row (rows = tMax + 1) no slot is reused and rows - lines
-            // may be < 1 (a quadrant of fewer than `lines` rows), which would make row t wait on
-            // itself: no claim constraint then.
-            const int claimLag = r.rows > r.tMax ? r.rows : r.rows - lines;
-            chains[std::size_t(q)] = {r.tMax, r.uMax + 1, claimLag};
+            // to t - rows + lines read: it may start once row t - (rows - lines) is complete. In
+            // units of P rows (unit g: rows P (g - 1) + 1 .. P g; units complete in order) unit g
+            // may start once unit g - (rows - lines) / P is complete: with rows = P (T + 1) +
+            // lines that is g - (T + 1), T units in flight. When the ring holds every row
+            // (rows = tMax + 1) no slot is reused and rows - lines may be < 1 (a quadrant of
+            // fewer than `lines` rows), which would make a unit wait on itself: no claim
+            // constraint then.
+            const int units = (r.tMax + rowsPerUnit - 1) / rowsPerUnit;
+            const int claimLag = r.rows > r.tMax ? r.rows : (r.rows - lines) / rowsPerUnit;
+            chains[std::size_t(q)] = {units, r.uMax + 1, claimLag};
         }
         constexpr int kChunk = 256;
         scheduler.run(T, chains, kChunk, [&](int tid, int q, int t, int u0, int u1) {
@@ -216,6 +225,10 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             if (lines > 1) {
                 if (r.sx > 0) sw.rowSegmentLines<1, kA, kS>(r, t, u0, u1, lines, axisY, tallies[tid]);
                 else sw.rowSegmentLines<-1, kA, kS>(r, t, u0, u1, lines, axisY, tallies[tid]);
+            } else if constexpr (G > 1) {  // unit t: rows t0 .. t0 + n - 1
+                const int t0 = G * (t - 1) + 1, n = std::min(G, r.tMax - t0 + 1);
+                if (r.sx > 0) sw.rowGroup<1>(r, t0, n, u0, u1, axisY, tallies[tid]);
+                else sw.rowGroup<-1>(r, t0, n, u0, u1, axisY, tallies[tid]);
             } else if (r.sx > 0) {
                 sw.rowSegment<1, kB, kA, kS>(r, t, u0, u1, axisY, tallies[tid]);
             } else {

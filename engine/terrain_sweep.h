@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -403,6 +404,10 @@ struct SlopeSweep {
     // every cell whose slope is within the bracket, which is far wider than the rounding here.
     template <int kSx, bool kBracket, bool kAlt, bool kShadow>
     void rowSegment(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
+        if constexpr (!kBracket && !kAlt && !kShadow) {  // the states alone: laid out for speed (rowGroup)
+            rowGroup<kSx>(q, t, 1, u0, u1, axisY, tally);
+            return;
+        }
         const int nx = dem.nx;
         const int j = orow + q.sy * t;
         const std::ptrdiff_t rowOff = std::ptrdiff_t(j) * nx + oc;
@@ -550,6 +555,240 @@ struct SlopeSweep {
             }
         }
         tally.visible += vis;
+    }
+
+    // ---- The 1-line sweep laid out for speed (issue 12) ----
+    // rowSegment's arithmetic cell for cell (the same expressions, hence the same roundings and
+    // the same fused multiply-adds: bit-identical output, tests/engine/test_terrain_reference.cpp),
+    // reorganised. Where the time of the plain loop went (perf, N48W125, 1 thread): 60 % in the
+    // x-dominant loop, ~45 instructions a cell (a sqrt, a division, three tables, the
+    // classification) issued one cell at a time behind S(u - 1, t); 20 % in the y-dominant loop of
+    // the quadrants with sx = -1, which GCC does not vectorise (bytes and floats accessed in
+    // reverse in one loop); the scheduler ~3 %; not memory (the floor is 4x below). So:
+    //   - positions go in blocks of kBlock: the distances (d2, D, 1/D) first, in a loop of their
+    //     own; the y-dominant S in a loop of floats only; the classification last, in forward
+    //     order through local arrays: all three vectorise, in either direction;
+    //   - the x-dominant part keeps in its sequential loop only what depends on the row's own
+    //     chain, S = max(slope, w1 S(u - 1, t) + w S(u - 1, t - 1)); the slopes and weights are
+    //     computed before, vectorised (xSlopes);
+    //   - that loop runs the G <= kGroupRows rows of a row group at once (the scheduler's unit,
+    //     engine/terrain.cpp): row t + 1 at u reads only S(u - 1, t) of row t, so within a step
+    //     the rows' chains are independent and their latencies (a multiply-add and a max, about
+    //     8 cycles) overlap. Before the stretch u >= t0 + G where every row of the group is x
+    //     dominant, each row's head (y dominant, diagonal, its first x-dominant cells) is done
+    //     row after row (rowHead).
+    static constexpr int kBlock = 256;
+    static constexpr int kGroupRows = 4;
+
+    // d2, D and 1/D of positions [ub, ue) of row t (index u - ub), as rowSegment's.
+    void rowDistances(int t, int ub, int ue, float* __restrict d2v, float* __restrict Dv,
+                      float* __restrict invDv) const {
+        const float fcx = float(cx);
+        const float dyf = float(t * cy), dy2 = dyf * dyf;
+        for (int u = ub; u < ue; ++u) {
+            const float dx = float(u) * fcx;
+            const float d2 = dx * dx + dy2;
+            const float D = std::sqrt(d2);
+            d2v[u - ub] = d2;
+            Dv[u - ub] = D;
+            invDv[u - ub] = 1.0f / D;
+        }
+    }
+
+    // Classification (the states) of positions [ub, ue) of the row at raster offset rowOff
+    // (+ kSx u) with swept slopes Sc[u] and distances at index u - ub: rowSegment's finish
+    // (branch-free; the same expression, whose one multiply-add GCC fuses alike in any loop: the
+    // curvature drop's only use), in forward order through local arrays (as linesBlock's). The
+    // altitudes are not written here: in rowSegment's finish GCC fuses their multiply-adds or not
+    // depending on how each loop was compiled (vectorised or not, the blocks its selects make), so
+    // only the loops themselves give the same bits: with an altitude wanted, rowSegment's code runs.
+    template <int kSx>
+    std::size_t classifyRow(std::ptrdiff_t rowOff, const float* __restrict Sc, int ub, int ue,
+                            const float* __restrict d2v, const float* __restrict invDv) const {
+        const float* __restrict Zc = dem.z.data() + rowOff;
+        CellState* __restrict st = state + rowOff;
+        const float fccd = float(ccd), fzo = float(zo), fht = float(ht);
+        const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
+        alignas(64) std::uint8_t codes[kBlock];
+        alignas(64) float zf[kBlock];
+        for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
+        std::size_t vis = 0;
+        for (int i = 0; i < ue - ub; ++i) {
+            const float sc = Sc[ub + i];
+            const float zc = zf[i];
+            const float d2 = d2v[i];
+            const float curv = fccd * d2;
+            const float targetSlope = (zc + fht - curv - fzo) * invDv[i];
+            const bool valid = zc == zc;
+            const bool inRange = d2 <= fmd2;
+            const bool v = targetSlope >= sc;
+            const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
+                                             : (!inRange ? std::uint8_t(CellState::OutOfRange)
+                                                         : (v ? std::uint8_t(CellState::Visible)
+                                                              : std::uint8_t(CellState::Invisible)));
+            codes[i] = code;
+            vis += std::size_t(valid & inRange & v);
+        }
+        for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
+        return vis;
+    }
+
+    // Row t's head, positions [a, b) (one block; every position before a done): y dominant
+    // (vectorised), the diagonal, and x-dominant cells one by one (fewer than kGroupRows: the
+    // rest is rowsTail's), then the classification.
+    template <int kSx>
+    void rowHead(QuadrantRing& q, int t, int a, int b, const float* axisY, Tally& tally) const {
+        const int nx = dem.nx;
+        const int j = orow + q.sy * t;
+        const std::ptrdiff_t rowOff = std::ptrdiff_t(j) * nx + oc;
+        const float* __restrict Zc = dem.z.data() + rowOff;
+        const float* __restrict Zp = dem.z.data() + (rowOff - std::ptrdiff_t(q.sy) * nx);
+        float* __restrict Sc = q.s.data() + q.slot(t);
+        const float* __restrict Sp = q.s.data() + q.slot(t - 1);
+        const float fccd = float(ccd), fzo = float(zo);
+        alignas(64) float d2v[kBlock], Dv[kBlock], invDv[kBlock];
+        rowDistances(t, a, b, d2v, Dv, invDv);
+        if (a == 1) Sc[0] = axisY[t];  // the cell on the observer's column (the y half-line)
+
+        const int yEnd = std::min(b, t);
+        if (a < yEnd) {
+            const float invT = invU[t], rf = fracU[t], rif = invFracU[t];
+            for (int u = a; u < yEnd; ++u) {
+                const float w = float(u) * invT, w1 = 1.0f - w;
+                const float D = Dv[u - a], invD = invDv[u - a];
+                const float dp = D * rf, invDp = invD * rif;
+                const float zA = Zp[kSx * u], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;  // linear along the crossed grid line (R3)
+                const float curvP = fccd * dp * dp;
+                const float slope = (zx - curvP - fzo) * invDp;
+                const float si = w1 * Sp[u] + w * Sp[u - 1];
+                Sc[u] = slope > si ? slope : si;  // NaN slope (nodata crossing) never blocks
+            }
+        }
+        bool neighbour = false;  // (1, 1): no grid line strictly between it and the observer
+        if (t >= a && t < b) {
+            const int u = t;
+            if (t == 1) {
+                Sc[u] = kNoCrossing;
+                neighbour = true;
+            } else {
+                const float D = Dv[u - a], invD = invDv[u - a];
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float z = Zp[kSx * (u - 1)];
+                const float curvP = fccd * dp * dp;
+                const float slope = (z - curvP - fzo) * invDp;
+                const float si = Sp[u - 1];
+                Sc[u] = slope > si ? slope : si;
+            }
+        }
+        const int xBegin = std::max(a, t + 1);
+        if (xBegin < b) {
+            const float ft = float(t);
+            float sPrev = Sc[xBegin - 1];
+            for (int u = xBegin; u < b; ++u) {
+                const float w = std::min(1.0f, ft * invU[u]), w1 = 1.0f - w;
+                const float D = Dv[u - a], invD = invDv[u - a];
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float zA = Zc[kSx * (u - 1)], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;
+                const float curvP = fccd * dp * dp;
+                const float slope = (zx - curvP - fzo) * invDp;
+                const float si = w1 * sPrev + w * Sp[u - 1];
+                const float sc = slope > si ? slope : si;
+                Sc[u] = sc;
+                sPrev = sc;
+            }
+        }
+        std::size_t vis;
+        if (neighbour) {  // a = 1: classified in double precision, as rowSegment does
+            const double dd2 = dist2(oc + kSx, j);
+            classify<false>(std::size_t(rowOff + kSx), dd2, std::sqrt(dd2), kNoCrossing, kNoCrossing, kNoCrossing, tally);
+            vis = classifyRow<kSx>(rowOff, Sc, 2, b, d2v + 1, invDv + 1);
+        } else {
+            vis = classifyRow<kSx>(rowOff, Sc, a, b, d2v, invDv);
+        }
+        tally.visible += vis;
+    }
+
+    // Positions [s, e) (one block, s >= t0 + G: every row x dominant) of the G rows t0 ..
+    // t0 + G - 1, the slopes and weights first (vectorised), then the G chains side by side.
+    template <int kSx, int G>
+    void rowsTail(QuadrantRing& q, int t0, int s, int e, Tally& tally) const {
+        const int nx = dem.nx;
+        const float fccd = float(ccd), fzo = float(zo);
+        alignas(64) float d2v[G][kBlock], Dv[G][kBlock], invDv[G][kBlock];
+        alignas(64) float slope[G][kBlock], wv[G][kBlock], w1v[G][kBlock];
+        std::ptrdiff_t rowOff[G];
+        float* S[G + 1];  // S[0]: row t0 - 1, S[k + 1]: row t0 + k
+        S[0] = q.s.data() + q.slot(t0 - 1);
+        for (int k = 0; k < G; ++k) {
+            const int t = t0 + k;
+            S[k + 1] = q.s.data() + q.slot(t);
+            rowOff[k] = std::ptrdiff_t(orow + q.sy * t) * nx + oc;
+            rowDistances(t, s, e, d2v[k], Dv[k], invDv[k]);
+            const float* __restrict Zc = dem.z.data() + rowOff[k];
+            const float* __restrict Zp = dem.z.data() + (rowOff[k] - std::ptrdiff_t(q.sy) * nx);
+            const float* __restrict Di = Dv[k];
+            const float* __restrict iDi = invDv[k];
+            float* __restrict sl = slope[k];
+            float* __restrict wk = wv[k];
+            float* __restrict w1k = w1v[k];
+            const float ft = float(t);
+            for (int u = s; u < e; ++u) {
+                const float w = std::min(1.0f, ft * invU[u]), w1 = 1.0f - w;
+                const float D = Di[u - s], invD = iDi[u - s];
+                const float dp = D * fracU[u], invDp = invD * invFracU[u];
+                const float zA = Zc[kSx * (u - 1)], zB = Zp[kSx * (u - 1)];
+                const float zx = w1 * zA + w * zB;
+                const float curvP = fccd * dp * dp;
+                sl[u - s] = (zx - curvP - fzo) * invDp;
+                wk[u - s] = w;
+                w1k[u - s] = w1;
+            }
+        }
+        // p[k]: S(u - 1) of row t0 - 1 + k.
+        float p[G + 1];
+        for (int k = 0; k <= G; ++k) p[k] = S[k][s - 1];
+        const float* __restrict below = S[0];
+        for (int u = s; u < e; ++u) {
+            const int i = u - s;
+            float n[G];
+            for (int k = 0; k < G; ++k) {
+                const float w1 = w1v[k][i], w = wv[k][i];
+                const float si = w1 * p[k + 1] + w * p[k];
+                n[k] = slope[k][i] > si ? slope[k][i] : si;  // NaN slope (nodata crossing) never blocks
+            }
+            p[0] = below[u];
+            for (int k = 0; k < G; ++k) {
+                S[k + 1][u] = n[k];
+                p[k + 1] = n[k];
+            }
+        }
+        std::size_t vis = 0;
+        for (int k = 0; k < G; ++k)
+            vis += classifyRow<kSx>(rowOff[k], S[k + 1], s, e, d2v[k], invDv[k]);
+        tally.visible += vis;
+    }
+
+    // Positions [u0, u1) (u0 >= 1) of the G rows t0 .. t0 + G - 1 (1 <= G <= kGroupRows) of
+    // quadrant q: rows t0 - 1 done up to u1, and every row of the group up to u0.
+    template <int kSx>
+    void rowGroup(QuadrantRing& q, int t0, int G, int u0, int u1, const float* axisY, Tally& tally) const {
+        for (int ub = u0; ub < u1; ub += kBlock) {
+            const int ue = std::min(u1, ub + kBlock);
+            const int xs = t0 + G;  // every row of the group is x dominant from here
+            const int hEnd = std::min(ue, xs);
+            if (ub < hEnd)
+                for (int k = 0; k < G; ++k) rowHead<kSx>(q, t0 + k, ub, hEnd, axisY, tally);
+            const int s = std::max(ub, xs);
+            if (s >= ue) continue;
+            switch (G) {
+                case 1: rowsTail<kSx, 1>(q, t0, s, ue, tally); break;
+                case 2: rowsTail<kSx, 2>(q, t0, s, ue, tally); break;
+                case 3: rowsTail<kSx, 3>(q, t0, s, ue, tally); break;
+                default: rowsTail<kSx, kGroupRows>(q, t0, s, ue, tally); break;
+            }
+        }
     }
 };
 

@@ -139,18 +139,22 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: real DEMs
         for (glm::ivec2 o : obs) {
             for (int lines : {1, 4}) {
                 for (int threads : {1, 2, 3, 5}) {
-                    if (big && threads != 2 && threads != 3) continue;  // (the 4.8 M-cell raster: fewer runs)
+                    if (big && threads > 2) continue;  // (the 4.8 M-cell raster: fewer runs)
                     ViewshedOptions opt;
                     opt.observerHeight = 2.0 + 10.0 * (n % 3);
                     opt.curvatureCoefficient = 0.85714;
                     opt.sweepLines = lines;
                     opt.threads = threads;
-                    opt.lowestVisible = (threads + lines) % 2 == 1;
-                    opt.shadowAltitude = threads == 3;
                     opt.maxDistance = n % 4 == 1 ? 0.3 * h.nx * h.cellX : 0.0;
-                    checkSame(h, o, opt, solver, file);
+                    checkSame(h, o, opt, solver, file);  // the states alone (the default)
                     ++n;
                 }
+                ViewshedOptions heights;  // and with the altitudes
+                heights.sweepLines = lines;
+                heights.threads = 2;
+                heights.lowestVisible = true;
+                heights.shadowAltitude = lines == 1;
+                checkSame(h, o, heights, solver, file);
             }
         }
     }
