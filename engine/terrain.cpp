@@ -177,11 +177,12 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
         }
         // Quadrants: rows outward (t >= 1); a row depends on the previous row of its quadrant:
         // four independent chains of rows, pipelined on the threads (parallel::RowChains). The
-        // 1-line sweep of the states alone (no altitude wanted: see SlopeSweep::classifyRow) runs
-        // groups of G = kGroupRows rows (SlopeSweep::rowGroup: their sequential chains
-        // interleaved), the others one row at a time.
-        constexpr int G = !kB && !kA && !kS ? SlopeSweep::kGroupRows : 1;
-        const int rowsPerUnit = lines == 1 ? G : 1;
+        // scheduler's unit is P = kGroupRows rows (the exact method's: one row), a chunk of
+        // positions of each in turn: a quarter of the scheduling. The 1-line sweep of the states
+        // alone (no altitude wanted: see SlopeSweep::classifyRow) does a unit at once
+        // (SlopeSweep::rowGroup: the rows' sequential chains interleaved).
+        constexpr int rowsPerUnit = !kB ? SlopeSweep::kGroupRows : 1;
+        constexpr bool kGrouped = !kB && !kA && !kS;
         std::array<parallel::RowChains<4>::Chain, 4> chains{};
         for (int q = 0; q < 4; ++q) {
             QuadrantRing& r = rings[q];
@@ -220,19 +221,24 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
         scheduler.run(T, chains, kChunk, [&](int tid, int q, int t, int u0, int u1) {
             QuadrantRing& r = rings[q];
             const float* axisY = axis[r.sy > 0 ? 2 : 3].data();
-            // (Rows t - 1 .. t - lines are read; row t - 1 done up to u1 implies the earlier
-            // ones are: each row waits for the one before it.)
+            // Unit t: rows t0 .. t0 + n - 1. (Rows t0 - 1 .. t0 - lines are read; the previous
+            // unit done up to u1 implies the earlier ones are: each unit waits for the one before
+            // it; the unit's own rows are done in order.)
+            const int t0 = rowsPerUnit * (t - 1) + 1, n = std::min(rowsPerUnit, r.tMax - t0 + 1);
+            Tally& tally = tallies[std::size_t(tid)];
             if (lines > 1) {
-                if (r.sx > 0) sw.rowSegmentLines<1, kA, kS>(r, t, u0, u1, lines, axisY, tallies[tid]);
-                else sw.rowSegmentLines<-1, kA, kS>(r, t, u0, u1, lines, axisY, tallies[tid]);
-            } else if constexpr (G > 1) {  // unit t: rows t0 .. t0 + n - 1
-                const int t0 = G * (t - 1) + 1, n = std::min(G, r.tMax - t0 + 1);
-                if (r.sx > 0) sw.rowGroup<1>(r, t0, n, u0, u1, axisY, tallies[tid]);
-                else sw.rowGroup<-1>(r, t0, n, u0, u1, axisY, tallies[tid]);
-            } else if (r.sx > 0) {
-                sw.rowSegment<1, kB, kA, kS>(r, t, u0, u1, axisY, tallies[tid]);
+                for (int k = 0; k < n; ++k) {
+                    if (r.sx > 0) sw.rowSegmentLines<1, kA, kS>(r, t0 + k, u0, u1, lines, axisY, tally);
+                    else sw.rowSegmentLines<-1, kA, kS>(r, t0 + k, u0, u1, lines, axisY, tally);
+                }
+            } else if constexpr (kGrouped) {
+                if (r.sx > 0) sw.rowGroup<1>(r, t0, n, u0, u1, axisY, tally);
+                else sw.rowGroup<-1>(r, t0, n, u0, u1, axisY, tally);
             } else {
-                sw.rowSegment<-1, kB, kA, kS>(r, t, u0, u1, axisY, tallies[tid]);
+                for (int k = 0; k < n; ++k) {
+                    if (r.sx > 0) sw.rowSegment<1, kB, kA, kS>(r, t0 + k, u0, u1, axisY, tally);
+                    else sw.rowSegment<-1, kB, kA, kS>(r, t0 + k, u0, u1, axisY, tally);
+                }
             }
         });
     };

@@ -365,11 +365,12 @@ struct SlopeSweep {
         // (kSx = -1), so the reversed reads and writes are loops of one type each.
         alignas(64) std::uint8_t codes[kLinesBlock];
         alignas(64) float zf[kLinesBlock], af[kLinesBlock], hf[kLinesBlock];
-        for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
+        if constexpr (kSx < 0)  // (kSx = 1: read and written in place; a copy would be a memcpy call)
+            for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
         std::size_t vis = 0;
         for (int i = 0; i < ue - ub; ++i) {
             const float sc = Sc[ub + i];
-            const float zc = zf[i];
+            const float zc = kSx > 0 ? Zc[ub + i] : zf[i];
             const float d2 = d2v[i];
             const float curv = fccd * d2;
             const float targetSlope = (zc + fht - curv - fzo) * invDv[i];
@@ -380,12 +381,14 @@ struct SlopeSweep {
                                              : (!inRange ? std::uint8_t(CellState::OutOfRange)
                                                          : (v ? std::uint8_t(CellState::Visible)
                                                               : std::uint8_t(CellState::Invisible)));
-            codes[i] = code;
+            if constexpr (kSx > 0) st[ub + i] = CellState(code);
+            else codes[i] = code;
             if constexpr (kAlt) af[i] = valid && inRange ? std::max(zc, fzo + sc * Dv[i] + curv) : nan;
             if constexpr (kShadow) hf[i] = valid && inRange ? fzo + sc * Dv[i] + curv : nan;
             vis += std::size_t(valid & inRange & v);
         }
-        for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
+        if constexpr (kSx < 0)
+            for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
         if constexpr (kAlt)
             for (int u = ub; u < ue; ++u) al[kSx * u] = af[u - ub];
         if constexpr (kShadow)
@@ -611,11 +614,12 @@ struct SlopeSweep {
         const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
         alignas(64) std::uint8_t codes[kBlock];
         alignas(64) float zf[kBlock];
-        for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
+        if constexpr (kSx < 0)  // (kSx = 1: read and written in place; a copy would be a memcpy call)
+            for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
         std::size_t vis = 0;
         for (int i = 0; i < ue - ub; ++i) {
             const float sc = Sc[ub + i];
-            const float zc = zf[i];
+            const float zc = kSx > 0 ? Zc[ub + i] : zf[i];
             const float d2 = d2v[i];
             const float curv = fccd * d2;
             const float targetSlope = (zc + fht - curv - fzo) * invDv[i];
@@ -626,10 +630,12 @@ struct SlopeSweep {
                                              : (!inRange ? std::uint8_t(CellState::OutOfRange)
                                                          : (v ? std::uint8_t(CellState::Visible)
                                                               : std::uint8_t(CellState::Invisible)));
-            codes[i] = code;
+            if constexpr (kSx > 0) st[ub + i] = CellState(code);
+            else codes[i] = code;
             vis += std::size_t(valid & inRange & v);
         }
-        for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
+        if constexpr (kSx < 0)
+            for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
         return vis;
     }
 

@@ -14,7 +14,9 @@
 // line counts (ViewshedOptions::sweepLines) run side by side, each case, same run: wrong cells and
 // best-of-K compute per count, summed at the end. Also per case the streaming floor: one pass on
 // the same threads that reads the DEM and writes one byte a cell (what the sweep must at least
-// touch), best of K.
+// touch), best of K. And per line count the frozen kernel (terrain_sweep_reference.h, the sweep
+// before issue 12's 1-line layout) timed in the same loop, its states compared byte for byte
+// ("same" / "DIFFERENT"), and the ratio engine / reference.
 //
 //   build/bin/bench_viewshed --heights [FILTER...] [--repeat K] [--threads T]
 //
@@ -30,6 +32,7 @@
 #include "engine/scratch_buffer.h"
 #include "engine/terrain.h"
 #include "engine/terrain_sweep.h"
+#include "terrain_sweep_reference.h"
 
 #include <gdal.h>
 #include <gdal_alg.h>
@@ -349,7 +352,8 @@ int main(int argc, char** argv) {
     int casesSweepBeatsGdal = 0, casesWithR3 = 0;
     const std::size_t nL = lineCounts.size();
     std::vector<long long> wrongPerL(nL, 0);
-    std::vector<double> msPerL(nL, 0.0), msPerLBig(nL, 0.0);
+    std::vector<double> msPerL(nL, 0.0), msPerLBig(nL, 0.0), msRefPerL(nL, 0.0), msRefPerLBig(nL, 0.0);
+    std::vector<bool> allSameL(nL, true);
     std::vector<int> beatsGdalPerL(nL, 0);
     double gdalMsTotal = 0, gdalMsBig = 0, exactMsTotal = 0, exactMsBig = 0, sweepMsTotal = 0, sweepMsBig = 0,
            floorMsBig = 0;
@@ -395,9 +399,12 @@ int main(int argc, char** argv) {
         // The sweep per line count (ViewshedOptions::sweepLines), interleaved per repeat so that
         // a burst of load on the shared machine hits every count alike.
         std::vector<Viewshed> sweepL(nL);
-        std::vector<double> sweepLMs(nL, 1e300);
+        std::vector<double> sweepLMs(nL, 1e300), refLMs(nL, 1e300);
+        std::vector<bool> sameL(nL, true);
         {
             ViewshedSolver solver;  // as a repeated caller: scratch kept between solves
+            ref::Solver refSolver;  // the frozen kernel, likewise
+            Viewshed refOut;
             for (int k = 0; k < repeat; ++k)
                 for (std::size_t l = 0; l < nL; ++l) {
                     ViewshedOptions vl = vo;
@@ -406,6 +413,11 @@ int main(int argc, char** argv) {
                     auto t0 = Clock::now();
                     solver.solve(f, o, vl, sweepL[l]);
                     sweepLMs[l] = std::min(sweepLMs[l], msSince(t0));
+                    t0 = Clock::now();
+                    refSolver.solve(f, o, vl, refOut);
+                    refLMs[l] = std::min(refLMs[l], msSince(t0));
+                    sameL[l] = sameL[l] && refOut.visibleCount == sweepL[l].visibleCount &&
+                               std::memcmp(refOut.state.data(), sweepL[l].state.data(), f.count()) == 0;
                 }
         }
         // Streaming floor: read every height, write one byte a cell, on the engine's threads.
@@ -486,13 +498,20 @@ int main(int argc, char** argv) {
         gdalMsTotal += g.ms;
         exactMsTotal += exactMs;
         sweepMsTotal += sweepMs;
-        for (std::size_t l = 0; l < nL; ++l) msPerL[l] += sweepLMs[l];
+        for (std::size_t l = 0; l < nL; ++l) {
+            msPerL[l] += sweepLMs[l];
+            msRefPerL[l] += refLMs[l];
+            allSameL[l] = allSameL[l] && sameL[l];
+        }
         if (big) {
             gdalMsBig += g.ms;
             exactMsBig += exactMs;
             sweepMsBig += sweepMs;
             floorMsBig += floorMs;
-            for (std::size_t l = 0; l < nL; ++l) msPerLBig[l] += sweepLMs[l];
+            for (std::size_t l = 0; l < nL; ++l) {
+                msPerLBig[l] += sweepLMs[l];
+                msRefPerLBig[l] += refLMs[l];
+            }
         }
         char r3Vis[32], wg[32], ws[32], we[32], r3t[32];
         if (doR3) {
@@ -517,6 +536,11 @@ int main(int argc, char** argv) {
         for (std::size_t l = 0; l < nL; ++l) std::printf(" %d: wrong %s%lld, %.2f ms;", lineCounts[l], doR3 ? "" : "(no R3) ",
                                                         wrongL[l], sweepLMs[l]);
         std::printf(" streaming floor %.2f ms\n", floorMs);
+        std::printf("  frozen kernel (terrain_sweep_reference.h)");
+        for (std::size_t l = 0; l < nL; ++l)
+            std::printf(" %d: %.2f ms, engine/ref %.2f, %s;", lineCounts[l], refLMs[l], sweepLMs[l] / refLMs[l],
+                        sameL[l] ? "same" : "DIFFERENT");
+        std::printf("\n");
         if (cs.name.rfind("n43 gdal-test", 0) == 0)
             std::printf("  n43 (GDAL's autotest: -ox 621528 -oy 4817617 -oz 100): gdal here %zu visible of %zu valid "
                         "cells (%zu of %zu counting nodata as terrain; GDAL's expectation: 6579 of 14420); observer cell (%d, %d)\n",
@@ -530,17 +554,27 @@ int main(int argc, char** argv) {
     std::printf("compute ms summed over the cases (N48W125 cases alone): gdal %.2f (%.2f), default sweep %.2f (%.2f), "
                 "exact %.2f (%.2f), streaming floor on N48W125 %.2f\n",
                 gdalMsTotal, gdalMsBig, sweepMsTotal, sweepMsBig, exactMsTotal, exactMsBig, floorMsBig);
-    std::printf("%6s %12s %10s %14s %12s %14s\n", "lines", "wrong vs R3", "<gdal in", "ms all cases", "x 1 line",
-                "ms N48W125");
+    std::printf("%6s %12s %10s %14s %12s %14s | %12s %12s %12s %12s %9s\n", "lines", "wrong vs R3", "<gdal in",
+                "ms all cases", "x 1 line", "ms N48W125", "ref ms all", "engine/ref", "ref N48W125", "engine/ref",
+                "states");
     double ms1 = 0, ms1Big = 0;
     for (std::size_t l = 0; l < nL; ++l)
         if (lineCounts[l] == 1) ms1 = msPerL[l], ms1Big = msPerLBig[l];
     for (std::size_t l = 0; l < nL; ++l)
-        std::printf("%6d %12lld %7d/%-2d %14.2f %12.2f %14.2f\n", lineCounts[l], wrongPerL[l], beatsGdalPerL[l],
-                    casesWithR3, msPerL[l], ms1 > 0 ? msPerL[l] / ms1 : 0.0, msPerLBig[l]);
+        std::printf("%6d %12lld %7d/%-2d %14.2f %12.2f %14.2f | %12.2f %12.2f %12.2f %12.2f %9s\n", lineCounts[l],
+                    wrongPerL[l], beatsGdalPerL[l], casesWithR3, msPerL[l], ms1 > 0 ? msPerL[l] / ms1 : 0.0,
+                    msPerLBig[l], msRefPerL[l], msRefPerL[l] > 0 ? msPerL[l] / msRefPerL[l] : 0.0, msRefPerLBig[l],
+                    msRefPerLBig[l] > 0 ? msPerLBig[l] / msRefPerLBig[l] : 0.0, allSameL[l] ? "same" : "DIFFERENT");
     if (ms1Big > 0) {
         std::printf("N48W125 compute / 1 line:");
         for (std::size_t l = 0; l < nL; ++l) std::printf(" %d: %.2f", lineCounts[l], msPerLBig[l] / ms1Big);
+        double ref1Big = 0;
+        for (std::size_t l = 0; l < nL; ++l)
+            if (lineCounts[l] == 1) ref1Big = msRefPerLBig[l];
+        if (ref1Big > 0) {
+            std::printf("; frozen kernel:");
+            for (std::size_t l = 0; l < nL; ++l) std::printf(" %d: %.2f", lineCounts[l], msRefPerLBig[l] / ref1Big);
+        }
         std::printf("\n");
     }
     return 0;
