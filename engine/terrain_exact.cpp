@@ -29,9 +29,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <chrono>
-#include <cstdio>
 #include <limits>
+#include <utility>
 
 namespace vantage {
 
@@ -117,6 +116,7 @@ struct WalkResult {
     double maxSlope = -std::numeric_limits<double>::infinity();
     bool blocked = false;
     bool complete = true;  // false: stopped after maxCrossings crossings, neither blocked nor done
+    long long crossings = 0;  // crossings visited
 };
 
 // Walks the crossings of the grid lines strictly between o and t, outward from the observer
@@ -201,6 +201,7 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
                 ++qb;
             }
         }
+        r.crossings = visited + 1;
         if (z0 != z0 || z1 != z1) continue;  // nodata never blocks
         const CrossingValues v = crossingValues(num, k, z0, z1, invN, D, ccOverD);
         if (decide && !r.blocked && crossingAbove(v, n, num, k, z0, z1, zo, zt, rise)) {
@@ -217,6 +218,22 @@ WalkResult walkR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t,
 }
 
 
+// Quotient and remainder of p / n (0 <= p < 2^52, n > 0), exactly, from the double quotient
+// (p * (1/n) is within one of the true quotient: both operands are exact integers below 2^52 and
+// two roundings move the product by less than 1) corrected by the remainder's sign.
+inline std::pair<long long, long long> divide(long long p, long long n, double invN) {
+    long long q = (long long)(double(p) * invN);
+    long long r = p - q * n;
+    if (r < 0) {
+        --q;
+        r += n;
+    } else if (r >= n) {
+        ++q;
+        r -= n;
+    }
+    return {q, r};
+}
+
 // The verdict of target t by the pyramid walk (engine/terrain_exact_pyramid.h): true if visible.
 // The crossings it decides exactly are R3's (walkR3's arithmetic: the same doubles).
 bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr, glm::ivec2 o, double zo,
@@ -232,7 +249,7 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
     const double thr = ts - 1e-12 * std::abs(ts);
     const float* Z = dem.z.data();
     auto blocksV = [&](long long a) {
-        const long long qa = a * nyl / nxl, ra = a * nyl % nxl;
+        const auto [qa, ra] = divide(a * nyl, nxl, invNx);
         long long y0, k;
         if (sy > 0 || ra == 0) {
             y0 = o.y + sy * qa;
@@ -248,7 +265,7 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
         return crossingAbove(crossingValues(a, k, z0, z1, invNx, D, ccOverD), nxl, a, k, z0, z1, zo, zt, rise);
     };
     auto blocksH = [&](long long b) {
-        const long long qb = b * nxl / nyl, rb = b * nxl % nyl;
+        const auto [qb, rb] = divide(b * nxl, nyl, invNy);
         long long x0, k;
         if (sx > 0 || rb == 0) {
             x0 = o.x + sx * qb;
@@ -330,7 +347,7 @@ bool lineOfSightR3(const Heightfield& dem, glm::ivec2 o, double zo, glm::ivec2 t
 
 std::vector<std::uint8_t> terrain_exact::pyramidVisibility(const Heightfield& dem, glm::ivec2 o, double observerHeight,
                                                          double targetHeight, double curvatureCoefficient,
-                                                         int threads) {
+                                                         int threads, WalkCount* total) {
     const double zo = double(dem.z[dem.index(o.x, o.y)]) + observerHeight;
     const double ccOverD = curvatureCoefficient / terrain_sweep::kEarthDiameter;
     std::vector<std::size_t> targets;
@@ -344,8 +361,9 @@ std::vector<std::uint8_t> terrain_exact::pyramidVisibility(const Heightfield& de
     SlopePyramid pyr;
     buildPyramid(dem, o, zo, ccOverD, targets, T, pyr);
     std::atomic<std::size_t> next{0};
-    parallel::runThreads(T, [&](int) {
-        WalkCount count;
+    std::vector<WalkCount> counts(static_cast<std::size_t>(T));
+    parallel::runThreads(T, [&](int tid) {
+        WalkCount& count = counts[std::size_t(tid)];
         for (std::size_t k; (k = next.fetch_add(1)) < targets.size();) {
             const std::size_t c = targets[k];
             const glm::ivec2 t(int(c % std::size_t(dem.nx)), int(c / std::size_t(dem.nx)));
@@ -354,14 +372,19 @@ std::vector<std::uint8_t> terrain_exact::pyramidVisibility(const Heightfield& de
             vis[c] = visibleByPyramid(dem, pyr, o, zo, t, ccOverD, zt, count) ? 1 : 0;
         }
     });
+    if (total) {
+        *total = {};
+        for (const WalkCount& w : counts) {
+            total->blocks += w.blocks;
+            total->crossings += w.crossings;
+        }
+    }
     return vis;
 }
 
 long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, double zo, double ccOverD,
                                    double targetHeight, const std::vector<std::size_t>& uncertain, int T,
                                    Viewshed& out) {
-    using Clk = std::chrono::steady_clock;  // TEMP
-    auto tA = Clk::now();
     const int nx = dem.nx;
     const bool wantAlt = !out.lowestVisible.empty();
     const bool wantShadow = !out.shadowAltitude.empty();
@@ -393,11 +416,15 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
     };
     // Cells taken in chunks from a shared counter: walk lengths differ from cell to cell.
     constexpr std::size_t kChunk = 256;
-    // Visibility alone: the first crossings outward are walked for every cell (most hidden cells'
-    // blockers are near the observer: a few crossings); the cells still undecided then take the
-    // pyramid walk from the target (engine/terrain_exact_pyramid.h), whose pyramid is built over
-    // their rectangles only.
-    constexpr long long kFirstCrossings = 8;
+    // Visibility alone, three ways, all exact: a ray of at most kShortRay crossings is walked
+    // outward in full (walkR3). A longer one the sweep found hidden is walked outward for
+    // kFirstCrossings crossings first (the blockers of hidden cells are mostly next to the
+    // observer: N48W125 oz 2, 99 % within 5). The rest (long rays the sweep found visible, whose
+    // R3 walk would run to the observer, and hidden ones not decided early) take the pyramid walk
+    // from the target (engine/terrain_exact_pyramid.h, where the proof is), the pyramid built
+    // once over their rectangles only, after the first pass.
+    constexpr long long kFirstCrossings = 6;
+    constexpr long long kShortRay = 48;
     std::atomic<std::size_t> next{0};
     parallel::runThreads(T, [&](int tid) {
         for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < uncertain.size();) {
@@ -407,9 +434,21 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
                 const glm::ivec2 t(int(c % nx), int(c / nx));
                 const double zt = targetAltitude(c, t);
                 if (!wantAlt) {
+                    // A short ray is walked whole: its crossings cost less than the pyramid's
+                    // blocks. A longer one that the sweep found visible is likely visible: its
+                    // walk would not stop early, so it goes to the pyramid at once.
+                    const long long crossings = std::llabs(t.x - obs.x) + std::llabs(t.y - obs.y);
+                    if (crossings <= kShortRay) {
+                        const WalkResult w = walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf);
+                        setState(tid, c, !w.blocked);
+                        continue;
+                    }
+                    if (out.state[c] == CellState::Visible) {
+                        later[std::size_t(tid)].push_back(c);
+                        continue;
+                    }
                     const WalkResult w =
                         walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf, kFirstCrossings);
-                    counts[std::size_t(tid)].crossings += 0;  // TEMP
                     if (w.complete) setState(tid, c, !w.blocked);
                     else later[std::size_t(tid)].push_back(c);
                     continue;
@@ -437,14 +476,11 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
             }
         }
     });
-    auto tB = Clk::now();
     std::vector<std::size_t> rest;
     for (auto& l : later) rest.insert(rest.end(), l.begin(), l.end());
-    auto tC = tB, tD = tB;
     if (!rest.empty()) {
         terrain_exact::SlopePyramid pyr;
         buildPyramid(dem, obs, zo, ccOverD, rest, T, pyr);
-        tC = Clk::now();
         next = 0;
         parallel::runThreads(T, [&](int tid) {
             for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < rest.size();) {
@@ -457,17 +493,9 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
                 }
             }
         });
-        tD = Clk::now();
     }
     long long sum = 0;
     for (long long dlt : delta) sum += dlt;
-    if (std::getenv("VANTAGE_EXACT_STATS")) {  // TEMP
-        long long b = 0, cr = 0;
-        for (auto& w : counts) b += w.blocks, cr += w.crossings;
-        auto ms = [](auto a, auto b2) { return std::chrono::duration<double, std::milli>(b2 - a).count(); };
-        std::fprintf(stderr, "exact stats: checks %zu later %zu blocks %lld crossings %lld | first %.2f build %.2f pyr %.2f ms\n",
-                     uncertain.size(), rest.size(), b, cr, ms(tA, tB), ms(tB, tC), ms(tC, tD));
-    }
     return sum;
 }
 

@@ -66,9 +66,23 @@ struct QuadrantPyramid {
     int umax = -1, tmax = -1;           // node coordinates covered; -1: not built (no target here)
     std::vector<int> nbu, nbt;          // blocks per level
     std::vector<SweepVector<float>> g;  // bounds per level, row-major (bt nbu + bu)
+    // prefix[bt nbu0 + bu]: the max of level 0 over blocks (bu', bt') <= (bu, bt), which bounds
+    // every crossing in the rectangle [0, 2 bu + 2] x [0, 2 bt + 2] from the observer (claim (4)).
+    SweepVector<float> prefix;
+
+    // For the walk: level l's bounds and row length without the vectors' indirections.
+    static constexpr int kMaxLevels = 40;
+    const float* level[kMaxLevels] = {};
+    std::ptrdiff_t rowLength[kMaxLevels] = {};
 
     int levels() const { return int(g.size()); }
-    float at(int l, int bu, int bt) const { return g[std::size_t(l)][std::size_t(bt) * std::size_t(nbu[l]) + std::size_t(bu)]; }
+    float at(int l, long long bu, long long bt) const { return level[l][bt * rowLength[l] + bu]; }
+    // Bound on every crossing between the observer and block (l, bu, bt)'s far corner.
+    float before(int l, long long bu, long long bt) const {
+        const long long u = std::min<long long>(((bu + 1) << l) - 1, rowLength[0] - 1);
+        const long long t = std::min<long long>(((bt + 1) << l) - 1, nbt[0] - 1);
+        return prefix[std::size_t(t * rowLength[0] + u)];
+    }
 };
 
 struct SlopePyramid {
@@ -95,7 +109,17 @@ inline void buildBaseRow(const Heightfield& dem, glm::ivec2 o, double zo, double
             for (int u = 0; u <= umax; ++u) rm[u] = zr[-u] > rm[u] ? zr[-u] : rm[u];
     }
     const int nb = q.nbu[0];
+    // Padded to 2 nb + 3 entries (-inf: no node) so that the block maxima below read without
+    // branches and the bound loop vectorises.
+    rowMax.resize(std::size_t(2 * nb + 3), ninf);
+    for (std::size_t u = std::size_t(umax) + 1; u < rowMax.size(); ++u) rowMax[u] = ninf;
     float* out = q.g[0].data() + std::size_t(bt) * std::size_t(nb);
+    const float* rm = rowMax.data();
+    for (int bu = 0; bu < nb; ++bu) {
+        const float a = rm[2 * bu], b = rm[2 * bu + 1], c = rm[2 * bu + 2];
+        const float m = a > b ? a : b;
+        out[bu] = m > c ? m : c;
+    }
     const float fzo = float(zo);
     float fk = float(ccOverD);
     if (double(fk) > ccOverD) fk = std::nextafter(fk, ninf);  // k rounded down: -k d only grows
@@ -104,12 +128,11 @@ inline void buildBaseRow(const Heightfield& dem, glm::ivec2 o, double zo, double
     const float dy1 = float(t0) * cy, dy2 = float(t1) * cy;
     const float dy1s = dy1 * dy1, dy2s = dy2 * dy2;
     const float absk = std::abs(fk), afzo = std::abs(fzo);
+    const float fumax = float(umax);
     for (int bu = 0; bu < nb; ++bu) {
-        const int u0 = 2 * bu, u1 = std::min(u0 + 2, umax);
-        float zm = rowMax[std::size_t(u0)];
-        if (u0 + 1 <= umax) zm = rowMax[std::size_t(u0) + 1] > zm ? rowMax[std::size_t(u0) + 1] : zm;
-        if (u0 + 2 <= umax) zm = rowMax[std::size_t(u0) + 2] > zm ? rowMax[std::size_t(u0) + 2] : zm;
-        const float dx1 = float(u0) * cx, dx2 = float(u1) * cx;
+        const float zm = out[bu];
+        const float u0 = float(2 * bu), u1 = std::min(u0 + 2.0f, fumax);
+        const float dx1 = u0 * cx, dx2 = u1 * cx;
         const float d1 = std::max(std::sqrt(dx1 * dx1 + dy1s), dmin), d2 = std::sqrt(dx2 * dx2 + dy2s);
         const float i1 = 1.0f / d1, i2 = 1.0f / d2;
         const float A = zm - fzo;
@@ -124,8 +147,23 @@ inline void buildBaseRow(const Heightfield& dem, glm::ivec2 o, double zo, double
     }
 }
 
-// Levels 1.. of quadrant q from level 0 (claim (4)).
+// Levels 1.. of quadrant q from level 0, and the prefix maxima (claim (4)).
 inline void buildUpperLevels(QuadrantPyramid& q) {
+    {
+        const int nbu = q.nbu[0], nbt = q.nbt[0];
+        q.prefix.resize(q.g[0].size());
+        const float* c = q.g[0].data();
+        float* p = q.prefix.data();
+        for (int bt = 0; bt < nbt; ++bt) {
+            float run = -std::numeric_limits<float>::infinity();
+            for (int bu = 0; bu < nbu; ++bu) {
+                const std::size_t i = std::size_t(bt) * std::size_t(nbu) + std::size_t(bu);
+                run = c[i] > run ? c[i] : run;
+                const float below = bt > 0 ? p[i - std::size_t(nbu)] : -std::numeric_limits<float>::infinity();
+                p[i] = run > below ? run : below;
+            }
+        }
+    }
     for (int l = 1; l < q.levels(); ++l) {
         const int nbu = q.nbu[l], nbt = q.nbt[l], cbu = q.nbu[l - 1], cbt = q.nbt[l - 1];
         const float* c = q.g[l - 1].data();
@@ -157,6 +195,10 @@ inline void sizeLevels(QuadrantPyramid& q) {
         q.g.emplace_back(std::size_t(nu) * std::size_t(nt));
         if (nu == 1 && nt == 1) break;
     }
+    for (int l = 0; l < q.levels(); ++l) {
+        q.level[l] = q.g[std::size_t(l)].data();
+        q.rowLength[l] = q.nbu[std::size_t(l)];
+    }
 }
 
 // Walk counters (for the report of engine/terrain_exact.cpp's re-check).
@@ -177,17 +219,25 @@ bool pyramidBlocked(const QuadrantPyramid& q, long long ux, long long uy, double
     long long bu = ux > 0 ? (ux - 1) >> 1 : 0, bt = uy > 0 ? (uy - 1) >> 1 : 0;
     long long num = 1, den = 1;  // p = (num / den) (ux, uy)
     bool refined = false;
+    long long blocks = 0, crossings = 0;
+    auto done = [&](bool blocked) {
+        count.blocks += blocks;
+        count.crossings += crossings;
+        return blocked;
+    };
     while (true) {
         if (!refined)  // coarser while the parent (it contains this block) is proven clear
-            while (l + 1 < L && double(q.at(l + 1, int(bu >> 1), int(bt >> 1))) < thr) {
+            while (l + 1 < L && double(q.at(l + 1, bu >> 1, bt >> 1)) < thr) {
                 ++l;
                 bu >>= 1;
                 bt >>= 1;
-                ++count.blocks;
+                ++blocks;
             }
         refined = false;
-        ++count.blocks;
-        if (!(double(q.at(l, int(bu), int(bt))) < thr)) {
+        ++blocks;
+        // Everything left lies between the observer and this block's far corner.
+        if (double(q.before(l, bu, bt)) < thr) return done(false);
+        if (!(double(q.at(l, bu, bt)) < thr)) {
             if (l > 0) {  // the child holding p and the ray just before it
                 const int h = l;  // half the block size is 2^h
                 const long long um = ((2 * bu + 1) << h), tm = ((2 * bt + 1) << h);
@@ -201,19 +251,19 @@ bool pyramidBlocked(const QuadrantPyramid& q, long long ux, long long uy, double
             const long long U0 = 2 * bu, U1 = U0 + 2, T0 = 2 * bt, T1 = T0 + 2;
             for (long long a = std::max(U0, 1LL); a <= std::min(U1, ux - 1); ++a)
                 if (T0 * ux <= a * uy && a * uy <= T1 * ux) {
-                    ++count.crossings;
-                    if (blocksV(a)) return true;
+                    ++crossings;
+                    if (blocksV(a)) return done(true);
                 }
             for (long long b = std::max(T0, 1LL); b <= std::min(T1, uy - 1); ++b)
                 if (U0 * uy <= b * ux && b * ux <= U1 * uy) {
-                    ++count.crossings;
-                    if (blocksH(b)) return true;
+                    ++crossings;
+                    if (blocksH(b)) return done(true);
                 }
         }
         // Leave the block toward the observer.
         const int sh = l + 1;
         const long long U0 = bu << sh, T0 = bt << sh;
-        if (U0 == 0 && T0 == 0) return false;
+        if (U0 == 0 && T0 == 0) return done(false);
         int face;  // 0: u = U0, 1: t = T0, 2: the corner
         if (ux == 0) face = 1;
         else if (uy == 0) face = 0;
@@ -237,7 +287,9 @@ bool pyramidBlocked(const QuadrantPyramid& q, long long ux, long long uy, double
 // Every cell's R3 verdict by the pyramid walk alone, without the outward first crossings the
 // exact method tries first (1 visible, 0 hidden, 2 nodata; the observer's cell 1): for the tests,
 // which compare it with lineOfSightR3 on grids built to be hard (engine/terrain_exact.cpp).
+// `total`, when given, receives the blocks visited and crossings decided over all cells.
 std::vector<std::uint8_t> pyramidVisibility(const Heightfield& dem, glm::ivec2 observerCell, double observerHeight,
-                                            double targetHeight, double curvatureCoefficient, int threads = 0);
+                                            double targetHeight, double curvatureCoefficient, int threads = 0,
+                                            WalkCount* total = nullptr);
 
 }  // namespace vantage::terrain_exact

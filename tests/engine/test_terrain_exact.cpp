@@ -160,3 +160,20 @@ TEST_CASE("exact method on a sea horizon: R3 on every cell, most re-checks throu
         }
     }
 }
+
+TEST_CASE("exact pyramid: on the sea horizon the walk decides few crossings exactly, far fewer than the rays have") {
+    // The point of the pyramid: a visible target's long ray is certified by blocks, not crossing
+    // by crossing (the R3 walk needs |dx| + |dy| - 2 crossings per visible cell).
+    Heightfield h = grid(301, 251, 100.0, 100.0, 0.0f);
+    const glm::ivec2 o(150, 125);
+    terrain_exact::WalkCount count;
+    const std::vector<std::uint8_t> v = terrain_exact::pyramidVisibility(h, o, 20.0, 0.0, 0.85714, 0, &count);
+    long long rayCrossings = 0;
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < h.nx; ++i)
+            if (v[h.index(i, j)] == 1) rayCrossings += std::max(0, std::abs(i - o.x) + std::abs(j - o.y) - 2);
+    MESSAGE("sea: " << count.crossings << " crossings decided exactly, " << count.blocks << " blocks, against "
+                    << rayCrossings << " crossings on the visible cells' rays");
+    CHECK(count.crossings * 10 < rayCrossings);
+    CHECK(pyramidWrong(h, o, 20.0, 0.0, 0.85714) == 0);
+}
