@@ -367,7 +367,7 @@ struct SlopeSweep {
         alignas(64) float zf[kLinesBlock], af[kLinesBlock], hf[kLinesBlock];
         if constexpr (kSx < 0)  // (kSx = 1: read and written in place; a copy would be a memcpy call)
             for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
-        std::size_t vis = 0;
+        unsigned vis = 0;  // (at most a block: 32-bit lanes when vectorised)
         for (int i = 0; i < ue - ub; ++i) {
             const float sc = Sc[ub + i];
             const float zc = kSx > 0 ? Zc[ub + i] : zf[i];
@@ -385,7 +385,7 @@ struct SlopeSweep {
             else codes[i] = code;
             if constexpr (kAlt) af[i] = valid && inRange ? std::max(zc, fzo + sc * Dv[i] + curv) : nan;
             if constexpr (kShadow) hf[i] = valid && inRange ? fzo + sc * Dv[i] + curv : nan;
-            vis += std::size_t(valid & inRange & v);
+            vis += unsigned(valid & inRange & v);
         }
         if constexpr (kSx < 0)
             for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
@@ -616,7 +616,7 @@ struct SlopeSweep {
         alignas(64) float zf[kBlock];
         if constexpr (kSx < 0)  // (kSx = 1: read and written in place; a copy would be a memcpy call)
             for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
-        std::size_t vis = 0;
+        unsigned vis = 0;  // (at most a block: 32-bit lanes when vectorised)
         for (int i = 0; i < ue - ub; ++i) {
             const float sc = Sc[ub + i];
             const float zc = kSx > 0 ? Zc[ub + i] : zf[i];
@@ -632,7 +632,7 @@ struct SlopeSweep {
                                                               : std::uint8_t(CellState::Invisible)));
             if constexpr (kSx > 0) st[ub + i] = CellState(code);
             else codes[i] = code;
-            vis += std::size_t(valid & inRange & v);
+            vis += unsigned(valid & inRange & v);
         }
         if constexpr (kSx < 0)
             for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
