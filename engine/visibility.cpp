@@ -51,7 +51,6 @@
 #include <limits>
 #include <thread>
 #include <vector>
-#include <cstdlib>
 
 
 namespace vantage {
@@ -323,27 +322,38 @@ struct Sweeper {
         else star::forEachInRegion<D>(ax, r, [&](const int* c) { updateGeneric(c); });
     }
 
-    // ---- K >= 2: the ray followed back K cells where the upwind face straddles a kink. ------
+    // ---- K >= 2: the ray followed back K cells where the one-cell update can be wrong. ------
     //
     // Following the ray K cells (updateStretch) is what keeps a shadow edge sharp, but it costs
-    // about 2K interpolations of phi a node. It is needed only where the interpolation of psi on
-    // the upwind face is wrong by more than rounding: where psi has a kink between the face's
-    // nodes (a shadow edge, or a crease of phi carried along a ray). Elsewhere psi is smooth on
-    // the face and the one-cell update (eq. 2.3, updateGeneric / rowSegment) gives the same
-    // answer to O(h^2). So for K >= 2 every node n first looks at the second difference of psi
-    // along each in-plane axis b of its upwind face (App. A.1), at the face's first node x_f
-    // (axis A stepped toward the observer):
-    //     D_b = psi(x_f) - 2 psi(x_f - sign(d_b) e_b) + psi(x_f - 2 sign(d_b) e_b),
-    // nodes between n and the observer, computed before n in the star-shaped order. Where psi is
-    // smooth |D_b| ~ h^2 |psi''|; across a kink |D_b| ~ h |jump of the slope|. If every
-    // |D_b| <= kKinkSlope h (h the smallest spacing) and |d_b| >= 2 on every in-plane axis, n gets
-    // the one-cell update; otherwise it gets updateStretch (as it does within K cells of the
-    // observer). kKinkSlope = 0.03, a jump of the slope of psi of 3 %, was chosen on the analytic
-    // scenes (docs/visibility.md): 0.01 flags twice as many nodes for the same largest error,
-    // 0.1 lets smeared edges through (2D 1025^2, K = 8: 2.7h instead of 1.7h).
-    static constexpr double kKinkSlope = 0.03;
+    // about 2K interpolations of phi a node. The one-cell update (eq. 2.3: updateGeneric,
+    // rowSegment) gives the same answer to O(h^2) wherever psi is smooth on the upwind face; it
+    // goes wrong where psi has a kink between the face's nodes (a shadow edge, or a crease of
+    // phi carried along a ray: linear interpolation of a kink is the smearing), and it matters
+    // most where psi is near zero (the sign, visible or not, is decided there). So for K >= 2 a
+    // node x (d = x - x_o, A the dominant axis, m = |d_A| > K) gets the one-cell update unless
+    //   (kink) on some in-plane axis b of its upwind face (App. A.1) with |d_b| >= 2, the second
+    //     difference of psi along b at the face's first node x_f (axis A stepped toward x_o)
+    //         D_b = psi(x_f) - 2 psi(x_f - sign(d_b) e_b) + psi(x_f - 2 sign(d_b) e_b)
+    //     exceeds kKinkSlope h (h the smallest spacing): smooth psi has |D_b| ~ h^2 |psi''|, a
+    //     kink |D_b| ~ h |jump of the slope|; the nodes are between x and the observer, computed
+    //     before x. An axis with |d_b| < 2 is not tested: its weight on the face is <= 2 / m.
+    //     (Rows of the quadrants / octants: not when phi(x) is at or below every face node,
+    //     where psi(x) = phi(x) whatever the interpolation.)
+    //   (sign) the interpolated psi(x') is within kSignBand h of zero and below phi(x), i.e. it
+    //     decides psi(x) and its sign;
+    // and then it gets updateStretch, as every node within K cells of the observer does.
+    // Measured on the analytic scenes (docs/visibility.md, 2D 1025^2 and 3D 256^3, K = 8): the
+    // largest error is the full K-walk's to a few hundredths of h, the misclassified fraction
+    // within 10 % of it, with 2-4 % of the nodes walked. kKinkSlope = 0.04: 0.02 walks about
+    // twice as many nodes for the same largest error, 0.07 lets smeared edges through (2D
+    // 1025^2: 2.07h instead of 1.7h). Without the sign band the misclassified fraction stays
+    // near K = 1's.
+    static constexpr double kKinkSlope = 0.04;
+    static constexpr double kSignBand = 1.0;
+    float kinkTau() const { return float(kKinkSlope * g.minSpacing()); }
+    float signBand() const { return float(kSignBand * g.minSpacing()); }
 
-    // One node with K >= 2 (observer's cell, strips, slabs, and the rows' fallback): as above.
+    // One node with K >= 2 (observer's cell, strips, slabs): as above.
     inline void updateKink(const int* c) {
         double d[D], ad[D];
         std::size_t idx = 0;
@@ -362,8 +372,7 @@ struct Sweeper {
         const std::ptrdiff_t base = std::ptrdiff_t(idx) - (d[A] > 0 ? stride[A] : -stride[A]);
         const float tau = kinkTau();
         for (int b = 0; b < D; ++b) {
-            if (b == A) continue;
-            if (ad[b] < 2.0) continue;  // a near axis: weight <= 2 / |d_A| on the face (see top)
+            if (b == A || ad[b] < 2.0) continue;
             const std::ptrdiff_t sb = d[b] > 0 ? -stride[b] : stride[b];
             if (!(std::abs(psi[base] - 2.0f * psi[base + sb] + psi[base + 2 * sb]) <= tau)) {
                 updateStretch(c);
@@ -371,8 +380,9 @@ struct Sweeper {
             }
         }
         updateGeneric(c);
+        // psi below phi: the interpolation decided it; near zero: walk (the sign band).
+        if (psi[idx] < phi[idx] && std::abs(psi[idx]) < signBand()) updateStretch(c);
     }
-    float kinkTau() const { static const double a = getenv("KS") ? atof(getenv("KS")) : kKinkSlope; return float(a * g.minSpacing()); }
 
     // updateStretch for a node of a quadrant / octant row (every axis far, m > K), in float:
     // the same crossings and the same far end, for the flagged nodes of rowSegmentKink. Offsets
@@ -396,28 +406,52 @@ struct Sweeper {
         }
         return r;
     }
-    // f on the plane of axis P at integer offset q from node idx, at the point s d back.
-    static float farSample(const float* f, const FarRow& r, std::size_t idx, int P, int q, float s) {
-        std::ptrdiff_t base = std::ptrdiff_t(idx) + q * r.step[P];
-        float wt[2];
-        std::ptrdiff_t st[2];
-        int nb = 0;
-        for (int b = 0; b < D; ++b) {
-            if (b == P) continue;
-            const float fb = std::min(s * r.ad[b], r.ad[b]);
-            const int l = std::min(int(fb), r.lmax[b]);
-            wt[nb] = fb - float(l);
-            st[nb++] = r.step[b];
-            base += l * r.step[b];
+    // f on the planes of axis P at integer offsets q = q0 .. q1 - 1 from node f0 (node idx of
+    // the field), the point at s = q / |d_P| back: min over them (q1 = q0 + 1: the value).
+    template <int P>
+    static float familyMin(const float* f0, const FarRow& r, int q0, int q1, float best) {
+        constexpr int b0 = P == 0 ? 1 : 0, b1 = D == 3 ? 3 - P - b0 : b0;
+        const float inv = 1.0f / r.ad[P];
+        const float r0 = r.ad[b0] * inv, r1 = r.ad[b1] * inv;
+        const std::ptrdiff_t s0 = r.step[b0], s1 = r.step[b1], sP = r.step[P];
+        for (int q = q0; q < q1; ++q) {
+            const float fq = float(q);
+            const float f0b = std::min(fq * r0, r.ad[b0]);
+            const int l0 = std::min(int(f0b), r.lmax[b0]);
+            const float w0 = f0b - float(l0);
+            std::ptrdiff_t base = q * sP + l0 * s0;
+            float val;
+            if constexpr (D == 2) {
+                const float* p = f0 + base;
+                val = p[0] + w0 * (p[s0] - p[0]);
+            } else {
+                const float f1b = std::min(fq * r1, r.ad[b1]);
+                const int l1 = std::min(int(f1b), r.lmax[b1]);
+                const float w1 = f1b - float(l1);
+                base += l1 * s1;
+                const float* p = f0 + base;
+                const float e0 = p[0] + w0 * (p[s0] - p[0]);
+                const float e1 = p[s1] + w0 * (p[s0 + s1] - p[s1]);
+                val = e0 + w1 * (e1 - e0);
+            }
+            best = std::min(best, val);
         }
-        const float* p = f + base;
-        const float r0 = p[0] + wt[0] * (p[st[0]] - p[0]);
-        if constexpr (D == 2) {
-            return r0;
-        } else {
-            const float r1 = p[st[1]] + wt[0] * (p[st[0] + st[1]] - p[st[1]]);
-            return r0 + wt[1] * (r1 - r0);
-        }
+        return best;
+    }
+    // The number of the first plane of axis P past the stretch: q with q m >= K |d_P|, at most K.
+    int familyEnd(const FarRow& r, int P, float m) const {
+        int q = 1;
+        const float lim = float(K) * r.ad[P];
+        while (q < K && float(q) * m < lim) ++q;
+        return q;
+    }
+    template <int A>
+    void walkFarA(const FarRow& r, std::size_t idx) {
+        const float m = r.ad[A];
+        float best = familyMin<0>(phi + idx, r, 1, familyEnd(r, 0, m), phi[idx]);
+        best = familyMin<1>(phi + idx, r, 1, familyEnd(r, 1, m), best);
+        if constexpr (D == 3) best = familyMin<2>(phi + idx, r, 1, familyEnd(r, 2, m), best);
+        psi[idx] = std::min(best, familyMin<A>(psi + idx, r, K, K + 1, std::numeric_limits<float>::max()));
     }
     // Out of line: rare (flagged nodes), and it would crowd the rows' loops.
     [[gnu::noinline]] void walkFar(FarRow r, int i, std::size_t idx) {
@@ -426,26 +460,21 @@ struct Sweeper {
         int A = 0;
         for (int a = 1; a < D; ++a)
             if (r.ad[a] > r.ad[A]) A = a;
-        const float m = r.ad[A], fK = float(K);
-        float best = phi[idx];
-        for (int P = 0; P < D; ++P) {
-            const float inv = 1.0f / r.ad[P];
-            for (int q = 1; q < K && float(q) * m < fK * r.ad[P]; ++q)
-                best = std::min(best, farSample(phi, r, idx, P, q, float(q) * inv));
-        }
-        psi[idx] = std::min(best, farSample(psi, r, idx, A, K, fK / m));
+        if (A == 0) walkFarA<0>(r, idx);
+        else if (A == 1) walkFarA<1>(r, idx);
+        else if constexpr (D == 3) walkFarA<2>(r, idx);
     }
 
     // Outward positions [t0, t1) of the row (j[, k]) of a quadrant / octant on side sx with
     // K >= 2: the nodes within K cells of the observer (m <= K: the first outward positions of
     // the rows with max(v, w) <= K) by updateStretch; the others as rowSegment (K = 1: range A
-    // vectorised, range B the recurrence along the row), with the kink test of updateKink and
-    // updateStretch where it fails. Range A: the one-cell update and the test vectorised over
-    // the row (the face lies on earlier rows / layers), then updateStretch on the flagged nodes
-    // (a y- or z-dominant node reads nothing of its own row). Range B: the coefficients and the
-    // test's terms off this row vectorised, then the recurrence, node by node, which finishes
-    // each node's test with psi of the node before it and takes updateStretch where it fails.
-    // scratch: 5 rows.
+    // vectorised, range B the recurrence along the row), with the kink and sign tests above and
+    // walkFar (updateStretch in float) where one fires. Range A: the one-cell update and the
+    // tests vectorised over the row (the face lies on earlier rows / layers), then walkFar on
+    // the flagged nodes (a y- or z-dominant node reads nothing of its own row). Range B: the
+    // coefficients and the tests' terms off this row vectorised, then the recurrence four nodes
+    // per dependent step, each block's tests finished with the psi now known before each node;
+    // a block where one fires is redone node by node. scratch: 5 rows.
     template <bool k3>
     void rowSegmentKink(int sx, int j, int k, int t0, int t1, float* scratch) {
         // sx as a constant: the loops over the row then vectorise for either direction.
@@ -480,6 +509,7 @@ struct Sweeper {
         const float* Pzz = k3 && z2 ? P0 + 2 * dz : Pz;    // row k - 2 sz
         const float ox = float(o[0]);
         const float tau = kinkTau();
+        const float band = signBand();
         const FarRow fr = farRow(sx, j, k);
         const double m = k3 ? std::max(v, w) : v;
         const double iB = sx > 0 ? std::ceil(o[0] + m) : std::floor(o[0] - m);
@@ -512,6 +542,8 @@ struct Sweeper {
             const float oneMinusC2 = 1.0f - c2;
             float* __restrict flag = scratch;  // by i - ilo
             const float tauOther = other2 ? tau : 1e30f;  // |d| < 2 on that axis: no test (see updateKink)
+            // Reads psi of earlier rows / layers, writes this row and the flags: independent.
+#pragma GCC ivdep
             for (int i = ilo; i <= ihi; ++i) {
                 const float u = fsx * (float(i) - ox);
                 const float wx = std::min(1.0f, u * invM);
@@ -527,6 +559,12 @@ struct Sweeper {
                 const float dx = R1[i] - 2.0f * R1[i - sx] + R1[i - 2 * sx];
                 bool bad = (u >= 2.0f) & !(std::abs(dx) <= tau);  // u < 2: no test (see updateKink)
                 if constexpr (k3) bad = bad | !(std::abs(R1[i] - 2.0f * R2[i] + R3[i]) <= tauOther);
+                // phi(x) at or below every face node: psi(x) = phi(x) whatever the interpolation.
+                float faceMin = std::min(R1[i], R1[i - sx]);
+                if constexpr (k3) faceMin = std::min(faceMin, std::min(R2[i], R2[i - sx]));
+                bad = bad & (F[i] > faceMin);
+                // psi(x') near zero, and it decides psi(x): the sign is at stake.
+                bad = bad | ((std::abs(val) < band) & (F[i] > val));
                 flag[i - ilo] = bad ? 1.0f : 0.0f;
             }
             for (int i = ilo; i <= ihi; ++i)
@@ -543,6 +581,9 @@ struct Sweeper {
         float* __restrict cb = ca + X.n;
         float* __restrict ey = cb + X.n;
         float* __restrict ez = ey + X.n;
+        float* __restrict gm = ez + X.n;  // phi(x) - the smallest face node off this row
+        // Reads psi of earlier rows / layers, writes the scratch rows: independent.
+#pragma GCC ivdep
         for (int q = 0; q < nB; ++q) {
             const int i = ib + sx * q;
             const float u = float(sx) * (float(i) - ox);
@@ -559,6 +600,8 @@ struct Sweeper {
                 cb[q] = wy * Py[i - sx];
             }
             ey[q] = 2.0f * Py[i - sx] - Pyy[i - sx];
+            if constexpr (k3) gm[q] = F[i] - std::min(Py[i - sx], std::min(Pz[i - sx], Pyz[i - sx]));
+            else gm[q] = F[i] - Py[i - sx];
         }
         const float tauY = y2 ? tau : 1e30f, tauZ = z2 ? tau : 1e30f;
         // The recurrence four nodes per dependent step, as rowSegment's (the maps
@@ -567,7 +610,10 @@ struct Sweeper {
         auto passes = [&](float prev, int q) {
             bool ok = std::abs(prev - ey[q]) <= tauY;
             if constexpr (k3) ok = ok && std::abs(prev - ez[q]) <= tauZ;
-            return ok;
+            // phi(x) at or below every face node (prev the one on this row): no kink matters.
+            ok = ok || (gm[q] <= 0.0f && F[ib + sx * q] <= prev);
+            const float val = ca[q] * prev + cb[q];
+            return ok && !(std::abs(val) < band && F[ib + sx * q] > val);
         };
         float p = P0[ib - sx];
         int q = 0;

@@ -34,19 +34,24 @@ VisibilityMethod parseMethod(std::string_view s);
 
 // Largest SweepOptions::sweepCells accepted.
 inline constexpr int kMaxSweepCells = 64;
-// The default SweepOptions::sweepCells (see docs/visibility.md for the measurements behind it).
-inline constexpr int kDefaultSweepCells = 1;
+// The default SweepOptions::sweepCells, chosen by the cost budget of issue 12 (at most 3x the
+// time of K = 1 for max |psi - psi_exact| <= 2h on the analytic scenes at 1025^2 and 256^3; see
+// docs/visibility.md for the measurements behind it).
+inline constexpr int kDefaultSweepCells = 8;
 
 struct SweepOptions {
     VisibilityMethod method = VisibilityMethod::Sweep;  // Sweep or Pde for grid solves
     int threads = 0;  // 0: std::thread::hardware_concurrency(); results are identical for any count
     // Method Sweep: cells K the ray from each node back toward the observer is followed exactly
     // before psi is interpolated (1 .. kMaxSweepCells). K = 1 is Algorithm 2.1 as in the paper
-    // (eq. 2.3: psi interpolated on the face the ray leaves the node's cell by). K >= 2:
+    // (eq. 2.3: psi interpolated on the face the ray leaves the node's cell by). K >= 2, where
+    // that interpolation can be wrong (psi has a kink on the upwind face, or the interpolated
+    // psi is within h of zero and decides psi(x); everywhere within K cells of the observer):
     //     psi(x) = min(phi(x), phi at every grid-plane crossing of the ray's first K cells
     //                  (interpolated on the plane), psi interpolated on the K-th plane)
     // (the whole segment and phi(x_o) when the observer is nearer than K cells), so the linear
-    // interpolation of psi, which smears shadow edges, is met once every K cells. Pde ignores it.
+    // interpolation of psi, which smears shadow edges, is met there once every K cells; the
+    // one-cell update elsewhere (engine/visibility.cpp, "K >= 2"). Pde ignores it.
     int sweepCells = kDefaultSweepCells;
 };
 

@@ -51,10 +51,13 @@ TEST_CASE("solve --sweep-cells K writes the engine's psi for that K, query sampl
     auto st = nlohmann::json::parse(readText(box / "st.json"));
     CHECK(st["sweep_cells"] == 6);
 
-    // Without the option: the default K, the summary line as before.
+    // Without the option: the default K; the summary names K unless it is the paper's K = 1.
     r = box.run("solve s.json --threads 2 --out plain.raw --stats plain_stats.json");
     REQUIRE(r.code == 0);
-    CHECK(r.out.find("sweep, 2 threads\n") != std::string::npos);
+    const std::string plainLine = kDefaultSweepCells == 1 ? std::string("sweep, 2 threads\n")
+                                                          : "sweep, 2 threads, " + std::to_string(kDefaultSweepCells) +
+                                                                " sweep cells";
+    CHECK(r.out.find(plainLine) != std::string::npos);
     CHECK(readRaw<2>((box / "plain.raw").string()).values ==
           computeVisibility(phi, scene.observerVec<2>(), SweepOptions{VisibilityMethod::Sweep, 0}).values);
     CHECK(nlohmann::json::parse(readText(box / "plain_stats.json"))["sweep_cells"] == kDefaultSweepCells);

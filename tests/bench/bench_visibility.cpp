@@ -15,6 +15,15 @@
 //
 //   build/bin/bench_visibility --benchmark_filter=SweepCells
 //
+// SweepCellsCost2D/1025/K and SweepCellsCost3D/256/K (issue 12, "sharper shadow edges"): K = 1
+// and K in one run, interleaved, best of 41 (2D) or 9 (3D) solves each, 1 thread: counters
+// k1_ms, k_ms, ratio = k_ms / k1_ms, and K's errors as above.
+//
+//   build/bin/bench_visibility --benchmark_filter=SweepCellsCost
+//
+// Sweep2D / Sweep3D / Pde2D / Pde3D and SweepFloor3D time K = 1 (the paper's sweep), whatever
+// kDefaultSweepCells is.
+//
 // SweepFloor3D/N (issue 12, "a faster sweep"): in one run, interleaved, best of 5 each: the
 // streaming floor (two float arrays of N^3 read, one written: out = min(a, b), split evenly over
 // the threads), the sweep (K = 1, method Sweep) and the frozen previous kernel
@@ -73,7 +82,9 @@ void solveBench(benchmark::State& state, VisibilityMethod method) {
     typename Grid<D>::Vec o;
     if constexpr (D == 3) o = {0.1117, 0.4871, 0.5219};
     else o = {0.1234, 0.4567};
-    VisibilitySolver<D> solver({method, threads});
+    SweepOptions so{method, threads};
+    so.sweepCells = 1;  // the paper's sweep (K = 1); SweepCells* time the other K
+    VisibilitySolver<D> solver(so);
     solver.solve(phi, o);  // warm: buffers allocated, pages touched
     for (auto _ : state) {
         benchmark::DoNotOptimize(solver.solve(phi, o).values.data());
@@ -146,6 +157,60 @@ void sweepCellsBench(benchmark::State& state) {
     state.counters["bad2h"] = double(bad);
 }
 
+// SweepCellsCost2D / 3D (N, K): K = 1 and K timed in one run, interleaved, best of `reps`
+// solves each (1 thread), the ratio, and K's errors (as SweepCells): the cost budget of issue 12
+// (K within 3x of K = 1).
+template <int D>
+void sweepCellsCost(benchmark::State& state) {
+    const int N = int(state.range(0));
+    const int K = int(state.range(1));
+    auto g = Grid<D>::fromDomain(typename Grid<D>::Vec(0.0), typename Grid<D>::Vec(1.0), typename Grid<D>::IVec(N));
+    const Occluders<D> occ = accuracyScene<D>();
+    const auto o = accuracyObserver<D>();
+    const Field<D> ex = exactVisibility<D>(g, occ, o, 0);
+    const Field<D> phi = sampleLevelSet(g, occ);
+    SweepOptions s1{VisibilityMethod::Sweep, 1}, sK{VisibilityMethod::Sweep, 1};
+    s1.sweepCells = 1;
+    sK.sweepCells = K;
+    VisibilitySolver<D> one(s1), many(sK);
+    one.solve(phi, o);
+    many.solve(phi, o);
+    const int reps = D == 2 ? 41 : 9;
+    double t1 = 1e30, tK = 1e30;
+    for (auto _ : state) {
+        for (int r = 0; r < reps; ++r) {
+            t1 = bestMs(t1, [&] {
+                benchmark::DoNotOptimize(one.solve(phi, o).values.data());
+                benchmark::ClobberMemory();
+            });
+            tK = bestMs(tK, [&] {
+                benchmark::DoNotOptimize(many.solve(phi, o).values.data());
+                benchmark::ClobberMemory();
+            });
+        }
+    }
+    const Field<D>& psi = many.psi();
+    const double h = g.minSpacing();
+    double maxE = 0, sum = 0;
+    std::size_t mis = 0, bad = 0;
+    for (std::size_t i = 0; i < psi.values.size(); ++i) {
+        const double e = std::abs(double(psi[i]) - double(ex[i]));
+        maxE = std::max(maxE, e);
+        sum += e;
+        if ((psi[i] >= 0) != (ex[i] >= 0)) {
+            ++mis;
+            bad += std::abs(double(ex[i])) > 2 * h;
+        }
+    }
+    state.counters["k1_ms"] = t1;
+    state.counters["k_ms"] = tK;
+    state.counters["ratio"] = tK / t1;
+    state.counters["max_e_h"] = maxE / h;
+    state.counters["mean_e_h"] = sum / double(psi.values.size()) / h;
+    state.counters["mis"] = double(mis) / double(psi.values.size());
+    state.counters["bad2h"] = double(bad);
+}
+
 // The streaming floor: out[i] = min(a[i], b[i]) over n floats, cut evenly over `threads`
 // threads (started per call, as the solve starts its own).
 void streamFloor(const float* a, const float* b, float* out, std::size_t n, int threads) {
@@ -185,7 +250,9 @@ void SweepFloor3D(benchmark::State& state) {
     const Grid<3>::Vec o{0.1117, 0.4871, 0.5219};
     std::vector<float> b(phi.values.size()), out(phi.values.size());
     for (std::size_t i = 0; i < b.size(); ++i) b[i] = float(i % 1024);
-    VisibilitySolver<3> s1({VisibilityMethod::Sweep, 1}), s2({VisibilityMethod::Sweep, 2});
+    SweepOptions o1{VisibilityMethod::Sweep, 1}, o2{VisibilityMethod::Sweep, 2};
+    o1.sweepCells = o2.sweepCells = 1;  // the frozen kernel is K = 1
+    VisibilitySolver<3> s1(o1), s2(o2);
     Field<3> r = ref::sweep<3>(phi, o, SweepOptions{VisibilityMethod::Sweep, 1});  // pages touched
     s1.solve(phi, o);
     s2.solve(phi, o);
@@ -243,7 +310,9 @@ int mismatches(const typename Grid<D>::IVec& n, const std::vector<typename Grid<
     for (const auto& o : observers) {
         for (VisibilityMethod m : {VisibilityMethod::Sweep, VisibilityMethod::Pde})
             for (int T = 1; T <= 3; ++T) {
-                Field<D> a = computeVisibility<D>(phi, o, SweepOptions{m, T});
+                SweepOptions so{m, T};
+                so.sweepCells = 1;  // the frozen kernel is K = 1
+                Field<D> a = computeVisibility<D>(phi, o, so);
                 Field<D> r = ref::sweep<D>(phi, o, SweepOptions{m, T});
                 bad += std::memcmp(a.values.data(), r.values.data(), a.values.size() * sizeof(float)) != 0;
             }
@@ -271,6 +340,8 @@ void SweepMatchesReference(benchmark::State& state) {
 }
 
 void SweepCells2D(benchmark::State& s) { sweepCellsBench<2>(s); }
+void SweepCellsCost2D(benchmark::State& s) { sweepCellsCost<2>(s); }
+void SweepCellsCost3D(benchmark::State& s) { sweepCellsCost<3>(s); }
 void SweepCells3D(benchmark::State& s) { sweepCellsBench<3>(s); }
 
 void Sweep2D(benchmark::State& s) { solveBench<2>(s, VisibilityMethod::Sweep); }
@@ -291,6 +362,17 @@ BENCHMARK(SweepCells2D)
     ->UseRealTime();
 BENCHMARK(SweepCells3D)
     ->ArgsProduct({{64, 128, 256}, {1, 2, 3, 4, 6, 8}, {1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+BENCHMARK(SweepCellsCost2D)
+    ->ArgsProduct({{1025}, {2, 4, 6, 8, 12}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(SweepCellsCost3D)
+    ->ArgsProduct({{256}, {2, 3, 4, 6, 8}})
+    ->Iterations(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -402,13 +402,30 @@ TEST_CASE("sweep cells: bit-identical for any thread count, every K") {
     auto phi3 = sampleLevelSet(g3, issueScene());
     auto g2 = Grid2::fromDomain({0, 0}, {1, 1}, {301, 277});
     auto phi2 = sampleLevelSet(g2, circlesScene());
-    for (int K : {2, 5, 64}) {
+    for (int K : {2, 5, 8, 64}) {
         CAPTURE(K);
         auto ref3 = solveCells(phi3, kObs3, K, 1);
         auto ref2 = solveCells(phi2, kObs2, K, 1);
         for (int t : {2, 3, 7}) {
             CHECK(solveCells(phi3, kObs3, K, t).values == ref3.values);
             CHECK(solveCells(phi2, kObs2, K, t).values == ref2.values);
+        }
+    }
+    // Observers near the +x end (most rows walk toward -x), the kink test and the walk on
+    // flagged nodes both ways along the rows; larger grids, where many nodes are flagged.
+    auto g3b = Grid3::fromDomain({0, 0, 0}, {1, 1, 1}, {97, 89, 83});
+    auto phi3b = sampleLevelSet(g3b, spheresScene());
+    auto g2b = Grid2::fromDomain({0, 0}, {1, 1}, {513, 509});
+    auto phi2b = sampleLevelSet(g2b, circlesScene());
+    for (int K : {3, kDefaultSweepCells}) {
+        CAPTURE(K);
+        for (const glm::dvec3 o : {glm::dvec3{0.9, 0.1, 0.6}, kObs3}) {
+            auto ref = solveCells(phi3b, o, K, 1);
+            for (int t : {2, 3}) CHECK(solveCells(phi3b, o, K, t).values == ref.values);
+        }
+        for (const glm::dvec2 o : {glm::dvec2{0.97, 0.02}, glm::dvec2{0.9, 0.55}}) {
+            auto ref = solveCells(phi2b, o, K, 1);
+            for (int t : {2, 3, 5}) CHECK(solveCells(phi2b, o, K, t).values == ref.values);
         }
     }
 }
@@ -460,8 +477,27 @@ TEST_CASE("sweep cells 2D at N = 1025: max |e| <= 2h with K = 8, mean no worse t
         CHECK(e8.maxOverH <= 2.0);
         CHECK(e8.meanOverH <= e1.meanOverH);
         CHECK(e8.misclassified <= e1.misclassified);
+        CHECK(e8.misclassified <= 0.6 * e1.misclassified);  // the sign band (visibility.cpp)
         CHECK(e8.badSigns2h == 0);
         CHECK(e1.badSigns2h == 0);
+    }
+}
+
+TEST_CASE("sweep cells 3D at 129^3 with the default K: max |e| <= 2h, mean and misclassified below K = 1") {
+    auto g = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(129));
+    for (const auto& [occ, o] : {std::pair{spheresScene(), kObs3}, std::pair{issueScene(), glm::dvec3{0.9, 0.1, 0.6}}}) {
+        auto phi = sampleLevelSet(g, occ);
+        auto ex = exactVisibility(g, occ, o);
+        auto e1 = compareCells(solveCells(phi, o, 1), ex);
+        auto eK = compareCells(solveCells(phi, o, kDefaultSweepCells), ex);
+        MESSAGE("3D 129^3 K=1 max|e|/h=" << e1.maxOverH << " mean=" << e1.meanOverH << " mis=" << e1.misclassified
+                                        << "; K=" << kDefaultSweepCells << " max|e|/h=" << eK.maxOverH
+                                        << " mean=" << eK.meanOverH << " mis=" << eK.misclassified);
+        CHECK(eK.maxOverH <= 2.0);
+        CHECK(eK.maxOverH < e1.maxOverH);
+        CHECK(eK.meanOverH <= e1.meanOverH);
+        CHECK(eK.misclassified <= 0.8 * e1.misclassified);
+        CHECK(eK.badSigns2h == 0);
     }
 }
 
@@ -618,7 +654,9 @@ TEST_CASE("3D sweep: the regions around the observer satisfy eq. (2.3), and any 
             auto ref = computeVisibility(phi, o, {m, 1});
             for (int t : {2, 3, 5}) CHECK(computeVisibility(phi, o, {m, t}).values == ref.values);
         }
-        auto psi = computeVisibility(phi, o, {VisibilityMethod::Sweep, 2});
+        SweepOptions paper{VisibilityMethod::Sweep, 2};
+        paper.sweepCells = 1;  // eq. (2.3) as in the paper (K >= 2 walks some of these nodes)
+        auto psi = computeVisibility(phi, o, paper);
         const glm::dvec3 q = g.toIndex(o);
         glm::dvec3 oIdx;
         int cell[3];
