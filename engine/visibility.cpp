@@ -175,12 +175,15 @@ struct Sweeper {
     // Update of one node with the ray followed back K >= 2 cells exactly (SweepOptions::
     // sweepCells): with d = x - x_o, A the dominant axis and m = |d_A| (as in updateGeneric), the
     // stretch of the segment from x toward x_o up to the K-th plane of axis A (parameter
-    // s = K/m; the whole segment when m <= K) is intersected with every grid plane it crosses,
-    // of every axis (plane q of axis P at s = q/|d_P|), and
+    // s = K/m; the whole segment when m <= K) is intersected with the planes of A it crosses
+    // (plane q at s = q/m), and
     //     psi(x) = min( phi(x), min over those crossings of phi interpolated there,
     //                   psi interpolated on the K-th plane of A  [or phi(x_o) when m <= K] ),
     // i.e. eq. (2.3) applied K cells at a time: the interpolation of psi, the sweep's smearing
-    // step, is met once every K cells instead of every cell; phi is only sampled. m <= 1 as in
+    // step, is met once every K cells instead of every cell; phi is only sampled, one sample a
+    // cell as the one-cell update samples psi. (Sampling phi also where the stretch crosses the
+    // planes of the other axes changed the largest error by less than 0.01h and the mean by
+    // 0.3 % on the analytic scenes, and cost a quarter more: docs/visibility.md.) m <= 1 as in
     // updateGeneric (x' is the observer).
     inline void updateStretch(const int* c) {
         double d[D], ad[D], lo[D], hi[D];
@@ -202,10 +205,10 @@ struct Sweeper {
             return;
         }
         const bool far = m > double(K);
-        // Crossings strictly inside the stretch: q |d_P| ... s = q/|d_P| < sEnd, sEnd = K/m or 1.
+        // Crossings strictly inside the stretch: s = q/m < sEnd, sEnd = K/m or 1.
         double x[D];
-        for (int P = 0; P < D; ++P) {
-            if (ad[P] == 0.0) continue;
+        {
+            const int P = A;
             const int sp = d[P] > 0 ? 1 : -1;
             for (int q = 1;; ++q) {
                 if (far ? double(q) * m >= double(K) * ad[P] : double(q) >= ad[P]) break;
@@ -438,19 +441,9 @@ struct Sweeper {
         }
         return best;
     }
-    // The number of the first plane of axis P past the stretch: q with q m >= K |d_P|, at most K.
-    int familyEnd(const FarRow& r, int P, float m) const {
-        int q = 1;
-        const float lim = float(K) * r.ad[P];
-        while (q < K && float(q) * m < lim) ++q;
-        return q;
-    }
     template <int A>
     void walkFarA(const FarRow& r, std::size_t idx) {
-        const float m = r.ad[A];
-        float best = familyMin<0>(phi + idx, r, 1, familyEnd(r, 0, m), phi[idx]);
-        best = familyMin<1>(phi + idx, r, 1, familyEnd(r, 1, m), best);
-        if constexpr (D == 3) best = familyMin<2>(phi + idx, r, 1, familyEnd(r, 2, m), best);
+        float best = familyMin<A>(phi + idx, r, 1, K, phi[idx]);
         psi[idx] = std::min(best, familyMin<A>(psi + idx, r, K, K + 1, std::numeric_limits<float>::max()));
     }
     // Out of line: rare (flagged nodes), and it would crowd the rows' loops.
