@@ -284,6 +284,88 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
     return !terrain_exact::pyramidBlocked(q, nxl, nyl, thr, blocksV, blocksH, count);
 }
 
+// R3's max crossing slope of target t (walkR3<true>'s double, bit for bit) by the pyramid walk as a
+// branch and bound: m starts at m0, the max slope of some of the ray's crossings (walkR3<true> over
+// the first ones outward: the same doubles), and each crossing decided exactly raises it; a
+// block is skipped when its bound is below m - margin. margin exceeds the difference between a
+// crossing's slope in double and the real slope the bound is for (a few units in the last place
+// of (|z| + |c| + |zo|) / d, d >= one cell), so a skipped crossing's double slope is below the
+// final m: m is the max over all crossings. (-inf when no crossing counts.)
+double maxSlopeByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr, glm::ivec2 o, double zo,
+                         glm::ivec2 t, double ccOverD, double m0, double margin, terrain_exact::WalkCount& count) {
+    const long long dx = t.x - o.x, dy = t.y - o.y;
+    const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
+    const double D = std::sqrt(D2);
+    const double invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0, invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
+    double m = m0, thr = m0 - margin;
+    const float* Z = dem.z.data();
+    auto take = [&](const CrossingValues& v) {
+        const double slope = (v.zc - v.curv - zo) / v.d;  // as walkR3<true>
+        if (slope > m) {
+            m = slope;
+            thr = m - margin;
+        }
+        return false;
+    };
+    auto slopeV = [&](long long a) {
+        const auto [qa, ra] = divide(a * nyl, nxl, invNx);
+        long long y0, k;
+        if (sy > 0 || ra == 0) {
+            y0 = o.y + sy * qa;
+            k = ra;
+        } else {
+            y0 = o.y - qa - 1;
+            k = nxl - ra;
+        }
+        const int i = o.x + sx * int(a);
+        const float z0 = Z[dem.index(i, int(y0))];
+        const float z1 = k != 0 ? Z[dem.index(i, int(y0) + 1)] : 0.0f;
+        if (z0 != z0 || z1 != z1) return false;  // nodata never blocks
+        return take(crossingValues(a, k, z0, z1, invNx, D, ccOverD));
+    };
+    auto slopeH = [&](long long b) {
+        const auto [qb, rb] = divide(b * nxl, nyl, invNy);
+        long long x0, k;
+        if (sx > 0 || rb == 0) {
+            x0 = o.x + sx * qb;
+            k = rb;
+        } else {
+            x0 = o.x - qb - 1;
+            k = nyl - rb;
+        }
+        const int j = o.y + sy * int(b);
+        const float z0 = Z[dem.index(int(x0), j)];
+        const float z1 = k != 0 ? Z[dem.index(int(x0) + 1, j)] : 0.0f;
+        if (z0 != z0 || z1 != z1) return false;
+        return take(crossingValues(b, k, z0, z1, invNy, D, ccOverD));
+    };
+    const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(int(dx), int(dy))];
+    terrain_exact::pyramidBlocked(q, nxl, nyl, thr, slopeV, slopeH, count);
+    return m;
+}
+
+// Whether the pyramid pays for these targets: its build reads the rectangle from the observer to
+// the farthest target of each quadrant (about 1 ns a node), a full walk costs about 5 ns a
+// crossing (|dx| + |dy| - 2 of them), measured on N48W125. Few scattered targets (N48W125 oz 2:
+// 960 left after their first crossings, over the whole raster) are cheaper walked.
+bool pyramidPays(glm::ivec2 o, int nx, const std::vector<std::size_t>& targets) {
+    long long umax[4] = {-1, -1, -1, -1}, tmax[4] = {-1, -1, -1, -1};
+    double crossings = 0.0;
+    for (std::size_t c : targets) {
+        const int dx = int(c % std::size_t(nx)) - o.x, dy = int(c / std::size_t(nx)) - o.y;
+        const int q = terrain_exact::quadrantOf(dx, dy);
+        umax[q] = std::max<long long>(umax[q], std::abs(dx));
+        tmax[q] = std::max<long long>(tmax[q], std::abs(dy));
+        crossings += double(std::abs(dx) + std::abs(dy));
+    }
+    double area = 0.0;
+    for (int q = 0; q < 4; ++q)
+        if (umax[q] >= 0) area += double(umax[q] + 1) * double(tmax[q] + 1);
+    return 5.0 * crossings > area;
+}
+
 // Builds the pyramids of the quadrants that hold targets, over the nodes their sight lines cross
 // (the rectangle from the observer to the farthest target of each quadrant), on T threads.
 void buildPyramid(const Heightfield& dem, glm::ivec2 o, double zo, double ccOverD,
@@ -422,9 +504,15 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
     // observer: N48W125 oz 2, 99 % within 5). The rest (long rays the sweep found visible, whose
     // R3 walk would run to the observer, and hidden ones not decided early) take the pyramid walk
     // from the target (engine/terrain_exact_pyramid.h, where the proof is), the pyramid built
-    // once over their rectangles only, after the first pass.
+    // once over their rectangles only, after the first pass, when it pays (pyramidPays; else
+    // they are walked in full). With the altitude, long rays take the pyramid's branch and bound
+    // for their max slope (maxSlopeByPyramid) after their first crossings outward.
     constexpr long long kFirstCrossings = 6;
     constexpr long long kShortRay = 48;
+    // With the altitude the pyramid is needed in the first pass (over all the re-checked cells).
+    terrain_exact::SlopePyramid pyr;
+    const bool pyrAlt = wantAlt && pyramidPays(obs, nx, uncertain);
+    if (pyrAlt) buildPyramid(dem, obs, zo, ccOverD, uncertain, T, pyr);
     std::atomic<std::size_t> next{0};
     parallel::runThreads(T, [&](int tid) {
         for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < uncertain.size();) {
@@ -460,10 +548,22 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
                 const double d2 = dx * dx + dy * dy, d = std::sqrt(d2);
                 const double curv = ccOverD * d2;
                 const double zc = dem.z[c];
-                const double s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
                 const double targetSlope = (zt - zo) / d;
                 const double margin =
-                    1e-12 * ((maxAbsZ + curv + std::abs(zo) + std::abs(targetHeight)) / cellMin + std::abs(targetSlope));
+                    1e-12 * ((maxAbsZ + std::abs(curv) + std::abs(zo) + std::abs(targetHeight)) / cellMin + std::abs(targetSlope));
+                // The max slope: a short ray walked whole; a long one walked outward for its
+                // first crossings (steep ground near the observer gives a high m at once), the
+                // rest by the pyramid's branch and bound (maxSlopeByPyramid): the same double.
+                const long long crossings = std::llabs(t.x - obs.x) + std::llabs(t.y - obs.y);
+                double s;
+                if (crossings <= kShortRay || !pyrAlt) {
+                    s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
+                } else {
+                    const WalkResult w = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf, kFirstCrossings);
+                    s = w.complete ? w.maxSlope
+                                   : maxSlopeByPyramid(dem, pyr, obs, zo, t, ccOverD, w.maxSlope, margin,
+                                                       counts[std::size_t(tid)]);
+                }
                 bool vis;
                 if (!std::isfinite(s) || s < targetSlope - margin) vis = true;
                 else if (s > targetSlope + margin) vis = false;
@@ -479,8 +579,8 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
     std::vector<std::size_t> rest;
     for (auto& l : later) rest.insert(rest.end(), l.begin(), l.end());
     if (!rest.empty()) {
-        terrain_exact::SlopePyramid pyr;
-        buildPyramid(dem, obs, zo, ccOverD, rest, T, pyr);
+        const bool usePyr = pyramidPays(obs, nx, rest);
+        if (usePyr) buildPyramid(dem, obs, zo, ccOverD, rest, T, pyr);
         next = 0;
         parallel::runThreads(T, [&](int tid) {
             for (std::size_t k0; (k0 = next.fetch_add(kChunk)) < rest.size();) {
@@ -488,8 +588,10 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
                 for (std::size_t k = k0; k < k1; ++k) {
                     const std::size_t c = rest[k];
                     const glm::ivec2 t(int(c % nx), int(c / nx));
+                    const double zt = targetAltitude(c, t);
                     setState(tid, c,
-                             visibleByPyramid(dem, pyr, obs, zo, t, ccOverD, targetAltitude(c, t), counts[std::size_t(tid)]));
+                             usePyr ? visibleByPyramid(dem, pyr, obs, zo, t, ccOverD, zt, counts[std::size_t(tid)])
+                                    : !walkR3<false>(dem, obs, zo, t, ccOverD, zt, true, true, inf).blocked);
                 }
             }
         });

@@ -8,13 +8,11 @@
 // node (u, t) the raster cell (o.x + sx u, o.y + sy t). A block of level l is the closed square
 // [bu B, (bu + 1) B] x [bt B, (bt + 1) B] of node coordinates, B = 2^(l+1), clipped to the nodes
 // the quadrant needs ([0, umax] x [0, tmax]). Claims, for a target (ux, uy) of the quadrant:
-//  (1) Every crossing c of R3 that lies in a block Q is interpolated from nodes of Q: c lies on a
-//      grid line between two adjacent nodes (or on one node, weight 0), and the closed segment
-//      between two adjacent nodes lies in every closed square of integer corners that contains a
-//      point of it strictly inside the segment ... more simply: c = (i, y) with i integer and
-//      y in [Y0, Y1] (Q's rows) has its nodes (i, floor y) and (i, floor y + 1) in rows
-//      [Y0, Y1] (floor y + 1 <= Y1 when y < Y1; y = Y1 is a node, weight 0); likewise for rows.
-//      So z(c) <= Zmax(Q), the largest valid height of Q's nodes (nodata nodes make a crossing
+//  (1) Every crossing c of R3 that lies in a block Q is interpolated from nodes of Q: c = (i, y)
+//      on a vertical line, i integer and y in Q's rows [Y0, Y1], is interpolated from (i, floor y)
+//      and (i, floor y + 1), both in rows [Y0, Y1] (floor y + 1 <= Y1 when y < Y1; y = Y1 is a
+//      node, weight 0), and i is in Q's columns; likewise for horizontal lines. So
+//      z(c) <= Zmax(Q), the largest valid height of Q's nodes (nodata nodes make a crossing
 //      that never blocks, R3's rule, so they are left out; no valid node: nothing in Q blocks).
 //  (2) Its distance d from the observer is in [d1, d2], the distances of Q's nearest and farthest
 //      corners (distance grows with u and t in the quadrant), and d >= min(cellX, cellY) (the
@@ -32,12 +30,16 @@
 //      operations involved (each 2^-24 relative to those magnitudes; zo and k rounded to float
 //      too, k downward so that -k d only grows), and the test "d* in range" is widened by 1e-5.
 //  (4) A parent block is the union of its four children's closed squares (clipped), so the max
-//      of the children's bounds bounds the parent's crossings.
+//      of the children's bounds bounds the parent's crossings; likewise the max of level 0 over
+//      blocks (bu', bt') <= (bu, bt) bounds every crossing in [0, 2 bu + 2] x [0, 2 bt + 2].
 // The walk keeps a point p of the ray (the target, then block exits), p = s (ux, uy) with s a
 // ratio of integers, and a block containing p and the part of the ray just before p (toward the
 // observer). A block is skipped when its bound is below ts (minus 1e-12 |ts|, more than the
-// rounding of ts): by (1)-(3) none of its crossings blocks. A block that is not, of level > 0,
-// is replaced by its child containing p (midlines compared in integers); one of level 0 has its
+// rounding of ts): by (1)-(3) none of its crossings blocks. The walk ends, visible, when the
+// prefix bound (4) of the rectangle from the observer to the block's far corner is below ts:
+// the part of the ray not yet handled lies in that rectangle (the ray runs from (0, 0) to p, and
+// p is in the block). A block whose bound is not below ts is, at level > 0, replaced by its
+// child containing p (midlines compared in integers); at level 0 it has its
 // crossings (on lines u = a, t = b inside it, found by integer comparisons) decided one by one by
 // the exact predicate. After a block the walk moves to p' = where the ray leaves it toward the
 // observer (through the face u = U0 when U0 uy > T0 ux, the face t = T0 when less, the corner
@@ -208,12 +210,14 @@ struct WalkCount {
 };
 
 // The walk of the sight line to target (ux, uy) of quadrant q (see the top of the file): true
-// when a crossing blocks. thr: the target's slope less its rounding bound. blocksV(a) / blocksH(b):
-// the exact verdict of the crossing of vertical line u = a (1 <= a < ux) / horizontal line t = b
-// (1 <= b < uy).
+// when a crossing blocks. thr: the target's slope less its rounding bound; blocks whose bound is
+// below it are skipped. blocksV(a) / blocksH(b): the exact verdict of the crossing of vertical
+// line u = a (1 <= a < ux) / horizontal line t = b (1 <= b < uy). thr is read at every block, so
+// the callbacks may raise it (the max-slope walk of engine/terrain_exact.cpp does, returning
+// false always).
 template <class FV, class FH>
-bool pyramidBlocked(const QuadrantPyramid& q, long long ux, long long uy, double thr, FV&& blocksV, FH&& blocksH,
-                    WalkCount& count) {
+bool pyramidBlocked(const QuadrantPyramid& q, long long ux, long long uy, const double& thr, FV&& blocksV,
+                    FH&& blocksH, WalkCount& count) {
     const int L = q.levels();
     int l = 0;
     long long bu = ux > 0 ? (ux - 1) >> 1 : 0, bt = uy > 0 ? (uy - 1) >> 1 : 0;

@@ -6,9 +6,11 @@
 // where nearly every re-checked cell goes through the pyramid.
 #include "engine/terrain.h"
 #include "engine/terrain_exact_pyramid.h"
+#include "engine/terrain_sweep.h"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -176,4 +178,47 @@ TEST_CASE("exact pyramid: on the sea horizon the walk decides few crossings exac
                     << rayCrossings << " crossings on the visible cells' rays");
     CHECK(count.crossings * 10 < rayCrossings);
     CHECK(pyramidWrong(h, o, 20.0, 0.0, 0.85714) == 0);
+}
+
+TEST_CASE("exact heights through the pyramid's branch and bound: R3's max crossing slope bit for bit on every cell") {
+    // The altitude of a re-checked cell is float(max(z, zo + S d + c)) with S R3's max crossing
+    // slope in double (terrain_sweep::maxCrossingSlopeR3, the full walk); long rays take the
+    // pyramid's branch and bound, which must find the same double. Cells not re-checked are the
+    // ground, which is the same formula's value there.
+    Heightfield h = grid(181, 163, 30.0, 30.0, 0.0f);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < h.nx; ++i)
+            h.z[h.index(i, j)] = i < 60 ? float(int(40 * std::sin(i * 0.11) * std::cos(j * 0.07)) + 40) : 0.0f;
+    for (int k = 0; k < 30; ++k) h.z[h.index(int(U(rng) * h.nx), int(U(rng) * h.ny))] += float(20 + 60 * U(rng));
+    for (int k = 0; k < 60; ++k) h.z[h.index(int(U(rng) * h.nx), int(U(rng) * h.ny))] = NAN;
+    for (glm::ivec2 o : {glm::ivec2(59, 80), glm::ivec2(0, 162), glm::ivec2(120, 0)}) {
+        if (!h.valid(o.x, o.y)) h.z[h.index(o.x, o.y)] = 10.0f;
+        ViewshedOptions opt;
+        opt.method = ViewshedMethod::Exact;
+        opt.observerHeight = 15.0;
+        opt.exactHeights = true;
+        opt.shadowAltitude = true;
+        const Viewshed v = computeViewshed(h, o, opt);
+        const double ccOverD = opt.curvatureCoefficient / terrain_sweep::kEarthDiameter;
+        std::size_t wrong = 0, cells = 0;
+        for (int j = 0; j < h.ny; ++j)
+            for (int i = 0; i < h.nx; ++i) {
+                const std::size_t c = h.index(i, j);
+                if (!h.valid(i, j) || glm::ivec2(i, j) == o) continue;
+                const double dx = (i - o.x) * h.cellX, dy = (j - o.y) * h.cellY;
+                const double d2 = dx * dx + dy * dy, d = std::sqrt(d2), curv = ccOverD * d2;
+                const double s = terrain_sweep::maxCrossingSlopeR3(h, o, v.observerAltitude, {i, j}, ccOverD);
+                const float want = std::isfinite(s) ? float(std::max(double(h.z[c]), v.observerAltitude + s * d + curv))
+                                                    : h.z[c];
+                ++cells;
+                wrong += v.lowestVisible[c] != want;
+            }
+        CAPTURE(o.x);
+        CAPTURE(o.y);
+        MESSAGE("heights: " << v.exactChecks << " re-checked of " << cells);
+        CHECK(wrong == 0);
+        CHECK(v.exactChecks > cells / 4);
+    }
 }
