@@ -287,25 +287,29 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
 // R3's max crossing slope of target t (walkR3<true>'s double, bit for bit) by the pyramid walk as a
 // branch and bound: m starts at m0, the max slope of some of the ray's crossings (walkR3<true> over
 // the first ones outward: the same doubles), and each crossing decided exactly raises it; a
-// block is skipped when its bound is below m - margin. margin exceeds the difference between a
-// crossing's slope in double and the real slope the bound is for (a few units in the last place
-// of (|z| + |c| + |zo|) / d, d >= one cell), so a skipped crossing's double slope is below the
-// final m: m is the max over all crossings. (-inf when no crossing counts.)
-double maxSlopeByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr, glm::ivec2 o, double zo,
-                         glm::ivec2 t, double ccOverD, double m0, double margin, terrain_exact::WalkCount& count) {
+// block is skipped when its bound is below thr = max(guess, m - margin). margin exceeds the
+// difference between a crossing's slope in double and the real slope the bound is for (a few
+// units in the last place of (|z| + |c| + |zo|) / d, d >= one cell). Returns m and whether it is
+// the max: when m >= guess + margin every skip used thr <= m - margin, so each skipped crossing's
+// double slope is below m, and m is the max over all crossings (-inf when none counts).
+// Otherwise every crossing's slope is below guess + margin (skipped ones below thr <= guess or
+// <= m - margin; decided ones <= m < guess + margin), which the caller may use as a bound.
+std::pair<double, bool> maxSlopeByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr,
+                                          glm::ivec2 o, double zo, glm::ivec2 t, double ccOverD, double m0,
+                                          double margin, double guess, terrain_exact::WalkCount& count) {
     const long long dx = t.x - o.x, dy = t.y - o.y;
     const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
     const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
     const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
     const double D = std::sqrt(D2);
     const double invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0, invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
-    double m = m0, thr = m0 - margin;
+    double m = m0, thr = std::max(guess, m0 - margin);
     const float* Z = dem.z.data();
     auto take = [&](const CrossingValues& v) {
         const double slope = (v.zc - v.curv - zo) / v.d;  // as walkR3<true>
         if (slope > m) {
             m = slope;
-            thr = m - margin;
+            thr = std::max(guess, m - margin);
         }
         return false;
     };
@@ -343,7 +347,7 @@ double maxSlopeByPyramid(const Heightfield& dem, const terrain_exact::SlopePyram
     };
     const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(int(dx), int(dy))];
     terrain_exact::pyramidBlocked(q, nxl, nyl, thr, slopeV, slopeH, count);
-    return m;
+    return {m, m >= guess + margin};
 }
 
 // Whether the pyramid pays for these targets: its build reads the rectangle from the observer to
@@ -554,15 +558,41 @@ long long terrain_sweep::recheckR3(const Heightfield& dem, glm::ivec2 obs, doubl
                 // The max slope: a short ray walked whole; a long one walked outward for its
                 // first crossings (steep ground near the observer gives a high m at once), the
                 // rest by the pyramid's branch and bound (maxSlopeByPyramid): the same double.
+                // The guess is the sweep's swept slope (from its altitude, or the ground's slope
+                // where its altitude is the ground), less 1e-5 (1 + |S|): a near guess lets the
+                // bound skip all but the crossings near the max. If the max is below it, the
+                // bound still settles a cell whose max is then clearly below both its ground's
+                // and its target's slope (altitude the ground, visible); else the full walk.
                 const long long crossings = std::llabs(t.x - obs.x) + std::llabs(t.y - obs.y);
-                double s;
+                double s = -inf;
+                bool known = true;
                 if (crossings <= kShortRay || !pyrAlt) {
                     s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
                 } else {
                     const WalkResult w = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf, kFirstCrossings);
-                    s = w.complete ? w.maxSlope
-                                   : maxSlopeByPyramid(dem, pyr, obs, zo, t, ccOverD, w.maxSlope, margin,
-                                                       counts[std::size_t(tid)]);
+                    if (w.complete) {
+                        s = w.maxSlope;
+                    } else {
+                        const double groundSlope = (zc - curv - zo) / d;
+                        const double altSweep = double(out.lowestVisible[c]);
+                        double guess = altSweep > zc ? (altSweep - curv - zo) / d : groundSlope;
+                        guess -= 1e-5 * (1.0 + std::abs(guess));
+                        const auto [m, exactMax] = maxSlopeByPyramid(dem, pyr, obs, zo, t, ccOverD, w.maxSlope, margin,
+                                                                     guess, counts[std::size_t(tid)]);
+                        if (exactMax) {
+                            s = m;
+                        } else if (!wantShadow && guess + 2 * margin <= groundSlope &&
+                                   guess + 2 * margin <= targetSlope) {
+                            known = false;  // max < guess + margin: altitude the ground, visible
+                        } else {
+                            s = walkR3<true>(dem, obs, zo, t, ccOverD, zt, false, false, inf).maxSlope;
+                        }
+                    }
+                }
+                if (!known) {
+                    setState(tid, c, true);
+                    out.lowestVisible[c] = float(zc);
+                    continue;
                 }
                 bool vis;
                 if (!std::isfinite(s) || s < targetSlope - margin) vis = true;
