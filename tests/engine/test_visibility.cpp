@@ -417,7 +417,7 @@ TEST_CASE("sweep cells: bit-identical for any thread count, every K") {
     auto phi3b = sampleLevelSet(g3b, spheresScene());
     auto g2b = Grid2::fromDomain({0, 0}, {1, 1}, {513, 509});
     auto phi2b = sampleLevelSet(g2b, circlesScene());
-    for (int K : {3, kDefaultSweepCells}) {
+    for (int K : {3, 8}) {
         CAPTURE(K);
         for (const glm::dvec3 o : {glm::dvec3{0.9, 0.1, 0.6}, kObs3}) {
             auto ref = solveCells(phi3b, o, K, 1);
@@ -483,15 +483,15 @@ TEST_CASE("sweep cells 2D at N = 1025: max |e| <= 2h with K = 8, mean no worse t
     }
 }
 
-TEST_CASE("sweep cells 3D at 129^3 with the default K: max |e| <= 2h, mean and misclassified below K = 1") {
+TEST_CASE("sweep cells 3D at 129^3 with K = 8: max |e| <= 2h, mean and misclassified below K = 1") {
     auto g = Grid3::fromDomain(glm::dvec3(0.0), glm::dvec3(1.0), glm::ivec3(129));
     for (const auto& [occ, o] : {std::pair{spheresScene(), kObs3}, std::pair{issueScene(), glm::dvec3{0.9, 0.1, 0.6}}}) {
         auto phi = sampleLevelSet(g, occ);
         auto ex = exactVisibility(g, occ, o);
         auto e1 = compareCells(solveCells(phi, o, 1), ex);
-        auto eK = compareCells(solveCells(phi, o, kDefaultSweepCells), ex);
+        auto eK = compareCells(solveCells(phi, o, 8), ex);
         MESSAGE("3D 129^3 K=1 max|e|/h=" << e1.maxOverH << " mean=" << e1.meanOverH << " mis=" << e1.misclassified
-                                        << "; K=" << kDefaultSweepCells << " max|e|/h=" << eK.maxOverH
+                                        << "; K=8 max|e|/h=" << eK.maxOverH
                                         << " mean=" << eK.meanOverH << " mis=" << eK.misclassified);
         CHECK(eK.maxOverH <= 2.0);
         CHECK(eK.maxOverH < e1.maxOverH);
