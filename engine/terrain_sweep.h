@@ -1,7 +1,8 @@
 // The slope sweep's kernels (engine/terrain.cpp runs them; the model and the layout of the sweep
 // are described there and in engine/terrain.h): per-solve constants, the classification of a
 // cell, the axis half-lines, and a row segment of a quadrant with one grid line crossed exactly
-// (eq. 2.3 with max; the bracket of the exact method) or K lines. Also the exact R3 walk
+// (eq. 2.3 with max; the bracket of the exact method) or K lines; the 1-line sweep of the states
+// alone as groups of rows (rowGroup: the same cells, laid out for speed). Also the exact R3 walk
 // (engine/terrain_exact.cpp). Internal to the engine.
 #pragma once
 
@@ -405,6 +406,8 @@ struct SlopeSweep {
     // dependence along the row, so it vectorises; the x-dominant part carries S(u-1, t) in a
     // register. Single precision with per-solve tables; the exact method re-checks, in double,
     // every cell whose slope is within the bracket, which is far wider than the rounding here.
+    // Without the bracket and the altitudes (the states alone) the cells are rowGroup's (one
+    // row): the same arithmetic, laid out for speed; these loops remain for the others.
     template <int kSx, bool kBracket, bool kAlt, bool kShadow>
     void rowSegment(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
         if constexpr (!kBracket && !kAlt && !kShadow) {  // the states alone: laid out for speed (rowGroup)
