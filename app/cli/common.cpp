@@ -39,16 +39,17 @@ void addSceneOptions(CLI::App& cmd, SceneOptions& opts, bool sceneRequired) {
 
 void addSweepCellsOption(CLI::App& cmd, SceneOptions& opts) {
     cmd.add_option("--sweep-cells", opts.sweepCells,
-                   "Method sweep: follow the ray from each node back K cells exactly (phi sampled at every grid "
-                   "crossing) before interpolating psi, so shadow edges smear K times less often; slower (K = 8: about "
-                   "10 times the time of K = 1; docs/visibility.md) (default " +
-                       std::to_string(kDefaultSweepCells) + ": the paper's sweep)")
+                   "Method sweep: where psi has a kink or a zero on a node's upwind face, follow the ray back K "
+                   "cells exactly (phi sampled on the planes it crosses) before interpolating psi, so shadow edges "
+                   "stay sharp; K = 1 is the paper's Algorithm 2.1. K = 8: max error 1.7h (2D, 1025^2) and 1.6h (3D, "
+                   "256^3) against 5.0h and 2.4h, at 2.3-2.6 times the time of K = 1 (docs/visibility.md) (default " +
+                       std::to_string(kCliDefaultSweepCells) + ")")
         ->check(CLI::Range(1, kMaxSweepCells))
         ->type_name("K");
 }
 
 int sweepCellsFor(const SceneOptions& opts, bool straightSweep) {
-    if (opts.sweepCells == 0) return kDefaultSweepCells;
+    if (opts.sweepCells == 0) return straightSweep ? kCliDefaultSweepCells : 1;
     if (!straightSweep)
         throw InputError("--sweep-cells: only with --method sweep, one observer and straight rays", "sweepCells");
     return opts.sweepCells;

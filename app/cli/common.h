@@ -66,9 +66,16 @@ struct SceneOptions {
 // Adds SCENE (positional; required or optional), --observer, --resolution and --method.
 void addSceneOptions(CLI::App& cmd, SceneOptions& opts, bool sceneRequired);
 
+// solve's and query's K when --sweep-cells is not given (issue 12: the K that meets max |psi -
+// psi_exact| <= 2h at 1025^2 and 256^3 within 3x the time of K = 1; docs/visibility.md). The
+// engine's SweepOptions default, which the viewer's per-frame solves use, stays the paper's K = 1
+// (kDefaultSweepCells).
+inline constexpr int kCliDefaultSweepCells = 8;
+
 // Adds --sweep-cells K (SweepOptions::sweepCells, 1 .. kMaxSweepCells) to solve and query.
 void addSweepCellsOption(CLI::App& cmd, SceneOptions& opts);
-// The sweep's cells: the option's K, or kDefaultSweepCells when it was not given. InputError
+// The sweep's cells: the option's K; when it was not given, kCliDefaultSweepCells for the
+// straight-ray sweep of one observer and 1 for everything else. InputError
 // "--sweep-cells: ..." when it was given for what does not run the straight-ray sweep (method
 // pde, exact or multilevel, several observers, a scene with bent rays).
 int sweepCellsFor(const SceneOptions& opts, bool straightSweep);

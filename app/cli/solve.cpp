@@ -69,7 +69,7 @@ int solveD(const SolveOptions& opts, const LoadedScene& ls, VisibilityMethod met
         SweepOptions so;
         so.method = method;
         so.threads = opts.threads;
-        so.sweepCells = sweepCellsFor(opts.scene, true);  // checked in runSolve
+        so.sweepCells = sweepCellsFor(opts.scene, method == VisibilityMethod::Sweep && !bent);  // checked in runSolve
         solver.setOptions(so);
         r.threads = solver.threadCount();
         for (int k = 0; k < opts.repeat; ++k) {

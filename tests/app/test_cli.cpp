@@ -190,10 +190,13 @@ TEST_CASE("solve writes .vtk and .raw + .json equal to the engine's psi, and sta
     CHECK(r.out.find("hidden") != std::string::npos);
     CHECK(r.out.find("wrote     psi.vtk") != std::string::npos);
 
-    // The written field is exactly the engine's solve of the same scene.
+    // The written field is exactly the engine's solve of the same scene, with solve's default
+    // --sweep-cells.
     Scene scene = loadScene((box / "circle.json").string());
     Field2 phi = sampleLevelSet(scene.grid<2>(), scene.occluders2);
-    Field2 expected = computeVisibility(phi, scene.observerVec<2>());
+    SweepOptions so;
+    so.sweepCells = vantage::cli::kCliDefaultSweepCells;
+    Field2 expected = computeVisibility(phi, scene.observerVec<2>(), so);
     Field2 vtk = readVtk<2>((box / "psi.vtk").string());
     CHECK(vtk.grid.n == expected.grid.n);
     CHECK(vtk.grid.origin == expected.grid.origin);

@@ -3,6 +3,7 @@
 // K, and the option is refused where the straight-ray sweep does not run.
 #ifdef VANTAGE_BINARY
 
+#include "app/cli/common.h"
 #include "engine/io/scene.h"
 #include "engine/io/volume_io.h"
 #include "engine/level_set.h"
@@ -51,16 +52,24 @@ TEST_CASE("solve --sweep-cells K writes the engine's psi for that K, query sampl
     auto st = nlohmann::json::parse(readText(box / "st.json"));
     CHECK(st["sweep_cells"] == 6);
 
-    // Without the option: the default K; the summary names K unless it is the paper's K = 1.
+    // Without the option: solve's default K (kCliDefaultSweepCells, not the engine's K = 1); the
+    // summary names K unless it is the paper's K = 1.
     r = box.run("solve s.json --threads 2 --out plain.raw --stats plain_stats.json");
     REQUIRE(r.code == 0);
-    const std::string plainLine = kDefaultSweepCells == 1 ? std::string("sweep, 2 threads\n")
-                                                          : "sweep, 2 threads, " + std::to_string(kDefaultSweepCells) +
-                                                                " sweep cells";
+    const int k = vantage::cli::kCliDefaultSweepCells;
+    const std::string plainLine = k == 1 ? std::string("sweep, 2 threads\n")
+                                         : "sweep, 2 threads, " + std::to_string(k) + " sweep cells";
     CHECK(r.out.find(plainLine) != std::string::npos);
-    CHECK(readRaw<2>((box / "plain.raw").string()).values ==
+    SweepOptions byDefault{VisibilityMethod::Sweep, 0};
+    byDefault.sweepCells = k;
+    CHECK(readRaw<2>((box / "plain.raw").string()).values == computeVisibility(phi, scene.observerVec<2>(), byDefault).values);
+    CHECK(nlohmann::json::parse(readText(box / "plain_stats.json"))["sweep_cells"] == k);
+    // --sweep-cells 1 is the paper's sweep, the engine's default.
+    r = box.run("solve s.json --threads 2 --sweep-cells 1 --out k1.raw");
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("sweep, 2 threads\n") != std::string::npos);
+    CHECK(readRaw<2>((box / "k1.raw").string()).values ==
           computeVisibility(phi, scene.observerVec<2>(), SweepOptions{VisibilityMethod::Sweep, 0}).values);
-    CHECK(nlohmann::json::parse(readText(box / "plain_stats.json"))["sweep_cells"] == kDefaultSweepCells);
 
     // query: psi interpolated from the same field.
     const glm::dvec2 pts[] = {{0.9, 0.5}, {0.2, 0.2}, {0.71, 0.55}};
