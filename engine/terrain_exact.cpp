@@ -234,21 +234,31 @@ inline std::pair<long long, long long> divide(long long p, long long n, double i
     return {q, r};
 }
 
-// The verdict of target t by the pyramid walk (engine/terrain_exact_pyramid.h): true if visible.
-// The crossings it decides exactly are R3's (walkR3's arithmetic: the same doubles).
-bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr, glm::ivec2 o, double zo,
-                      glm::ivec2 t, double ccOverD, double zt, terrain_exact::WalkCount& count) {
-    const long long dx = t.x - o.x, dy = t.y - o.y;
-    const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
-    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
-    const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
-    const double D = std::sqrt(D2);
-    const double invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0, invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
-    const double rise = zt - zo;
-    const double ts = rise / D;
-    const double thr = ts - 1e-12 * std::abs(ts);
-    const float* Z = dem.z.data();
-    auto blocksV = [&](long long a) {
+// The ray from observer cell o to target t, for the pyramid walks: its crossing with the grid's
+// column a (the vertical line a cells from o along x) and row b, found with walkR3's integer
+// arithmetic and interpolated with its doubles. `column` and `row` return false at a crossing
+// with nodata (it never blocks and has no slope), else what f(v, n, num, k, z0, z1) returns.
+struct RayCrossings {
+    const Heightfield& dem;
+    glm::ivec2 o;
+    long long nxl = 0, nyl = 0;
+    int sx = 1, sy = 1;
+    double D = 0.0, invNx = 0.0, invNy = 0.0, ccOverD = 0.0;
+
+    RayCrossings(const Heightfield& f, glm::ivec2 obs, glm::ivec2 t, double ccOverDIn) : dem(f), o(obs), ccOverD(ccOverDIn) {
+        const long long dx = t.x - o.x, dy = t.y - o.y;
+        nxl = std::llabs(dx);
+        nyl = std::llabs(dy);
+        sx = dx > 0 ? 1 : -1;
+        sy = dy > 0 ? 1 : -1;
+        const double D2 =
+            double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
+        D = std::sqrt(D2);
+        invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0;
+        invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
+    }
+    template <class F>
+    bool column(long long a, F&& f) const {
         const auto [qa, ra] = divide(a * nyl, nxl, invNx);
         long long y0, k;
         if (sy > 0 || ra == 0) {
@@ -259,12 +269,13 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
             k = nxl - ra;
         }
         const int i = o.x + sx * int(a);
-        const float z0 = Z[dem.index(i, int(y0))];
-        const float z1 = k != 0 ? Z[dem.index(i, int(y0) + 1)] : 0.0f;
+        const float z0 = dem.z[dem.index(i, int(y0))];
+        const float z1 = k != 0 ? dem.z[dem.index(i, int(y0) + 1)] : 0.0f;
         if (z0 != z0 || z1 != z1) return false;  // nodata never blocks
-        return crossingAbove(crossingValues(a, k, z0, z1, invNx, D, ccOverD), nxl, a, k, z0, z1, zo, zt, rise);
-    };
-    auto blocksH = [&](long long b) {
+        return f(crossingValues(a, k, z0, z1, invNx, D, ccOverD), nxl, a, k, z0, z1);
+    }
+    template <class F>
+    bool row(long long b, F&& f) const {
         const auto [qb, rb] = divide(b * nxl, nyl, invNy);
         long long x0, k;
         if (sx > 0 || rb == 0) {
@@ -275,13 +286,28 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
             k = nyl - rb;
         }
         const int j = o.y + sy * int(b);
-        const float z0 = Z[dem.index(int(x0), j)];
-        const float z1 = k != 0 ? Z[dem.index(int(x0) + 1, j)] : 0.0f;
+        const float z0 = dem.z[dem.index(int(x0), j)];
+        const float z1 = k != 0 ? dem.z[dem.index(int(x0) + 1, j)] : 0.0f;
         if (z0 != z0 || z1 != z1) return false;
-        return crossingAbove(crossingValues(b, k, z0, z1, invNy, D, ccOverD), nyl, b, k, z0, z1, zo, zt, rise);
+        return f(crossingValues(b, k, z0, z1, invNy, D, ccOverD), nyl, b, k, z0, z1);
+    }
+};
+
+// The verdict of target t by the pyramid walk (engine/terrain_exact_pyramid.h): true if visible.
+// The crossings it decides exactly are R3's (walkR3's arithmetic: the same doubles).
+bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr, glm::ivec2 o, double zo,
+                      glm::ivec2 t, double ccOverD, double zt, terrain_exact::WalkCount& count) {
+    const RayCrossings ray(dem, o, t, ccOverD);
+    const double rise = zt - zo;
+    const double ts = rise / ray.D;
+    const double thr = ts - 1e-12 * std::abs(ts);
+    auto above = [&](const CrossingValues& v, long long n, long long num, long long k, float z0, float z1) {
+        return crossingAbove(v, n, num, k, z0, z1, zo, zt, rise);
     };
-    const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(int(dx), int(dy))];
-    return !terrain_exact::pyramidBlocked(q, nxl, nyl, thr, blocksV, blocksH, count);
+    auto blocksV = [&](long long a) { return ray.column(a, above); };
+    auto blocksH = [&](long long b) { return ray.row(b, above); };
+    const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(t.x - o.x, t.y - o.y)];
+    return !terrain_exact::pyramidBlocked(q, ray.nxl, ray.nyl, thr, blocksV, blocksH, count);
 }
 
 // R3's max crossing slope of target t (walkR3<true>'s double, bit for bit) by the pyramid walk as a
@@ -297,15 +323,9 @@ bool visibleByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid&
 std::pair<double, bool> maxSlopeByPyramid(const Heightfield& dem, const terrain_exact::SlopePyramid& pyr,
                                           glm::ivec2 o, double zo, glm::ivec2 t, double ccOverD, double m0,
                                           double margin, double guess, terrain_exact::WalkCount& count) {
-    const long long dx = t.x - o.x, dy = t.y - o.y;
-    const long long nxl = std::llabs(dx), nyl = std::llabs(dy);
-    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
-    const double D2 = double(dx) * double(dx) * dem.cellX * dem.cellX + double(dy) * double(dy) * dem.cellY * dem.cellY;
-    const double D = std::sqrt(D2);
-    const double invNx = nxl > 0 ? 1.0 / double(nxl) : 0.0, invNy = nyl > 0 ? 1.0 / double(nyl) : 0.0;
+    const RayCrossings ray(dem, o, t, ccOverD);
     double m = m0, thr = std::max(guess, m0 - margin);
-    const float* Z = dem.z.data();
-    auto take = [&](const CrossingValues& v) {
+    auto take = [&](const CrossingValues& v, long long, long long, long long, float, float) {
         const double slope = (v.zc - v.curv - zo) / v.d;  // as walkR3<true>
         if (slope > m) {
             m = slope;
@@ -313,40 +333,10 @@ std::pair<double, bool> maxSlopeByPyramid(const Heightfield& dem, const terrain_
         }
         return false;
     };
-    auto slopeV = [&](long long a) {
-        const auto [qa, ra] = divide(a * nyl, nxl, invNx);
-        long long y0, k;
-        if (sy > 0 || ra == 0) {
-            y0 = o.y + sy * qa;
-            k = ra;
-        } else {
-            y0 = o.y - qa - 1;
-            k = nxl - ra;
-        }
-        const int i = o.x + sx * int(a);
-        const float z0 = Z[dem.index(i, int(y0))];
-        const float z1 = k != 0 ? Z[dem.index(i, int(y0) + 1)] : 0.0f;
-        if (z0 != z0 || z1 != z1) return false;  // nodata never blocks
-        return take(crossingValues(a, k, z0, z1, invNx, D, ccOverD));
-    };
-    auto slopeH = [&](long long b) {
-        const auto [qb, rb] = divide(b * nxl, nyl, invNy);
-        long long x0, k;
-        if (sx > 0 || rb == 0) {
-            x0 = o.x + sx * qb;
-            k = rb;
-        } else {
-            x0 = o.x - qb - 1;
-            k = nyl - rb;
-        }
-        const int j = o.y + sy * int(b);
-        const float z0 = Z[dem.index(int(x0), j)];
-        const float z1 = k != 0 ? Z[dem.index(int(x0) + 1, j)] : 0.0f;
-        if (z0 != z0 || z1 != z1) return false;
-        return take(crossingValues(b, k, z0, z1, invNy, D, ccOverD));
-    };
-    const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(int(dx), int(dy))];
-    terrain_exact::pyramidBlocked(q, nxl, nyl, thr, slopeV, slopeH, count);
+    auto slopeV = [&](long long a) { return ray.column(a, take); };
+    auto slopeH = [&](long long b) { return ray.row(b, take); };
+    const terrain_exact::QuadrantPyramid& q = pyr.quad[terrain_exact::quadrantOf(t.x - o.x, t.y - o.y)];
+    terrain_exact::pyramidBlocked(q, ray.nxl, ray.nyl, thr, slopeV, slopeH, count);
     return {m, m >= guess + margin};
 }
 
