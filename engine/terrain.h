@@ -46,9 +46,11 @@ struct ViewshedOptions {
     // Sweep: grid lines crossed exactly (R3) before the swept slope is interpolated (eq. 2.3 taken
     // that many lines at a time; 1 = the classic one-line sweep). More lines, fewer wrong cells
     // (over the 15 cases of bench_viewshed: 16393 wrong with 1, 10574 with 2, 7706 with 4, 6136
-    // with 6) at a cost that grows with it. Default 4: the most lines whose compute stays within
-    // 1.5 x the one-line sweep's (docs/viewshed.md, "Line count"). 1 .. 64; ignored by the exact
-    // method.
+    // with 6) at a cost that grows with it. Default 4: within 1.5 x the compute of the one-line
+    // sweep as it was when the count was chosen (1.30x the frozen kernel of
+    // tests/bench/terrain_sweep_reference.h); the one-line sweep has since become 1.75x faster
+    // on its own (rows interleaved), and 4 lines are 2.0-2.6x that (docs/viewshed.md, "Line
+    // count"). 1 .. 64; ignored by the exact method.
     int sweepLines = 4;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
                                             // touches 1 byte a cell of fresh memory instead of 5)
@@ -56,7 +58,9 @@ struct ViewshedOptions {
                                             // cell; engine/terrain_contours.h needs it)
     // Exact method with lowestVisible: the altitude equal to R3's on every valid cell (every cell
     // whose ground is not clearly above the swept slope bracket is walked in R3: nearly every
-    // hidden cell, 10-500x the sweep's time, docs/viewshed.md "Heights"). Off: the altitude is
+    // hidden cell; long rays by a branch and bound over a pyramid of crossing-slope bounds,
+    // engine/terrain_exact_pyramid.h: 212x the sweep's time summed over bench_viewshed's 15
+    // cases, docs/viewshed.md "Heights"). Off: the altitude is
     // R3's on the re-checked cells (those whose verdict the bracket leaves open) and the sweep's
     // elsewhere, at the exact verdicts' cost. `viewshed --mode height|ground|psi --method exact`
     // turns it on; the viewer and the terrain contours leave it off.
