@@ -117,6 +117,27 @@ typename Grid<D>::Vec accuracyObserver() {
     else return {0.1234, 0.4567};
 }
 
+// psi's errors against the exact field, in units of h: max_e_h, mean_e_h, the misclassified
+// fraction (sign differs) and bad2h, the misclassified nodes more than 2h from the exact zero.
+template <int D>
+void setErrorCounters(benchmark::State& state, const Field<D>& psi, const Field<D>& ex, double h) {
+    double maxE = 0, sum = 0;
+    std::size_t mis = 0, bad = 0;
+    for (std::size_t i = 0; i < psi.values.size(); ++i) {
+        const double e = std::abs(double(psi[i]) - double(ex[i]));
+        maxE = std::max(maxE, e);
+        sum += e;
+        if ((psi[i] >= 0) != (ex[i] >= 0)) {
+            ++mis;
+            bad += std::abs(double(ex[i])) > 2 * h;
+        }
+    }
+    state.counters["max_e_h"] = maxE / h;
+    state.counters["mean_e_h"] = sum / double(psi.values.size()) / h;
+    state.counters["mis"] = double(mis) / double(psi.values.size());
+    state.counters["bad2h"] = double(bad);
+}
+
 template <int D>
 void sweepCellsBench(benchmark::State& state) {
     const int N = int(state.range(0));
@@ -138,23 +159,7 @@ void sweepCellsBench(benchmark::State& state) {
         benchmark::DoNotOptimize(solver.solve(phi, o).values.data());
         benchmark::ClobberMemory();
     }
-    const Field<D>& psi = solver.psi();
-    const double h = g.minSpacing();
-    double maxE = 0, sum = 0;
-    std::size_t mis = 0, bad = 0;
-    for (std::size_t i = 0; i < psi.values.size(); ++i) {
-        const double e = std::abs(double(psi[i]) - double(ex[i]));
-        maxE = std::max(maxE, e);
-        sum += e;
-        if ((psi[i] >= 0) != (ex[i] >= 0)) {
-            ++mis;
-            bad += std::abs(double(ex[i])) > 2 * h;
-        }
-    }
-    state.counters["max_e_h"] = maxE / h;
-    state.counters["mean_e_h"] = sum / double(psi.values.size()) / h;
-    state.counters["mis"] = double(mis) / double(psi.values.size());
-    state.counters["bad2h"] = double(bad);
+    setErrorCounters(state, solver.psi(), ex, g.minSpacing());
 }
 
 // SweepCellsCost2D / 3D (N, K): K = 1 and K timed in one run, interleaved, best of `reps`
@@ -189,26 +194,10 @@ void sweepCellsCost(benchmark::State& state) {
             });
         }
     }
-    const Field<D>& psi = many.psi();
-    const double h = g.minSpacing();
-    double maxE = 0, sum = 0;
-    std::size_t mis = 0, bad = 0;
-    for (std::size_t i = 0; i < psi.values.size(); ++i) {
-        const double e = std::abs(double(psi[i]) - double(ex[i]));
-        maxE = std::max(maxE, e);
-        sum += e;
-        if ((psi[i] >= 0) != (ex[i] >= 0)) {
-            ++mis;
-            bad += std::abs(double(ex[i])) > 2 * h;
-        }
-    }
     state.counters["k1_ms"] = t1;
     state.counters["k_ms"] = tK;
     state.counters["ratio"] = tK / t1;
-    state.counters["max_e_h"] = maxE / h;
-    state.counters["mean_e_h"] = sum / double(psi.values.size()) / h;
-    state.counters["mis"] = double(mis) / double(psi.values.size());
-    state.counters["bad2h"] = double(bad);
+    setErrorCounters(state, many.psi(), ex, g.minSpacing());
 }
 
 // The streaming floor: out[i] = min(a[i], b[i]) over n floats, cut evenly over `threads`
