@@ -172,6 +172,25 @@ struct Sweeper {
         }
     }
 
+    // A node c against the observer: d = c - o, |d| per axis, the node's index and the dominant
+    // axis A (the largest |d_a|, the first on ties), the start of every node update below.
+    struct NodeOffset {
+        double d[D], ad[D];
+        std::size_t idx;
+        int A;
+    };
+    NodeOffset offsetOf(const int* c) const {
+        NodeOffset n{};
+        for (int a = 0; a < D; ++a) {
+            n.d[a] = c[a] - o[a];
+            n.ad[a] = std::abs(n.d[a]);
+            n.idx += std::size_t(c[a]) * std::size_t(stride[a]);
+        }
+        for (int a = 1; a < D; ++a)
+            if (n.ad[a] > n.ad[n.A]) n.A = a;
+        return n;
+    }
+
     // Update of one node with the ray followed back K >= 2 cells exactly (SweepOptions::
     // sweepCells): with d = x - x_o, A the dominant axis and m = |d_A| (as in updateGeneric), the
     // stretch of the segment from x toward x_o up to the K-th plane of axis A (parameter
@@ -186,18 +205,16 @@ struct Sweeper {
     // 0.3 % on the analytic scenes, and cost a quarter more: docs/visibility.md.) m <= 1 as in
     // updateGeneric (x' is the observer).
     inline void updateStretch(const int* c) {
-        double d[D], ad[D], lo[D], hi[D];
-        std::size_t idx = 0;
+        const NodeOffset n = offsetOf(c);
+        const double* d = n.d;
+        const double* ad = n.ad;
+        const std::size_t idx = n.idx;
+        const int A = n.A;
+        double lo[D], hi[D];  // the box of the segment from the node to the observer
         for (int a = 0; a < D; ++a) {
-            d[a] = c[a] - o[a];
-            ad[a] = std::abs(d[a]);
             lo[a] = std::min(double(c[a]), o[a]);
             hi[a] = std::max(double(c[a]), o[a]);
-            idx += std::size_t(c[a]) * std::size_t(stride[a]);
         }
-        int A = 0;
-        for (int a = 1; a < D; ++a)
-            if (ad[a] > ad[A]) A = a;
         const double m = ad[A];
         float best = phi[idx];
         if (m <= 1.0) {
@@ -229,16 +246,11 @@ struct Sweeper {
     // Generic update of one node by eq. (2.3) with the upwind point of App. A.1 (see top).
     // Used for the observer's cell, the strips and the slabs (O(N^{d-1}) nodes).
     inline void updateGeneric(const int* c) {
-        double d[D], ad[D];
-        std::size_t idx = 0;
-        for (int a = 0; a < D; ++a) {
-            d[a] = c[a] - o[a];
-            ad[a] = std::abs(d[a]);
-            idx += std::size_t(c[a]) * std::size_t(stride[a]);
-        }
-        int A = 0;
-        for (int a = 1; a < D; ++a)
-            if (ad[a] > ad[A]) A = a;
+        const NodeOffset n = offsetOf(c);
+        const double* d = n.d;
+        const double* ad = n.ad;
+        const std::size_t idx = n.idx;
+        const int A = n.A;
         float val;
         if (ad[A] <= 1.0) {
             val = phiObs;  // x' is the observer (Algorithm 2.1, step 1)
@@ -358,16 +370,11 @@ struct Sweeper {
 
     // One node with K >= 2 (observer's cell, strips, slabs): as above.
     inline void updateKink(const int* c) {
-        double d[D], ad[D];
-        std::size_t idx = 0;
-        for (int a = 0; a < D; ++a) {
-            d[a] = c[a] - o[a];
-            ad[a] = std::abs(d[a]);
-            idx += std::size_t(c[a]) * std::size_t(stride[a]);
-        }
-        int A = 0;
-        for (int a = 1; a < D; ++a)
-            if (ad[a] > ad[A]) A = a;
+        const NodeOffset n = offsetOf(c);
+        const double* d = n.d;
+        const double* ad = n.ad;
+        const std::size_t idx = n.idx;
+        const int A = n.A;
         if (ad[A] <= double(K)) {
             updateStretch(c);
             return;
