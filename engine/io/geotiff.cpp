@@ -639,9 +639,16 @@ bool BlockReader::decodeBlock(int blockRow, int blockCol, void* dst) {
 // depend on the order the rows were finished in: the streamed viewshed, the MPI ranks' gathered
 // quadrants and the in-memory writer produce the same file.
 struct ReservingFile {
-    int fd = -1;
+    int fd = -1;  // owned: closed with the object
     std::uint64_t pos = 0, size = 0;
     bool reserving = false;
+
+    ReservingFile() = default;
+    ReservingFile(const ReservingFile&) = delete;
+    ReservingFile& operator=(const ReservingFile&) = delete;
+    ~ReservingFile() {
+        if (fd >= 0) ::close(fd);
+    }
 };
 ReservingFile& fileOf(thandle_t h) { return *static_cast<ReservingFile*>(static_cast<void*>(h)); }
 tmsize_t rfRead(thandle_t h, void* buf, tmsize_t n) {
@@ -689,18 +696,14 @@ void rfUnmap(thandle_t, void*, toff_t) {}
 struct StripWriter::Impl {
     AtomicFile out;  // the temporary file libtiff writes; renamed over `path` on commit
     Messages msgs;   // before tif: libtiff's handlers point here until it is closed
-    ReservingFile file;  // before tif: libtiff writes through it until it is closed
+    ReservingFile file;  // before tif: libtiff writes through it until it is closed (members go in
+                         // reverse order, also when the constructor throws)
     TiffPtr tif;
     std::string path;
     int ny = 0;
     std::size_t rowBytes = 0;
     std::uint32_t rowsPerStrip = 1;
     std::vector<std::uint64_t> offsets;  // of each strip, reserved when opened
-
-    ~Impl() {
-        tif.reset();
-        if (file.fd >= 0) ::close(file.fd);
-    }
 
     Impl(const std::string& p, const RasterInfo& info, int nx, int nyIn, SampleType type, std::optional<double> noData)
         : out(p), path(p), ny(nyIn) {
