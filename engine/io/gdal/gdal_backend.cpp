@@ -100,8 +100,9 @@ GDALDataType gdalTypeOf(gdal_backend::BandType t) {
 // The GDAL drivers a DEM is read with. GDAL sniffs a file's content, not its name, so with every
 // driver registered a damaged .asc can be taken for a grid-shift file (CTable2), whose open
 // allocates a scanline of whatever width the header declares before anything can check it (found
-// by the fuzz_gdal_raster target: 1.4 GB from a 96-byte file). The list holds the raster formats
-// elevation, bathymetry and image data come in; it leaves out grid-shift and geoid-shift grids,
+// by the fuzz_gdal_raster target: 1.4 GB from a 146-byte file). The list holds the raster formats
+// elevation, bathymetry and image data come in, geoid height grids (GTX, BYN, NGSGEOID)
+// included; it leaves out datum grid-shift files (CTable2, NTv2, LOSLAS),
 // satellite product and radar formats, network services (WMS, WCS, HTTP, ...), MEM (whose file
 // names are raw memory pointers), DERIVED, and HDF4 (Debian's libdfalt keeps 660 KB it never
 // frees from the first HDF4 open: the fuzz target's leak check stops on it; HDF4 DEMs are rare,
