@@ -205,11 +205,7 @@ struct Sweeper {
     // 0.3 % on the analytic scenes, and cost a quarter more: docs/visibility.md.) m <= 1 as in
     // updateGeneric (x' is the observer).
     inline void updateStretch(const int* c) {
-        const NodeOffset n = offsetOf(c);
-        const double* d = n.d;
-        const double* ad = n.ad;
-        const std::size_t idx = n.idx;
-        const int A = n.A;
+        const auto [d, ad, idx, A] = offsetOf(c);
         double lo[D], hi[D];  // the box of the segment from the node to the observer
         for (int a = 0; a < D; ++a) {
             lo[a] = std::min(double(c[a]), o[a]);
@@ -246,11 +242,7 @@ struct Sweeper {
     // Generic update of one node by eq. (2.3) with the upwind point of App. A.1 (see top).
     // Used for the observer's cell, the strips and the slabs (O(N^{d-1}) nodes).
     inline void updateGeneric(const int* c) {
-        const NodeOffset n = offsetOf(c);
-        const double* d = n.d;
-        const double* ad = n.ad;
-        const std::size_t idx = n.idx;
-        const int A = n.A;
+        const auto [d, ad, idx, A] = offsetOf(c);
         float val;
         if (ad[A] <= 1.0) {
             val = phiObs;  // x' is the observer (Algorithm 2.1, step 1)
@@ -370,11 +362,7 @@ struct Sweeper {
 
     // One node with K >= 2 (observer's cell, strips, slabs): as above.
     inline void updateKink(const int* c) {
-        const NodeOffset n = offsetOf(c);
-        const double* d = n.d;
-        const double* ad = n.ad;
-        const std::size_t idx = n.idx;
-        const int A = n.A;
+        const auto [d, ad, idx, A] = offsetOf(c);
         if (ad[A] <= double(K)) {
             updateStretch(c);
             return;
@@ -543,7 +531,9 @@ struct Sweeper {
             float* __restrict flag = scratch;  // by i - ilo
             const float tauOther = other2 ? tau : 1e30f;  // |d| < 2 on that axis: no test (see updateKink)
             // Reads psi of earlier rows / layers, writes this row and the flags: independent.
+#ifndef __clang__  // (clang: an unknown pragma; its vectoriser needs no hint here)
 #pragma GCC ivdep
+#endif
             for (int i = ilo; i <= ihi; ++i) {
                 const float u = fsx * (float(i) - ox);
                 const float wx = std::min(1.0f, u * invM);
@@ -583,7 +573,9 @@ struct Sweeper {
         float* __restrict ez = ey + X.n;
         float* __restrict gm = ez + X.n;  // phi(x) - the smallest face node off this row
         // Reads psi of earlier rows / layers, writes the scratch rows: independent.
+#ifndef __clang__  // (clang: an unknown pragma; its vectoriser needs no hint here)
 #pragma GCC ivdep
+#endif
         for (int q = 0; q < nB; ++q) {
             const int i = ib + sx * q;
             const float u = float(sx) * (float(i) - ox);
