@@ -121,6 +121,9 @@ struct Sweeper {
     std::ptrdiff_t stride[D];
     VisibilityMethod method;
     int K = 1;        // SweepOptions::sweepCells (method Sweep)
+    // 1 / u per x index, u = sx (i - o_x) on the far side sx of the node (rowSegment's range B
+    // with method Sweep; tabulated per solve by tabulateInvX: a division a node less).
+    const float* invX = nullptr;
 
     Sweeper(const Field<D>& phiField, float* psiOut, const Vec& observer, VisibilityMethod m, int cells = 1)
         : g(phiField.grid), phi(phiField.values.data()), psi(psiOut), method(m),
@@ -242,14 +245,28 @@ struct Sweeper {
     // Generic update of one node by eq. (2.3) with the upwind point of App. A.1 (see top).
     // Used for the observer's cell, the strips and the slabs (O(N^{d-1}) nodes).
     inline void updateGeneric(const int* c) {
-        const auto [d, ad, idx, A] = offsetOf(c);
+        const NodeOffset n = offsetOf(c);
+        updateAt(n, n.ad[n.A] <= 1.0 ? 0.0 : 1.0 / n.ad[n.A]);
+    }
+    // updateGeneric's update of the node n, given s = 1 / |d_A| (unused when |d_A| <= 1).
+    inline void updateAt(const NodeOffset& n, double s) {
+        switch (n.A) {
+            case 0: updateAtAxis<0>(n, s); break;
+            case 1: updateAtAxis<1>(n, s); break;
+            default: if constexpr (D == 3) updateAtAxis<D - 1>(n, s);
+        }
+    }
+    // The same with the dominant axis A = n.A known at compile time (every index below then is).
+    template <int A>
+    inline void updateAtAxis(const NodeOffset& n, double s) {
+        const auto& [d, ad, idx, nA] = n;
         float val;
         if (ad[A] <= 1.0) {
             val = phiObs;  // x' is the observer (Algorithm 2.1, step 1)
         } else {
             // Face nodes: axis A stepped toward the observer; each other axis b at c_b (weight
-            // 1 - w_b) and c_b - sign(d_b) (weight w_b = |d_b| / |d_A|). Zero weights read nothing.
-            const double s = 1.0 / ad[A];
+            // 1 - w_b) and c_b - sign(d_b) (weight w_b = |d_b| / |d_A| = s |d_b|). Zero weights
+            // read nothing.
             const std::ptrdiff_t base = std::ptrdiff_t(idx) - (d[A] > 0 ? stride[A] : -stride[A]);
             const int b = A == 0 ? 1 : 0;
             const double wb = std::min(1.0, s * ad[b]);
@@ -323,10 +340,84 @@ struct Sweeper {
         });
     }
 
+    // invX (size n_x): 1 / u for every far x index, as rowSegment computed it per node.
+    void tabulateInvX(float* out) {
+        const float ox = float(o[0]);
+        for (int i = 0; i < ax[0].n; ++i) {
+            const int sx = i >= ax[0].c + 2 ? 1 : (i <= ax[0].c - 1 ? -1 : 0);
+            const float u = float(sx) * (float(i) - ox);
+            out[i] = sx == 0 ? 0.0f : 1.0f / u;
+        }
+        invX = out;
+    }
+
+    // psi of the x-near pair of row (j, k) from the compact copy c (compactX) back to the grid.
+    void copyRowX(const Sweeper& c, int j, int k) {
+        const std::size_t ci = 2 * (std::size_t(j) + std::size_t(ax[1].n) * std::size_t(k));
+        const std::size_t gi = std::size_t(ax[0].c) + std::size_t(j) * std::size_t(stride[1]) +
+                               std::size_t(k) * std::size_t(stride[D - 1]);
+        psi[gi] = c.psi[ci];
+        psi[gi + 1] = c.psi[ci + 1];
+    }
+
     // Sweep one region with the generic update: far axes outward, near axes over {c, c+1}.
     void sweepRegionGeneric(const Region<D>& r) {
         if (K > 1) star::forEachInRegion<D>(ax, r, [&](const int* c) { updateKink(c); });
+        else if (D == 3 && r.farAxes() == 2) sweepSlab(r);
         else star::forEachInRegion<D>(ax, r, [&](const int* c) { updateGeneric(c); });
+    }
+
+    // 3D, K = 1: a slab (one near axis N, two far axes), node for node updateGeneric in
+    // forEachInRegion's order (the outer far axis F2 outward, the inner F1 outward, N over
+    // {c, c+1} innermost), with what updateGeneric recomputes per node hoisted: d, |d| and
+    // 1 / |d| per index of each axis, and the dominant axis from the two far |d| alone (a near
+    // |d| is <= 1 <= a far one, and where the largest is 1, x' is the observer whichever axis
+    // is taken). The same operations on the same values: psi is bit-identical to updateGeneric's.
+    // The slabs are about 2 % of the nodes of a 256^3 grid; per node, the generic walk cost
+    // about ten times the octants' row kernel.
+    void sweepSlab(const Region<D>& r) {
+        if constexpr (D == 3) {
+            if (r.side[0] == 0) sweepSlabAxes<0, 1, 2>(r);
+            else if (r.side[1] == 0) sweepSlabAxes<1, 0, 2>(r);
+            else sweepSlabAxes<2, 0, 1>(r);
+        }
+    }
+    // sweepSlab with the near axis N and the far axes F1 < F2.
+    template <int N, int F1, int F2>
+    void sweepSlabAxes(const Region<D>& r) {
+        const int s1 = r.side[F1], s2 = r.side[F2];
+        const int n1 = ax[F1].farCount(s1), n2 = ax[F2].farCount(s2);
+        if (n1 == 0 || n2 == 0) return;
+        std::vector<double> inv1(std::size_t(n1), 0.0);
+        for (int t1 = 0; t1 < n1; ++t1) {
+            const double a1 = std::abs(double(ax[F1].farFirst(s1) + s1 * t1) - o[F1]);
+            inv1[std::size_t(t1)] = a1 <= 1.0 ? 0.0 : 1.0 / a1;
+        }
+        NodeOffset n{};
+        const int cN = ax[N].c;
+        const double dN[2] = {double(cN) - o[N], double(cN + 1) - o[N]};
+        for (int t2 = 0; t2 < n2; ++t2) {
+            const int c2 = ax[F2].farFirst(s2) + s2 * t2;
+            n.d[F2] = double(c2) - o[F2];
+            n.ad[F2] = std::abs(n.d[F2]);
+            const double inv2 = n.ad[F2] <= 1.0 ? 0.0 : 1.0 / n.ad[F2];
+            for (int t1 = 0; t1 < n1; ++t1) {
+                const int c1 = ax[F1].farFirst(s1) + s1 * t1;
+                n.d[F1] = double(c1) - o[F1];
+                n.ad[F1] = std::abs(n.d[F1]);
+                const bool outer = n.ad[F2] > n.ad[F1];  // offsetOf's tie rule: the lower axis
+                n.A = outer ? F2 : F1;
+                const std::size_t rowIdx = std::size_t(c1) * std::size_t(stride[F1]) +
+                                           std::size_t(c2) * std::size_t(stride[F2]);
+                for (int e = 0; e < 2; ++e) {
+                    n.d[N] = dN[e];
+                    n.ad[N] = std::abs(dN[e]);
+                    n.idx = rowIdx + std::size_t(cN + e) * std::size_t(stride[N]);
+                    if (outer) updateAtAxis<F2>(n, inv2);
+                    else updateAtAxis<F1>(n, inv1[std::size_t(t1)]);
+                }
+            }
+        }
     }
 
     // ---- K >= 2: the ray followed back K cells where the one-cell update can be wrong. ------
@@ -733,8 +824,7 @@ struct Sweeper {
         float* __restrict cb = scratchB;
         for (int q = 0; q < nB; ++q) {
             int i = ib + sx * q;
-            float u = float(sx) * (float(i) - ox);
-            float inv = 1.0f / u;
+            float inv = invX[i];  // 1 / u, u = sx (i - o_x): tabulateInvX
             // Clamped: with u == v (a tie in exact arithmetic) rounding may give wy > 1, and a
             // negative a_i would break the composition below.
             float wy = std::min(1.0f, fv * inv);
@@ -791,6 +881,7 @@ struct VisibilitySolver<D>::Impl {
     std::vector<float> scratch;  // per thread: two rows of coefficients (range B of the kernels)
     parallel::RowChains<4> chains;  // 3D: the octant groups' layers (see solve)
     std::vector<float> slabPhi, slabPsi;  // 3D: the x-near slab, compact (Sweeper::compactX)
+    std::vector<float> invX;              // Sweeper::invX
 };
 
 template <int D>
@@ -848,6 +939,8 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
     psi_.grid = g;
 
     Sweeper<D> sw(phi, psi_.values.data(), observer, options_.method, options_.sweepCells);
+    impl_->invX.resize(std::size_t(g.n[0]));
+    sw.tabulateInvX(impl_->invX.data());
     const int threads = resolveThreads(options_.threads);
 
     // Regions by number of far axes; the full ones (all axes far) go to the pipeline.
@@ -905,15 +998,19 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
             for (std::size_t r = tid; r < regs.size(); r += threads) {
                 if (compact && regs[r].side[0] == 0) {
                     swc.sweepRegionGeneric(regs[r]);
-                    sw.scatterRegionX(swc, regs[r]);
+                    // The x-near slab (y and z far) is read by the octants alone: each octant
+                    // row copies its own pair back (copyRowX) as it starts, into the cache
+                    // line it is about to write. Scattered here, a pair a row, every pair cost
+                    // a cache line and a page of its own (a tenth of a 256^3 solve).
+                    if (level < D - 1) sw.scatterRegionX(swc, regs[r]);
                 } else {
                     sw.sweepRegionGeneric(regs[r]);
                 }
             }
             sync.arrive_and_wait();
         }
-        if constexpr (D == 3) return;  // the octants: below
-        // Quadrants, pipelined.
+        if constexpr (D == 3) return;  // the octants: below, by parallel::RowChains
+        // Quadrants (2D), pipelined.
         constexpr int kChunk = 128;  // 2D: columns per progress step
         float* scratchA = impl_->scratch.data() + scratchRows * rowLen * tid;
         float* scratchB = scratchA + rowLen;
@@ -938,24 +1035,6 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
                                                            scratchB);
                         parallel::publish(progress[it], chunk + 1);
                     }
-                }
-            } else {
-                const int sz = r.side[2];
-                const AxisSplit& Z = sw.ax[2];
-                int k = Z.farFirst(sz) + sz * item.level;
-                double w = std::abs(k - sw.o[2]);
-                std::ptrdiff_t dy = -sy * sw.stride[1], dz = -sz * sw.stride[2];
-                int nyFar = Y.farCount(sy);
-                for (int tj = 0; tj < nyFar; ++tj) {
-                    if (item.prev >= 0) spinWaitAtLeast(progress[item.prev].value, tj + 1);
-                    int j = Y.farFirst(sy) + sy * tj;
-                    double v = std::abs(j - sw.o[1]);
-                    for (int sx = -1; sx <= 1; sx += 2) {
-                        if (sw.K > 1) sw.template rowSegmentKink<true>(sx, j, k, 0, X.farCount(sx), scratchA);
-                        else sw.template rowSegment<true>(sx, g.index(0, j, k), dy, dz, v, w, 0,
-                                                          X.farCount(sx), scratchA, scratchB);
-                    }
-                    parallel::publish(progress[it], tj + 1);
                 }
             }
         }
@@ -988,6 +1067,7 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
             for (int tj = u0 - 1; tj < u1 - 1; ++tj) {
                 const int j = Y.farFirst(sy) + sy * tj;
                 const double v = std::abs(j - sw.o[1]);
+                sw.copyRowX(swc, j, k);
                 for (int sx = -1; sx <= 1; sx += 2) {
                     if (sw.K > 1) sw.template rowSegmentKink<true>(sx, j, k, 0, X.farCount(sx), scratchA);
                     else sw.template rowSegment<true>(sx, g.index(0, j, k), dy, dz, v, w, 0, X.farCount(sx),
