@@ -202,8 +202,11 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             const std::vector<float>& xl = axis[r.sx > 0 ? 0 : 1];
             std::copy(xl.begin(), xl.end(), r.s.begin() + std::ptrdiff_t(r.slot(0)));
             if constexpr (kB) {
-                std::copy(xl.begin(), xl.end(), r.lo.begin() + std::ptrdiff_t(r.slot(0)));
-                std::copy(xl.begin(), xl.end(), r.hi.begin() + std::ptrdiff_t(r.slot(0)));
+                // The bracket's row 0: the axis line's float S widened by its rounding.
+                std::transform(xl.begin(), xl.end(), r.lo.begin() + std::ptrdiff_t(r.slot(0)),
+                               [&](float s) { return sw.axisLo(s); });
+                std::transform(xl.begin(), xl.end(), r.hi.begin() + std::ptrdiff_t(r.slot(0)),
+                               [&](float s) { return sw.axisHi(s); });
             }
             // Positions u = 1 .. uMax. Row t reuses the ring slot of row t - rows, which rows up
             // to t - rows + lines read: it may start once row t - (rows - lines) is complete. In

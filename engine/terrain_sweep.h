@@ -103,14 +103,78 @@ struct SlopeSweep {
         if (alt) alt[c] = float(std::max(double(zc), zo + double(s) * D + curv));
         if (shadow) shadow[c] = float(zo + double(s) * D + curv);
         if constexpr (kBracket) {
-            const double tol = 1e-5 * (1.0 + std::abs(targetSlope));
+            // As rowSegment's: the verdict uncertain, or (altitude wanted) the altitude. The
+            // bracket (an axis line's S, here S_lo = S_hi) widened by its rounding (axisErr); the
+            // slopes here in double: a few units of 2^-53 in (|z| + |h_t| + |c| + |z_o|)/D + |slope|,
+            // bounded by 1e-14 of it (D >= one cell).
             const double groundSlope = (double(zc) - curv - zo) / D;
-            // As rowSegment's: the verdict uncertain, or (altitude wanted) the altitude.
-            if ((targetSlope >= double(slo) - tol && targetSlope <= double(shi) + tol) ||
-                (alt && exactAltitude && groundSlope <= double(shi) + 1e-5 * (1.0 + std::abs(groundSlope))))
-                tally.uncertain.push_back(c);
+            const double mag = (std::abs(double(zc)) + std::abs(ht) + std::abs(curv) + std::abs(zo)) / D;
+            const double tolT = 1e-14 * (mag + std::abs(targetSlope)) + kBracketSlack * (1.0 + std::abs(targetSlope));
+            const double tolG = 1e-14 * (mag + std::abs(groundSlope)) + kBracketSlack * (1.0 + std::abs(groundSlope));
+            const double lo = double(slo) - axisErr(slo), hi = double(shi) + axisErr(shi);
+            const bool altUncertain = alt && exactAltitude && groundSlope - tolG <= hi;
+            if ((targetSlope + tolT >= lo && targetSlope - tolT <= hi) || altUncertain) tally.uncertain.push_back(c);
+            else if (alt && exactAltitude) alt[c] = zc;  // S < the ground's slope: the ground, exactly
         }
     }
+
+    // ---- The exact method's bracket: its rounding (issue 12) ----
+    // The bracket [S_lo, S_hi] is a statement about real numbers: S_lo (S_hi) is the max over
+    // crossings of the slope of the lower (higher) node of each crossed grid segment, taken along
+    // the sweep's tree with min (max) where S is interpolated (engine/terrain.cpp: a heuristic, not
+    // a proof, that R3's S lies in it). The sweep computes it in float32; the float values are
+    // kept on the safe side of the real ones: each crossing's slope enters S_lo lowered, and S_hi
+    // raised, by a bound of its own rounding error (slopeErr), so by induction (min and max are
+    // exact and monotone) float S_lo <= real S_lo and float S_hi >= real S_hi. A cell is then
+    // re-checked iff its target slope, widened by its own rounding bound, meets the bracket; a
+    // cell left out is on the same side of the real bracket as of the float one (then widened
+    // further by the heuristic's slack, kBracketSlack).
+    //
+    // The bound. u = 2^-24 (float's unit roundoff). A crossing's slope is
+    //     slope = ((z - curvP) - fzo) * invDp,  curvP = fccd dp dp,
+    // computed from d2 = dx dx + dy2 (dx = u' fcx, dy2 = float(t cy)^2: relative error <= 6u,
+    // fcx = float(cx) and the float of t cy included), D = sqrt(d2) (4u), 1/D (5u), dp = D fracU
+    // (6u: fracU = float((u - 1)/u) is within u of it), invDp = invD invFracU (7u), curvP (15u:
+    // fccd within u, dp squared 12u, two products), fzo = float(zo) (within u |zo|). The numerator's
+    // error is then at most u (16 |c| + |zo| + |z| + |num|) (the curvature, the observer's
+    // rounding, the two subtractions), the product adds 7u |slope| + u |slope|: in all, to first
+    // order,
+    //     |slope - real slope| <= u ((16 |c| + |z| + |zo|) / dp + 9 |slope|).
+    // As |slope| <= M := (|z| + |c| + |zo|) / dp, that is at most 25 u M. slopeErr takes 48 u M
+    // (M with the float invDp): about twice that; the spare covers the second-order terms, the
+    // rounding of slope -+ err and of the comparisons (a unit of |slope| each), and invDp for the
+    // real 1/dp. Contracted multiply-adds (GCC fuses by default) only drop roundings. The target's
+    // and the ground's slopes, ((z + h_t - c) - fzo) invD with c = fccd d2 (8u), are bounded the
+    // same way with |z| + |h_t| for |z|: at most u (10 |c| + 2 |z| + 3 |h_t| + |zo|) / D +
+    // 7u |slope| <= 17 u M. The tiny absolute term keeps the bound above zero where a slope
+    // underflows. One bound per crossing serves both of its nodes (|z| the larger of the two).
+    static constexpr float kSlopeErrU = 48.0f / 16777216.0f;  // 48 u
+    // The heuristic's slack. The rounding bounds above make the float bracket hold its real
+    // value; they do not make the real bracket hold R3's S: S_lo takes min(S_lo(n1), S_lo(n2)) for
+    // the part of the sight line beyond x', whose crossings are not those of n1's or n2's lines
+    // (other distances, other interpolations), and it can exceed S. On a 30 m grid of 0.15 m
+    // relief seen from 1 mm up, with curvature, it does by 4.6e-7 where |S| = 1.2e-3
+    // (tests/engine/test_terrain_exact.cpp, the bracket's slack): rounding bounds alone (about
+    // 1e-8 there) got that cell wrong. So the target's slope is also widened by kBracketSlack
+    // (1 + |slope|), the fixed tolerance the method had before the rounding bounds (it then covered
+    // both; alone it does not cover the rounding where heights are large and cells small: a 4000 m
+    // plateau of 1 m cells). Empirical, as the bracket itself: every cell of the tests and of
+    // bench_viewshed's real DEMs equals R3 with it.
+    static constexpr float kBracketSlack = 1e-5f;
+    static float slopeErr(float absSum, float invD) { return kSlopeErrU * absSum * invD + 1e-30f; }
+    // The rounding of an axis line's S (axisLine: the max crossing slope in double, then a float):
+    // the float within u |S| of the double; the double, a max of slopes each within a few units of
+    // 2^-53 in (|z| + |c| + |z_o|)/d + |slope|, within 1e-14 (|S| + 2 |cc| D + 2 |z_o| / cell) of
+    // the real max (a crossing whose double slope is near the max has |z| <= |slope| d + |c| + |z_o|,
+    // c = cc d^2, d <= the raster's diagonal D, d >= one cell). 2u |S| for u |S|: the spare covers
+    // the double's share.
+    double axisErr(float s) const {
+        const double S = std::abs(double(s));
+        const double diag = std::sqrt(double(dem.nx) * double(dem.nx) * cx * cx + double(dem.ny) * double(dem.ny) * cy * cy);
+        return 2.0 / 16777216.0 * S + 1e-14 * (S + 2.0 * std::abs(ccd) * diag + 2.0 * std::abs(zo) / std::min(cx, cy));
+    }
+    float axisLo(float s) const { return float(double(s) - 2.0 * axisErr(s)); }  // 2x: the float rounding
+    float axisHi(float s) const { return float(double(s) + 2.0 * axisErr(s)); }
 
     // Axis half-line from the observer in direction (sx, sy) (one of them 0), cells at distance
     // k = 1..n - 1 (n = cells on the half-line, the observer included): x' is the previous node
@@ -456,31 +520,52 @@ struct SlopeSweep {
             visCount += std::size_t(valid & inRange & v);
             if constexpr (kBracket) {
                 if (valid && inRange) {
-                    const float tol = 1e-5f * (1.0f + std::abs(targetSlope));
-                    // Re-checked: the verdict is uncertain (the target's slope inside the
-                    // bracket), or, with the altitude wanted, the altitude is (the ground's slope
-                    // not clearly above the bracket: the lowest visible altitude may be above
-                    // the ground, and only the exact walk gives it; issue 12, exact heights).
+                    // Re-checked: the verdict is uncertain (the target's slope, widened by its
+                    // rounding bound, meets the bracket, itself on the safe side of its real
+                    // value: see slopeErr), or, with the altitude wanted, the altitude is (the
+                    // ground's slope not clearly above the bracket: the lowest visible altitude
+                    // may be above the ground, and only the exact walk gives it; issue 12, exact
+                    // heights).
+                    // (One rounding bound, that of the target's slope, serves the ground's too;
+                    // plus the heuristic's slack, see kBracketSlack.)
+                    const float err = slopeErr(std::abs(zc) + std::abs(fht) + std::abs(curv) + std::abs(fzo), invD);
                     const float groundSlope = (zc - curv - fzo) * invD;
-                    const bool verdictUncertain = targetSlope >= Lc[u] - tol && targetSlope <= Hc[u] + tol;
-                    const bool altUncertain =
-                        kAlt && exactAltitude && groundSlope <= Hc[u] + 1e-5f * (1.0f + std::abs(groundSlope));
+                    const float tolT = err + kBracketSlack * (1.0f + std::abs(targetSlope));
+                    const float tolG = err + kBracketSlack * (1.0f + std::abs(groundSlope));
+                    const bool verdictUncertain = targetSlope + tolT >= Lc[u] && targetSlope - tolT <= Hc[u];
+                    const bool altUncertain = kAlt && exactAltitude && groundSlope - tolG <= Hc[u];
                     if (verdictUncertain || altUncertain) tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
+                    // The verdict of a cell left out is the bracket's (the target's slope above
+                    // S_hi or below S_lo), not the float S's: S, interpolated, may stray out of
+                    // the bracket by its roundings. (Re-checked cells get R3's.)
+                    const bool vb = targetSlope > Hc[u];
+                    st[kSx * u] = vb ? CellState::Visible : CellState::Invisible;
+                    visCount += std::size_t(vb) - std::size_t(v);
+                    // Exact heights, the ground's slope above S_hi: the altitude is the ground.
+                    if constexpr (kAlt)
+                        if (exactAltitude && !altUncertain) al[kSx * u] = zc;
                 }
             }
         };
+        // S_lo and S_hi at (u, t): the crossing's lower and higher node slopes, lowered and
+        // raised by their rounding bounds (slopeErr), against lo / hi carried from upwind.
         auto bracket = [&](int u, float zlo, float zhi, float lo, float hi, float curvP, float invDp) {
             if constexpr (kBracket) {
                 const float slopeLo = (zlo - curvP - fzo) * invDp;
                 const float slopeHi = (zhi - curvP - fzo) * invDp;
-                Lc[u] = slopeLo > lo ? slopeLo : lo;
-                Hc[u] = slopeHi > hi ? slopeHi : hi;
+                const float err = slopeErr(std::max(std::abs(zlo), std::abs(zhi)) + std::abs(curvP) + std::abs(fzo), invDp);
+                const float sLo = slopeLo - err, sHi = slopeHi + err;
+                Lc[u] = sLo > lo ? sLo : lo;  // NaN (nodata) never counts
+                Hc[u] = sHi > hi ? sHi : hi;
             }
         };
 
         if (u0 == 1) {  // the cell on the observer's column (the y half-line), read by u = 1
             Sc[0] = axisY[t];
-            if constexpr (kBracket) Lc[0] = Hc[0] = axisY[t];
+            if constexpr (kBracket) {
+                Lc[0] = axisLo(axisY[t]);  // the axis line's float S, widened by its rounding
+                Hc[0] = axisHi(axisY[t]);
+            }
         }
 
         // y dominant: u in [u0, min(u1, t)).

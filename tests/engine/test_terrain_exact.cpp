@@ -222,3 +222,107 @@ TEST_CASE("exact heights through the pyramid's branch and bound: R3's max crossi
         CHECK(v.exactChecks > cells / 4);
     }
 }
+
+namespace {
+
+// Gentle relief (amplitude 0.005 cell sizes) on a plateau at `base` metres: near-ties everywhere
+// (sight lines from just above the ground graze the relief), the slopes' float rounding set by
+// |z| + |z_o| over distances of a few cells.
+Heightfield plateau(double base, double cell, bool square) {
+    Heightfield h = grid(121, 97, cell, square ? cell : 1.3 * cell);
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < h.nx; ++i)
+            h.z[h.index(i, j)] = float(base + 0.005 * cell * std::sin(i * 0.3) * std::cos(j * 0.2));
+    return h;
+}
+
+}  // namespace
+
+TEST_CASE("exact method on high plateaus of small cells: the bracket's float rounding bound, R3 on every cell, exact heights") {
+    // At z ~ 4000 m the float slopes of crossings a metre away err by ~1e-4 (u (|z| + |z_o|) / d),
+    // ten times the fixed tolerance 1e-5 the method once had alone. With relief, the verdict of
+    // a cell left out must be the bracket's, not the float S's (S strays out of the bracket by
+    // its roundings: the method got up to 47 cells of these grids wrong that way).
+    for (double base : {4000.0, 8000.0})
+        for (double cell : {0.25, 1.0})
+            for (bool square : {false, true}) {
+                const Heightfield h = plateau(base, cell, square);
+                const glm::ivec2 o(60, 48);
+                for (double oh : {0.001, 1.5})
+                    for (double cc : {0.0, 0.85714}) {
+                        ViewshedOptions opt;
+                        opt.method = ViewshedMethod::Exact;
+                        opt.observerHeight = oh;
+                        opt.curvatureCoefficient = cc;
+                        opt.lowestVisible = false;
+                        CAPTURE(base);
+                        CAPTURE(cell);
+                        CAPTURE(square);
+                        CAPTURE(oh);
+                        CAPTURE(cc);
+                        const Viewshed v = computeViewshed(h, o, opt);
+                        CHECK(exactWrong(h, v, opt) == 0);
+                    }
+            }
+    // A flat plateau (heights exact in float) with curvature, a sea horizon at 4000 and 8000 m a
+    // few cells away: the bracket is as narrow as the data (S_lo ~ S_hi), the targets near the
+    // horizon tie with it to float resolution, and the observer's altitude in float (z_o to a
+    // unit of 2^-24 |z_o|: ~2e-4 m at 4000 m) moves the slopes more than 1e-5. Without the
+    // rounding bound (slopeErr) hundreds of cells are wrong here.
+    for (double base : {4000.0, 8000.0})
+        for (double cell : {0.25, 1.0})
+            for (double cc : {3000.0, 300.0, 0.85714})
+                for (double oh : {0.001, 0.01}) {
+                    Heightfield h = grid(101, 83, cell, 1.3 * cell, float(base));
+                    ViewshedOptions opt;
+                    opt.method = ViewshedMethod::Exact;
+                    opt.observerHeight = oh;
+                    opt.curvatureCoefficient = cc;
+                    opt.lowestVisible = false;
+                    CAPTURE(base);
+                    CAPTURE(cell);
+                    CAPTURE(cc);
+                    CAPTURE(oh);
+                    const Viewshed v = computeViewshed(h, {50, 41}, opt);
+                    CHECK(exactWrong(h, v, opt) == 0);
+                }
+    // Exact heights (viewshed --mode height --method exact): R3's altitude on every cell.
+    const Heightfield h = plateau(4000.0, 0.25, false);
+    const glm::ivec2 o(60, 48);
+    ViewshedOptions opt;
+    opt.method = ViewshedMethod::Exact;
+    opt.observerHeight = 0.001;
+    opt.exactHeights = true;
+    const Viewshed v = computeViewshed(h, o, opt);
+    CHECK(exactWrong(h, v, opt) == 0);
+    const double ccOverD = opt.curvatureCoefficient / terrain_sweep::kEarthDiameter;
+    std::size_t wrong = 0;
+    for (int j = 0; j < h.ny; ++j)
+        for (int i = 0; i < h.nx; ++i) {
+            if (glm::ivec2(i, j) == o) continue;
+            const std::size_t c = h.index(i, j);
+            const double dx = (i - o.x) * h.cellX, dy = (j - o.y) * h.cellY;
+            const double d2 = dx * dx + dy * dy, d = std::sqrt(d2), curv = ccOverD * d2;
+            const double s = terrain_sweep::maxCrossingSlopeR3(h, o, v.observerAltitude, {i, j}, ccOverD);
+            const float want = std::isfinite(s) ? float(std::max(double(h.z[c]), v.observerAltitude + s * d + curv)) : h.z[c];
+            wrong += v.lowestVisible[c] != want;
+        }
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("exact method: the bracket's heuristic slack (S_lo above R3's S by 4.6e-7 on a 30 m grid seen from 1 mm up)") {
+    // The bracket is a heuristic: here S_lo at cell (67, 49) exceeds R3's max crossing slope by
+    // 4.6e-7 (|S| = 1.2e-3), 140 times its rounding bound; the cell is visible, and only the slack
+    // kBracketSlack (terrain_sweep.h) sends it to the re-check. Fails with the slack dropped.
+    const Heightfield h = plateau(0.0, 30.0, true);
+    ViewshedOptions opt;
+    opt.method = ViewshedMethod::Exact;
+    opt.observerHeight = 0.001;
+    opt.lowestVisible = false;
+    for (double cc : {0.0, 0.85714}) {
+        opt.curvatureCoefficient = cc;
+        CAPTURE(cc);
+        const Viewshed v = computeViewshed(h, {60, 48}, opt);
+        CHECK(exactWrong(h, v, opt) == 0);
+    }
+}
