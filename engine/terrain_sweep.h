@@ -541,9 +541,15 @@ struct SlopeSweep {
                     const bool vb = targetSlope > Hc[u];
                     st[kSx * u] = vb ? CellState::Visible : CellState::Invisible;
                     visCount += std::size_t(vb) - std::size_t(v);
-                    // Exact heights, the ground's slope above S_hi: the altitude is the ground.
+                    // The altitude (the sweep's estimate where not re-checked) in double from
+                    // the float inputs: sc D is exact there and nothing is left to contract, so
+                    // every kernel (with the shadow or not) gives the same bits; GCC fuses the
+                    // float expression above differently from one kernel to another. With exact
+                    // heights and the ground's slope above S_hi, the altitude is the ground.
                     if constexpr (kAlt)
-                        if (exactAltitude && !altUncertain) al[kSx * u] = zc;
+                        al[kSx * u] = exactAltitude && !altUncertain
+                                          ? zc
+                                          : float(std::max(double(zc), double(fzo) + double(sc) * double(D) + double(curv)));
                 }
             }
         };
