@@ -220,6 +220,19 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             const int claimLag = r.rows > r.tMax ? r.rows : (r.rows - lines) / rowsPerUnit;
             chains[std::size_t(q)] = {units, r.uMax + 1, claimLag};
         }
+        // K >= 2 lines: the two quadrants of a side (the same sx: q and q + 2, the same uMax) are
+        // one chain q, unit t holding their rows t0 .. together (SlopeSweep::rowSegmentLinesN: the
+        // crossings' geometry computed once for both); a unit may be claimed when both rings allow.
+        if (lines > 1 && !kB)
+            for (int q = 0; q < 2; ++q) {
+                auto& a = chains[std::size_t(q)];
+                auto& b = chains[std::size_t(q + 2)];
+                if (b.rows >= 1 && b.end > 1) {
+                    if (a.rows >= 1 && a.end > 1) a = {std::max(a.rows, b.rows), a.end, std::min(a.claimLag, b.claimLag)};
+                    else a = b;
+                }
+                b = {};
+            }
         constexpr int kChunk = 256;
         scheduler.run(T, chains, kChunk, [&](int tid, int q, int t, int u0, int u1) {
             QuadrantRing& r = rings[q];
@@ -230,9 +243,23 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             const int t0 = rowsPerUnit * (t - 1) + 1, n = std::min(rowsPerUnit, r.tMax - t0 + 1);
             Tally& tally = tallies[std::size_t(tid)];
             if (lines > 1) {
-                for (int k = 0; k < n; ++k) {
-                    if (r.sx > 0) sw.rowSegmentLines<1, kA, kS>(r, t0 + k, u0, u1, lines, axisY, tally);
-                    else sw.rowSegmentLines<-1, kA, kS>(r, t0 + k, u0, u1, lines, axisY, tally);
+                // Chain q: quadrants q and q + 2 (above), the rows of the unit each has.
+                for (int k = 0; k < rowsPerUnit; ++k) {
+                    QuadrantRing* side[2];
+                    const float* axes[2];
+                    int m = 0;
+                    for (int h : {q, q + 2})
+                        if (t0 + k <= rings[h].tMax && rings[h].uMax >= 1) {
+                            side[m] = &rings[h];
+                            axes[m++] = axis[rings[h].sy > 0 ? 2 : 3].data();
+                        }
+                    if (m == 2) {
+                        if (r.sx > 0) sw.rowSegmentLinesN<1, kA, kS, 2>(side, t0 + k, u0, u1, lines, axes, tally);
+                        else sw.rowSegmentLinesN<-1, kA, kS, 2>(side, t0 + k, u0, u1, lines, axes, tally);
+                    } else if (m == 1) {
+                        if (r.sx > 0) sw.rowSegmentLinesN<1, kA, kS, 1>(side, t0 + k, u0, u1, lines, axes, tally);
+                        else sw.rowSegmentLinesN<-1, kA, kS, 1>(side, t0 + k, u0, u1, lines, axes, tally);
+                    }
                 }
             } else if constexpr (kGrouped) {
                 if (r.sx > 0) sw.rowGroup<1>(r, t0, n, u0, u1, axisY, tally);

@@ -220,6 +220,16 @@ struct SlopeSweep {
     // gather, no per-cell branch, so the loops vectorise (AVX2 / AVX-512 under -march=native,
     // SSE2 on the x86-64 baseline). Only S at the K-th line on runs with q = 1 reads the current
     // row (S(u - K, t)): that loop is sequential, K independent chains.
+    //
+    // Where the time went (perf, N48W125, 4 lines, one thread): 53 % in the crossings (33 % the
+    // columns, 20 % the rows), of whose ~26 instructions per 8 cells per crossing about 15 are the
+    // geometry (the weight from the integer remainder, d and 1/d from the tables), the rest the
+    // heights' part (two loads, the interpolation, the slope, the max); 16 % the classification,
+    // 9 % the distances, 10 % S at the K-th line, 4 % the runs' integer divisions. The geometry
+    // and the distances depend on (u, t) and the line only, the same in the quadrants (sx, 1) and
+    // (sx, -1) of a side: those two are swept together, one chain whose unit holds both quadrants'
+    // rows (engine/terrain.cpp), each crossing's loop computing the geometry once for both
+    // (rowSegmentLinesN, linesBlock with NQ = 2); 4 lines 2.15x -> 1.71x the 1-line sweep's time.
     static constexpr int kLinesBlock = 256;
 
     // Calls body(lo, hi, q) on the runs of [lo, hi) where q = ceil(a t / u) is constant.
@@ -313,32 +323,50 @@ struct SlopeSweep {
     // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q, K >= 2 lines (see above).
     template <int kSx, bool kAlt, bool kShadow>
     void rowSegmentLines(QuadrantRing& q, int t, int u0, int u1, int K, const float* axisY, Tally& tally) const {
-        float* Sc = q.s.data() + q.slot(t);
-        if (u0 == 1) Sc[0] = axisY[t];
-        int u = u0;
-        if (t <= K)
-            for (; u < std::min(u1, K + 1); ++u) cellLines<kSx>(q, t, u, K, tally);
-        for (; u < u1; u += kLinesBlock) linesBlock<kSx, kAlt, kShadow>(q, t, u, std::min(u1, u + kLinesBlock), K, tally);
+        QuadrantRing* rs[1] = {&q};
+        const float* axes[1] = {axisY};
+        rowSegmentLinesN<kSx, kAlt, kShadow, 1>(rs, t, u0, u1, K, axes, tally);
     }
 
-    // Cells [ub, ue) of row t, all with max(u, t) > K (so k = K), ue - ub <= kLinesBlock.
-    template <int kSx, bool kAlt, bool kShadow>
-    void linesBlock(QuadrantRing& q, int t, int ub, int ue, int K, Tally& tally) const {
+    // The same, row t of each of the NQ <= 2 quadrants rs[0 .. NQ) of one side (the same sx: the
+    // same positions u, direction and uMax; sy differs; axisY[k]: rs[k]'s y half-line). A
+    // crossing's geometry (its weight, its distance and 1/distance) is a function of (u, t) and
+    // the crossed line alone, not of the heights nor of sy: linesBlock computes it once for the
+    // quadrants of the side (engine/terrain.cpp runs them as one chain), about half the
+    // instructions of a crossing.
+    template <int kSx, bool kAlt, bool kShadow, int NQ>
+    void rowSegmentLinesN(QuadrantRing* const* rs, int t, int u0, int u1, int K, const float* const* axisY,
+                          Tally& tally) const {
+        for (int k = 0; k < NQ; ++k) {
+            QuadrantRing& q = *rs[k];
+            if (u0 == 1) q.s[q.slot(t)] = axisY[k][t];
+            if (t <= K)
+                for (int u = u0; u < std::min(u1, K + 1); ++u) cellLines<kSx>(q, t, u, K, tally);
+        }
+        for (int u = t <= K ? std::max(u0, std::min(u1, K + 1)) : u0; u < u1; u += kLinesBlock)
+            linesBlock<kSx, kAlt, kShadow, NQ>(rs, t, u, std::min(u1, u + kLinesBlock), K, tally);
+    }
+
+    // Cells [ub, ue) of row t of the NQ quadrants rs[0 .. NQ), all with max(u, t) > K (so k = K),
+    // ue - ub <= kLinesBlock. Per crossed line one loop over u computes the geometry once and the
+    // slope of each quadrant (the same expressions as for one: the same roundings).
+    template <int kSx, bool kAlt, bool kShadow, int NQ>
+    void linesBlock(QuadrantRing* const* rs, int t, int ub, int ue, int K, Tally& tally) const {
+        static_assert(NQ == 1 || NQ == 2);
         const int nx = dem.nx;
-        const std::ptrdiff_t rowOff = std::ptrdiff_t(orow + q.sy * t) * nx + oc;
-        const std::ptrdiff_t down = -std::ptrdiff_t(q.sy) * nx;  // row t -> row t - 1 in the raster
-        const float* __restrict Zc = dem.z.data() + rowOff;      // Zc[b down + kSx x]: z at (x, t - b)
-        CellState* __restrict st = state + rowOff;
-        float* __restrict al = kAlt ? alt + rowOff : nullptr;
-        float* __restrict sh = kShadow ? shadow + rowOff : nullptr;
-        float* __restrict Sc = q.s.data() + q.slot(t);
         const float* __restrict iu = invU;
-        const float fcx = float(cx), fccd = float(ccd), fzo = float(zo), fht = float(ht);
-        const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
+        const float fcx = float(cx), fccd = float(ccd), fzo = float(zo);
         const float dyf = float(t * cy), dy2 = dyf * dyf;
         const float invT = invU[t], ft = float(t);
-        const float nan = std::numeric_limits<float>::quiet_NaN();
-        alignas(64) float Dv[kLinesBlock], invDv[kLinesBlock], d2v[kLinesBlock], best[kLinesBlock], si[kLinesBlock];
+        alignas(64) float Dv[kLinesBlock], invDv[kLinesBlock], d2v[kLinesBlock], best[NQ][kLinesBlock];
+        // Quadrant k's row t: Zq[k][b down[k] + kSx x] is z at (x, t - b).
+        const float* Zq[NQ];
+        std::ptrdiff_t rowOffQ[NQ], downQ[NQ];
+        for (int k = 0; k < NQ; ++k) {
+            rowOffQ[k] = std::ptrdiff_t(orow + rs[k]->sy * t) * nx + oc;
+            downQ[k] = -std::ptrdiff_t(rs[k]->sy) * nx;  // row t -> row t - 1 in the raster
+            Zq[k] = dem.z.data() + rowOffQ[k];
+        }
 
         for (int u = ub; u < ue; ++u) {
             const float dx = float(u) * fcx;
@@ -347,24 +375,40 @@ struct SlopeSweep {
             d2v[u - ub] = d2;
             Dv[u - ub] = D;
             invDv[u - ub] = 1.0f / D;
-            best[u - ub] = kNoCrossing;
         }
+        for (int k = 0; k < NQ; ++k)
+            for (int u = ub; u < ue; ++u) best[k][u - ub] = kNoCrossing;
         // Columns u - a, a = 1 .. K: kept when a < u and a m <= K u, i.e. u >= max(a + 1, ceil(a t / K)).
         for (int a = 1; a <= K; ++a) {
             const int lo = std::max({ub, a + 1, (a * t + K - 1) / K});
             columnPieces(a, t, lo, ue, [&](int s, int e, int qq) {
                 // z at (u - a, t - qq) and (u - a, t - qq + 1): z0p[kSx u], z1p[kSx u]
-                const float* __restrict z0p = Zc + qq * down - kSx * a;
-                const float* __restrict z1p = Zc + (qq - 1) * down - kSx * a;
+                const float* __restrict z0p = Zq[0] + qq * downQ[0] - kSx * a;
+                const float* __restrict z1p = Zq[0] + (qq - 1) * downQ[0] - kSx * a;
+                const float* __restrict z0q = Zq[NQ - 1] + qq * downQ[NQ - 1] - kSx * a;  // (NQ = 2: the second)
+                const float* __restrict z1q = Zq[NQ - 1] + (qq - 1) * downQ[NQ - 1] - kSx * a;
+                float* __restrict bp = best[0];
+                float* __restrict bq = best[NQ - 1];
+                // zx - fccd d d as the one fused multiply-add GCC makes of it for one quadrant:
+                // written out, as with two quadrants GCC would share the product fccd d d
+                // between them and fuse neither in the scalar remainder loops.
                 for (int u = s; u < e; ++u) {
                     const int r = qq * u - a * t;  // y = t (u - a)/u = y0 + r/u exactly
                     const float w = float(r) * iu[u];
-                    const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
-                    const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
                     const float d = Dv[u - ub] * (float(u - a) * iu[u]);
                     const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
-                    const float slope = (zx - fccd * d * d - fzo) * invd;
-                    best[u - ub] = slope > best[u - ub] ? slope : best[u - ub];  // NaN (nodata) never blocks
+                    {
+                        const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];  // NaN (nodata) never blocks
+                    }
+                    if constexpr (NQ == 2) {
+                        const float z0 = z0q[kSx * u], z1 = z1q[kSx * u];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
+                    }
                 }
             });
         }
@@ -372,93 +416,132 @@ struct SlopeSweep {
         for (int b = 1; b <= std::min(K, t - 1); ++b) {
             const int hi = std::min(ue, K * t / b + 1);
             const float fr = float(t - b) * invT, rInv = ft * invU[t - b];  // (t - b)/t, t/(t - b)
-            const float* __restrict zr = Zc + b * down;
+            const float* __restrict zr = Zq[0] + b * downQ[0];
+            const float* __restrict zs = Zq[NQ - 1] + b * downQ[NQ - 1];
+            float* __restrict bp = best[0];
+            float* __restrict bq = best[NQ - 1];
             rowPieces(b, t, ub, hi, [&](int s, int e, int p) {
                 for (int u = s; u < e; ++u) {
                     const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
                     const float w = float(r) * invT;
-                    const float z0 = zr[kSx * (u - p)], z1 = zr[kSx * (u - p + 1)];
-                    const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
                     const float d = Dv[u - ub] * fr;
-                    const float slope = (zx - fccd * d * d - fzo) * (invDv[u - ub] * rInv);
-                    best[u - ub] = slope > best[u - ub] ? slope : best[u - ub];
+                    const float invd = invDv[u - ub] * rInv;
+                    {
+                        const float z0 = zr[kSx * (u - p)], z1 = zr[kSx * (u - p + 1)];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];
+                    }
+                    if constexpr (NQ == 2) {
+                        const float z0 = zs[kSx * (u - p)], z1 = zs[kSx * (u - p + 1)];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
+                    }
                 }
             });
         }
-        // S at the K-th line. u < t: row t - K, between columns u - p and u - p + 1.
-        const int yEnd = std::min(ue, t);
-        if (ub < yEnd) {
-            const float* __restrict sr = q.s.data() + q.slot(t - K);
-            rowPieces(K, t, ub, yEnd, [&](int s, int e, int p) {
-                for (int u = s; u < e; ++u) {
-                    const int r = p * t - u * K;
-                    const float w = float(r) * invT;
-                    const float s0 = sr[u - p], s1 = sr[u - p + 1];
-                    si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
-                }
-            });
-        }
-        // u >= t: column u - K, between rows t - q and t - q + 1; q = 1 (u > K t) reads row t itself.
-        const int xBegin = std::max(ub, t);
-        const int seqBegin = std::min(ue, std::max(xBegin, K * t + 1));
-        if (xBegin < seqBegin) {
-            columnPieces(K, t, xBegin, seqBegin, [&](int s, int e, int qq) {
-                const int y0 = t - qq;
-                const float* __restrict s0p = q.s.data() + q.slot(y0);
-                const float* __restrict s1p = q.s.data() + q.slot(y0 + 1);
-                for (int u = s; u < e; ++u) {
-                    const int r = qq * u - K * t;
-                    const float w = float(r) * iu[u];
-                    const float s0 = s0p[u - K], s1 = s1p[u - K];
-                    si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
-                }
-            });
-        }
-        for (int u = ub; u < seqBegin; ++u) Sc[u] = best[u - ub] > si[u - ub] ? best[u - ub] : si[u - ub];
-        if (seqBegin < ue) {
-            const float* __restrict sp = q.s.data() + q.slot(t - 1);
-            for (int u = seqBegin; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
-                const int r = u - K * t;
-                const float w = float(r) * iu[u];
-                const float s0 = sp[u - K], s1 = Sc[u - K];
-                const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
-                Sc[u] = best[u - ub] > sI ? best[u - ub] : sI;
+        // Then each quadrant's own S at the K-th line and its classification.
+        for (int k = 0; k < NQ; ++k) linesTail<kSx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
+    }
+
+    // The rest of linesBlock for quadrant q: S at the K-th line, S, the classification; bk: the max
+    // crossing slopes, Dv, invDv, d2v: the distances (index u - ub). Not inlined: one compiled
+    // copy serves one quadrant and two, so both run the same instructions (which multiply-adds
+    // GCC fuses in the altitudes depends on how it compiles each copy: classifyRow's note).
+    template <int kSx, bool kAlt, bool kShadow>
+    [[gnu::noinline]] void linesTail(QuadrantRing& q, int t, int ub, int ue, int K, const float* __restrict bk,
+                                     const float* __restrict Dv, const float* __restrict invDv,
+                                     const float* __restrict d2v, Tally& tally) const {
+        {
+            const int nx = dem.nx;
+            const float* __restrict iu = invU;
+            const float fccd = float(ccd), fzo = float(zo), fht = float(ht);
+            const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
+            const float invT = invU[t];
+            const float nan = std::numeric_limits<float>::quiet_NaN();
+            alignas(64) float si[kLinesBlock];
+            const std::ptrdiff_t rowOff = std::ptrdiff_t(orow + q.sy * t) * nx + oc;
+            const float* __restrict Zc = dem.z.data() + rowOff;
+            CellState* __restrict st = state + rowOff;
+            float* __restrict al = kAlt ? alt + rowOff : nullptr;
+            float* __restrict sh = kShadow ? shadow + rowOff : nullptr;
+            float* __restrict Sc = q.s.data() + q.slot(t);
+            // S at the K-th line. u < t: row t - K, between columns u - p and u - p + 1.
+            const int yEnd = std::min(ue, t);
+            if (ub < yEnd) {
+                const float* __restrict sr = q.s.data() + q.slot(t - K);
+                rowPieces(K, t, ub, yEnd, [&](int s, int e, int p) {
+                    for (int u = s; u < e; ++u) {
+                        const int r = p * t - u * K;
+                        const float w = float(r) * invT;
+                        const float s0 = sr[u - p], s1 = sr[u - p + 1];
+                        si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                    }
+                });
             }
+            // u >= t: column u - K, between rows t - q and t - q + 1; q = 1 (u > K t) reads row t itself.
+            const int xBegin = std::max(ub, t);
+            const int seqBegin = std::min(ue, std::max(xBegin, K * t + 1));
+            if (xBegin < seqBegin) {
+                columnPieces(K, t, xBegin, seqBegin, [&](int s, int e, int qq) {
+                    const int y0 = t - qq;
+                    const float* __restrict s0p = q.s.data() + q.slot(y0);
+                    const float* __restrict s1p = q.s.data() + q.slot(y0 + 1);
+                    for (int u = s; u < e; ++u) {
+                        const int r = qq * u - K * t;
+                        const float w = float(r) * iu[u];
+                        const float s0 = s0p[u - K], s1 = s1p[u - K];
+                        si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                    }
+                });
+            }
+            for (int u = ub; u < seqBegin; ++u) Sc[u] = bk[u - ub] > si[u - ub] ? bk[u - ub] : si[u - ub];
+            if (seqBegin < ue) {
+                const float* __restrict sp = q.s.data() + q.slot(t - 1);
+                for (int u = seqBegin; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
+                    const int r = u - K * t;
+                    const float w = float(r) * iu[u];
+                    const float s0 = sp[u - K], s1 = Sc[u - K];
+                    const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                    Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
+                }
+            }
+            // Classification (as rowSegment's; branch-free), in forward order through local arrays:
+            // GCC does not vectorise a loop that mixes bytes and floats accessed in reverse
+            // (kSx = -1), so the reversed reads and writes are loops of one type each.
+            alignas(64) std::uint8_t codes[kLinesBlock];
+            alignas(64) float zf[kLinesBlock], af[kLinesBlock], hf[kLinesBlock];
+            if constexpr (kSx < 0)  // (kSx = 1: read and written in place; a copy would be a memcpy call)
+                for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
+            unsigned vis = 0;  // (at most a block: 32-bit lanes when vectorised)
+            for (int i = 0; i < ue - ub; ++i) {
+                const float sc = Sc[ub + i];
+                const float zc = kSx > 0 ? Zc[ub + i] : zf[i];
+                const float d2 = d2v[i];
+                const float curv = fccd * d2;
+                const float targetSlope = (zc + fht - curv - fzo) * invDv[i];
+                const bool valid = zc == zc;
+                const bool inRange = d2 <= fmd2;
+                const bool v = targetSlope >= sc;
+                const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
+                                                 : (!inRange ? std::uint8_t(CellState::OutOfRange)
+                                                             : (v ? std::uint8_t(CellState::Visible)
+                                                                  : std::uint8_t(CellState::Invisible)));
+                if constexpr (kSx > 0) st[ub + i] = CellState(code);
+                else codes[i] = code;
+                if constexpr (kAlt) af[i] = valid && inRange ? std::max(zc, fzo + sc * Dv[i] + curv) : nan;
+                if constexpr (kShadow) hf[i] = valid && inRange ? fzo + sc * Dv[i] + curv : nan;
+                vis += unsigned(valid & inRange & v);
+            }
+            if constexpr (kSx < 0)
+                for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
+            if constexpr (kAlt)
+                for (int u = ub; u < ue; ++u) al[kSx * u] = af[u - ub];
+            if constexpr (kShadow)
+                for (int u = ub; u < ue; ++u) sh[kSx * u] = hf[u - ub];
+            tally.visible += vis;
         }
-        // Classification (as rowSegment's; branch-free), in forward order through local arrays:
-        // GCC does not vectorise a loop that mixes bytes and floats accessed in reverse
-        // (kSx = -1), so the reversed reads and writes are loops of one type each.
-        alignas(64) std::uint8_t codes[kLinesBlock];
-        alignas(64) float zf[kLinesBlock], af[kLinesBlock], hf[kLinesBlock];
-        if constexpr (kSx < 0)  // (kSx = 1: read and written in place; a copy would be a memcpy call)
-            for (int u = ub; u < ue; ++u) zf[u - ub] = Zc[kSx * u];
-        unsigned vis = 0;  // (at most a block: 32-bit lanes when vectorised)
-        for (int i = 0; i < ue - ub; ++i) {
-            const float sc = Sc[ub + i];
-            const float zc = kSx > 0 ? Zc[ub + i] : zf[i];
-            const float d2 = d2v[i];
-            const float curv = fccd * d2;
-            const float targetSlope = (zc + fht - curv - fzo) * invDv[i];
-            const bool valid = zc == zc;
-            const bool inRange = d2 <= fmd2;
-            const bool v = targetSlope >= sc;
-            const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
-                                             : (!inRange ? std::uint8_t(CellState::OutOfRange)
-                                                         : (v ? std::uint8_t(CellState::Visible)
-                                                              : std::uint8_t(CellState::Invisible)));
-            if constexpr (kSx > 0) st[ub + i] = CellState(code);
-            else codes[i] = code;
-            if constexpr (kAlt) af[i] = valid && inRange ? std::max(zc, fzo + sc * Dv[i] + curv) : nan;
-            if constexpr (kShadow) hf[i] = valid && inRange ? fzo + sc * Dv[i] + curv : nan;
-            vis += unsigned(valid & inRange & v);
-        }
-        if constexpr (kSx < 0)
-            for (int u = ub; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
-        if constexpr (kAlt)
-            for (int u = ub; u < ue; ++u) al[kSx * u] = af[u - ub];
-        if constexpr (kShadow)
-            for (int u = ub; u < ue; ++u) sh[kSx * u] = hf[u - ub];
-        tally.visible += vis;
     }
 
     // Positions u in [u0, u1) (u >= 1) of row t >= 1 of quadrant q. Upwind point x' of (u, t):

@@ -1,11 +1,12 @@
 // The engine's slope sweep (method sweep; the exact method's re-check is not part of the frozen
 // kernel) against the frozen copy of the kernel it replaced
 // (tests/bench/terrain_sweep_reference.h, issue 12): every output (states, lowest visible
-// altitude, shadow altitude, visible count, exact re-checks) byte for byte the same, for 1 and
-// several grid lines, with and without the optional outputs and a max distance,
-// observers in the middle, on edges and corners and next to nodata, on 1, 2, 3 and 5 threads:
-// on the real DEMs of ../shared/data/dems (skipped, with a message, when they are absent) and on
-// synthetic rasters (walls, nodata, quadrants with fewer rows than the kernel interleaves).
+// altitude, shadow altitude, visible count, exact re-checks) byte for byte the same, for 1, 2, 3,
+// 4 and 6 grid lines (K >= 2: a side's two quadrants swept together, or one alone), with and
+// without the optional outputs and a max distance, observers in the middle, on edges and corners
+// and next to nodata, on 1, 2, 3 and 5 threads: on the real DEMs of ../shared/data/dems
+// (skipped, with a message, when they are absent) and on synthetic rasters (walls, nodata,
+// quadrants with fewer rows than the kernel interleaves).
 #include "engine/io/raster_io.h"
 #include "engine/terrain.h"
 
@@ -100,7 +101,7 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: synthetic
                                   {h.nx / 3, 1}};
         for (glm::ivec2 o0 : obs) {
             const glm::ivec2 o = nearestValid(h, std::clamp(o0.x, 0, h.nx - 1), std::clamp(o0.y, 0, h.ny - 1));
-            for (int lines : {1, 2, 4}) {
+            for (int lines : {1, 2, 3, 4, 6}) {
                 ViewshedOptions opt;
                 opt.observerHeight = 1.5;
                 opt.targetHeight = 0.5;
@@ -137,9 +138,10 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: real DEMs
         const glm::ivec2 obs[] = {nearestValid(h, h.nx / 2, h.ny / 2), nearestValid(h, h.nx / 5, 4 * h.ny / 5),
                                   nearestValid(h, 0, h.ny / 3)};
         for (glm::ivec2 o : obs) {
-            for (int lines : {1, 4}) {
+            for (int lines : {1, 2, 3, 4, 6}) {
                 for (int threads : {1, 2, 3, 5}) {
                     if (big && threads > 2) continue;  // (the 4.8 M-cell raster: fewer runs)
+                    if (lines != 1 && lines != 4 && (threads == 2 || threads == 5)) continue;  // (likewise)
                     ViewshedOptions opt;
                     opt.observerHeight = 2.0 + 10.0 * (n % 3);
                     opt.curvatureCoefficient = 0.85714;
