@@ -582,6 +582,7 @@ struct SlopeSweep {
         const float nan = std::numeric_limits<float>::quiet_NaN();
         std::size_t vis = 0;
 
+        [[maybe_unused]] const float absZo = std::abs(fzo), absHtZo = std::abs(fht) + absZo;  // (bracket)
         // Classification of (u, t) with swept slope sc: see classify(); branch-free.
         auto finish = [&](int u, float d2, float D, float invD, float sc, std::size_t& visCount) {
             const float zc = Zc[kSx * u];
@@ -589,13 +590,17 @@ struct SlopeSweep {
             const float targetSlope = (zc + fht - curv - fzo) * invD;
             const bool valid = zc == zc;
             const bool inRange = d2 <= fmd2;
-            const bool v = targetSlope >= sc;
+            bool v = targetSlope >= sc;
+            // Exact method: the verdict of a cell left out is the bracket's (the target's slope
+            // above S_hi or below S_lo), not the float S's: S, interpolated, may stray out of the
+            // bracket by its roundings. (Re-checked cells get R3's.)
+            if constexpr (kBracket) v = targetSlope > Hc[u];
             const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
                                              : (!inRange ? std::uint8_t(CellState::OutOfRange)
                                                          : (v ? std::uint8_t(CellState::Visible)
                                                               : std::uint8_t(CellState::Invisible)));
             st[kSx * u] = CellState(code);
-            if constexpr (kAlt) {
+            if constexpr (kAlt && !kBracket) {  // (the exact method's: below)
                 const float a = std::max(zc, fzo + sc * D + curv);
                 al[kSx * u] = valid && inRange ? a : nan;
             }
@@ -611,19 +616,13 @@ struct SlopeSweep {
                     // heights).
                     // (One rounding bound, that of the target's slope, serves the ground's too;
                     // plus the heuristic's slack, see kBracketSlack.)
-                    const float err = slopeErr(std::abs(zc) + std::abs(fht) + std::abs(curv) + std::abs(fzo), invD);
+                    const float err = slopeErr(std::abs(zc) + std::abs(curv) + absHtZo, invD);
                     const float groundSlope = (zc - curv - fzo) * invD;
                     const float tolT = err + kBracketSlack * (1.0f + std::abs(targetSlope));
                     const float tolG = err + kBracketSlack * (1.0f + std::abs(groundSlope));
                     const bool verdictUncertain = targetSlope + tolT >= Lc[u] && targetSlope - tolT <= Hc[u];
                     const bool altUncertain = kAlt && exactAltitude && groundSlope - tolG <= Hc[u];
                     if (verdictUncertain || altUncertain) tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
-                    // The verdict of a cell left out is the bracket's (the target's slope above
-                    // S_hi or below S_lo), not the float S's: S, interpolated, may stray out of
-                    // the bracket by its roundings. (Re-checked cells get R3's.)
-                    const bool vb = targetSlope > Hc[u];
-                    st[kSx * u] = vb ? CellState::Visible : CellState::Invisible;
-                    visCount += std::size_t(vb) - std::size_t(v);
                     // The altitude (the sweep's estimate where not re-checked) in double from
                     // the float inputs: sc D is exact there and nothing is left to contract, so
                     // every kernel (with the shadow or not) gives the same bits; GCC fuses the
