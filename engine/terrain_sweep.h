@@ -632,6 +632,8 @@ struct SlopeSweep {
                         al[kSx * u] = exactAltitude && !altUncertain
                                           ? zc
                                           : float(std::max(double(zc), double(fzo) + double(sc) * double(D) + double(curv)));
+                } else if constexpr (kAlt) {
+                    al[kSx * u] = nan;
                 }
             }
         };
@@ -641,7 +643,7 @@ struct SlopeSweep {
             if constexpr (kBracket) {
                 const float slopeLo = (zlo - curvP - fzo) * invDp;
                 const float slopeHi = (zhi - curvP - fzo) * invDp;
-                const float err = slopeErr(std::max(std::abs(zlo), std::abs(zhi)) + std::abs(curvP) + std::abs(fzo), invDp);
+                const float err = slopeErr(std::max(std::abs(zlo), std::abs(zhi)) + std::abs(curvP) + absZo, invDp);
                 const float sLo = slopeLo - err, sHi = slopeHi + err;
                 Lc[u] = sLo > lo ? sLo : lo;  // NaN (nodata) never counts
                 Hc[u] = sHi > hi ? sHi : hi;
