@@ -49,8 +49,8 @@ struct ViewshedOptions {
     // with 6) at a cost that grows with it. Default 4: within 1.5 x the compute of the one-line
     // sweep as it was when the count was chosen (1.30x the frozen kernel of
     // tests/bench/terrain_sweep_reference.h); the one-line sweep has since become 1.75x faster
-    // on its own (rows interleaved), and 4 lines, with the quadrants of a side sharing each
-    // crossing's geometry, are 1.7x that on one thread, 1.6-1.9x on two (N48W125; over issue
+    // on its own (rows interleaved), and 4 lines, with the four quadrants sharing each
+    // crossing's geometry, are 1.65x that on one thread, 1.85-1.9x on two (N48W125; over issue
     // 12's 1.5x: docs/viewshed.md, "Line count"). 1 .. 64; ignored by the exact method.
     int sweepLines = 4;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
