@@ -236,6 +236,16 @@ Heightfield plateau(double base, double cell, bool square) {
     return h;
 }
 
+// The exact method's states alone, from `observerHeight` up, with curvature coefficient cc.
+ViewshedOptions exactStates(double observerHeight, double cc) {
+    ViewshedOptions opt;
+    opt.method = ViewshedMethod::Exact;
+    opt.observerHeight = observerHeight;
+    opt.curvatureCoefficient = cc;
+    opt.lowestVisible = false;
+    return opt;
+}
+
 }  // namespace
 
 TEST_CASE("exact method on high plateaus of small cells: the bracket's float rounding bound, R3 on every cell, exact heights") {
@@ -250,11 +260,7 @@ TEST_CASE("exact method on high plateaus of small cells: the bracket's float rou
                 const glm::ivec2 o(60, 48);
                 for (double oh : {0.001, 1.5})
                     for (double cc : {0.0, 0.85714}) {
-                        ViewshedOptions opt;
-                        opt.method = ViewshedMethod::Exact;
-                        opt.observerHeight = oh;
-                        opt.curvatureCoefficient = cc;
-                        opt.lowestVisible = false;
+                        const ViewshedOptions opt = exactStates(oh, cc);
                         CAPTURE(base);
                         CAPTURE(cell);
                         CAPTURE(square);
@@ -274,11 +280,7 @@ TEST_CASE("exact method on high plateaus of small cells: the bracket's float rou
             for (double cc : {3000.0, 300.0, 0.85714})
                 for (double oh : {0.001, 0.01}) {
                     Heightfield h = grid(101, 83, cell, 1.3 * cell, float(base));
-                    ViewshedOptions opt;
-                    opt.method = ViewshedMethod::Exact;
-                    opt.observerHeight = oh;
-                    opt.curvatureCoefficient = cc;
-                    opt.lowestVisible = false;
+                    const ViewshedOptions opt = exactStates(oh, cc);
                     CAPTURE(base);
                     CAPTURE(cell);
                     CAPTURE(cc);
@@ -315,12 +317,8 @@ TEST_CASE("exact method: the bracket's heuristic slack (S_lo above R3's S by 4.6
     // 4.6e-7 (|S| = 1.2e-3), 140 times its rounding bound; the cell is visible, and only the slack
     // kBracketSlack (terrain_sweep.h) sends it to the re-check. Fails with the slack dropped.
     const Heightfield h = plateau(0.0, 30.0, true);
-    ViewshedOptions opt;
-    opt.method = ViewshedMethod::Exact;
-    opt.observerHeight = 0.001;
-    opt.lowestVisible = false;
     for (double cc : {0.0, 0.85714}) {
-        opt.curvatureCoefficient = cc;
+        const ViewshedOptions opt = exactStates(0.001, cc);
         CAPTURE(cc);
         const Viewshed v = computeViewshed(h, {60, 48}, opt);
         CHECK(exactWrong(h, v, opt) == 0);
