@@ -806,11 +806,11 @@ Field<3> meshLevelSet(const Grid<3>& grid, const MeshOccluder& mesh, int threads
     // kMeshFanDoubt of 1/2.
     t0 = SteadyClock::now();
     const MeshData* fan = m.closure.get();  // null: closed (or a boundary of zero area)
-    const int s = kMeshAnchorStride;
+    constexpr int s = kMeshAnchorStride;
     st.anchorStride = s;
     st.closureTriangles = fan ? fan->tris.size() : 0;
     const int cx = (nx - 1) / s + 1, cy = (ny - 1) / s + 1, cz = (nz - 1) / s + 1;
-    auto anchorOf = [s](int i, int c) { return std::min((i + s / 2) / s, c - 1); };
+    auto anchorOf = [](int i, int c) { return std::min((i + s / 2) / s, c - 1); };
     const V3 nudge(kNudge[0] * grid.spacing.x, kNudge[1] * grid.spacing.y, kNudge[2] * grid.spacing.z);
     const std::size_t nAnchors = std::size_t(cx) * cy * cz;
     st.anchorNodes = nAnchors;
