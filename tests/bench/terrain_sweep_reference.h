@@ -315,7 +315,11 @@ struct SlopeSweep {
                     const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
                     const float d = Dv[u - ub] * (float(u - a) * iu[u]);
                     const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
-                    const float slope = (zx - fccd * d * d - fzo) * invd;
+                    // zx - fccd d d as the one fused multiply-add GCC forms here at -O2 and above
+                    // (written out when the engine's copy of this loop was shared by the
+                    // quadrants; the -O1 sanitizer build forms none, so without it the two copies
+                    // would differ there only): the same operation as frozen at -O3.
+                    const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
                     best[u - ub] = slope > best[u - ub] ? slope : best[u - ub];  // NaN (nodata) never blocks
                 }
             });
@@ -332,7 +336,7 @@ struct SlopeSweep {
                     const float z0 = zr[kSx * (u - p)], z1 = zr[kSx * (u - p + 1)];
                     const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
                     const float d = Dv[u - ub] * fr;
-                    const float slope = (zx - fccd * d * d - fzo) * (invDv[u - ub] * rInv);
+                    const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * (invDv[u - ub] * rInv);  // as above
                     best[u - ub] = slope > best[u - ub] ? slope : best[u - ub];
                 }
             });
