@@ -121,8 +121,8 @@ struct Sweeper {
     std::ptrdiff_t stride[D];
     VisibilityMethod method;
     int K = 1;        // SweepOptions::sweepCells (method Sweep)
-    // 1 / u per x index, u = sx (i - o_x) on the far side sx of the node (rowSegment's range B
-    // with method Sweep; tabulated per solve by tabulateInvX: a division a node less).
+    // 1 / u per x index, u = sx (i - o_x) on the far side sx of the node (range B of rowSegment
+    // and rowSegmentKink; tabulated per solve by tabulateInvX: a division a node less).
     const float* invX = nullptr;
 
     Sweeper(const Field<D>& phiField, float* psiOut, const Vec& observer, VisibilityMethod m, int cells = 1)
@@ -669,8 +669,7 @@ struct Sweeper {
 #endif
         for (int q = 0; q < nB; ++q) {
             const int i = ib + sx * q;
-            const float u = float(sx) * (float(i) - ox);
-            const float inv = 1.0f / u;
+            const float inv = invX[i];  // 1 / u, u = sx (i - o_x): tabulateInvX
             const float wy = std::min(1.0f, fv * inv);
             if constexpr (k3) {
                 const float wz = std::min(1.0f, fw * inv);
