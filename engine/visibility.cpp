@@ -863,10 +863,10 @@ struct Sweeper {
     }
 };
 
-// Work item of the pipelined phase: one row (2D) or one layer (3D) of a quadrant / octant.
+// Work item of the 2D pipelined phase: one row of a quadrant.
 struct PipeItem {
     int region;  // index into the list of groups (full regions, both x sides)
-    int level;   // outward position along the outer axis (y in 2D, z in 3D)
+    int level;   // outward position along y
     int prev;    // global index of the item this one depends on, or -1
 };
 
@@ -946,8 +946,9 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
     std::vector<Region<D>> byLevel[D + 1];
     for (const auto& r : allRegions<D>()) byLevel[r.farAxes()].push_back(r);
 
-    // Pipelined items. A group is a full region without its x side: both x halves of a row are
-    // swept together, so each row of phi and psi streams through memory in one go.
+    // Groups: a full region without its x side, both x halves of a row swept together, so each
+    // row of phi and psi streams through memory in one go. 2D: each group's rows are the
+    // pipelined items (3D: the groups are parallel::RowChains' chains, below).
     constexpr int kOuter = D - 1;
     auto& items = impl_->items;
     items.clear();
@@ -959,9 +960,11 @@ const Field<D>& VisibilitySolver<D>::solve(const Field<D>& phi, const Vec& obser
         if (empty) continue;
         int gi = int(groups.size());
         groups.push_back(r);
-        int levels = sw.ax[kOuter].farCount(r.side[kOuter]);
-        for (int l = 0; l < levels; ++l)
-            items.push_back(PipeItem{gi, l, l == 0 ? -1 : int(items.size()) - 1});
+        if constexpr (D == 2) {
+            const int levels = sw.ax[kOuter].farCount(r.side[kOuter]);
+            for (int l = 0; l < levels; ++l)
+                items.push_back(PipeItem{gi, l, l == 0 ? -1 : int(items.size()) - 1});
+        }
     }
     if (impl_->progressSize < items.size()) {
         impl_->progress = std::make_unique<parallel::ProgressCounter[]>(items.size());
