@@ -109,8 +109,8 @@ struct SlopeSweep {
             // bounded by 1e-14 of it (D >= one cell).
             const double groundSlope = (double(zc) - curv - zo) / D;
             const double mag = (std::abs(double(zc)) + std::abs(ht) + std::abs(curv) + std::abs(zo)) / D;
-            const double tolT = 1e-14 * (mag + std::abs(targetSlope)) + kBracketSlack * (1.0 + std::abs(targetSlope));
-            const double tolG = 1e-14 * (mag + std::abs(groundSlope)) + kBracketSlack * (1.0 + std::abs(groundSlope));
+            const double tolT = 1e-14 * (mag + std::abs(targetSlope));
+            const double tolG = 1e-14 * (mag + std::abs(groundSlope));
             const double lo = double(slo) - axisErr(slo), hi = double(shi) + axisErr(shi);
             const bool altUncertain = alt && exactAltitude && groundSlope - tolG <= hi;
             if ((targetSlope + tolT >= lo && targetSlope - tolT <= hi) || altUncertain) tally.uncertain.push_back(c);
@@ -118,21 +118,48 @@ struct SlopeSweep {
         }
     }
 
-    // ---- The exact method's bracket: its rounding (issue 12) ----
-    // The bracket [S_lo, S_hi] is a statement about real numbers: S_lo (S_hi) is the max over
-    // crossings of the slope of the lower (higher) node of each crossed grid segment, taken along
-    // the sweep's tree with min (max) where S is interpolated (engine/terrain.cpp: a heuristic, not
-    // a proof, that R3's S lies in it). The sweep computes it in float32; the float values are
-    // kept on the safe side of the real ones: each crossing's slope enters S_lo lowered, and S_hi
-    // raised, by a bound of its own rounding error (slopeErr), so by induction (min and max are
-    // exact and monotone) float S_lo <= real S_lo and float S_hi >= real S_hi. A cell is then
-    // re-checked iff its target slope, widened by its own rounding bound, meets the bracket; a
-    // cell left out is on the same side of the real bracket as of the float one (then widened
-    // further by the heuristic's slack, kBracketSlack).
+    // ---- The exact method's bracket (issue 12): a proof, and its rounding ----
+    // Cell (u, t) of a quadrant (u, t >= 0 the offsets from the observer along x and y), x
+    // dominant (u > t): its sight line crosses column u - 1 inside the segment
+    //     s(u, t) = column u - 1, rows [t - 1, t]
+    // (at row t (u - 1)/u). Every ray from the observer through a point of s(u, t) crosses column
+    // u - 2 at a row in [(t - 1)(u - 2)/(u - 1), t (u - 2)/(u - 1)], inside [t - 2, t]: inside
+    // s(u - 1, t) or s(u - 1, t - 1), the segments of the two cells the sweep interpolates from.
+    // Between columns u - 2 and u - 1 such a ray can cross one horizontal grid line, row t - 1,
+    // at a height between z(u - 2, t - 1) and z(u - 1, t - 1); its crossing of column u - 1 lies
+    // between z(u - 1, t - 1) and z(u - 1, t) (R3: linear along grid lines). So, by induction
+    // outward from the axes, with
+    //     L(u, t) <= the max crossing slope of every ray through s(u, t), crossings up to s(u, t),
+    //     H(u, t) >= the same, for every such ray,
+    // the recurrences
+    //     L(u, t) = max(lower(min z on s(u, t)), min(L(u - 1, t), L(u - 1, t - 1))),
+    //     H(u, t) = max(upper(max z of s(u, t) and node (u - 2, t - 1)), H(u - 1, t), H(u - 1, t - 1))
+    // hold, where lower/upper bound the slope of a height over the range of distances the
+    // crossings can have (slopeLower, slopeUpper). A lower bound may leave crossings out; the
+    // upper one counts every crossing (nodata nodes: none counted, R3's crossings through them
+    // never block). The cell's own sight line is one of the rays through s(u, t), and it has no
+    // crossing between column u - 1 and the cell: L(u, t) <= S(u, t) <= H(u, t), R3's max
+    // crossing slope. The y-dominant cells mirror this (rows for columns); a diagonal cell's
+    // segment is the node (t - 1, t - 1); the axis half-lines' S is R3's (axisLine, in double);
+    // (u, t) = (2, 1) and (1, 2) have no crossing before their segment (node (0, 0) is the
+    // observer's). This replaces a heuristic bracket (the node slopes at the cell's own crossing
+    // distance) that needed an empirical slack of 1e-5 (1 + |slope|): wrong on a 30 m grid seen
+    // from 1 mm up without it, and the cause of most re-checks on flat ground (the sea seen from
+    // 20 m: target slopes within 2e-5 of S).
     //
-    // The bound. u = 2^-24 (float's unit roundoff). A crossing's slope is
-    //     slope = ((z - curvP) - fzo) * invDp,  curvP = fccd dp dp,
-    // computed from d2 = dx dx + dy2 (dx = u' fcx, dy2 = float(t cy)^2: relative error <= 6u,
+    // The slope of height z at distance d is f(d) = (z - z_o)/d - c d (c = ccd: the curvature
+    // drop c d^2 over d); f'(d) = -a/d^2 - c, f''(d) = 2a/d^3 with a = z - z_o. Over d in
+    // [d1, d2]: a <= 0, f is concave: min(f) = min(f(d1), f(d2)), and each end's tangent lies
+    // above f: max(f) <= min(f(d1) + max(f'(d1), 0) D, f(d2) + max(-f'(d2), 0) D), D = d2 - d1.
+    // a > 0, convex: max(f) = max(f(d1), f(d2)), min(f) >= max(f(d1) + min(f'(d1), 0) D,
+    // f(d2) - max(f'(d2), 0) D).
+    //
+    // The rounding. u = 2^-24 (float's unit roundoff); M = (|z| + |c| + |z_o|)/d, c = ccd d^2.
+    // The float computations are kept on the safe side of the real ones: each bound is lowered
+    // (raised) by a bound of its own rounding error, so by induction (min and max are exact and
+    // monotone) float L <= real L and float H >= real H. A crossing's slope (the sweep's S,
+    // ((z - curvP) - fzo) * invDp) or f(d) = (z - fzo) invd - fccd d is computed from
+    // d2 = dx dx + dy2 (dx = u' fcx, dy2 = float(t cy)^2: relative error <= 6u,
     // fcx = float(cx) and the float of t cy included), D = sqrt(d2) (4u), 1/D (5u), dp = D fracU
     // (6u: fracU = float((u - 1)/u) is within u of it), invDp = invD invFracU (7u), curvP (15u:
     // fccd within u, dp squared 12u, two products), fzo = float(zo) (within u |zo|). The numerator's
@@ -140,28 +167,47 @@ struct SlopeSweep {
     // rounding, the two subtractions), the product adds 7u |slope| + u |slope|: in all, to first
     // order,
     //     |slope - real slope| <= u ((16 |c| + |z| + |zo|) / dp + 9 |slope|).
-    // As |slope| <= M := (|z| + |c| + |zo|) / dp, that is at most 25 u M. slopeErr takes 48 u M
-    // (M with the float invDp): about twice that; the spare covers the second-order terms, the
-    // rounding of slope -+ err and of the comparisons (a unit of |slope| each), and invDp for the
-    // real 1/dp. Contracted multiply-adds (GCC fuses by default) only drop roundings. The target's
-    // and the ground's slopes, ((z + h_t - c) - fzo) invD with c = fccd d2 (8u), are bounded the
-    // same way with |z| + |h_t| for |z|: at most u (10 |c| + 2 |z| + 3 |h_t| + |zo|) / D +
-    // 7u |slope| <= 17 u M. The tiny absolute term keeps the bound above zero where a slope
-    // underflows. One bound per crossing serves both of its nodes (|z| the larger of the two).
+    // As |slope| <= M, that is at most 25 u M. slopeErr takes 48 u M (M with the float
+    // 1/d): about twice that; the spare covers the second-order terms, the rounding of the
+    // bounds -+ err and of the comparisons (a unit of |slope| each), and the float 1/d for the
+    // real one. A tangent term f'(d) D adds at most 8 u M (D, a difference of two distances, is
+    // within 6u d2 of its real value, |f'| d2 <= M d2/d1); it is added to the error too.
+    // Contracted multiply-adds (GCC fuses by default) only drop roundings. The target's and the
+    // ground's slopes, ((z + h_t - c) - fzo) invD with c = fccd d2 (8u), are bounded the same
+    // way with |z| + |h_t| for |z|: at most u (10 |c| + 2 |z| + 3 |h_t| + |zo|) / D + 7u |slope|
+    // <= 17 u M. The tiny absolute term keeps the bound above zero where a slope underflows.
     static constexpr float kSlopeErrU = 48.0f / 16777216.0f;  // 48 u
-    // The heuristic's slack. The rounding bounds above make the float bracket hold its real
-    // value; they do not make the real bracket hold R3's S: S_lo takes min(S_lo(n1), S_lo(n2)) for
-    // the part of the sight line beyond x', whose crossings are not those of n1's or n2's lines
-    // (other distances, other interpolations), and it can exceed S. On a 30 m grid of 0.15 m
-    // relief seen from 1 mm up, with curvature, it does by 4.6e-7 where |S| = 1.2e-3
-    // (tests/engine/test_terrain_exact.cpp, the bracket's slack): rounding bounds alone (about
-    // 1e-8 there) got that cell wrong. So the target's slope is also widened by kBracketSlack
-    // (1 + |slope|), the fixed tolerance the method had before the rounding bounds (it then covered
-    // both; alone it does not cover the rounding where heights are large and cells small: a 4000 m
-    // plateau of 1 m cells). Empirical, as the bracket itself: every cell of the tests and of
-    // bench_viewshed's real DEMs equals R3 with it.
-    static constexpr float kBracketSlack = 1e-5f;
     static float slopeErr(float absSum, float invD) { return kSlopeErrU * absSum * invD + 1e-30f; }
+    // Upper and lower bounds (with their rounding, see above) of the slope of height z over the
+    // distances [d1, d2] (i1 = 1/d1, i2 = 1/d2; d1 = d2 for a node). NaN when z is (nodata).
+    static float slopeUpper(float z, float fzo, float fccd, float absZo, float d1, float d2, float i1, float i2) {
+        const float a = z - fzo;
+        const float f1 = a * i1 - fccd * d1, f2 = a * i2 - fccd * d2;
+        const float D = d2 - d1;
+        const float g1 = -a * i1 * i1 - fccd, g2 = -a * i2 * i2 - fccd;
+        const float t1 = (g1 > 0.0f ? g1 : 0.0f) * D, t2 = (g2 < 0.0f ? -g2 : 0.0f) * D;
+        const float c1 = f1 + t1, c2 = f2 + t2;
+        const float concave = c1 < c2 ? c1 : c2, convex = f1 > f2 ? f1 : f2;
+        const float ub = a > 0.0f ? convex : concave;
+        const float tang = t1 > t2 ? t1 : t2;
+        return ub + kSlopeErrU * ((std::abs(z) + absZo) * i1 + std::abs(fccd) * d2 + tang) + 1e-30f;
+    }
+    static float slopeLower(float z, float fzo, float fccd, float absZo, float d1, float d2, float i1, float i2) {
+        const float a = z - fzo;
+        const float f1 = a * i1 - fccd * d1, f2 = a * i2 - fccd * d2;
+        const float D = d2 - d1;
+        const float g1 = -a * i1 * i1 - fccd, g2 = -a * i2 * i2 - fccd;
+        const float t1 = (g1 < 0.0f ? g1 : 0.0f) * D, t2 = (g2 > 0.0f ? g2 : 0.0f) * D;  // t1 <= 0 <= t2
+        const float c1 = f1 + t1, c2 = f2 - t2;
+        const float convex = c1 > c2 ? c1 : c2, concave = f1 < f2 ? f1 : f2;
+        const float lb = a > 0.0f ? convex : concave;
+        const float tang = -t1 > t2 ? -t1 : t2;
+        return lb - kSlopeErrU * ((std::abs(z) + absZo) * i1 + std::abs(fccd) * d2 + tang) - 1e-30f;
+    }
+    // The larger of two heights, nodata (NaN) left out (NaN only when both are).
+    static float maxValid(float a, float b) { return (b > a || a != a) ? b : a; }
+    // The smaller of two heights, NaN when either is (a crossing through nodata never counts).
+    static float minBoth(float a, float b) { return (a != a || b != b) ? std::numeric_limits<float>::quiet_NaN() : (b < a ? b : a); }
     // The rounding of an axis line's S (axisLine: the max crossing slope in double, then a float):
     // the float within u |S| of the double; the double, a max of slopes each within a few units of
     // 2^-53 in (|z| + |c| + |z_o|)/d + |slope|, within 1e-14 (|S| + 2 |cc| D + 2 |z_o| / cell) of
@@ -667,13 +713,10 @@ struct SlopeSweep {
                     // value: see slopeErr), or, with the altitude wanted, the altitude is (the
                     // ground's slope not clearly above the bracket: the lowest visible altitude
                     // may be above the ground, and only the exact walk gives it; issue 12, exact
-                    // heights).
-                    // (One rounding bound, that of the target's slope, serves the ground's too;
-                    // plus the heuristic's slack, see kBracketSlack.)
+                    // heights). One rounding bound, the target slope's, serves the ground's too.
                     const float err = slopeErr(std::abs(zc) + std::abs(curv) + absHtZo, invD);
                     const float groundSlope = (zc - curv - fzo) * invD;
-                    const float tolT = err + kBracketSlack * (1.0f + std::abs(targetSlope));
-                    const float tolG = err + kBracketSlack * (1.0f + std::abs(groundSlope));
+                    const float tolT = err, tolG = err;
                     const bool verdictUncertain = targetSlope + tolT >= Lc[u] && targetSlope - tolT <= Hc[u];
                     const bool altUncertain = kAlt && exactAltitude && groundSlope - tolG <= Hc[u];
                     if (verdictUncertain || altUncertain) tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
@@ -691,18 +734,27 @@ struct SlopeSweep {
                 }
             }
         };
-        // S_lo and S_hi at (u, t): the crossing's lower and higher node slopes, lowered and
-        // raised by their rounding bounds (slopeErr), against lo / hi carried from upwind.
-        auto bracket = [&](int u, float zlo, float zhi, float lo, float hi, float curvP, float invDp) {
+        // L and H at (u, t) (see slopeUpper): zl0, zl1 the nodes of the segment s(u, t), at
+        // distances dl1 <= dl2; zh the node of the other grid line's crossing before it (NaN:
+        // none) at dh1 <= dl1; lo, hi the min / max of the two upwind cells' L / H.
+        auto bracket = [&](int u, float zl0, float zl1, float zh, float dl1, float dl2, float dh1, float lo, float hi) {
             if constexpr (kBracket) {
-                const float slopeLo = (zlo - curvP - fzo) * invDp;
-                const float slopeHi = (zhi - curvP - fzo) * invDp;
-                const float err = slopeErr(std::max(std::abs(zlo), std::abs(zhi)) + std::abs(curvP) + absZo, invDp);
-                const float sLo = slopeLo - err, sHi = slopeHi + err;
-                Lc[u] = sLo > lo ? sLo : lo;  // NaN (nodata) never counts
-                Hc[u] = sHi > hi ? sHi : hi;
+                const float il1 = 1.0f / dl1, il2 = 1.0f / dl2, ih1 = 1.0f / dh1;
+                const float lb = slopeLower(minBoth(zl0, zl1), fzo, fccd, absZo, dl1, dl2, il1, il2);
+                const float zmax = maxValid(maxValid(zl0, zl1), zh);
+                const float ub = zh == zh ? slopeUpper(zmax, fzo, fccd, absZo, dh1, dl2, ih1, il2)
+                                          : slopeUpper(zmax, fzo, fccd, absZo, dl1, dl2, il1, il2);
+                Lc[u] = lb > lo ? lb : lo;  // NaN (nodata) never counts
+                Hc[u] = ub > hi ? ub : hi;
             }
         };
+        // Distance of node (i, r) of the quadrant (float, as the cells' own: rowSegment's d2).
+        [[maybe_unused]] auto nodeDist = [&](int i, int r) {
+            const float dx = float(i) * fcx, dyr = float(r * cy);
+            return std::sqrt(dx * dx + dyr * dyr);
+        };
+        [[maybe_unused]] const float* __restrict Zpp =
+            kBracket && t >= 2 ? dem.z.data() + (prevOff - std::ptrdiff_t(q.sy) * nx) : nullptr;
 
         if (u0 == 1) {  // the cell on the observer's column (the y half-line), read by u = 1
             Sc[0] = axisY[t];
@@ -730,9 +782,14 @@ struct SlopeSweep {
                 const float si = w1 * Sp[u] + w * Sp[u - 1];
                 const float sc = slope > si ? slope : si;  // NaN slope (nodata crossing) never blocks
                 Sc[u] = sc;
-                if constexpr (kBracket)
-                    bracket(u, std::min(zA, zB), std::max(zA, zB), std::min(Lp[u], Lp[u - 1]),
-                            std::max(Hp[u], Hp[u - 1]), curvP, invDp);
+                if constexpr (kBracket) {
+                    // s(u, t): row t - 1, columns [u - 1, u]; before it column u - 1 between rows
+                    // t - 2 and t - 1 (none for (1, 2): node (0, 0) is the observer's).
+                    const bool other = !(u == 1 && t == 2);
+                    bracket(u, zB, zA, other ? Zpp[kSx * (u - 1)] : nan, nodeDist(u - 1, t - 1), nodeDist(u, t - 1),
+                            other ? nodeDist(u - 1, t - 2) : 1.0f, std::min(Lp[u], Lp[u - 1]),
+                            std::max(Hp[u], Hp[u - 1]));
+                }
                 finish(u, d2, D, invD, sc, vis);
             }
         }
@@ -758,7 +815,10 @@ struct SlopeSweep {
                 const float si = Sp[u - 1];
                 const float sc = slope > si ? slope : si;
                 Sc[u] = sc;
-                if constexpr (kBracket) bracket(u, z, z, Lp[u - 1], Hp[u - 1], curvP, invDp);
+                if constexpr (kBracket) {  // s(t, t): the node (t - 1, t - 1)
+                    const float dn = nodeDist(u - 1, u - 1);
+                    bracket(u, z, z, nan, dn, dn, dn, Lp[u - 1], Hp[u - 1]);
+                }
                 finish(u, d2, D, invD, sc, vis);
             }
         }
@@ -783,9 +843,14 @@ struct SlopeSweep {
                 const float sc = slope > si ? slope : si;
                 Sc[u] = sc;
                 sPrev = sc;
-                if constexpr (kBracket)
-                    bracket(u, std::min(zA, zB), std::max(zA, zB), std::min(Lc[u - 1], Lp[u - 1]),
-                            std::max(Hc[u - 1], Hp[u - 1]), curvP, invDp);
+                if constexpr (kBracket) {
+                    // s(u, t): column u - 1, rows [t - 1, t]; before it row t - 1 between columns
+                    // u - 2 and u - 1 (none for (2, 1): node (0, 0) is the observer's).
+                    const bool other = !(u == 2 && t == 1);
+                    bracket(u, zB, zA, other ? Zp[kSx * (u - 2)] : nan, nodeDist(u - 1, t - 1), nodeDist(u - 1, t),
+                            other ? nodeDist(u - 2, t - 1) : 1.0f, std::min(Lc[u - 1], Lp[u - 1]),
+                            std::max(Hc[u - 1], Hp[u - 1]));
+                }
                 finish(u, d2, D, invD, sc, vis);
             }
         }
