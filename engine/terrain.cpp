@@ -27,6 +27,7 @@
 #include "engine/parallel.h"
 #include "engine/scratch_buffer.h"
 #include "engine/terrain_sweep.h"
+#include "engine/timing.h"
 
 #include <algorithm>
 #include <array>
@@ -125,6 +126,9 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
     const bool wantShadow = opt.shadowAltitude;
     // Grid lines walked exactly per step (sweep only; the exact method's bracket is for 1).
     const int lines = exact ? 1 : opt.sweepLines;
+    // Rows back that a row reads: `lines`; the exact method's bracket reads two (rows t - 1 and
+    // t - 2: the heights and distances of the other grid line's crossing, SlopeSweep::bracketRow).
+    const int readBack = exact ? 2 : lines;
     const double zo = double(dem.z[dem.index(obs.x, obs.y)]) + opt.observerHeight;
     const double ccOverD = opt.curvatureCoefficient / kEarthDiameter;
     const int T = resolveThreads(opt.threads);
@@ -191,12 +195,17 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             r.uMax = len[r.sx > 0 ? 0 : 1] - 1;
             r.tMax = len[r.sy > 0 ? 2 : 3] - 1;
             if (r.uMax < 1 || r.tMax < 1) continue;
-            r.rows = std::min(rowsPerUnit * (T + 1) + lines, r.tMax + 1);
+            r.rows = std::min(rowsPerUnit * (T + 1) + readBack, r.tMax + 1);
             r.stride = (std::size_t(r.uMax) + 1 + 15) & ~std::size_t(15);
             r.s.resize(std::size_t(r.rows) * r.stride);
             if constexpr (kB) {
                 r.lo.resize(r.s.size());
                 r.hi.resize(r.s.size());
+                if constexpr (!kA && !kS) {  // bracketRow: the nodes' distances, row 0's here
+                    r.dist.resize(r.s.size());
+                    r.invDist.resize(r.s.size());
+                    sw.nodeDistances(0, 0, r.uMax + 1, r.dist.data() + r.slot(0), r.invDist.data() + r.slot(0));
+                }
             }
             // Row 0: the x half-line.
             const std::vector<float>& xl = axis[r.sx > 0 ? 0 : 1];
@@ -217,7 +226,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             // fewer than `lines` rows), which would make a unit wait on itself: no claim
             // constraint then.
             const int units = (r.tMax + rowsPerUnit - 1) / rowsPerUnit;
-            const int claimLag = r.rows > r.tMax ? r.rows : (r.rows - lines) / rowsPerUnit;
+            const int claimLag = r.rows > r.tMax ? r.rows : (r.rows - readBack) / rowsPerUnit;
             chains[std::size_t(q)] = {units, r.uMax + 1, claimLag};
         }
         // K >= 2 lines: the four quadrants are one chain 0, unit t holding their rows t0 ..
@@ -275,6 +284,9 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                         }
                     }
                 }
+            } else if constexpr (kB && !kA && !kS) {  // the exact method's verdict alone
+                if (r.sx > 0) sw.bracketRow<1>(r, t0, u0, u1, axisY, tally);
+                else sw.bracketRow<-1>(r, t0, u0, u1, axisY, tally);
             } else if constexpr (kGrouped) {
                 if (r.sx > 0) sw.rowGroup<1>(r, t0, n, u0, u1, axisY, tally);
                 else sw.rowGroup<-1>(r, t0, n, u0, u1, axisY, tally);
@@ -308,8 +320,10 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
 
     // Exact R3 on the uncertain cells: the exact max crossing slope decides visibility and gives
     // the exact lowest visible altitude there.
+    const SteadyClock::time_point recheckStart = SteadyClock::now();
     if (exact && !uncertain.empty())
         visible = std::size_t((long long)visible + recheckR3(dem, obs, zo, ccOverD, opt.targetHeight, uncertain, T, out));
+    out.recheckMs = exact ? msSince(recheckStart) : 0.0;
     out.visibleCount = visible;
     out.exactChecks = exact ? uncertain.size() : 0;
 }

@@ -92,6 +92,7 @@ struct Viewshed {
     SweepVector<float> shadowAltitude;
     std::size_t visibleCount = 0;
     std::size_t exactChecks = 0;  // Exact method: cells re-checked against R3 by line of sight
+    double recheckMs = 0.0;       // Exact method: wall-clock ms of the re-check (the rest of the solve is the sweep)
     glm::ivec2 observerCell{0};
     double observerAltitude = 0.0;  // ground + observer height
 };

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -41,6 +42,7 @@ struct QuadrantRing {
     int sx = 1, sy = 1, uMax = 0, tMax = 0, rows = 0;
     std::size_t stride = 0;
     SweepVector<float> s, lo, hi;  // rows x stride; lo/hi: Exact only
+    SweepVector<float> dist, invDist;  // the nodes' distances and their inverses (bracketRow)
     std::size_t slot(int t) const { return std::size_t(t % rows) * stride; }
 };
 
@@ -438,51 +440,60 @@ struct SlopeSweep {
         for (int a = 1; a <= K; ++a) {
             const int lo = std::max({ub, a + 1, (a * t + K - 1) / K});
             columnPieces(a, t, lo, ue, [&](int s, int e, int qq) {
-                // z at (u - a, t - qq) and (u - a, t - qq + 1): z0p[kSx u], z1p[kSx u]
-                const float* __restrict z0p = Zq[0] + qq * downQ[0] - kSx * a;
-                const float* __restrict z1p = Zq[0] + (qq - 1) * downQ[0] - kSx * a;
-                const float* __restrict z0q = Zq[NQ - 1] + qq * downQ[NQ - 1] - kSx * a;  // (NQ = 2: the second)
-                const float* __restrict z1q = Zq[NQ - 1] + (qq - 1) * downQ[NQ - 1] - kSx * a;
-                float* __restrict bp = best[0];
-                float* __restrict bq = best[NQ - 1];
-                const float* __restrict z0m = Zq[kM0] + qq * downQ[kM0] - kMx * a;
-                const float* __restrict z1m = Zq[kM0] + (qq - 1) * downQ[kM0] - kMx * a;
-                const float* __restrict z0n = Zq[kM1] + qq * downQ[kM1] - kMx * a;
-                const float* __restrict z1n = Zq[kM1] + (qq - 1) * downQ[kM1] - kMx * a;
-                float* __restrict bm = best[kM0];
-                float* __restrict bn = best[kM1];
-                // zx - fccd d d as the one fused multiply-add GCC makes of it for one quadrant:
-                // written out, as with two quadrants GCC would share the product fccd d d
-                // between them and fuse neither in the scalar remainder loops.
-                for (int u = s; u < e; ++u) {
-                    const int r = qq * u - a * t;  // y = t (u - a)/u = y0 + r/u exactly
-                    const float w = float(r) * iu[u];
-                    const float d = Dv[u - ub] * (float(u - a) * iu[u]);
-                    const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
-                    {
-                        const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
-                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
-                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                        bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];  // NaN (nodata) never blocks
-                    }
-                    if constexpr (NQ == 2) {
-                        const float z0 = z0q[kSx * u], z1 = z1q[kSx * u];
-                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
-                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                        bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
-                    }
-                    if constexpr (NM == 2) {
+                // r = qq u - a t grows along the run: only its first position can be a node (r = 0,
+                // weight 0; z1 there may be nodata), where the interpolation takes z0: part 0 is
+                // that position with z1 read from z0's row (the same value as the select
+                // r == 0 ? z0 : z1), part 1 the rest, with no select.
+                const int first = qq * s == a * t ? s + 1 : s;
+                for (int part = 0; part < 2; ++part) {
+                    const int from = part == 0 ? s : first, to = part == 0 ? first : e;
+                    const int q1 = part == 0 ? qq : qq - 1;  // the row z1 is read from
+                    // z at (u - a, t - qq) and (u - a, t - q1): z0p[kSx u], z1p[kSx u]
+                    const float* __restrict z0p = Zq[0] + qq * downQ[0] - kSx * a;
+                    const float* __restrict z1p = Zq[0] + q1 * downQ[0] - kSx * a;
+                    const float* __restrict z0q = Zq[NQ - 1] + qq * downQ[NQ - 1] - kSx * a;  // (NQ = 2: the second)
+                    const float* __restrict z1q = Zq[NQ - 1] + q1 * downQ[NQ - 1] - kSx * a;
+                    float* __restrict bp = best[0];
+                    float* __restrict bq = best[NQ - 1];
+                    const float* __restrict z0m = Zq[kM0] + qq * downQ[kM0] - kMx * a;
+                    const float* __restrict z1m = Zq[kM0] + q1 * downQ[kM0] - kMx * a;
+                    const float* __restrict z0n = Zq[kM1] + qq * downQ[kM1] - kMx * a;
+                    const float* __restrict z1n = Zq[kM1] + q1 * downQ[kM1] - kMx * a;
+                    float* __restrict bm = best[kM0];
+                    float* __restrict bn = best[kM1];
+                    // zx - fccd d d as the one fused multiply-add GCC makes of it for one quadrant:
+                    // written out, as with two quadrants GCC would share the product fccd d d
+                    // between them and fuse neither in the scalar remainder loops.
+                    for (int u = from; u < to; ++u) {
+                        const int r = qq * u - a * t;  // y = t (u - a)/u = y0 + r/u exactly
+                        const float w = float(r) * iu[u];
+                        const float d = Dv[u - ub] * (float(u - a) * iu[u]);
+                        const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
                         {
-                            const float z0 = z0m[kMx * u], z1 = z1m[kMx * u];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                            const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
+                            const float zx = (1.0f - w) * z0 + w * z1;
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
+                            bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];  // NaN (nodata) never blocks
                         }
-                        {
-                            const float z0 = z0n[kMx * u], z1 = z1n[kMx * u];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                        if constexpr (NQ == 2) {
+                            const float z0 = z0q[kSx * u], z1 = z1q[kSx * u];
+                            const float zx = (1.0f - w) * z0 + w * z1;
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
+                            bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
+                        }
+                        if constexpr (NM == 2) {
+                            {
+                                const float z0 = z0m[kMx * u], z1 = z1m[kMx * u];
+                                const float zx = (1.0f - w) * z0 + w * z1;
+                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                                bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
+                            }
+                            {
+                                const float z0 = z0n[kMx * u], z1 = z1n[kMx * u];
+                                const float zx = (1.0f - w) * z0 + w * z1;
+                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                                bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
+                            }
                         }
                     }
                 }
@@ -493,56 +504,103 @@ struct SlopeSweep {
             const int hi = std::min(ue, K * t / b + 1);
             const float fr = float(t - b) * invT, rInv = ft * invU[t - b];  // (t - b)/t, t/(t - b)
             rowPieces(b, t, ub, hi, [&](int s, int e, int p) {
-                const float* __restrict zr = Zq[0] + b * downQ[0];
-                const float* __restrict zs = Zq[NQ - 1] + b * downQ[NQ - 1];
-                const float* __restrict zm = Zq[kM0] + b * downQ[kM0];
-                const float* __restrict zn = Zq[kM1] + b * downQ[kM1];
-                float* __restrict bp = best[0];
-                float* __restrict bq = best[NQ - 1];
-                float* __restrict bm = best[kM0];
-                float* __restrict bn = best[kM1];
-                for (int u = s; u < e; ++u) {
-                    const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
-                    const float w = float(r) * invT;
-                    const float d = Dv[u - ub] * fr;
-                    const float invd = invDv[u - ub] * rInv;
-                    {
-                        const float z0 = zr[kSx * (u - p)], z1 = zr[kSx * (u - p + 1)];
-                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
-                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                        bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];
-                    }
-                    if constexpr (NQ == 2) {
-                        const float z0 = zs[kSx * (u - p)], z1 = zs[kSx * (u - p + 1)];
-                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
-                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                        bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
-                    }
-                }
-                if constexpr (NM == 2)  // the other side: a loop of its own (GCC vectorises no loop of all four)
-                    for (int u = s; u < e; ++u) {
-                        const int r = p * t - u * b;
+                // r = p t - u b falls along the run: only its last position can be a node, part 1
+                // (z1 read at z0's column there, as for the columns), part 0 the rest.
+                const int last = p * t == (e - 1) * b ? e - 1 : e;
+                for (int part = 0; part < 2; ++part) {
+                    const int from = part == 0 ? s : last, to = part == 0 ? last : e;
+                    const int c1 = part == 0 ? 1 : 0;  // z1's column: u - p + c1
+                    const float* __restrict zr = Zq[0] + b * downQ[0];
+                    const float* __restrict zr1 = zr + kSx * c1;
+                    const float* __restrict zs = Zq[NQ - 1] + b * downQ[NQ - 1];
+                    const float* __restrict zs1 = zs + kSx * c1;
+                    float* __restrict bp = best[0];
+                    float* __restrict bq = best[NQ - 1];
+                    for (int u = from; u < to; ++u) {
+                        const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
                         const float w = float(r) * invT;
                         const float d = Dv[u - ub] * fr;
                         const float invd = invDv[u - ub] * rInv;
                         {
-                            const float z0 = zm[kMx * (u - p)], z1 = zm[kMx * (u - p + 1)];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                            const float z0 = zr[kSx * (u - p)], z1 = zr1[kSx * (u - p)];
+                            const float zx = (1.0f - w) * z0 + w * z1;
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
+                            bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];
                         }
-                        {
-                            const float z0 = zn[kMx * (u - p)], z1 = zn[kMx * (u - p + 1)];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                        if constexpr (NQ == 2) {
+                            const float z0 = zs[kSx * (u - p)], z1 = zs1[kSx * (u - p)];
+                            const float zx = (1.0f - w) * z0 + w * z1;
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
+                            bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
                         }
                     }
+                    if constexpr (NM == 2) {  // the other side: a loop of its own (GCC vectorises no loop of all four)
+                        const float* __restrict zm = Zq[kM0] + b * downQ[kM0];
+                        const float* __restrict zm1 = zm + kMx * c1;
+                        const float* __restrict zn = Zq[kM1] + b * downQ[kM1];
+                        const float* __restrict zn1 = zn + kMx * c1;
+                        float* __restrict bm = best[kM0];
+                        float* __restrict bn = best[kM1];
+                        for (int u = from; u < to; ++u) {
+                            const int r = p * t - u * b;
+                            const float w = float(r) * invT;
+                            const float d = Dv[u - ub] * fr;
+                            const float invd = invDv[u - ub] * rInv;
+                            {
+                                const float z0 = zm[kMx * (u - p)], z1 = zm1[kMx * (u - p)];
+                                const float zx = (1.0f - w) * z0 + w * z1;
+                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                                bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
+                            }
+                            {
+                                const float z0 = zn[kMx * (u - p)], z1 = zn1[kMx * (u - p)];
+                                const float zx = (1.0f - w) * z0 + w * z1;
+                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                                bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
+                            }
+                        }
+                    }
+                }
             });
         }
         // Then each quadrant's own S at the K-th line and its classification.
         for (int k = 0; k < NQ; ++k) linesTail<kSx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
         for (int k = NQ; k < NQ + NM; ++k) linesTail<kMx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
+    }
+
+    // S(u, t) of positions [s, e), s > K t (index u - ub in bk, the crossings' max): column u - K
+    // is crossed between rows t - 1 and t, so S(u, t) reads S(u - K, t) of its own row: K
+    // independent chains. W | K positions at once (a group reads only groups at least K back, each
+    // stored whole: a load that meets one store), then one by one; r = u - K t >= 1, so the node
+    // case (r = 0) of the interpolation never arises here and the select is left out (the same
+    // value). The same expression per position: the same roundings.
+    template <int W>
+    void seqChains(float* __restrict Sc, const float* __restrict sp, const float* __restrict bk, int K, int t,
+                   int ub, int s, int e) const {
+        const float* __restrict iu = invU;
+        int u = s;
+        if constexpr (W > 1)
+            for (; u + W <= e; u += W) {
+                float s0[W], s1[W], out[W];
+                for (int j = 0; j < W; ++j) {
+                    s0[j] = sp[u + j - K];
+                    s1[j] = Sc[u + j - K];
+                }
+                for (int j = 0; j < W; ++j) {
+                    const int r = u + j - K * t;
+                    const float w = float(r) * iu[u + j];
+                    const float sI = (1.0f - w) * s0[j] + w * s1[j];
+                    out[j] = bk[u + j - ub] > sI ? bk[u + j - ub] : sI;
+                }
+                for (int j = 0; j < W; ++j) Sc[u + j] = out[j];
+            }
+        for (; u < e; ++u) {
+            const int r = u - K * t;
+            const float w = float(r) * iu[u];
+            const float s0 = sp[u - K], s1 = Sc[u - K];
+            const float sI = (1.0f - w) * s0 + w * s1;
+            Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
+        }
     }
 
     // The rest of linesBlock for quadrant q: S at the K-th line, S, the classification; bk: the max
@@ -560,14 +618,14 @@ struct SlopeSweep {
             const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
             const float invT = invU[t];
             const float nan = std::numeric_limits<float>::quiet_NaN();
-            alignas(64) float si[kLinesBlock];
             const std::ptrdiff_t rowOff = std::ptrdiff_t(orow + q.sy * t) * nx + oc;
             const float* __restrict Zc = dem.z.data() + rowOff;
             CellState* __restrict st = state + rowOff;
             float* __restrict al = kAlt ? alt + rowOff : nullptr;
             float* __restrict sh = kShadow ? shadow + rowOff : nullptr;
             float* __restrict Sc = q.s.data() + q.slot(t);
-            // S at the K-th line. u < t: row t - K, between columns u - p and u - p + 1.
+            // S at the K-th line, and S = max(the crossings' max, it), written straight into the
+            // ring row. u < t: row t - K, between columns u - p and u - p + 1.
             const int yEnd = std::min(ue, t);
             if (ub < yEnd) {
                 const float* __restrict sr = q.s.data() + q.slot(t - K);
@@ -576,7 +634,8 @@ struct SlopeSweep {
                         const int r = p * t - u * K;
                         const float w = float(r) * invT;
                         const float s0 = sr[u - p], s1 = sr[u - p + 1];
-                        si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                        const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                        Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
                     }
                 });
             }
@@ -585,27 +644,23 @@ struct SlopeSweep {
             const int seqBegin = std::min(ue, std::max(xBegin, K * t + 1));
             if (xBegin < seqBegin) {
                 columnPieces(K, t, xBegin, seqBegin, [&](int s, int e, int qq) {
-                    const int y0 = t - qq;
+                    const int y0 = t - qq;  // qq >= 2 here: rows before t
                     const float* __restrict s0p = q.s.data() + q.slot(y0);
                     const float* __restrict s1p = q.s.data() + q.slot(y0 + 1);
                     for (int u = s; u < e; ++u) {
                         const int r = qq * u - K * t;
                         const float w = float(r) * iu[u];
                         const float s0 = s0p[u - K], s1 = s1p[u - K];
-                        si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                        const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                        Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
                     }
                 });
             }
-            for (int u = ub; u < seqBegin; ++u) Sc[u] = bk[u - ub] > si[u - ub] ? bk[u - ub] : si[u - ub];
             if (seqBegin < ue) {
                 const float* __restrict sp = q.s.data() + q.slot(t - 1);
-                for (int u = seqBegin; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
-                    const int r = u - K * t;
-                    const float w = float(r) * iu[u];
-                    const float s0 = sp[u - K], s1 = Sc[u - K];
-                    const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
-                    Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
-                }
+                if (K % 4 == 0) seqChains<4>(Sc, sp, bk, K, t, ub, seqBegin, ue);
+                else if (K % 2 == 0) seqChains<2>(Sc, sp, bk, K, t, ub, seqBegin, ue);
+                else seqChains<1>(Sc, sp, bk, K, t, ub, seqBegin, ue);
             }
             // Classification (as rowSegment's; branch-free), in forward order through local arrays:
             // GCC does not vectorise a loop that mixes bytes and floats accessed in reverse
@@ -852,6 +907,222 @@ struct SlopeSweep {
                             std::max(Hc[u - 1], Hp[u - 1]));
                 }
                 finish(u, d2, D, invD, sc, vis);
+            }
+        }
+        tally.visible += vis;
+    }
+
+    // ---- The exact method's bracket laid out for speed (issue 12) ----
+    // rowSegment<kSx, true, false, false>'s L, H, states and re-check list (the verdict alone: no
+    // altitude, no shadow), the same bounds (slopeLower, slopeUpper) without the swept slope S,
+    // which only the altitudes read. Positions in blocks of kBlock: the rows' heights copied
+    // forward (the quadrants with sx = -1 read them in reverse, which GCC does not vectorise), the
+    // nodes' distances of rows t - 2 .. t in loops of their own, the y-dominant L and H (no
+    // dependence along the row), the x-dominant bounds vectorised and only the two chains
+    // L = max(lower, min(L(u - 1, t), L(u - 1, t - 1))), H = max(upper, H(u - 1, t - 1), H(u - 1, t))
+    // sequential, then the classification.
+    // Distances of nodes (u, t), u in [ub, ue), of a quadrant and their inverses (float, as the
+    // cells' own in rowSegment), to d[u - ub], inv[u - ub].
+    void nodeDistances(int t, int ub, int ue, float* __restrict d, float* __restrict inv) const {
+        const float fcx = float(cx);
+        const float dyf = float(t * cy), dy2 = dyf * dyf;
+        for (int u = ub; u < ue; ++u) {
+            const float dx = float(u) * fcx;
+            d[u - ub] = std::sqrt(dx * dx + dy2);
+            inv[u - ub] = 1.0f / d[u - ub];
+        }
+    }
+
+    template <int kSx>
+    void bracketRow(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
+        const int nx = dem.nx;
+        const int j = orow + q.sy * t;
+        const std::ptrdiff_t rowOff = std::ptrdiff_t(j) * nx + oc;
+        const std::ptrdiff_t prevOff = rowOff - std::ptrdiff_t(q.sy) * nx;
+        const float* __restrict Zc = dem.z.data() + rowOff;
+        const float* __restrict Zp = dem.z.data() + prevOff;
+        const float* __restrict Zpp = t >= 2 ? Zp - std::ptrdiff_t(q.sy) * nx : nullptr;
+        CellState* __restrict st = state + rowOff;
+        float* __restrict Lc = q.lo.data() + q.slot(t);
+        float* __restrict Hc = q.hi.data() + q.slot(t);
+        const float* __restrict Lp = q.lo.data() + q.slot(t - 1);
+        const float* __restrict Hp = q.hi.data() + q.slot(t - 1);
+        const float fccd = float(ccd), fzo = float(zo), fht = float(ht);
+        const float absZo = std::abs(fzo), absHtZo = std::abs(fht) + absZo;
+        const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
+        if (u0 == 1) {  // the cell on the observer's column (the y half-line), read by u = 1
+            Lc[0] = axisLo(axisY[t]);
+            Hc[0] = axisHi(axisY[t]);
+        }
+        // The nodes' distances: row t's written to the ring here (positions [u0, u1); 0 with
+        // u0 = 1), rows t - 1 and t - 2 read from it (indexed by u).
+        float* __restrict Dt = q.dist.data() + q.slot(t);
+        float* __restrict It = q.invDist.data() + q.slot(t);
+        const float* __restrict D1 = q.dist.data() + q.slot(t - 1);
+        const float* __restrict I1 = q.invDist.data() + q.slot(t - 1);
+        const float* __restrict D2 = t >= 2 ? q.dist.data() + q.slot(t - 2) : D1;
+        const float* __restrict I2 = t >= 2 ? q.invDist.data() + q.slot(t - 2) : I1;
+        if (u0 == 1) nodeDistances(t, 0, 1, Dt, It);
+        nodeDistances(t, u0, u1, Dt + u0, It + u0);
+        // Heights at index u - ub + 2 (positions ub - 2 .. ue - 1), forward.
+        constexpr int W = kBlock + 2;
+        alignas(64) float zc[W], zp[W], zpp[W];
+        alignas(64) float lb[kBlock], lbHi[kBlock], hb[kBlock];
+        alignas(64) std::uint8_t codes[kBlock], recheck[kBlock + 8];
+        std::size_t vis = 0;
+        for (int ub = u0; ub < u1; ub += kBlock) {
+            const int ue = std::min(u1, ub + kBlock);
+            const int lo = std::max(ub - 2, 0);  // (u = -1 is never read)
+            for (int u = lo; u < ue; ++u) {
+                const int k = u - ub + 2;
+                zc[k] = Zc[kSx * u];
+                zp[k] = Zp[kSx * u];
+            }
+            if (Zpp)
+                for (int u = lo; u < ue; ++u) zpp[u - ub + 2] = Zpp[kSx * u];
+            // y dominant: u in [ub, min(ue, t)). s(u, t) = row t - 1, columns [u - 1, u]; before
+            // it column u - 1 between rows t - 2 and t - 1 (none for (1, 2)).
+            const int yEnd = std::min(ue, t);
+            for (int u = ub; u < yEnd; ++u) {
+                const int k = u - ub + 2;
+                const float zl0 = zp[k - 1], zl1 = zp[k];
+                const float lower = slopeLower(minBoth(zl0, zl1), fzo, fccd, absZo, D1[u - 1], D1[u], I1[u - 1], I1[u]);
+                const float zmax = maxValid(maxValid(zl0, zl1), zpp[k - 1]);
+                const float upper = slopeUpper(zmax, fzo, fccd, absZo, D2[u - 1], D1[u], I2[u - 1], I1[u]);
+                const float lp = Lp[u] < Lp[u - 1] ? Lp[u] : Lp[u - 1];
+                const float hp = Hp[u] > Hp[u - 1] ? Hp[u] : Hp[u - 1];
+                lb[u - ub] = lower > lp ? lower : lp;  // NaN (nodata) never counts
+                hb[u - ub] = upper > hp ? upper : hp;
+            }
+            for (int u = ub; u < yEnd; ++u) {
+                Lc[u] = lb[u - ub];
+                Hc[u] = hb[u - ub];
+            }
+            if (t == 2 && ub == 1 && yEnd > 1) {  // (1, 2): node (0, 0) is the observer's, no crossing there
+                const int u = 1;
+                const float upper = slopeUpper(maxValid(zp[u - ub + 1], zp[u - ub + 2]), fzo, fccd, absZo, D1[u - 1], D1[u],
+                                               I1[u - 1], I1[u]);
+                const float hp = Hp[u] > Hp[u - 1] ? Hp[u] : Hp[u - 1];
+                Hc[u] = upper > hp ? upper : hp;
+            }
+            // Diagonal u = t: s(t, t) is the node (t - 1, t - 1); (1, 1) has no crossing.
+            bool neighbour = false;
+            if (t >= ub && t < ue) {
+                const int u = t, k = u - ub + 2;
+                if (t == 1) {
+                    Lc[u] = Hc[u] = kNoCrossing;
+                    neighbour = true;
+                } else {
+                    const float z = zp[k - 1];
+                    const float lower = slopeLower(z, fzo, fccd, absZo, D1[u - 1], D1[u - 1], I1[u - 1], I1[u - 1]);
+                    const float upper = slopeUpper(z, fzo, fccd, absZo, D1[u - 1], D1[u - 1], I1[u - 1], I1[u - 1]);
+                    Lc[u] = lower > Lp[u - 1] ? lower : Lp[u - 1];
+                    Hc[u] = upper > Hp[u - 1] ? upper : Hp[u - 1];
+                }
+            }
+            // x dominant: u in [max(ub, t + 1), ue). s(u, t) = column u - 1, rows [t - 1, t]; before
+            // it row t - 1 between columns u - 2 and u - 1 (none for (2, 1)). The bounds first,
+            // with H(u - 1, t - 1) folded in; then the chains.
+            const int xb = std::max(ub, t + 1);
+            if (xb < ue) {
+                for (int u = xb; u < ue; ++u) {
+                    const int k = u - ub + 2;
+                    const float zl0 = zp[k - 1], zl1 = zc[k - 1];
+                    const float lower = slopeLower(minBoth(zl0, zl1), fzo, fccd, absZo, D1[u - 1], Dt[u - 1], I1[u - 1], It[u - 1]);
+                    // L(u, t) = max(lower, min(L(u - 1, t), p)), p = L(u - 1, t - 1), is the clamp of
+                    // L(u - 1, t) to [a, b], a = lower (-inf for nodata), b = max(a, p).
+                    const float a = lower == lower ? lower : -std::numeric_limits<float>::infinity();
+                    const float pl = Lp[u - 1];
+                    lb[u - xb] = a;
+                    lbHi[u - xb] = pl > a ? pl : a;
+                    const float zmax = maxValid(maxValid(zl0, zl1), zp[k - 2]);
+                    const float upper = slopeUpper(zmax, fzo, fccd, absZo, D1[u - 2], Dt[u - 1], I1[u - 2], It[u - 1]);
+                    hb[u - xb] = upper > Hp[u - 1] ? upper : Hp[u - 1];
+                }
+                if (t == 1 && xb == 2) {  // (2, 1): node (0, 0) is the observer's, no crossing there
+                    const int u = 2, k = u - ub + 2;
+                    const float upper = slopeUpper(maxValid(zp[k - 1], zc[k - 1]), fzo, fccd, absZo, D1[u - 1], Dt[u - 1],
+                                                   I1[u - 1], It[u - 1]);
+                    hb[0] = upper > Hp[1] ? upper : Hp[1];
+                }
+                // The chains, four positions a step: a clamp of a clamp is a clamp
+                // (clamp(clamp(l, a1, b1), a2, b2) = clamp(l, clamp(a1, a2, b2), clamp(b1, a2, b2)))
+                // and a max of maxes a max, so the four are composed off the chain and each
+                // position's value is one clamp (one max) of the chain's value before the step:
+                // the same values (min and max are exact), a quarter of the latency.
+                auto clamp = [](float x, float a, float b) {
+                    const float m = x > a ? x : a;
+                    return m < b ? m : b;
+                };
+                float l = Lc[xb - 1], h = Hc[xb - 1];
+                const int n = ue - xb;
+                int i = 0;
+                for (; i + 4 <= n; i += 4) {
+                    const float A0 = lb[i], B0 = lbHi[i];
+                    const float A1 = clamp(A0, lb[i + 1], lbHi[i + 1]), B1 = clamp(B0, lb[i + 1], lbHi[i + 1]);
+                    const float A2 = clamp(A1, lb[i + 2], lbHi[i + 2]), B2 = clamp(B1, lb[i + 2], lbHi[i + 2]);
+                    const float A3 = clamp(A2, lb[i + 3], lbHi[i + 3]), B3 = clamp(B2, lb[i + 3], lbHi[i + 3]);
+                    const float M0 = hb[i], M1 = hb[i + 1] > M0 ? hb[i + 1] : M0;
+                    const float M2 = hb[i + 2] > M1 ? hb[i + 2] : M1, M3 = hb[i + 3] > M2 ? hb[i + 3] : M2;
+                    float* __restrict lo4 = Lc + xb + i;
+                    float* __restrict hi4 = Hc + xb + i;
+                    lo4[0] = clamp(l, A0, B0);
+                    lo4[1] = clamp(l, A1, B1);
+                    lo4[2] = clamp(l, A2, B2);
+                    lo4[3] = clamp(l, A3, B3);
+                    hi4[0] = M0 > h ? M0 : h;
+                    hi4[1] = M1 > h ? M1 : h;
+                    hi4[2] = M2 > h ? M2 : h;
+                    hi4[3] = M3 > h ? M3 : h;
+                    l = lo4[3];
+                    h = hi4[3];
+                }
+                for (; i < n; ++i) {
+                    l = clamp(l, lb[i], lbHi[i]);
+                    h = hb[i] > h ? hb[i] : h;
+                    Lc[xb + i] = l;
+                    Hc[xb + i] = h;
+                }
+            }
+            // Classification (rowSegment's finish): the bracket's verdict; re-checked where the
+            // target's slope, widened by its rounding bound, meets [L, H].
+            unsigned v = 0;
+            const int cb = neighbour ? ub + 1 : ub;
+            for (int u = cb; u < ue; ++u) {
+                const int k = u - ub + 2;
+                const float z = zc[k];
+                const float D = Dt[u], invD = It[u];
+                const float d2 = D * D;
+                const float curv = fccd * d2;
+                const float targetSlope = (z + fht - curv - fzo) * invD;
+                const bool valid = z == z;
+                const bool inRange = d2 <= fmd2;
+                const bool visible = targetSlope > Hc[u];
+                const float err = slopeErr(std::abs(z) + std::abs(curv) + absHtZo, invD);
+                const bool uncertain = (targetSlope + err >= Lc[u]) & (targetSlope - err <= Hc[u]);
+                codes[u - ub] = !valid ? std::uint8_t(CellState::NoData)
+                                       : (!inRange ? std::uint8_t(CellState::OutOfRange)
+                                                   : (visible ? std::uint8_t(CellState::Visible)
+                                                              : std::uint8_t(CellState::Invisible)));
+                recheck[u - ub] = std::uint8_t(valid & inRange & uncertain);
+                v += unsigned(valid & inRange & visible);
+            }
+            std::memset(recheck + (ue - ub), 0, 8);
+            if constexpr (kSx > 0) std::memcpy(st + cb, codes + (cb - ub), std::size_t(ue - cb));
+            else
+                for (int u = cb; u < ue; ++u) st[kSx * u] = CellState(codes[u - ub]);
+            // The re-checked cells (a few per cent on most rows): eight flags at a time.
+            for (int u = cb; u < ue; u += 8) {
+                std::uint64_t any = 0;
+                std::memcpy(&any, recheck + (u - ub), 8);  // (recheck has kBlock + 8 bytes, zeroed past ue)
+                if (!any) continue;
+                for (int w = u; w < std::min(ue, u + 8); ++w)
+                    if (recheck[w - ub]) tally.uncertain.push_back(std::size_t(rowOff + kSx * w));
+            }
+            vis += v;
+            if (neighbour) {  // (1, 1): classified in double precision, as rowSegment does
+                const double dd2 = dist2(oc + kSx, j);
+                classify<true>(std::size_t(rowOff + kSx), dd2, std::sqrt(dd2), kNoCrossing, kNoCrossing, kNoCrossing, tally);
             }
         }
         tally.visible += vis;

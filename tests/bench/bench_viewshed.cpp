@@ -242,7 +242,7 @@ int runHeights(const std::vector<Case>& cases, const std::vector<std::string>& f
         vo.lowestVisible = true;
         vo.exactHeights = true;  // (the exact run: R3's altitude on every cell)
         Viewshed sweep, exact;
-        double sweepMs = 1e300, exactMs = 1e300;
+        double sweepMs = 1e300, exactMs = 1e300, exactRecheckMs = 0;
         for (int k = 0; k < repeat; ++k) {
             vo.method = ViewshedMethod::Sweep;
             auto t0 = Clock::now();
@@ -251,7 +251,11 @@ int runHeights(const std::vector<Case>& cases, const std::vector<std::string>& f
             vo.method = ViewshedMethod::Exact;
             t0 = Clock::now();
             exact = computeViewshed(f, o, vo);
-            exactMs = std::min(exactMs, msSince(t0));
+            const double ms = msSince(t0);
+            if (ms < exactMs) {
+                exactMs = ms;
+                exactRecheckMs = exact.recheckMs;  // (the best run's split)
+            }
         }
         const std::vector<double> ref = r3Heights(f, o, zo, cc);
         const HeightError es = heightError(f, ref, [&](std::size_t i) { return double(sweep.lowestVisible[i]); });
@@ -272,6 +276,7 @@ int runHeights(const std::vector<Case>& cases, const std::vector<std::string>& f
                     ee.mean, es.off1cm, g.empty() ? "-" : std::to_string(eg.off1cm).c_str(), ee.offUlp, es.low1m,
                     g.empty() ? "-" : std::to_string(eg.low1m).c_str(), sweepMs, exactMs, exactMs / sweepMs,
                     exact.exactChecks);
+        std::printf("  exact: bracket sweep %.2f ms + re-check %.2f ms\n", exactMs - exactRecheckMs, exactRecheckMs);
         if (!g.empty())
             std::printf("  gdal with the curvature drop added back: mean %.3f, > 1 cm %lld, < -1 m %lld\n", egc.mean,
                         egc.off1cm, egc.low1m);
@@ -385,7 +390,7 @@ int main(int argc, char** argv) {
         vo.threads = threads;
         vo.lowestVisible = false;  // visibility alone, as `vantage viewshed` in its default mode (and gdal)
         Viewshed sweep, exact;
-        double sweepMs = 1e300, exactMs = 1e300;
+        double sweepMs = 1e300, exactMs = 1e300, exactRecheckMs = 0;
         for (int k = 0; k < repeat; ++k) {
             vo.method = ViewshedMethod::Sweep;
             auto t0 = Clock::now();
@@ -394,7 +399,11 @@ int main(int argc, char** argv) {
             vo.method = ViewshedMethod::Exact;
             t0 = Clock::now();
             exact = computeViewshed(f, o, vo);
-            exactMs = std::min(exactMs, msSince(t0));
+            const double ms = msSince(t0);
+            if (ms < exactMs) {
+                exactMs = ms;
+                exactRecheckMs = exact.recheckMs;  // (the best run's split)
+            }
         }
         // The sweep per line count (ViewshedOptions::sweepLines), interleaved per repeat so that
         // a burst of load on the shared machine hits every count alike.
@@ -527,6 +536,8 @@ int main(int argc, char** argv) {
                     valid, visG, sweep.visibleCount, exact.visibleCount, r3Vis, wg, ws, we, g.ms, sweepMs, exactMs, r3t,
                     exact.exactChecks);
         if (!g.ok) std::printf("  (gdal failed: %s)\n", CPLGetLastErrorMsg());
+        std::printf("  exact: bracket sweep %.2f ms + re-check %.2f ms (%zu cells); x default sweep %.2f\n",
+                    exactMs - exactRecheckMs, exactRecheckMs, exact.exactChecks, exactMs / sweepMs);
         if (doR3)
             std::printf("  wrong cells: gdal %lld false visible, %lld false hidden (%lld on the observer's row/column, "
                         "%lld next to nodata); sweep %lld / %lld (%lld, %lld)\n",
