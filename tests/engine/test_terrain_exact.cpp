@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -312,15 +313,61 @@ TEST_CASE("exact method on high plateaus of small cells: the bracket's float rou
     CHECK(wrong == 0);
 }
 
-TEST_CASE("exact method: the bracket's heuristic slack (S_lo above R3's S by 4.6e-7 on a 30 m grid seen from 1 mm up)") {
-    // The bracket is a heuristic: here S_lo at cell (67, 49) exceeds R3's max crossing slope by
-    // 4.6e-7 (|S| = 1.2e-3), 140 times its rounding bound; the cell is visible, and only the slack
-    // kBracketSlack (terrain_sweep.h) sends it to the re-check. Fails with the slack dropped.
+TEST_CASE("exact method: a 30 m grid seen from 1 mm up, where the old heuristic bracket exceeded R3's S (by 4.6e-7)") {
+    // The bracket was once a heuristic (the node slopes at the cell's own crossing distance):
+    // here its S_lo at cell (67, 49) exceeded R3's max crossing slope by 4.6e-7 (|S| = 1.2e-3),
+    // 140 times its rounding bound, and only an empirical slack of 1e-5 (1 + |S|) sent the
+    // (visible) cell to the re-check. The bracket is now a proof (terrain_sweep.h: every ray
+    // through the crossed segment) with rounding bounds alone, and must get this cell right.
     const Heightfield h = plateau(0.0, 30.0, true);
     for (double cc : {0.0, 0.85714}) {
         const ViewshedOptions opt = exactStates(0.001, cc);
         CAPTURE(cc);
         const Viewshed v = computeViewshed(h, {60, 48}, opt);
         CHECK(exactWrong(h, v, opt) == 0);
+    }
+}
+
+TEST_CASE("exact method: with the bracket a proof, a flat sea seen from 20 m is settled without re-checks inside the horizon") {
+    // Flat ground: every crossing's slope rises with distance up to the horizon, so each cell's
+    // target slope exceeds S by only about slope'(d) h (about 2e-6 at 12 km, 45 m cells): the old bracket's
+    // slack (1e-5 (1 + |S|)) sent nearly every cell beyond 3 km to the re-check. The proven
+    // bracket is as narrow as its distance ranges allow; all cells are visible (the grid's far
+    // corner, 12.7 km, is inside the 17 km horizon) and the re-checks are a small fraction.
+    Heightfield h = grid(401, 401, 45.0, 45.0, 0.0f);
+    for (double cc : {0.85714, 0.0}) {
+        const ViewshedOptions opt = exactStates(20.0, cc);
+        CAPTURE(cc);
+        const Viewshed v = computeViewshed(h, {200, 200}, opt);
+        CHECK(v.visibleCount == h.count());
+        CHECK(v.exactChecks < h.count() / 100);
+        CHECK(exactWrong(h, v, opt) == 0);
+    }
+}
+
+TEST_CASE("exact method on rough random terrain with nodata: R3 on every cell for every observer class, curvature of either sign") {
+    // The bracket's recurrences (the two upwind segments, the other grid line's crossing, the
+    // axes, the diagonal, the cells next to the observer) on ground that changes from node to
+    // node, with holes of nodata (crossings through them never block, never count in S_lo).
+    for (unsigned seed : {7u, 8u}) {
+        Heightfield h = grid(53, 41, 10.0, seed == 7 ? 10.0 : 13.0);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<float> U(0.0f, 40.0f);
+        for (float& z : h.z) z = U(rng);
+        for (int k = 0; k < 60; ++k) h.z[rng() % h.z.size()] = std::numeric_limits<float>::quiet_NaN();
+        for (glm::ivec2 o : observers(h)) {
+            if (!h.valid(o.x, o.y)) h.z[h.index(o.x, o.y)] = 10.0f;
+            for (double oh : {0.0, 5.0, 60.0})
+                for (double cc : {0.85714, -2000.0, 5000.0}) {
+                    const ViewshedOptions opt = exactStates(oh, cc);
+                    CAPTURE(seed);
+                    CAPTURE(o.x);
+                    CAPTURE(o.y);
+                    CAPTURE(oh);
+                    CAPTURE(cc);
+                    const Viewshed v = computeViewshed(h, o, opt);
+                    CHECK(exactWrong(h, v, opt) == 0);
+                }
+        }
     }
 }
