@@ -181,11 +181,11 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
         }
         // Quadrants: rows outward (t >= 1); a row depends on the previous row of its quadrant:
         // four independent chains of rows, pipelined on the threads (parallel::RowChains). The
-        // scheduler's unit is P = kGroupRows rows (the exact method's: one row), a chunk of
+        // scheduler's unit is P = kGroupRows rows (the exact method's with an altitude: one row), a chunk of
         // positions of each in turn: a quarter of the scheduling. The 1-line sweep of the states
         // alone (no altitude wanted: see SlopeSweep::classifyRow) does a unit at once
         // (SlopeSweep::rowGroup: the rows' sequential chains interleaved).
-        constexpr int rowsPerUnit = !kB ? SlopeSweep::kGroupRows : 1;
+        constexpr int rowsPerUnit = !kB || (!kA && !kS) ? SlopeSweep::kGroupRows : 1;
         constexpr bool kGrouped = !kB && !kA && !kS;
         std::array<parallel::RowChains<4>::Chain, 4> chains{};
         for (int q = 0; q < 4; ++q) {
@@ -285,8 +285,10 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                     }
                 }
             } else if constexpr (kB && !kA && !kS) {  // the exact method's verdict alone
-                if (r.sx > 0) sw.bracketRow<1>(r, t0, u0, u1, axisY, tally);
-                else sw.bracketRow<-1>(r, t0, u0, u1, axisY, tally);
+                for (int k = 0; k < n; ++k) {
+                    if (r.sx > 0) sw.bracketRow<1>(r, t0 + k, u0, u1, axisY, tally);
+                    else sw.bracketRow<-1>(r, t0 + k, u0, u1, axisY, tally);
+                }
             } else if constexpr (kGrouped) {
                 if (r.sx > 0) sw.rowGroup<1>(r, t0, n, u0, u1, axisY, tally);
                 else sw.rowGroup<-1>(r, t0, n, u0, u1, axisY, tally);
