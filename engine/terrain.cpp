@@ -242,16 +242,6 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
         // quadrants that have the row and the positions); a unit may be claimed when every ring
         // allows. (Chunks start at the same positions 1, 1 + kChunk, ..., so a quadrant's blocks
         // are those of its own chain.)
-        // And the column crossings' distance ratios, per solve (SlopeSweep::LinesTables).
-        std::vector<float> lineRatio, lineInv;
-        SlopeSweep::LinesTables lineTab;
-        if (lines > 1 && !kB) {
-            const int n = std::max(len[0], len[1]);
-            lineRatio.resize(std::size_t(lines) * std::size_t(n));
-            lineInv.resize(lineRatio.size());
-            sw.linesTables(lines, n, lineRatio.data(), lineInv.data());
-            lineTab = {lineRatio.data(), lineInv.data(), std::size_t(n)};
-        }
         if (lines > 1 && !kB)
             for (int q = 1; q < 4; ++q) {
                 auto& a = chains[0];
@@ -286,33 +276,19 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                                 axes[s][m[s]++] = axis[rings[h].sy > 0 ? 2 : 3].data();
                                 end[s] = std::min(u1, rings[h].uMax + 1);
                             }
-                    if (m[0] >= 1 && m[1] >= 1 && end[0] == u1 && end[1] == u1) {
-                        // Both sides hold every position: one call, the side with more quadrants
-                        // first (linesBlock's NQ >= NM).
-                        const int p = m[0] >= m[1] ? 0 : 1;
-                        QuadrantRing* all[4];
-                        const float* axAll[4];
-                        int cnt = 0;
-                        for (int h : {p, 1 - p})
-                            for (int i = 0; i < m[h]; ++i) {
-                                all[cnt] = side[h][i];
-                                axAll[cnt++] = axes[h][i];
-                            }
-                        const int mp = m[p], mo = m[1 - p];
-                        const int tk = t0 + k;
-                        if (mp == 2 && mo == 2) sw.rowSegmentLinesN<1, kA, kS, 2, 2>(all, tk, u0, u1, lines, axAll, tally, lineTab);
-                        else if (mp == 1) sw.rowSegmentLinesN<1, kA, kS, 1, 1>(all, tk, u0, u1, lines, axAll, tally, lineTab);
-                        else if (p == 0) sw.rowSegmentLinesN<1, kA, kS, 2, 1>(all, tk, u0, u1, lines, axAll, tally, lineTab);
-                        else sw.rowSegmentLinesN<-1, kA, kS, 2, 1>(all, tk, u0, u1, lines, axAll, tally, lineTab);
+                    if (m[0] == 2 && m[1] == 2 && end[0] == u1 && end[1] == u1) {
+                        QuadrantRing* all[4] = {side[0][0], side[0][1], side[1][0], side[1][1]};
+                        const float* ax4[4] = {axes[0][0], axes[0][1], axes[1][0], axes[1][1]};
+                        sw.rowSegmentLinesN<1, kA, kS, 2, 2>(all, t0 + k, u0, u1, lines, ax4, tally);
                         continue;
                     }
                     for (int s = 0; s < 2; ++s) {
                         if (m[s] == 2) {
-                            if (s == 0) sw.rowSegmentLinesN<1, kA, kS, 2>(side[s], t0 + k, u0, end[s], lines, axes[s], tally, lineTab);
-                            else sw.rowSegmentLinesN<-1, kA, kS, 2>(side[s], t0 + k, u0, end[s], lines, axes[s], tally, lineTab);
+                            if (s == 0) sw.rowSegmentLinesN<1, kA, kS, 2>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
+                            else sw.rowSegmentLinesN<-1, kA, kS, 2>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
                         } else if (m[s] == 1) {
-                            if (s == 0) sw.rowSegmentLinesN<1, kA, kS, 1>(side[s], t0 + k, u0, end[s], lines, axes[s], tally, lineTab);
-                            else sw.rowSegmentLinesN<-1, kA, kS, 1>(side[s], t0 + k, u0, end[s], lines, axes[s], tally, lineTab);
+                            if (s == 0) sw.rowSegmentLinesN<1, kA, kS, 1>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
+                            else sw.rowSegmentLinesN<-1, kA, kS, 1>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
                         }
                     }
                 }

@@ -64,6 +64,9 @@ struct SlopeSweep {
     // Exact method, altitude wanted: also re-check every cell whose altitude the bracket does not
     // settle (ViewshedOptions::exactHeights), not only those whose verdict it does not.
     bool exactAltitude = false;
+    // Exact method, verdict alone: the near-observer lower bounds (nearBounds), per quadrant
+    // (index (sx < 0) + 2 (sy < 0)) and octant (0: x dominant, 1: y dominant); null when absent.
+    const float* nearLo[4][2] = {};
 
     double dist2(int i, int j) const {
         double dx = (i - oc) * cx, dy = (j - orow) * cy;
@@ -440,60 +443,51 @@ struct SlopeSweep {
         for (int a = 1; a <= K; ++a) {
             const int lo = std::max({ub, a + 1, (a * t + K - 1) / K});
             columnPieces(a, t, lo, ue, [&](int s, int e, int qq) {
-                // r = qq u - a t grows along the run: only its first position can be a node (r = 0,
-                // weight 0; z1 there may be nodata), where the interpolation takes z0: part 0 is
-                // that position with z1 read from z0's row (the same value as the select
-                // r == 0 ? z0 : z1), part 1 the rest, with no select.
-                const int first = qq * s == a * t ? s + 1 : s;
-                for (int part = 0; part < 2; ++part) {
-                    const int from = part == 0 ? s : first, to = part == 0 ? first : e;
-                    const int q1 = part == 0 ? qq : qq - 1;  // the row z1 is read from
-                    // z at (u - a, t - qq) and (u - a, t - q1): z0p[kSx u], z1p[kSx u]
-                    const float* __restrict z0p = Zq[0] + qq * downQ[0] - kSx * a;
-                    const float* __restrict z1p = Zq[0] + q1 * downQ[0] - kSx * a;
-                    const float* __restrict z0q = Zq[NQ - 1] + qq * downQ[NQ - 1] - kSx * a;  // (NQ = 2: the second)
-                    const float* __restrict z1q = Zq[NQ - 1] + q1 * downQ[NQ - 1] - kSx * a;
-                    float* __restrict bp = best[0];
-                    float* __restrict bq = best[NQ - 1];
-                    const float* __restrict z0m = Zq[kM0] + qq * downQ[kM0] - kMx * a;
-                    const float* __restrict z1m = Zq[kM0] + q1 * downQ[kM0] - kMx * a;
-                    const float* __restrict z0n = Zq[kM1] + qq * downQ[kM1] - kMx * a;
-                    const float* __restrict z1n = Zq[kM1] + q1 * downQ[kM1] - kMx * a;
-                    float* __restrict bm = best[kM0];
-                    float* __restrict bn = best[kM1];
-                    // zx - fccd d d as the one fused multiply-add GCC makes of it for one quadrant:
-                    // written out, as with two quadrants GCC would share the product fccd d d
-                    // between them and fuse neither in the scalar remainder loops.
-                    for (int u = from; u < to; ++u) {
-                        const int r = qq * u - a * t;  // y = t (u - a)/u = y0 + r/u exactly
-                        const float w = float(r) * iu[u];
-                        const float d = Dv[u - ub] * (float(u - a) * iu[u]);
-                        const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
+                // z at (u - a, t - qq) and (u - a, t - qq + 1): z0p[kSx u], z1p[kSx u]
+                const float* __restrict z0p = Zq[0] + qq * downQ[0] - kSx * a;
+                const float* __restrict z1p = Zq[0] + (qq - 1) * downQ[0] - kSx * a;
+                const float* __restrict z0q = Zq[NQ - 1] + qq * downQ[NQ - 1] - kSx * a;  // (NQ = 2: the second)
+                const float* __restrict z1q = Zq[NQ - 1] + (qq - 1) * downQ[NQ - 1] - kSx * a;
+                float* __restrict bp = best[0];
+                float* __restrict bq = best[NQ - 1];
+                const float* __restrict z0m = Zq[kM0] + qq * downQ[kM0] - kMx * a;
+                const float* __restrict z1m = Zq[kM0] + (qq - 1) * downQ[kM0] - kMx * a;
+                const float* __restrict z0n = Zq[kM1] + qq * downQ[kM1] - kMx * a;
+                const float* __restrict z1n = Zq[kM1] + (qq - 1) * downQ[kM1] - kMx * a;
+                float* __restrict bm = best[kM0];
+                float* __restrict bn = best[kM1];
+                // zx - fccd d d as the one fused multiply-add GCC makes of it for one quadrant:
+                // written out, as with two quadrants GCC would share the product fccd d d
+                // between them and fuse neither in the scalar remainder loops.
+                for (int u = s; u < e; ++u) {
+                    const int r = qq * u - a * t;  // y = t (u - a)/u = y0 + r/u exactly
+                    const float w = float(r) * iu[u];
+                    const float d = Dv[u - ub] * (float(u - a) * iu[u]);
+                    const float invd = invDv[u - ub] * (float(u) * iu[u - a]);
+                    {
+                        const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];  // NaN (nodata) never blocks
+                    }
+                    if constexpr (NQ == 2) {
+                        const float z0 = z0q[kSx * u], z1 = z1q[kSx * u];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
+                    }
+                    if constexpr (NM == 2) {
                         {
-                            const float z0 = z0p[kSx * u], z1 = z1p[kSx * u];
-                            const float zx = (1.0f - w) * z0 + w * z1;
+                            const float z0 = z0m[kMx * u], z1 = z1m[kMx * u];
+                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];  // NaN (nodata) never blocks
+                            bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
                         }
-                        if constexpr (NQ == 2) {
-                            const float z0 = z0q[kSx * u], z1 = z1q[kSx * u];
-                            const float zx = (1.0f - w) * z0 + w * z1;
+                        {
+                            const float z0 = z0n[kMx * u], z1 = z1n[kMx * u];
+                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
-                        }
-                        if constexpr (NM == 2) {
-                            {
-                                const float z0 = z0m[kMx * u], z1 = z1m[kMx * u];
-                                const float zx = (1.0f - w) * z0 + w * z1;
-                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                                bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
-                            }
-                            {
-                                const float z0 = z0n[kMx * u], z1 = z1n[kMx * u];
-                                const float zx = (1.0f - w) * z0 + w * z1;
-                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                                bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
-                            }
+                            bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
                         }
                     }
                 }
@@ -504,103 +498,56 @@ struct SlopeSweep {
             const int hi = std::min(ue, K * t / b + 1);
             const float fr = float(t - b) * invT, rInv = ft * invU[t - b];  // (t - b)/t, t/(t - b)
             rowPieces(b, t, ub, hi, [&](int s, int e, int p) {
-                // r = p t - u b falls along the run: only its last position can be a node, part 1
-                // (z1 read at z0's column there, as for the columns), part 0 the rest.
-                const int last = p * t == (e - 1) * b ? e - 1 : e;
-                for (int part = 0; part < 2; ++part) {
-                    const int from = part == 0 ? s : last, to = part == 0 ? last : e;
-                    const int c1 = part == 0 ? 1 : 0;  // z1's column: u - p + c1
-                    const float* __restrict zr = Zq[0] + b * downQ[0];
-                    const float* __restrict zr1 = zr + kSx * c1;
-                    const float* __restrict zs = Zq[NQ - 1] + b * downQ[NQ - 1];
-                    const float* __restrict zs1 = zs + kSx * c1;
-                    float* __restrict bp = best[0];
-                    float* __restrict bq = best[NQ - 1];
-                    for (int u = from; u < to; ++u) {
-                        const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
+                const float* __restrict zr = Zq[0] + b * downQ[0];
+                const float* __restrict zs = Zq[NQ - 1] + b * downQ[NQ - 1];
+                const float* __restrict zm = Zq[kM0] + b * downQ[kM0];
+                const float* __restrict zn = Zq[kM1] + b * downQ[kM1];
+                float* __restrict bp = best[0];
+                float* __restrict bq = best[NQ - 1];
+                float* __restrict bm = best[kM0];
+                float* __restrict bn = best[kM1];
+                for (int u = s; u < e; ++u) {
+                    const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
+                    const float w = float(r) * invT;
+                    const float d = Dv[u - ub] * fr;
+                    const float invd = invDv[u - ub] * rInv;
+                    {
+                        const float z0 = zr[kSx * (u - p)], z1 = zr[kSx * (u - p + 1)];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);  // r = 0: the node (z1 may be nodata)
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];
+                    }
+                    if constexpr (NQ == 2) {
+                        const float z0 = zs[kSx * (u - p)], z1 = zs[kSx * (u - p + 1)];
+                        const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
+                        const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
+                        bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
+                    }
+                }
+                if constexpr (NM == 2)  // the other side: a loop of its own (GCC vectorises no loop of all four)
+                    for (int u = s; u < e; ++u) {
+                        const int r = p * t - u * b;
                         const float w = float(r) * invT;
                         const float d = Dv[u - ub] * fr;
                         const float invd = invDv[u - ub] * rInv;
                         {
-                            const float z0 = zr[kSx * (u - p)], z1 = zr1[kSx * (u - p)];
-                            const float zx = (1.0f - w) * z0 + w * z1;
+                            const float z0 = zm[kMx * (u - p)], z1 = zm[kMx * (u - p + 1)];
+                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bp[u - ub] = slope > bp[u - ub] ? slope : bp[u - ub];
+                            bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
                         }
-                        if constexpr (NQ == 2) {
-                            const float z0 = zs[kSx * (u - p)], z1 = zs1[kSx * (u - p)];
-                            const float zx = (1.0f - w) * z0 + w * z1;
+                        {
+                            const float z0 = zn[kMx * (u - p)], z1 = zn[kMx * (u - p + 1)];
+                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
                             const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
+                            bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
                         }
                     }
-                    if constexpr (NM == 2) {  // the other side: a loop of its own (GCC vectorises no loop of all four)
-                        const float* __restrict zm = Zq[kM0] + b * downQ[kM0];
-                        const float* __restrict zm1 = zm + kMx * c1;
-                        const float* __restrict zn = Zq[kM1] + b * downQ[kM1];
-                        const float* __restrict zn1 = zn + kMx * c1;
-                        float* __restrict bm = best[kM0];
-                        float* __restrict bn = best[kM1];
-                        for (int u = from; u < to; ++u) {
-                            const int r = p * t - u * b;
-                            const float w = float(r) * invT;
-                            const float d = Dv[u - ub] * fr;
-                            const float invd = invDv[u - ub] * rInv;
-                            {
-                                const float z0 = zm[kMx * (u - p)], z1 = zm1[kMx * (u - p)];
-                                const float zx = (1.0f - w) * z0 + w * z1;
-                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                                bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
-                            }
-                            {
-                                const float z0 = zn[kMx * (u - p)], z1 = zn1[kMx * (u - p)];
-                                const float zx = (1.0f - w) * z0 + w * z1;
-                                const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                                bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
-                            }
-                        }
-                    }
-                }
             });
         }
         // Then each quadrant's own S at the K-th line and its classification.
         for (int k = 0; k < NQ; ++k) linesTail<kSx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
         for (int k = NQ; k < NQ + NM; ++k) linesTail<kMx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
-    }
-
-    // S(u, t) of positions [s, e), s > K t (index u - ub in bk, the crossings' max): column u - K
-    // is crossed between rows t - 1 and t, so S(u, t) reads S(u - K, t) of its own row: K
-    // independent chains. W | K positions at once (a group reads only groups at least K back, each
-    // stored whole: a load that meets one store), then one by one; r = u - K t >= 1, so the node
-    // case (r = 0) of the interpolation never arises here and the select is left out (the same
-    // value). The same expression per position: the same roundings.
-    template <int W>
-    void seqChains(float* __restrict Sc, const float* __restrict sp, const float* __restrict bk, int K, int t,
-                   int ub, int s, int e) const {
-        const float* __restrict iu = invU;
-        int u = s;
-        if constexpr (W > 1)
-            for (; u + W <= e; u += W) {
-                float s0[W], s1[W], out[W];
-                for (int j = 0; j < W; ++j) {
-                    s0[j] = sp[u + j - K];
-                    s1[j] = Sc[u + j - K];
-                }
-                for (int j = 0; j < W; ++j) {
-                    const int r = u + j - K * t;
-                    const float w = float(r) * iu[u + j];
-                    const float sI = (1.0f - w) * s0[j] + w * s1[j];
-                    out[j] = bk[u + j - ub] > sI ? bk[u + j - ub] : sI;
-                }
-                for (int j = 0; j < W; ++j) Sc[u + j] = out[j];
-            }
-        for (; u < e; ++u) {
-            const int r = u - K * t;
-            const float w = float(r) * iu[u];
-            const float s0 = sp[u - K], s1 = Sc[u - K];
-            const float sI = (1.0f - w) * s0 + w * s1;
-            Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
-        }
     }
 
     // The rest of linesBlock for quadrant q: S at the K-th line, S, the classification; bk: the max
@@ -618,14 +565,14 @@ struct SlopeSweep {
             const float fmd2 = md2 >= 0 ? float(md2) : std::numeric_limits<float>::infinity();
             const float invT = invU[t];
             const float nan = std::numeric_limits<float>::quiet_NaN();
+            alignas(64) float si[kLinesBlock];
             const std::ptrdiff_t rowOff = std::ptrdiff_t(orow + q.sy * t) * nx + oc;
             const float* __restrict Zc = dem.z.data() + rowOff;
             CellState* __restrict st = state + rowOff;
             float* __restrict al = kAlt ? alt + rowOff : nullptr;
             float* __restrict sh = kShadow ? shadow + rowOff : nullptr;
             float* __restrict Sc = q.s.data() + q.slot(t);
-            // S at the K-th line, and S = max(the crossings' max, it), written straight into the
-            // ring row. u < t: row t - K, between columns u - p and u - p + 1.
+            // S at the K-th line. u < t: row t - K, between columns u - p and u - p + 1.
             const int yEnd = std::min(ue, t);
             if (ub < yEnd) {
                 const float* __restrict sr = q.s.data() + q.slot(t - K);
@@ -634,8 +581,7 @@ struct SlopeSweep {
                         const int r = p * t - u * K;
                         const float w = float(r) * invT;
                         const float s0 = sr[u - p], s1 = sr[u - p + 1];
-                        const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
-                        Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
+                        si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
                     }
                 });
             }
@@ -644,23 +590,27 @@ struct SlopeSweep {
             const int seqBegin = std::min(ue, std::max(xBegin, K * t + 1));
             if (xBegin < seqBegin) {
                 columnPieces(K, t, xBegin, seqBegin, [&](int s, int e, int qq) {
-                    const int y0 = t - qq;  // qq >= 2 here: rows before t
+                    const int y0 = t - qq;
                     const float* __restrict s0p = q.s.data() + q.slot(y0);
                     const float* __restrict s1p = q.s.data() + q.slot(y0 + 1);
                     for (int u = s; u < e; ++u) {
                         const int r = qq * u - K * t;
                         const float w = float(r) * iu[u];
                         const float s0 = s0p[u - K], s1 = s1p[u - K];
-                        const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
-                        Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
+                        si[u - ub] = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
                     }
                 });
             }
+            for (int u = ub; u < seqBegin; ++u) Sc[u] = bk[u - ub] > si[u - ub] ? bk[u - ub] : si[u - ub];
             if (seqBegin < ue) {
                 const float* __restrict sp = q.s.data() + q.slot(t - 1);
-                if (K % 4 == 0) seqChains<4>(Sc, sp, bk, K, t, ub, seqBegin, ue);
-                else if (K % 2 == 0) seqChains<2>(Sc, sp, bk, K, t, ub, seqBegin, ue);
-                else seqChains<1>(Sc, sp, bk, K, t, ub, seqBegin, ue);
+                for (int u = seqBegin; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
+                    const int r = u - K * t;
+                    const float w = float(r) * iu[u];
+                    const float s0 = sp[u - K], s1 = Sc[u - K];
+                    const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                    Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
+                }
             }
             // Classification (as rowSegment's; branch-free), in forward order through local arrays:
             // GCC does not vectorise a loop that mixes bytes and floats accessed in reverse
@@ -912,6 +862,72 @@ struct SlopeSweep {
         tally.visible += vis;
     }
 
+    // ---- The exact method's near-observer lower bound (issue 12) ----
+    // L is a min over the sweep's tree: a ray's blocker next to the observer counts in L only if
+    // every path of the tree passes it, and from a low observer (N48W125 from 2 m: 99 % of the
+    // hidden cells blocked within 5 crossings) most re-checks were hidden cells with L below
+    // their slope. A second lower bound, along rays from the observer: the x-dominant targets
+    // (u, t) of a quadrant with t/u in bin b (ratio r in [b/NB, (b + 1)/NB]) cross column a
+    // (1 <= a <= kNearColumns < u) at row a r, inside [a r1, a r2] with r1 = (b - 1)/NB,
+    // r2 = (b + 2)/NB (a bin to each side: the float index t (1/u) NB may be one off); the
+    // crossing's height is at least the least of the heights interpolated at a r1 and a r2 and of
+    // the nodes between (linear along the column), its distance between those two points'. So
+    //     near[b] = max over a of slopeLower(that height, those distances)
+    // is at most R3's S of every such target (the max over its column crossings 1 .. kNearColumns,
+    // a subset of its crossings; a column whose interval meets a nodata node is left out: that
+    // crossing may not count). The y-dominant octant mirrors it (rows, u/t). Heights
+    // interpolated in float are lowered by 4u |z| first, their rounding.
+    static constexpr int kNearBins = 1024;
+    static constexpr int kNearColumns = 5;
+
+    // near[0 .. kNearBins] of quadrant (sx, sy), octant yDominant, over uMax x tMax nodes.
+    void nearBounds(int sx, int sy, bool yDominant, int uMax, int tMax, float* near) const {
+        const float fccd = float(ccd), fzo = float(zo), absZo = std::abs(fzo);
+        const float fcx = float(cx), fcy = float(cy);
+        const float ninf = -std::numeric_limits<float>::infinity();
+        // Node (a, y) of the octant's local frame: a along the dominant axis.
+        auto z = [&](int a, int y) {
+            const int i = oc + sx * (yDominant ? y : a), j = orow + sy * (yDominant ? a : y);
+            return dem.z[dem.index(i, j)];
+        };
+        const int aMax = std::min(kNearColumns, yDominant ? tMax : uMax), yMax = yDominant ? uMax : tMax;
+        const float ca = yDominant ? fcy : fcx, cyy = yDominant ? fcx : fcy;
+        for (int b = 0; b <= kNearBins; ++b) {
+            const float r1 = std::max(0.0f, float(b - 1) / kNearBins), r2 = std::min(1.0f, float(b + 2) / kNearBins);
+            float best = ninf;
+            for (int a = 1; a <= aMax; ++a) {
+                const float y1 = float(a) * r1, y2 = float(a) * r2;
+                const int j1 = int(y1), j2 = std::min(int(std::ceil(y2)), a);
+                if (j2 > yMax) break;
+                float top = 0.0f;
+                bool nodata = false;
+                for (int jj = j1; jj <= j2; ++jj) {
+                    const float v = z(a, jj);
+                    nodata |= v != v;
+                    top = std::max(top, std::abs(v));
+                }
+                if (nodata) continue;
+                auto at = [&](float y) {  // linear along the column between its two nodes
+                    const int j = std::min(int(y), j2 - (j2 > j1 ? 1 : 0));
+                    const float f = y - float(j);
+                    return j + 1 <= j2 ? (1.0f - f) * z(a, j) + f * z(a, j + 1) : z(a, j);
+                };
+                const float e1 = at(y1), e2 = at(y2);
+                // The nodes strictly inside [y1, y2] are in lo already; the ends replace the outer nodes.
+                float inner = std::numeric_limits<float>::infinity();
+                for (int jj = j1 + 1; jj < j2; ++jj)
+                    if (float(jj) > y1 && float(jj) < y2) inner = std::min(inner, z(a, jj));
+                float zmin = std::min(std::min(e1, e2), inner);
+                zmin -= 4.0f / 16777216.0f * top;
+                const float dx = float(a) * ca, dy1 = y1 * cyy, dy2 = y2 * cyy;
+                const float d1 = std::sqrt(dx * dx + dy1 * dy1), d2 = std::sqrt(dx * dx + dy2 * dy2);
+                const float bound = slopeLower(zmin, fzo, fccd, absZo, d1, d2, 1.0f / d1, 1.0f / d2);
+                best = bound > best ? bound : best;
+            }
+            near[b] = best;
+        }
+    }
+
     // ---- The exact method's bracket laid out for speed (issue 12) ----
     // rowSegment<kSx, true, false, false>'s L, H, states and re-check list (the verdict alone: no
     // altitude, no shadow), the same bounds (slopeLower, slopeUpper) without the swept slope S,
@@ -967,7 +983,8 @@ struct SlopeSweep {
         // Heights at index u - ub + 2 (positions ub - 2 .. ue - 1), forward.
         constexpr int W = kBlock + 2;
         alignas(64) float zc[W], zp[W], zpp[W];
-        alignas(64) float lb[kBlock], lbHi[kBlock], hb[kBlock];
+        alignas(64) float lb[kBlock], lbHi[kBlock], hb[kBlock], LN[kBlock];
+        const int quad = (q.sx < 0 ? 1 : 0) + (q.sy < 0 ? 2 : 0);
         alignas(64) std::uint8_t codes[kBlock], recheck[kBlock + 8];
         std::size_t vis = 0;
         for (int ub = u0; ub < u1; ub += kBlock) {
@@ -1084,8 +1101,24 @@ struct SlopeSweep {
                     Hc[xb + i] = h;
                 }
             }
+            // The near-observer bound of the block's cells (-inf where absent or u, t <= kNearColumns).
+            {
+                const float* nx0 = nearLo[quad][0];
+                const float* ny0 = nearLo[quad][1];
+                const float ninf = -std::numeric_limits<float>::infinity();
+                const float fb = float(kNearBins), ft = float(t), invT = invU[t];
+                for (int u = ub; u < ue; ++u) {
+                    float v = ninf;
+                    if (u > t) {
+                        if (nx0 && u > kNearColumns) v = nx0[int(ft * invU[u] * fb)];
+                    } else if (ny0 && t > kNearColumns) {
+                        v = ny0[int(float(u) * invT * fb)];
+                    }
+                    LN[u - ub] = v;
+                }
+            }
             // Classification (rowSegment's finish): the bracket's verdict; re-checked where the
-            // target's slope, widened by its rounding bound, meets [L, H].
+            // target's slope, widened by its rounding bound, meets [max(L, near), H].
             unsigned v = 0;
             const int cb = neighbour ? ub + 1 : ub;
             for (int u = cb; u < ue; ++u) {
@@ -1099,7 +1132,8 @@ struct SlopeSweep {
                 const bool inRange = d2 <= fmd2;
                 const bool visible = targetSlope > Hc[u];
                 const float err = slopeErr(std::abs(z) + std::abs(curv) + absHtZo, invD);
-                const bool uncertain = (targetSlope + err >= Lc[u]) & (targetSlope - err <= Hc[u]);
+                const float lower = Lc[u] > LN[u - ub] ? Lc[u] : LN[u - ub];
+                const bool uncertain = (targetSlope + err >= lower) & (targetSlope - err <= Hc[u]);
                 codes[u - ub] = !valid ? std::uint8_t(CellState::NoData)
                                        : (!inRange ? std::uint8_t(CellState::OutOfRange)
                                                    : (visible ? std::uint8_t(CellState::Visible)
