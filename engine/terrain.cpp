@@ -202,11 +202,11 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             if constexpr (kB) {
                 r.lo.resize(r.s.size());
                 r.hi.resize(r.s.size());
-                if constexpr (!kA && !kS) {  // bracketRow: the nodes' distances, row 0's here
-                    r.dist.resize(r.s.size());
-                    r.invDist.resize(r.s.size());
-                    sw.nodeDistances(0, 0, r.uMax + 1, r.dist.data() + r.slot(0), r.invDist.data() + r.slot(0));
-                    // and the near-observer lower bounds of its two octants
+                // The nodes' distances (bracketRow, rowSegment's bracket), row 0's here.
+                r.dist.resize(r.s.size());
+                r.invDist.resize(r.s.size());
+                sw.nodeDistances(0, 0, r.uMax + 1, r.dist.data() + r.slot(0), r.invDist.data() + r.slot(0));
+                if constexpr (!kA && !kS) {  // bracketRow: the near-observer lower bounds of the two octants
                     for (int oct = 0; oct < 2; ++oct) {
                         std::vector<float>& nb = nearBins[q][oct];
                         nb.resize(SlopeSweep::kNearBins + 1);

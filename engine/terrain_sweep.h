@@ -742,9 +742,9 @@ struct SlopeSweep {
         // L and H at (u, t) (see slopeUpper): zl0, zl1 the nodes of the segment s(u, t), at
         // distances dl1 <= dl2; zh the node of the other grid line's crossing before it (NaN:
         // none) at dh1 <= dl1; lo, hi the min / max of the two upwind cells' L / H.
-        auto bracket = [&](int u, float zl0, float zl1, float zh, float dl1, float dl2, float dh1, float lo, float hi) {
+        auto bracket = [&](int u, float zl0, float zl1, float zh, float dl1, float dl2, float dh1, float il1, float il2,
+                           float ih1, float lo, float hi) {
             if constexpr (kBracket) {
-                const float il1 = 1.0f / dl1, il2 = 1.0f / dl2, ih1 = 1.0f / dh1;
                 const float lb = slopeLower(minBoth(zl0, zl1), fzo, fccd, absZo, dl1, dl2, il1, il2);
                 const float zmax = maxValid(maxValid(zl0, zl1), zh);
                 const float ub = zh == zh ? slopeUpper(zmax, fzo, fccd, absZo, dh1, dl2, ih1, il2)
@@ -753,11 +753,14 @@ struct SlopeSweep {
                 Hc[u] = ub > hi ? ub : hi;
             }
         };
-        // Distance of node (i, r) of the quadrant (float, as the cells' own: rowSegment's d2).
-        [[maybe_unused]] auto nodeDist = [&](int i, int r) {
-            const float dx = float(i) * fcx, dyr = float(r * cy);
-            return std::sqrt(dx * dx + dyr * dyr);
-        };
+        // The distance of node (i, r) of the quadrant and its inverse, r = t, t - 1, t - 2: row t's
+        // written to the ring here, as bracketRow does (the same floats).
+        if constexpr (kBracket) {
+            if (u0 == 1) nodeDistances(t, 0, 1, q.dist.data() + q.slot(t), q.invDist.data() + q.slot(t));
+            nodeDistances(t, u0, u1, q.dist.data() + q.slot(t) + u0, q.invDist.data() + q.slot(t) + u0);
+        }
+        [[maybe_unused]] auto nodeDist = [&](int i, int r) { return q.dist[q.slot(r) + std::size_t(i)]; };
+        [[maybe_unused]] auto nodeInv = [&](int i, int r) { return q.invDist[q.slot(r) + std::size_t(i)]; };
         [[maybe_unused]] const float* __restrict Zpp =
             kBracket && t >= 2 ? dem.z.data() + (prevOff - std::ptrdiff_t(q.sy) * nx) : nullptr;
 
@@ -792,7 +795,8 @@ struct SlopeSweep {
                     // t - 2 and t - 1 (none for (1, 2): node (0, 0) is the observer's).
                     const bool other = !(u == 1 && t == 2);
                     bracket(u, zB, zA, other ? Zpp[kSx * (u - 1)] : nan, nodeDist(u - 1, t - 1), nodeDist(u, t - 1),
-                            other ? nodeDist(u - 1, t - 2) : 1.0f, std::min(Lp[u], Lp[u - 1]),
+                            other ? nodeDist(u - 1, t - 2) : 1.0f, nodeInv(u - 1, t - 1), nodeInv(u, t - 1),
+                            other ? nodeInv(u - 1, t - 2) : 1.0f, std::min(Lp[u], Lp[u - 1]),
                             std::max(Hp[u], Hp[u - 1]));
                 }
                 finish(u, d2, D, invD, sc, vis);
@@ -821,8 +825,8 @@ struct SlopeSweep {
                 const float sc = slope > si ? slope : si;
                 Sc[u] = sc;
                 if constexpr (kBracket) {  // s(t, t): the node (t - 1, t - 1)
-                    const float dn = nodeDist(u - 1, u - 1);
-                    bracket(u, z, z, nan, dn, dn, dn, Lp[u - 1], Hp[u - 1]);
+                    const float dn = nodeDist(u - 1, u - 1), in = nodeInv(u - 1, u - 1);
+                    bracket(u, z, z, nan, dn, dn, dn, in, in, in, Lp[u - 1], Hp[u - 1]);
                 }
                 finish(u, d2, D, invD, sc, vis);
             }
@@ -853,7 +857,8 @@ struct SlopeSweep {
                     // u - 2 and u - 1 (none for (2, 1): node (0, 0) is the observer's).
                     const bool other = !(u == 2 && t == 1);
                     bracket(u, zB, zA, other ? Zp[kSx * (u - 2)] : nan, nodeDist(u - 1, t - 1), nodeDist(u - 1, t),
-                            other ? nodeDist(u - 2, t - 1) : 1.0f, std::min(Lc[u - 1], Lp[u - 1]),
+                            other ? nodeDist(u - 2, t - 1) : 1.0f, nodeInv(u - 1, t - 1), nodeInv(u - 1, t),
+                            other ? nodeInv(u - 2, t - 1) : 1.0f, std::min(Lc[u - 1], Lp[u - 1]),
                             std::max(Hc[u - 1], Hp[u - 1]));
                 }
                 finish(u, d2, D, invD, sc, vis);
