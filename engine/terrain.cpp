@@ -206,7 +206,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                 r.dist.resize(r.s.size());
                 r.invDist.resize(r.s.size());
                 sw.nodeDistances(0, 0, r.uMax + 1, r.dist.data() + r.slot(0), r.invDist.data() + r.slot(0));
-                if constexpr (!kA && !kS) {  // bracketRow: the near-observer lower bounds of the two octants
+                {  // the near-observer lower bounds of the two octants
                     for (int oct = 0; oct < 2; ++oct) {
                         std::vector<float>& nb = nearBins[q][oct];
                         nb.resize(SlopeSweep::kNearBins + 1);

@@ -689,6 +689,9 @@ struct SlopeSweep {
 
         [[maybe_unused]] const float absZo = std::abs(fzo), absHtZo = std::abs(fht) + absZo;  // (bracket)
         // Classification of (u, t) with swept slope sc: see classify(); branch-free.
+        [[maybe_unused]] const int quad = (q.sx < 0 ? 1 : 0) + (q.sy < 0 ? 2 : 0);
+        [[maybe_unused]] const float* nearX = kBracket ? nearLo[quad][0] : nullptr;
+        [[maybe_unused]] const float* nearY = kBracket ? nearLo[quad][1] : nullptr;
         auto finish = [&](int u, float d2, float D, float invD, float sc, std::size_t& visCount) {
             const float zc = Zc[kSx * u];
             const float curv = fccd * d2;
@@ -722,7 +725,15 @@ struct SlopeSweep {
                     const float err = slopeErr(std::abs(zc) + std::abs(curv) + absHtZo, invD);
                     const float groundSlope = (zc - curv - fzo) * invD;
                     const float tolT = err, tolG = err;
-                    const bool verdictUncertain = targetSlope + tolT >= Lc[u] && targetSlope - tolT <= Hc[u];
+                    // L raised by the near-observer bound, as bracketRow's (the same cells re-checked).
+                    float near = -std::numeric_limits<float>::infinity();
+                    if (u > t) {
+                        if (nearX && u > kNearColumns) near = nearX[int(float(t) * invU[u] * float(kNearBins))];
+                    } else if (nearY && t > kNearColumns) {
+                        near = nearY[int(float(u) * invU[t] * float(kNearBins))];
+                    }
+                    const float lower = Lc[u] > near ? Lc[u] : near;
+                    const bool verdictUncertain = targetSlope + tolT >= lower && targetSlope - tolT <= Hc[u];
                     const bool altUncertain = kAlt && exactAltitude && groundSlope - tolG <= Hc[u];
                     if (verdictUncertain || altUncertain) tally.uncertain.push_back(std::size_t(rowOff + kSx * u));
                     // The altitude (the sweep's estimate where not re-checked) in double from

@@ -375,10 +375,8 @@ TEST_CASE("exact method on rough random terrain with nodata: R3 on every cell fo
 TEST_CASE("exact method: blockers next to a low observer settle the cells they hide (the near-observer bound), R3 on every cell") {
     // Flat ground seen from 2 m with a few 30 m spikes 2 to 4 cells from the observer: each hides
     // a narrow wedge. L, a min over the sweep's tree, goes around a spike (the tree's paths from
-    // a cell in the wedge also pass beside it), so the plain bracket (the altitude run, whose
-    // kernel has no near-observer bound) re-checks the hidden cells; the verdict run's bound
-    // along rays from the observer (SlopeSweep::nearBounds) settles them: fewer than half the
-    // plain kernel's re-checks are left.
+    // a cell in the wedge also pass beside it), so the bracket alone re-checks the hidden cells;
+    // the bound along rays from the observer (SlopeSweep::nearBounds) settles them.
     Heightfield h = grid(161, 161, 30.0, 30.0, 0.0f);
     const glm::ivec2 o(80, 80);
     for (glm::ivec2 s : {glm::ivec2(82, 81), glm::ivec2(77, 83), glm::ivec2(80, 77), glm::ivec2(84, 80), glm::ivec2(79, 79)})
@@ -390,11 +388,12 @@ TEST_CASE("exact method: blockers next to a low observer settle the cells they h
         CHECK(exactWrong(h, v, opt) == 0);
         const std::size_t hidden = h.count() - v.visibleCount;
         CHECK(hidden > h.count() / 10);
-        opt.lowestVisible = true;  // the plain kernel: the same bracket without the near bound
-        const Viewshed plain = computeViewshed(h, o, opt);
-        CHECK(plain.visibleCount == v.visibleCount);
-        // (The re-checks left are mostly visible cells: H, a max over the tree, has a spike in
-        // the wedge of every cell whose tree reaches it.)
-        CHECK(v.exactChecks * 2 < plain.exactChecks);
+        // Without the bound 21,414 cells were re-checked here (most hidden ones and visible ones
+        // whose H, a max over the tree, holds a spike); with it 8,595, mostly visible ones.
+        CHECK(v.exactChecks < hidden * 3 / 4);
+        opt.lowestVisible = true;  // the altitude run (rowSegment's bracket): the same cells
+        const Viewshed alt = computeViewshed(h, o, opt);
+        CHECK(alt.visibleCount == v.visibleCount);
+        CHECK(alt.exactChecks == v.exactChecks);
     }
 }
