@@ -46,13 +46,11 @@ struct ViewshedOptions {
     // Sweep: grid lines crossed exactly (R3) before the swept slope is interpolated (eq. 2.3 taken
     // that many lines at a time; 1 = the classic one-line sweep). More lines, fewer wrong cells
     // (over the 15 cases of bench_viewshed: 16393 wrong with 1, 10574 with 2, 7706 with 4, 6136
-    // with 6) at a cost that grows with it. Default 4: within 1.5 x the compute of the one-line
-    // sweep as it was when the count was chosen (1.30x the frozen kernel of
-    // tests/bench/terrain_sweep_reference.h); the one-line sweep has since become 1.75x faster
-    // on its own (rows interleaved), and 4 lines, with the four quadrants sharing each
-    // crossing's geometry, are 1.65x that on one thread, 1.85-1.9x on two (N48W125; over issue
-    // 12's 1.5x: docs/viewshed.md, "Line count"). 1 .. 64; ignored by the exact method.
-    int sweepLines = 4;
+    // with 6) at a cost that grows with it. Default 2: the most lines within issue 12's bar of
+    // 1.5 x the one-line sweep's compute (bench_viewshed N48W125, 2 threads: 2 lines 1.32-1.41x,
+    // 3 lines 1.45-1.71x, 4 lines 1.59-1.76x on the quieter runs; docs/viewshed.md, "Line
+    // count"). 1 .. 64; ignored by the exact method.
+    int sweepLines = 2;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
                                             // touches 1 byte a cell of fresh memory instead of 5)
     bool shadowAltitude = false;            // also compute Viewshed::shadowAltitude (4 more bytes a

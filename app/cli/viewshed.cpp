@@ -145,7 +145,8 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
         ->capture_default_str();
     cmd->add_option("--sweep-lines", opts.sweepLines,
                     "sweep: grid lines crossed exactly before the swept slope is interpolated (1 = the one-line "
-                    "sweep, fastest; the default 4: about half its wrong cells for at most 1.5 x its time)")
+                    "sweep, fastest; the default 2: about a third fewer wrong cells for about 1.4 x its time; "
+                    "4: about half for about 1.7 x)")
         ->type_name("N")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
