@@ -48,7 +48,8 @@ struct ViewshedOptions {
     // (over the 15 cases of bench_viewshed: 16393 wrong with 1, 10574 with 2, 7706 with 4, 6136
     // with 6) at a cost that grows with it. Default 2: the most lines within issue 12's bar of
     // 1.5 x the one-line sweep's compute (bench_viewshed N48W125, 2 threads: 2 lines 1.32-1.41x,
-    // 3 lines 1.45-1.71x, 4 lines 1.59-1.76x on the quieter runs; docs/viewshed.md, "Line
+    // 3 lines 1.45-1.71x, 4 lines 1.59-1.76x on the quieter runs, up to 1.56x for 2 lines on a
+    // loaded machine; one thread: 1.35-1.37x, 1.45-1.46x, 1.65-1.66x; docs/viewshed.md, "Line
     // count"). 1 .. 64; ignored by the exact method.
     int sweepLines = 2;
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
