@@ -893,7 +893,7 @@ struct SlopeSweep {
     // a subset of its crossings; a column whose interval meets a nodata node is left out: that
     // crossing may not count). The y-dominant octant mirrors it (rows, u/t). Heights
     // interpolated in float are lowered by 4u |z| first, their rounding.
-    static constexpr int kNearBins = 1024;
+    static constexpr int kNearBins = 256;
     static constexpr int kNearColumns = 5;
 
     // near[0 .. kNearBins] of quadrant (sx, sy), octant yDominant, over uMax x tMax nodes.
@@ -901,43 +901,45 @@ struct SlopeSweep {
         const float fccd = float(ccd), fzo = float(zo), absZo = std::abs(fzo);
         const float fcx = float(cx), fcy = float(cy);
         const float ninf = -std::numeric_limits<float>::infinity();
-        // Node (a, y) of the octant's local frame: a along the dominant axis.
-        auto z = [&](int a, int y) {
-            const int i = oc + sx * (yDominant ? y : a), j = orow + sy * (yDominant ? a : y);
-            return dem.z[dem.index(i, j)];
-        };
         const int aMax = std::min(kNearColumns, yDominant ? tMax : uMax), yMax = yDominant ? uMax : tMax;
+        // The nodes (a, y), a = 1 .. aMax along the dominant axis, y = 0 .. min(a, yMax), once.
+        float zn[kNearColumns + 1][kNearColumns + 1];
+        for (int a = 1; a <= aMax; ++a)
+            for (int y = 0; y <= std::min(a, yMax); ++y) {
+                const int i = oc + sx * (yDominant ? y : a), j = orow + sy * (yDominant ? a : y);
+                zn[a][y] = dem.z[dem.index(i, j)];
+            }
         const float ca = yDominant ? fcy : fcx, cyy = yDominant ? fcx : fcy;
         for (int b = 0; b <= kNearBins; ++b) {
             const float r1 = std::max(0.0f, float(b - 1) / kNearBins), r2 = std::min(1.0f, float(b + 2) / kNearBins);
+            // Distances along the ratios r1, r2 per unit of a: d = a sqrt(ca^2 + (r cyy)^2).
+            const float s1 = std::sqrt(ca * ca + (r1 * cyy) * (r1 * cyy)), s2 = std::sqrt(ca * ca + (r2 * cyy) * (r2 * cyy));
+            const float is1 = 1.0f / s1, is2 = 1.0f / s2;
             float best = ninf;
             for (int a = 1; a <= aMax; ++a) {
                 const float y1 = float(a) * r1, y2 = float(a) * r2;
                 const int j1 = int(y1), j2 = std::min(int(std::ceil(y2)), a);
                 if (j2 > yMax) break;
+                const float* zc = zn[a];
                 float top = 0.0f;
                 bool nodata = false;
                 for (int jj = j1; jj <= j2; ++jj) {
-                    const float v = z(a, jj);
-                    nodata |= v != v;
-                    top = std::max(top, std::abs(v));
+                    nodata |= zc[jj] != zc[jj];
+                    top = std::max(top, std::abs(zc[jj]));
                 }
                 if (nodata) continue;
                 auto at = [&](float y) {  // linear along the column between its two nodes
                     const int j = std::min(int(y), j2 - (j2 > j1 ? 1 : 0));
                     const float f = y - float(j);
-                    return j + 1 <= j2 ? (1.0f - f) * z(a, j) + f * z(a, j + 1) : z(a, j);
+                    return j + 1 <= j2 ? (1.0f - f) * zc[j] + f * zc[j + 1] : zc[j];
                 };
-                const float e1 = at(y1), e2 = at(y2);
-                // The nodes strictly inside [y1, y2] are in lo already; the ends replace the outer nodes.
-                float inner = std::numeric_limits<float>::infinity();
+                // The least height on [y1, y2]: an end's, or a node's strictly between.
+                float zmin = std::min(at(y1), at(y2));
                 for (int jj = j1 + 1; jj < j2; ++jj)
-                    if (float(jj) > y1 && float(jj) < y2) inner = std::min(inner, z(a, jj));
-                float zmin = std::min(std::min(e1, e2), inner);
+                    if (float(jj) > y1 && float(jj) < y2) zmin = std::min(zmin, zc[jj]);
                 zmin -= 4.0f / 16777216.0f * top;
-                const float dx = float(a) * ca, dy1 = y1 * cyy, dy2 = y2 * cyy;
-                const float d1 = std::sqrt(dx * dx + dy1 * dy1), d2 = std::sqrt(dx * dx + dy2 * dy2);
-                const float bound = slopeLower(zmin, fzo, fccd, absZo, d1, d2, 1.0f / d1, 1.0f / d2);
+                const float fa = float(a), ia = 1.0f / fa;
+                const float bound = slopeLower(zmin, fzo, fccd, absZo, fa * s1, fa * s2, ia * is1, ia * is2);
                 best = bound > best ? bound : best;
             }
             near[b] = best;
