@@ -552,7 +552,7 @@ CLI::App* addContoursCommand(CLI::App& parent, ContoursCommandOptions& opts) {
                     "Earth curvature and refraction (default 0.85714; 0 = off)")
         ->type_name("CC")
         ->group(demGroup);
-    cmd->add_option("--sweep-lines", opts.sweepLines, "sweep: grid lines crossed exactly (default 2, as viewshed)")
+    cmd->add_option("--sweep-lines", opts.sweepLines, "sweep: grid lines crossed exactly (default 4, as viewshed's altitude modes)")
         ->type_name("N")
         ->group(demGroup);
     cmd->add_flag("--hidden-horizons", opts.hiddenHorizons,

@@ -145,11 +145,11 @@ CLI::App* addViewshedCommand(CLI::App& parent, ViewshedCommandOptions& opts) {
         ->capture_default_str();
     cmd->add_option("--sweep-lines", opts.sweepLines,
                     "sweep: grid lines crossed exactly before the swept slope is interpolated (1 = the one-line "
-                    "sweep, fastest; the default 2: about a third fewer wrong cells for about 1.4 x its time; "
-                    "4: about half for about 1.7 x)")
+                    "sweep, fastest). Default 2 with --mode visibility: about a third fewer wrong cells for about "
+                    "1.4 x its time; 4 with height, ground and psi: about half, for about 1.7 x, and a lowest "
+                    "visible altitude closer than gdal's DEM mode")
         ->type_name("N")
-        ->check(CLI::Range(1, 64))
-        ->capture_default_str();
+        ->check(CLI::Range(1, 64));
     cmd->add_option("--visible-value", opts.visibleValue, "Visibility mode: value of visible cells (gdal -vv)")
         ->type_name("V")
         ->capture_default_str();
@@ -212,7 +212,7 @@ int runViewshed(const ViewshedCommandOptions& opts, std::ostream& out, std::ostr
     vo.threads = opts.threads;
     vo.lowestVisible = mode != OutputMode::Visibility;  // the altitude only for height/ground/psi
     vo.exactHeights = vo.lowestVisible;                 // with --method exact: R3's on every cell
-    vo.sweepLines = opts.sweepLines;
+    vo.sweepLines = opts.sweepLines > 0 ? opts.sweepLines : defaultSweepLines(vo.lowestVisible);
     checkViewshedOptions(vo);  // the engine's checks, named by the options here
     const std::uint8_t vv = byteOption("--visible-value", opts.visibleValue);
     const std::uint8_t iv = byteOption("--invisible-value", opts.invisibleValue);

@@ -87,7 +87,7 @@ struct ViewshedCommandOptions {
     std::string curvatureCoefficient = "0.85714";
     std::string mode = "visibility";
     std::string method = "sweep";
-    int sweepLines = ViewshedOptions{}.sweepLines;  // --sweep-lines (ViewshedOptions::sweepLines)
+    int sweepLines = 0;  // --sweep-lines; 0: not given, defaultSweepLines(the mode computes an altitude)
     std::string visibleValue = "255";
     std::string invisibleValue = "0";
     std::string outOfRangeValue = "0";

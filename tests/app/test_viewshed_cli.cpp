@@ -78,6 +78,30 @@ TEST_CASE("viewshed --help") {
         CHECK(r.out.find(opt) != std::string::npos);
 }
 
+TEST_CASE("viewshed: the default --sweep-lines follows the mode (2 for visibility, 4 for the altitude modes), as the stats say") {
+    // engine/terrain.h, defaultSweepLines: the states alone within the compute budget, the lowest
+    // visible altitude at the line count whose heights beat gdal's DEM mode.
+    TempDir tmp;
+    writeWallDem(tmp / "wall.tif");
+    struct Want {
+        std::string args;
+        int lines;
+    };
+    for (const Want& w : {Want{"", defaultSweepLines(false)}, Want{"--mode height", defaultSweepLines(true)},
+                          Want{"--mode ground", defaultSweepLines(true)}, Want{"--mode psi", defaultSweepLines(true)},
+                          Want{"--sweep-lines 3", 3}, Want{"--mode height --sweep-lines 1", 1}}) {
+        CAPTURE(w.args);
+        const std::string out = tmp / "o.tif", stats = tmp / "s.json";
+        Run r = viewshed(tmp, q(tmp / "wall.tif") + " --observer-cell 5,10 " + w.args + " --out " + q(out) + " --stats " +
+                                  q(stats));
+        REQUIRE(r.rc == 0);
+        CHECK(nlohmann::json::parse(slurp(stats))["sweep_lines"] == w.lines);
+    }
+    CHECK(defaultSweepLines(false) == 2);
+    CHECK(defaultSweepLines(true) == 4);
+    CHECK(ViewshedOptions{}.sweepLines == defaultSweepLines(ViewshedOptions{}.lowestVisible));
+}
+
 TEST_CASE("viewshed: a wall hides what lies behind it (visibility mode, both methods, stats)") {
     TempDir tmp;
     writeWallDem(tmp / "wall.tif");

@@ -240,6 +240,7 @@ int runHeights(const std::vector<Case>& cases, const std::vector<std::string>& f
         vo.curvatureCoefficient = cc;
         vo.threads = threads;
         vo.lowestVisible = true;
+        vo.sweepLines = defaultSweepLines(true);  // as `viewshed --mode height`
         vo.exactHeights = true;  // (the exact run: R3's altitude on every cell)
         Viewshed sweep, exact;
         double sweepMs = 1e300, exactMs = 1e300, exactRecheckMs = 0;
@@ -362,7 +363,7 @@ int main(int argc, char** argv) {
     std::vector<int> beatsGdalPerL(nL, 0);
     double gdalMsTotal = 0, gdalMsBig = 0, exactMsTotal = 0, exactMsBig = 0, sweepMsTotal = 0, sweepMsBig = 0,
            floorMsBig = 0;
-    const int defaultLines = ViewshedOptions{}.sweepLines;
+    const int defaultLines = defaultSweepLines(false);  // (the states alone, as `viewshed --mode visibility`)
     for (const Case& cs : cases) {
         if (!filters.empty() &&
             std::none_of(filters.begin(), filters.end(), [&](const std::string& f) { return cs.name.find(f) != std::string::npos; }))
@@ -389,6 +390,7 @@ int main(int argc, char** argv) {
         vo.curvatureCoefficient = cc;
         vo.threads = threads;
         vo.lowestVisible = false;  // visibility alone, as `vantage viewshed` in its default mode (and gdal)
+        vo.sweepLines = defaultLines;  // and its default line count
         Viewshed sweep, exact;
         double sweepMs = 1e300, exactMs = 1e300, exactRecheckMs = 0;
         for (int k = 0; k < repeat; ++k) {
