@@ -15,11 +15,13 @@
 // curvature drop c(d) = cc d^2 / 12741994. A nodata node makes z(x') NaN: that crossing never
 // blocks (the NaN comparison drops it), but S still flows through nodata cells.
 //
-// Exact method. The sweep also carries a bracket [S_lo, S_hi] (min / max instead of the linear
-// interpolation of S); cells whose own slope falls inside the bracket (widened by a float
-// tolerance) are re-checked by the exact R3 line of sight. The bracket is a heuristic, not a
-// proven bound; tests/engine/test_terrain.cpp checks exact == brute-force R3 on every cell of
-// real DEMs and synthetic worst cases.
+// Exact method. The sweep also carries a bracket [L, H] of R3's S per cell, proven
+// (engine/terrain_sweep.h, "The exact method's bracket": L and H bound every ray through the
+// cell's crossed segment, with min / max where S is interpolated, and L is raised by a bound along
+// rays from the observer, nearBounds); cells whose own slope, widened by its float rounding bound,
+// meets the bracket are re-checked by the exact R3 line of sight. tests/engine/test_terrain.cpp and
+// test_terrain_exact.cpp check exact == brute-force R3 on every cell of real DEMs and synthetic
+// worst cases.
 #include "engine/terrain.h"
 
 #include "engine/error.h"

@@ -109,7 +109,7 @@ struct SlopeSweep {
         if (shadow) shadow[c] = float(zo + double(s) * D + curv);
         if constexpr (kBracket) {
             // As rowSegment's: the verdict uncertain, or (altitude wanted) the altitude. The
-            // bracket (an axis line's S, here S_lo = S_hi) widened by its rounding (axisErr); the
+            // bracket (an axis line's S, here L = H) widened by its rounding (axisErr); the
             // slopes here in double: a few units of 2^-53 in (|z| + |h_t| + |c| + |z_o|)/D + |slope|,
             // bounded by 1e-14 of it (D >= one cell).
             const double groundSlope = (double(zc) - curv - zo) / D;
@@ -700,7 +700,7 @@ struct SlopeSweep {
             const bool inRange = d2 <= fmd2;
             bool v = targetSlope >= sc;
             // Exact method: the verdict of a cell left out is the bracket's (the target's slope
-            // above S_hi or below S_lo), not the float S's: S, interpolated, may stray out of the
+            // above H or below L), not the float S's: S, interpolated, may stray out of the
             // bracket by its roundings. (Re-checked cells get R3's.)
             if constexpr (kBracket) v = targetSlope > Hc[u];
             const std::uint8_t code = !valid ? std::uint8_t(CellState::NoData)
@@ -740,7 +740,7 @@ struct SlopeSweep {
                     // the float inputs: sc D is exact there and nothing is left to contract, so
                     // every kernel (with the shadow or not) gives the same bits; GCC fuses the
                     // float expression above differently from one kernel to another. With exact
-                    // heights and the ground's slope above S_hi, the altitude is the ground.
+                    // heights and the ground's slope above H, the altitude is the ground.
                     if constexpr (kAlt)
                         al[kSx * u] = exactAltitude && !altUncertain
                                           ? zc
