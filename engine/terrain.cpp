@@ -101,7 +101,7 @@ struct ViewshedSolver::Impl {
     std::vector<float> invU, fracU, invFracU;
     std::vector<float> axis[4];  // S on the half-lines +x, -x, +y, -y (index: distance)
     QuadrantRing rings[4];
-    std::vector<float> nearBins[4][2];  // SlopeSweep::nearBounds (exact method, verdict alone)
+    std::vector<float> nearBins[4][2];  // SlopeSweep::nearBounds (exact method)
     parallel::RowChains<4> scheduler;
     std::vector<std::size_t> uncertain;
 
@@ -208,13 +208,11 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                 r.dist.resize(r.s.size());
                 r.invDist.resize(r.s.size());
                 sw.nodeDistances(0, 0, r.uMax + 1, r.dist.data() + r.slot(0), r.invDist.data() + r.slot(0));
-                {  // the near-observer lower bounds of the two octants
-                    for (int oct = 0; oct < 2; ++oct) {
-                        std::vector<float>& nb = nearBins[q][oct];
-                        nb.resize(SlopeSweep::kNearBins + 1);
-                        sw.nearBounds(r.sx, r.sy, oct == 1, r.uMax, r.tMax, nb.data());
-                        sw.nearLo[q][oct] = nb.data();
-                    }
+                for (int oct = 0; oct < 2; ++oct) {  // the near-observer lower bounds of the two octants
+                    std::vector<float>& nb = nearBins[q][oct];
+                    nb.resize(SlopeSweep::kNearBins + 1);
+                    sw.nearBounds(r.sx, r.sy, oct == 1, r.uMax, r.tMax, nb.data());
+                    sw.nearLo[q][oct] = nb.data();
                 }
             }
             // Row 0: the x half-line.
