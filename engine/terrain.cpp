@@ -207,7 +207,7 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
                 // The nodes' distances (bracketRow, rowSegment's bracket), row 0's here.
                 r.dist.resize(r.s.size());
                 r.invDist.resize(r.s.size());
-                sw.nodeDistances(0, 0, r.uMax + 1, r.dist.data() + r.slot(0), r.invDist.data() + r.slot(0));
+                sw.ringDistances(r, 0, 1, r.uMax + 1);
                 for (int oct = 0; oct < 2; ++oct) {  // the near-observer lower bounds of the two octants
                     std::vector<float>& nb = nearBins[q][oct];
                     nb.resize(SlopeSweep::kNearBins + 1);

@@ -44,6 +44,7 @@ struct QuadrantRing {
     SweepVector<float> s, lo, hi;  // rows x stride; lo/hi: Exact only
     SweepVector<float> dist, invDist;  // the nodes' distances and their inverses (bracketRow)
     std::size_t slot(int t) const { return std::size_t(t % rows) * stride; }
+    int index() const { return (sx < 0 ? 1 : 0) + (sy < 0 ? 2 : 0); }  // SlopeSweep::nearLo's
 };
 
 // Per-solve constants and outputs of the sweep kernels.
@@ -689,9 +690,7 @@ struct SlopeSweep {
 
         [[maybe_unused]] const float absZo = std::abs(fzo), absHtZo = std::abs(fht) + absZo;  // (bracket)
         // Classification of (u, t) with swept slope sc: see classify(); branch-free.
-        [[maybe_unused]] const int quad = (q.sx < 0 ? 1 : 0) + (q.sy < 0 ? 2 : 0);
-        [[maybe_unused]] const float* nearX = kBracket ? nearLo[quad][0] : nullptr;
-        [[maybe_unused]] const float* nearY = kBracket ? nearLo[quad][1] : nullptr;
+        [[maybe_unused]] const int quad = q.index();
         auto finish = [&](int u, float d2, float D, float invD, float sc, std::size_t& visCount) {
             const float zc = Zc[kSx * u];
             const float curv = fccd * d2;
@@ -726,12 +725,7 @@ struct SlopeSweep {
                     const float groundSlope = (zc - curv - fzo) * invD;
                     const float tolT = err, tolG = err;
                     // L raised by the near-observer bound, as bracketRow's (the same cells re-checked).
-                    float near = -std::numeric_limits<float>::infinity();
-                    if (u > t) {
-                        if (nearX && u > kNearColumns) near = nearX[int(float(t) * invU[u] * float(kNearBins))];
-                    } else if (nearY && t > kNearColumns) {
-                        near = nearY[int(float(u) * invU[t] * float(kNearBins))];
-                    }
+                    const float near = nearLower(quad, u, t);
                     const float lower = Lc[u] > near ? Lc[u] : near;
                     const bool verdictUncertain = targetSlope + tolT >= lower && targetSlope - tolT <= Hc[u];
                     const bool altUncertain = kAlt && exactAltitude && groundSlope - tolG <= Hc[u];
@@ -766,10 +760,7 @@ struct SlopeSweep {
         };
         // The distance of node (i, r) of the quadrant and its inverse, r = t, t - 1, t - 2: row t's
         // written to the ring here, as bracketRow does (the same floats).
-        if constexpr (kBracket) {
-            if (u0 == 1) nodeDistances(t, 0, 1, q.dist.data() + q.slot(t), q.invDist.data() + q.slot(t));
-            nodeDistances(t, u0, u1, q.dist.data() + q.slot(t) + u0, q.invDist.data() + q.slot(t) + u0);
-        }
+        if constexpr (kBracket) ringDistances(q, t, u0, u1);
         [[maybe_unused]] auto nodeDist = [&](int i, int r) { return q.dist[q.slot(r) + std::size_t(i)]; };
         [[maybe_unused]] auto nodeInv = [&](int i, int r) { return q.invDist[q.slot(r) + std::size_t(i)]; };
         [[maybe_unused]] const float* __restrict Zpp =
@@ -946,15 +937,6 @@ struct SlopeSweep {
         }
     }
 
-    // ---- The exact method's bracket laid out for speed (issue 12) ----
-    // rowSegment<kSx, true, false, false>'s L, H, states and re-check list (the verdict alone: no
-    // altitude, no shadow), the same bounds (slopeLower, slopeUpper) without the swept slope S,
-    // which only the altitudes read. Positions in blocks of kBlock: the rows' heights copied
-    // forward (the quadrants with sx = -1 read them in reverse, which GCC does not vectorise), the
-    // nodes' distances of rows t - 2 .. t in loops of their own, the y-dominant L and H (no
-    // dependence along the row), the x-dominant bounds vectorised and only the two chains
-    // L = max(lower, min(L(u - 1, t), L(u - 1, t - 1))), H = max(upper, H(u - 1, t - 1), H(u - 1, t))
-    // sequential, then the classification.
     // Distances of nodes (u, t), u in [ub, ue), of a quadrant and their inverses (float, as the
     // cells' own in rowSegment), to d[u - ub], inv[u - ub].
     void nodeDistances(int t, int ub, int ue, float* __restrict d, float* __restrict inv) const {
@@ -966,7 +948,38 @@ struct SlopeSweep {
             inv[u - ub] = 1.0f / d[u - ub];
         }
     }
+    // Row t's node distances (positions [u0, u1), and 0 with u0 = 1) into the ring's slot of row t,
+    // where the bracket kernels read rows t - 1 and t - 2 back.
+    void ringDistances(QuadrantRing& q, int t, int u0, int u1) const {
+        float* d = q.dist.data() + q.slot(t);
+        float* inv = q.invDist.data() + q.slot(t);
+        if (u0 == 1) nodeDistances(t, 0, 1, d, inv);
+        nodeDistances(t, u0, u1, d + u0, inv + u0);
+    }
 
+    // The near-observer bound (nearBounds) of cell (u, t) of quadrant quad (QuadrantRing::index):
+    // its bin's, for a cell beyond the bound's columns (rows) of its octant; -inf elsewhere or
+    // without the tables.
+    float nearLower(int quad, int u, int t) const {
+        const float* nx0 = nearLo[quad][0];
+        const float* ny0 = nearLo[quad][1];
+        if (u > t) {
+            if (nx0 && u > kNearColumns) return nx0[int(float(t) * invU[u] * float(kNearBins))];
+        } else if (ny0 && t > kNearColumns) {
+            return ny0[int(float(u) * invU[t] * float(kNearBins))];
+        }
+        return -std::numeric_limits<float>::infinity();
+    }
+
+    // ---- The exact method's bracket laid out for speed (issue 12) ----
+    // rowSegment<kSx, true, false, false>'s L, H, states and re-check list (the verdict alone: no
+    // altitude, no shadow), the same bounds (slopeLower, slopeUpper) without the swept slope S,
+    // which only the altitudes read. Positions in blocks of kBlock: the rows' heights copied
+    // forward (the quadrants with sx = -1 read them in reverse, which GCC does not vectorise), the
+    // nodes' distances of rows t - 2 .. t in loops of their own, the y-dominant L and H (no
+    // dependence along the row), the x-dominant bounds vectorised and only the two chains
+    // L = max(lower, min(L(u - 1, t), L(u - 1, t - 1))), H = max(upper, H(u - 1, t - 1), H(u - 1, t))
+    // sequential, then the classification.
     template <int kSx>
     void bracketRow(QuadrantRing& q, int t, int u0, int u1, const float* axisY, Tally& tally) const {
         const int nx = dem.nx;
@@ -990,19 +1003,18 @@ struct SlopeSweep {
         }
         // The nodes' distances: row t's written to the ring here (positions [u0, u1); 0 with
         // u0 = 1), rows t - 1 and t - 2 read from it (indexed by u).
-        float* __restrict Dt = q.dist.data() + q.slot(t);
-        float* __restrict It = q.invDist.data() + q.slot(t);
+        ringDistances(q, t, u0, u1);
+        const float* __restrict Dt = q.dist.data() + q.slot(t);
+        const float* __restrict It = q.invDist.data() + q.slot(t);
         const float* __restrict D1 = q.dist.data() + q.slot(t - 1);
         const float* __restrict I1 = q.invDist.data() + q.slot(t - 1);
         const float* __restrict D2 = t >= 2 ? q.dist.data() + q.slot(t - 2) : D1;
         const float* __restrict I2 = t >= 2 ? q.invDist.data() + q.slot(t - 2) : I1;
-        if (u0 == 1) nodeDistances(t, 0, 1, Dt, It);
-        nodeDistances(t, u0, u1, Dt + u0, It + u0);
         // Heights at index u - ub + 2 (positions ub - 2 .. ue - 1), forward.
         constexpr int W = kBlock + 2;
         alignas(64) float zc[W], zp[W], zpp[W];
         alignas(64) float lb[kBlock], lbHi[kBlock], hb[kBlock], LN[kBlock];
-        const int quad = (q.sx < 0 ? 1 : 0) + (q.sy < 0 ? 2 : 0);
+        const int quad = q.index();
         alignas(64) std::uint8_t codes[kBlock], recheck[kBlock + 8];
         std::size_t vis = 0;
         for (int ub = u0; ub < u1; ub += kBlock) {
@@ -1119,22 +1131,7 @@ struct SlopeSweep {
                     Hc[xb + i] = h;
                 }
             }
-            // The near-observer bound of the block's cells (-inf where absent or u, t <= kNearColumns).
-            {
-                const float* nx0 = nearLo[quad][0];
-                const float* ny0 = nearLo[quad][1];
-                const float ninf = -std::numeric_limits<float>::infinity();
-                const float fb = float(kNearBins), ft = float(t), invT = invU[t];
-                for (int u = ub; u < ue; ++u) {
-                    float v = ninf;
-                    if (u > t) {
-                        if (nx0 && u > kNearColumns) v = nx0[int(ft * invU[u] * fb)];
-                    } else if (ny0 && t > kNearColumns) {
-                        v = ny0[int(float(u) * invT * fb)];
-                    }
-                    LN[u - ub] = v;
-                }
-            }
+            for (int u = ub; u < ue; ++u) LN[u - ub] = nearLower(quad, u, t);  // the near-observer bound
             // Classification (rowSegment's finish): the bracket's verdict; re-checked where the
             // target's slope, widened by its rounding bound, meets [max(L, near), H].
             unsigned v = 0;
