@@ -338,8 +338,6 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
     out.exactChecks = exact ? uncertain.size() : 0;
 }
 
-int defaultSweepLines(bool altitude) { return altitude ? 4 : 2; }
-
 Viewshed computeViewshed(const Heightfield& dem, glm::ivec2 obs, const ViewshedOptions& opt) {
     ViewshedSolver solver;
     Viewshed out;

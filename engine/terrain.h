@@ -36,6 +36,17 @@ enum class ViewshedMethod { Sweep, Exact };
 std::string_view viewshedMethodName(ViewshedMethod m);
 ViewshedMethod parseViewshedMethod(std::string_view s);  // "sweep" | "exact"; InputError otherwise
 
+// The default line count (ViewshedOptions::sweepLines) for a sweep that computes the lowest
+// visible altitude (altitude) or the states alone:
+//  - states alone: 2, the most lines within issue 12's bar of 1.5 x the one-line sweep's compute
+//    (bench_viewshed N48W125, 2 threads: 2 lines 1.32-1.41x, 3 lines 1.45-1.71x, 4 lines
+//    1.59-1.76x on the quieter runs, up to 1.56x for 2 lines on a loaded machine; one thread:
+//    1.35-1.37x, 1.45-1.46x, 1.65-1.66x; docs/viewshed.md, "Line count");
+//  - with the altitude: 4, the fewest lines whose altitude has a lower mean error than
+//    gdal_viewshed's DEM mode on all 15 bench cases (with 2 lines it is worse on N42E001 oz 2,
+//    191.8 m against 141.1, and N48W125 oz 2, 64.0 against 60.6: bench_viewshed --heights).
+constexpr int defaultSweepLines(bool altitude) { return altitude ? 4 : 2; }
+
 struct ViewshedOptions {
     double observerHeight = 2.0;            // above the ground at the observer's cell (gdal -oz)
     double targetHeight = 0.0;              // above the ground at each target (gdal -tz)
@@ -49,7 +60,7 @@ struct ViewshedOptions {
     // with 6) at a cost that grows with it. 1 .. 64; ignored by the exact method. The default
     // follows what is computed (defaultSweepLines): 4 here, where the lowest visible altitude is
     // (lowestVisible's default), 2 for the states alone (`viewshed --mode visibility`).
-    int sweepLines = 4;
+    int sweepLines = defaultSweepLines(true);
     bool lowestVisible = true;              // also compute Viewshed::lowestVisible (visibility alone
                                             // touches 1 byte a cell of fresh memory instead of 5)
     bool shadowAltitude = false;            // also compute Viewshed::shadowAltitude (4 more bytes a
@@ -67,17 +78,6 @@ struct ViewshedOptions {
 
 // Per cell.
 enum class CellState : std::uint8_t { Invisible = 0, Visible = 1, OutOfRange = 2, NoData = 3 };
-
-// The default line count (ViewshedOptions::sweepLines) for a sweep that computes the lowest
-// visible altitude (altitude) or the states alone:
-//  - states alone: 2, the most lines within issue 12's bar of 1.5 x the one-line sweep's compute
-//    (bench_viewshed N48W125, 2 threads: 2 lines 1.32-1.41x, 3 lines 1.45-1.71x, 4 lines
-//    1.59-1.76x on the quieter runs, up to 1.56x for 2 lines on a loaded machine; one thread:
-//    1.35-1.37x, 1.45-1.46x, 1.65-1.66x; docs/viewshed.md, "Line count");
-//  - with the altitude: 4, the fewest lines whose altitude has a lower mean error than
-//    gdal_viewshed's DEM mode on all 15 bench cases (with 2 lines it is worse on N42E001 oz 2,
-//    191.8 m against 141.1, and N48W125 oz 2, 64.0 against 60.6: bench_viewshed --heights).
-int defaultSweepLines(bool altitude);
 
 struct Viewshed {
     int nx = 0, ny = 0;
