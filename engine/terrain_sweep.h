@@ -551,6 +551,34 @@ struct SlopeSweep {
         for (int k = NQ; k < NQ + NM; ++k) linesTail<kMx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
     }
 
+    // S(u, t) = max(bk, (1 - w) S(u - K, t - 1) + w S(u - K, t)), w = (u - K t)/u, for u from u0
+    // (> K t: w > 0) while a whole group of K positions fits before ue; returns where it stopped.
+    // The K chains (u mod K) are carried in registers, a group of K positions a step (GCC makes
+    // the group's lanes one vector for K = 2, 4, 8). The loop it replaces read S(u - K, t) back
+    // from memory, so each step waited on a store-to-load forward: perf (N48W125, 4 lines, one
+    // thread) put 45 % of linesTail there. The same operations per cell, in the same order, as
+    // the loop after it (the remainder and the other counts): the same bits.
+    template <int K>
+    static int lineChains(const float* __restrict sp, float* __restrict Sc, const float* __restrict bk,
+                          const float* __restrict iu, int t, int ub, int u, int ue) {
+        float cur[K];
+        for (int j = 0; j < K; ++j) cur[j] = Sc[u - K + j];
+        for (; u + K <= ue; u += K) {
+            float w[K], a[K], b[K];
+            for (int j = 0; j < K; ++j) {
+                w[j] = float(u + j - K * t) * iu[u + j];
+                a[j] = (1.0f - w[j]) * sp[u + j - K];
+                b[j] = bk[u + j - ub];
+            }
+            for (int j = 0; j < K; ++j) {
+                const float sI = std::fma(w[j], cur[j], a[j]);
+                cur[j] = b[j] > sI ? b[j] : sI;
+                Sc[u + j] = cur[j];
+            }
+        }
+        return u;
+    }
+
     // The rest of linesBlock for quadrant q: S at the K-th line, S, the classification; bk: the max
     // crossing slopes, Dv, invDv, d2v: the distances (index u - ub). Not inlined: one compiled
     // copy serves one quadrant and two, so both run the same instructions (which multiply-adds
@@ -605,7 +633,16 @@ struct SlopeSweep {
             for (int u = ub; u < seqBegin; ++u) Sc[u] = bk[u - ub] > si[u - ub] ? bk[u - ub] : si[u - ub];
             if (seqBegin < ue) {
                 const float* __restrict sp = q.s.data() + q.slot(t - 1);
-                for (int u = seqBegin; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
+                int u = seqBegin;
+                switch (K) {  // the common counts with the chains in registers (lineChains)
+                    case 2: u = lineChains<2>(sp, Sc, bk, iu, t, ub, u, ue); break;
+                    case 3: u = lineChains<3>(sp, Sc, bk, iu, t, ub, u, ue); break;
+                    case 4: u = lineChains<4>(sp, Sc, bk, iu, t, ub, u, ue); break;
+                    case 6: u = lineChains<6>(sp, Sc, bk, iu, t, ub, u, ue); break;
+                    case 8: u = lineChains<8>(sp, Sc, bk, iu, t, ub, u, ue); break;
+                    default: break;
+                }
+                for (; u < ue; ++u) {  // S(u, t) from S(u - K, t): K independent chains
                     const int r = u - K * t;
                     const float w = float(r) * iu[u];
                     const float s0 = sp[u - K], s1 = Sc[u - K];
