@@ -100,11 +100,20 @@ struct EpochWake {
 // (its storage is reused: a ring of rows). Positions of a row are 1 .. end - 1.
 //
 // Scheduling: a thread owns at most one row per chain and works on whichever of its rows is
-// ready, claiming the next row of a chain when it owns none there. The chains are independent,
-// so a thread that would wait on a row held by a descheduled thread (cores shared with other
-// processes) works elsewhere; it sleeps only when nothing it owns or can claim is ready (until
-// anything progresses: EpochWake). The first unfinished row of a chain is always ready, so this
-// cannot deadlock. The progress counters are kept between runs (no allocation per solve).
+// ready, claiming the next row of a chain when it owns none there. It stays on a chain while
+// that chain has work ready for it: a row finished, it claims the next row at once (ready, as
+// the row it depends on is the one it just finished), and it moves to the next chain only when
+// blocked or the chain is exhausted. Thread tid starts on chain tid N / threads, so threads
+// spread over the chains and, the chains being about equal, each sweeps its own without
+// waiting on another thread or reading rows another core just wrote. (Before, a thread left a
+// chain after every row, so two threads ended up interleaving their rows in every chain, each
+// waiting chunk by chunk on the other's previous row: the 1-line terrain sweep on N48W125
+// ran 5.1 ms on 2 threads against 5.7-5.9 on one; now 2.9-3.5 ms; issue 12.) The chains are
+// independent, so a thread that would wait on a row held by a descheduled thread (cores shared
+// with other processes) works elsewhere; it sleeps only when nothing it owns or can claim is
+// ready (until anything progresses: EpochWake). The first unfinished row of a chain is always
+// ready, so this cannot deadlock. The progress counters are kept between runs (no allocation
+// per solve).
 template <int N>
 class RowChains {
 public:
@@ -134,40 +143,49 @@ public:
         runThreads(threads, [&](int tid) {
             int ownRow[N] = {}, ownU0[N] = {};
             bool announced = false;
+            const int offset = int((long(tid) * N / threads) % N);  // the chain this thread starts on
             while (true) {
                 const int epochSeen = wake.epoch.load(std::memory_order_acquire);
                 bool worked = false, anyLeft = false;
                 for (int k = 0; k < N; ++k) {
-                    const int q = (k + tid) % N;
+                    const int q = (k + offset) % N;
                     const Chain& c = chains[q];
                     if (empty(c)) continue;
-                    if (ownRow[q] == 0) {
-                        std::atomic<int>& next = progress_[nRows + std::size_t(q)].value;
-                        int claimed = next.load(std::memory_order_acquire);
-                        const int t = claimed + 1;
-                        if (t > c.rows) continue;
+                    // Stay on chain q while it has work ready: a row finished, claim the next one
+                    // (ready: this thread just completed the row it depends on).
+                    while (true) {
+                        if (ownRow[q] == 0) {
+                            std::atomic<int>& next = progress_[nRows + std::size_t(q)].value;
+                            int claimed = next.load(std::memory_order_acquire);
+                            const int t = claimed + 1;
+                            if (t > c.rows) break;
+                            anyLeft = true;
+                            const int need = t - c.claimLag;
+                            if (need >= 1 &&
+                                progress_[std::size_t(base[q] + need - 1)].value.load(std::memory_order_acquire) < c.end)
+                                break;
+                            if (!next.compare_exchange_strong(claimed, t, std::memory_order_acq_rel)) break;
+                            ownRow[q] = t;
+                            ownU0[q] = 1;
+                        }
                         anyLeft = true;
-                        const int need = t - c.claimLag;
-                        if (need >= 1 &&
-                            progress_[std::size_t(base[q] + need - 1)].value.load(std::memory_order_acquire) < c.end)
-                            continue;
-                        if (!next.compare_exchange_strong(claimed, t, std::memory_order_acq_rel)) continue;
-                        ownRow[q] = t;
-                        ownU0[q] = 1;
-                    }
-                    anyLeft = true;
-                    while (ownRow[q] != 0) {
-                        const int t = ownRow[q], u0 = ownU0[q];
-                        const int u1 = std::min(c.end, u0 + chunk);
-                        if (t > 1 &&
-                            progress_[std::size_t(base[q] + t - 2)].value.load(std::memory_order_acquire) < u1)
-                            break;
-                        kernel(tid, q, t, u0, u1);
-                        progress_[std::size_t(base[q] + t - 1)].value.store(u1, std::memory_order_release);
-                        wake.progressed();
-                        worked = true;
-                        ownU0[q] = u1;
-                        if (u1 == c.end) ownRow[q] = 0;
+                        bool blocked = false;
+                        while (ownRow[q] != 0) {
+                            const int t = ownRow[q], u0 = ownU0[q];
+                            const int u1 = std::min(c.end, u0 + chunk);
+                            if (t > 1 &&
+                                progress_[std::size_t(base[q] + t - 2)].value.load(std::memory_order_acquire) < u1) {
+                                blocked = true;
+                                break;
+                            }
+                            kernel(tid, q, t, u0, u1);
+                            progress_[std::size_t(base[q] + t - 1)].value.store(u1, std::memory_order_release);
+                            wake.progressed();
+                            worked = true;
+                            ownU0[q] = u1;
+                            if (u1 == c.end) ownRow[q] = 0;
+                        }
+                        if (blocked) break;
                     }
                 }
                 if (!anyLeft) {

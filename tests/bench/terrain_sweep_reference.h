@@ -21,6 +21,8 @@
 #include "engine/terrain_sweep.h"  // recheckR3 (the exact method's re-check, unchanged)
 
 #include <algorithm>
+#include <atomic>
+#include <memory>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -575,6 +577,119 @@ struct SlopeSweep {
     }
 };
 
+// engine/parallel.h's RowChains as it was when this kernel was frozen (before issue 12's sticky
+// claims: a thread now stays on a chain while it has work there), so that the frozen kernel's
+// times stay those of the kernel it replaced, scheduler included. The thread pool, the progress
+// counters and EpochWake are the engine's (unchanged).
+// N independent chains of rows, computed in chunks of positions by `threads` threads: row t of a
+// chain (t = 1 .. rows) needs row t - 1 of the same chain done up to the end of the chunk it
+// computes (and so every earlier row), and may be started only once row t - claimLag is complete
+// (its storage is reused: a ring of rows). Positions of a row are 1 .. end - 1.
+//
+// Scheduling: a thread owns at most one row per chain and works on whichever of its rows is
+// ready, claiming the next row of a chain when it owns none there. The chains are independent,
+// so a thread that would wait on a row held by a descheduled thread (cores shared with other
+// processes) works elsewhere; it sleeps only when nothing it owns or can claim is ready (until
+// anything progresses: EpochWake). The first unfinished row of a chain is always ready, so this
+// cannot deadlock. The progress counters are kept between runs (no allocation per solve).
+template <int N>
+class FrozenRowChains {
+public:
+    struct Chain {
+        int rows = 0;      // rows 1 .. rows; a chain with rows < 1 or end <= 1 is empty
+        int end = 1;       // one past the last position of a row
+        int claimLag = 1;  // row t may be claimed once row t - claimLag is complete
+    };
+
+    // kernel(tid, chain, t, u0, u1) computes positions [u0, u1) of row t of `chain`.
+    template <class Kernel>
+    void run(int threads, const std::array<Chain, N>& chains, int chunk, Kernel&& kernel) {
+        int base[N] = {};  // progress_[base[q] + t - 1]: positions done on row t of chain q
+        std::size_t nRows = 0;
+        for (int q = 0; q < N; ++q) {
+            base[q] = int(nRows);
+            if (!empty(chains[q])) nRows += std::size_t(chains[q].rows);
+        }
+        // progress_[nRows + q]: the last row of chain q claimed (0: none yet).
+        if (capacity_ < nRows + N) {
+            progress_ = std::make_unique<parallel::ProgressCounter[]>(nRows + N);
+            capacity_ = nRows + N;
+        } else {
+            for (std::size_t k = 0; k < nRows + N; ++k) progress_[k].value.store(0, std::memory_order_relaxed);
+        }
+        parallel::EpochWake wake;
+        parallel::runThreads(threads, [&](int tid) {
+            int ownRow[N] = {}, ownU0[N] = {};
+            bool announced = false;
+            while (true) {
+                const int epochSeen = wake.epoch.load(std::memory_order_acquire);
+                bool worked = false, anyLeft = false;
+                for (int k = 0; k < N; ++k) {
+                    const int q = (k + tid) % N;
+                    const Chain& c = chains[q];
+                    if (empty(c)) continue;
+                    if (ownRow[q] == 0) {
+                        std::atomic<int>& next = progress_[nRows + std::size_t(q)].value;
+                        int claimed = next.load(std::memory_order_acquire);
+                        const int t = claimed + 1;
+                        if (t > c.rows) continue;
+                        anyLeft = true;
+                        const int need = t - c.claimLag;
+                        if (need >= 1 &&
+                            progress_[std::size_t(base[q] + need - 1)].value.load(std::memory_order_acquire) < c.end)
+                            continue;
+                        if (!next.compare_exchange_strong(claimed, t, std::memory_order_acq_rel)) continue;
+                        ownRow[q] = t;
+                        ownU0[q] = 1;
+                    }
+                    anyLeft = true;
+                    while (ownRow[q] != 0) {
+                        const int t = ownRow[q], u0 = ownU0[q];
+                        const int u1 = std::min(c.end, u0 + chunk);
+                        if (t > 1 &&
+                            progress_[std::size_t(base[q] + t - 2)].value.load(std::memory_order_acquire) < u1)
+                            break;
+                        kernel(tid, q, t, u0, u1);
+                        progress_[std::size_t(base[q] + t - 1)].value.store(u1, std::memory_order_release);
+                        wake.progressed();
+                        worked = true;
+                        ownU0[q] = u1;
+                        if (u1 == c.end) ownRow[q] = 0;
+                    }
+                }
+                if (!anyLeft) {
+                    if (announced) wake.sleepers.fetch_sub(1, std::memory_order_relaxed);
+                    break;
+                }
+                if (worked) {
+                    if (announced) {
+                        wake.sleepers.fetch_sub(1, std::memory_order_relaxed);
+                        announced = false;
+                    }
+                    continue;
+                }
+                // Nothing ready: announce the sleep and scan once more (a row finished in
+                // between is then seen), and only then sleep until anything progresses.
+                if (!announced) {
+                    wake.sleepers.fetch_add(1, std::memory_order_seq_cst);
+                    std::atomic_thread_fence(std::memory_order_seq_cst);
+                    announced = true;
+                    continue;
+                }
+                wake.sleep(epochSeen);
+                wake.sleepers.fetch_sub(1, std::memory_order_relaxed);
+                announced = false;
+            }
+        });
+    }
+
+private:
+    static bool empty(const Chain& c) { return c.rows < 1 || c.end <= 1; }
+
+    std::unique_ptr<parallel::ProgressCounter[]> progress_;
+    std::size_t capacity_ = 0;
+};
+
 // engine/terrain.cpp's ViewshedSolver::Impl, frozen (the checks left out): scratch kept between
 // solves, as a repeated caller of the engine's ViewshedSolver has it.
 struct Solver {
@@ -582,7 +697,7 @@ struct Solver {
     std::vector<float> invU, fracU, invFracU;
     std::vector<float> axis[4];  // S on the half-lines +x, -x, +y, -y (index: distance)
     QuadrantRing rings[4];
-    parallel::RowChains<4> scheduler;
+    FrozenRowChains<4> scheduler;
     std::vector<std::size_t> uncertain;
 
     void solve(const Heightfield& dem, glm::ivec2 obs, const ViewshedOptions& opt, Viewshed& out) {
@@ -647,7 +762,7 @@ struct Solver {
             }
             // Quadrants: rows outward (t >= 1); a row depends on the previous row of its quadrant:
             // four independent chains of rows, pipelined on the threads (parallel::RowChains).
-            std::array<parallel::RowChains<4>::Chain, 4> chains{};
+            std::array<FrozenRowChains<4>::Chain, 4> chains{};
             for (int q = 0; q < 4; ++q) {
                 QuadrantRing& r = rings[q];
                 r.sx = (q & 1) ? -1 : 1;
