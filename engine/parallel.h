@@ -103,8 +103,8 @@ struct EpochWake {
 // ready, claiming the next row of a chain when it owns none there. It stays on a chain while
 // that chain has work ready for it: a row finished, it claims the next row at once (ready, as
 // the row it depends on is the one it just finished), and it moves to the next chain only when
-// blocked or the chain is exhausted. Thread tid starts on chain tid N / threads, so threads
-// spread over the chains and, the chains being about equal, each sweeps its own without
+// blocked or the chain is exhausted. Thread tid starts on the (tid n / threads)-th of the n
+// chains that have rows, so threads spread over them and, the chains being about equal, each sweeps its own without
 // waiting on another thread or reading rows another core just wrote. (Before, a thread left a
 // chain after every row, so two threads ended up interleaving their rows in every chain, each
 // waiting chunk by chunk on the other's previous row: the 1-line terrain sweep on N48W125
@@ -143,14 +143,18 @@ public:
         runThreads(threads, [&](int tid) {
             int ownRow[N] = {}, ownU0[N] = {};
             bool announced = false;
-            const int offset = int((long(tid) * N / threads) % N);  // the chain this thread starts on
+            // The chains that have rows, and the one this thread starts on: thread tid of T takes
+            // the (tid nActive / T)-th, so the threads spread over the chains that have work.
+            int active[N], nActive = 0;
+            for (int q = 0; q < N; ++q)
+                if (!empty(chains[q])) active[nActive++] = q;
+            const int offset = nActive > 0 ? int((long(tid) * nActive / threads) % nActive) : 0;
             while (true) {
                 const int epochSeen = wake.epoch.load(std::memory_order_acquire);
                 bool worked = false, anyLeft = false;
-                for (int k = 0; k < N; ++k) {
-                    const int q = (k + offset) % N;
+                for (int k = 0; k < nActive; ++k) {
+                    const int q = active[(k + offset) % nActive];
                     const Chain& c = chains[q];
-                    if (empty(c)) continue;
                     // Stay on chain q while it has work ready: a row finished, claim the next one
                     // (ready: this thread just completed the row it depends on).
                     while (true) {

@@ -237,14 +237,18 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             const int claimLag = r.rows > r.tMax ? r.rows : (r.rows - readBack) / rowsPerUnit;
             chains[std::size_t(q)] = {units, r.uMax + 1, claimLag};
         }
-        // K >= 2 lines: the four quadrants are one chain 0, unit t holding their rows t0 ..
+        // K >= 2 lines: the two quadrants of a side are one chain (chain 0: quadrants 0 and 2,
+        // sx = 1; chain 1: quadrants 1 and 3, sx = -1), unit t holding their rows t0 ..
         // together (SlopeSweep::rowSegmentLinesN: the crossings' geometry computed once for the
-        // quadrants that have the row and the positions); a unit may be claimed when every ring
-        // allows. (Chunks start at the same positions 1, 1 + kChunk, ..., so a quadrant's blocks
-        // are those of its own chain.)
+        // quadrants of the side that have the row and the positions); a unit may be claimed when
+        // both rings allow. (Chunks start at the same positions 1, 1 + kChunk, ..., so a
+        // quadrant's blocks are those of its own chain.) Two chains rather than one of all four
+        // (which shared the column crossings' geometry across the sides too): on one chain two
+        // threads took alternate units, each reading the rows the other core had just written
+        // (issue 12: 4 lines 1.4x faster on 2 threads than on 1; 1.9x now).
         if (lines > 1 && !kB)
-            for (int q = 1; q < 4; ++q) {
-                auto& a = chains[0];
+            for (int q = 2; q < 4; ++q) {
+                auto& a = chains[std::size_t(q - 2)];
                 auto& b = chains[std::size_t(q)];
                 if (b.rows >= 1 && b.end > 1) {
                     if (a.rows >= 1 && a.end > 1)
@@ -263,33 +267,24 @@ void ViewshedSolver::Impl::solve(const Heightfield& dem, glm::ivec2 obs, const V
             const int t0 = rowsPerUnit * (t - 1) + 1, n = std::min(rowsPerUnit, r.tMax - t0 + 1);
             Tally& tally = tallies[std::size_t(tid)];
             if (lines > 1) {
-                // Chain 0: the four quadrants (above), the rows and positions of the unit each has.
-                // Side 0: quadrants 0 and 2 (sx = 1), side 1: 1 and 3 (sx = -1).
+                // Chain q (0 or 1): side q's quadrants q and q + 2, the rows and positions of the
+                // unit each has.
                 for (int k = 0; k < rowsPerUnit; ++k) {
-                    QuadrantRing* side[2][2];
-                    const float* axes[2][2];
-                    int m[2] = {0, 0}, end[2] = {u0, u0};
-                    for (int s = 0; s < 2; ++s)
-                        for (int h : {s, s + 2})
-                            if (t0 + k <= rings[h].tMax && rings[h].uMax >= u0) {
-                                side[s][m[s]] = &rings[h];
-                                axes[s][m[s]++] = axis[rings[h].sy > 0 ? 2 : 3].data();
-                                end[s] = std::min(u1, rings[h].uMax + 1);
-                            }
-                    if (m[0] == 2 && m[1] == 2 && end[0] == u1 && end[1] == u1) {
-                        QuadrantRing* all[4] = {side[0][0], side[0][1], side[1][0], side[1][1]};
-                        const float* ax4[4] = {axes[0][0], axes[0][1], axes[1][0], axes[1][1]};
-                        sw.rowSegmentLinesN<1, kA, kS, 2, 2>(all, t0 + k, u0, u1, lines, ax4, tally);
-                        continue;
-                    }
-                    for (int s = 0; s < 2; ++s) {
-                        if (m[s] == 2) {
-                            if (s == 0) sw.rowSegmentLinesN<1, kA, kS, 2>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
-                            else sw.rowSegmentLinesN<-1, kA, kS, 2>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
-                        } else if (m[s] == 1) {
-                            if (s == 0) sw.rowSegmentLinesN<1, kA, kS, 1>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
-                            else sw.rowSegmentLinesN<-1, kA, kS, 1>(side[s], t0 + k, u0, end[s], lines, axes[s], tally);
+                    QuadrantRing* side[2];
+                    const float* axes[2];
+                    int m = 0, end = u0;
+                    for (int h : {q, q + 2})
+                        if (t0 + k <= rings[h].tMax && rings[h].uMax >= u0) {
+                            side[m] = &rings[h];
+                            axes[m++] = axis[rings[h].sy > 0 ? 2 : 3].data();
+                            end = std::min(u1, rings[h].uMax + 1);
                         }
+                    if (m == 2) {
+                        if (q == 0) sw.rowSegmentLinesN<1, kA, kS, 2>(side, t0 + k, u0, end, lines, axes, tally);
+                        else sw.rowSegmentLinesN<-1, kA, kS, 2>(side, t0 + k, u0, end, lines, axes, tally);
+                    } else if (m == 1) {
+                        if (q == 0) sw.rowSegmentLinesN<1, kA, kS, 1>(side, t0 + k, u0, end, lines, axes, tally);
+                        else sw.rowSegmentLinesN<-1, kA, kS, 1>(side, t0 + k, u0, end, lines, axes, tally);
                     }
                 }
             } else if constexpr (kB && !kA && !kS) {  // the exact method's verdict alone
