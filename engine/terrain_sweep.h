@@ -278,13 +278,15 @@ struct SlopeSweep {
     // geometry (the weight from the integer remainder, d and 1/d from the tables), the rest the
     // heights' part (two loads, the interpolation, the slope, the max); 16 % the classification,
     // 9 % the distances, 10 % S at the K-th line, 4 % the runs' integer divisions. The geometry
-    // and the distances depend on (u, t) and the line only, the same in all four quadrants: they
-    // are one chain whose unit holds the four quadrants' rows (engine/terrain.cpp), each column
-    // crossing's loop computing the geometry once for the four, each row crossing's once per side
-    // (GCC vectorises no loop of all four there), linesBlock with NQ = 2 quadrants of the side sx
-    // and NM = 2 of the other; where a quadrant lacks the row or a side the positions (the shorter
-    // side's last block), a side alone (NM = 0; NQ = 1 for a lone quadrant), so every quadrant
-    // keeps its own blocks and runs. 4 lines 2.15x -> 1.65x the 1-line sweep's time (one thread).
+    // and the distances depend on (u, t) and the line only, the same in every quadrant: the two
+    // quadrants of a side are one chain whose unit holds both quadrants' rows
+    // (engine/terrain.cpp), each crossing's loop computing the geometry once for the two
+    // (linesBlock with NQ = 2); where a quadrant lacks the row (beyond its tMax), the other goes
+    // alone (NQ = 1), so every quadrant keeps its own blocks and runs. (Until issue 12's
+    // scheduler work the four quadrants were one chain, the column crossings sharing the
+    // geometry across the sides too: 1.65x instead of 1.71x the 1-line sweep on one thread, but
+    // two threads on one chain took alternate units and read each other's rows: 1.4x one thread.
+    // Per side, each thread keeps its own chain: 1.9x.)
     static constexpr int kLinesBlock = 256;
 
     // Calls body(lo, hi, q) on the runs of [lo, hi) where q = ceil(a t / u) is constant.
@@ -389,41 +391,35 @@ struct SlopeSweep {
     // the crossed line alone, not of the heights nor of the quadrant: linesBlock computes it once
     // for the quadrants given (engine/terrain.cpp runs the four as one chain), about half the
     // instructions of a crossing.
-    // With NM = 2, rs[NQ .. NQ + 2) are the two quadrants of the other side (-sx), sharing the
-    // geometry too (NQ = 2; every position [u0, u1) inside both sides).
-    template <int kSx, bool kAlt, bool kShadow, int NQ, int NM = 0>
+    template <int kSx, bool kAlt, bool kShadow, int NQ>
     void rowSegmentLinesN(QuadrantRing* const* rs, int t, int u0, int u1, int K, const float* const* axisY,
                           Tally& tally) const {
-        for (int k = 0; k < NQ + NM; ++k) {
+        for (int k = 0; k < NQ; ++k) {
             QuadrantRing& q = *rs[k];
             if (u0 == 1) q.s[q.slot(t)] = axisY[k][t];
             if (t <= K)
-                for (int u = u0; u < std::min(u1, K + 1); ++u) {
-                    if (k < NQ) cellLines<kSx>(q, t, u, K, tally);
-                    else cellLines<-kSx>(q, t, u, K, tally);
-                }
+                for (int u = u0; u < std::min(u1, K + 1); ++u) cellLines<kSx>(q, t, u, K, tally);
         }
         for (int u = t <= K ? std::max(u0, std::min(u1, K + 1)) : u0; u < u1; u += kLinesBlock)
-            linesBlock<kSx, kAlt, kShadow, NQ, NM>(rs, t, u, std::min(u1, u + kLinesBlock), K, tally);
+            linesBlock<kSx, kAlt, kShadow, NQ>(rs, t, u, std::min(u1, u + kLinesBlock), K, tally);
     }
 
     // Cells [ub, ue) of row t of the NQ quadrants rs[0 .. NQ), all with max(u, t) > K (so k = K),
     // ue - ub <= kLinesBlock. Per crossed line one loop over u computes the geometry once and the
     // slope of each quadrant (the same expressions as for one: the same roundings).
-    template <int kSx, bool kAlt, bool kShadow, int NQ, int NM = 0>
+    template <int kSx, bool kAlt, bool kShadow, int NQ>
     void linesBlock(QuadrantRing* const* rs, int t, int ub, int ue, int K, Tally& tally) const {
-        static_assert((NQ == 1 || NQ == 2) && (NM == 0 || (NM == 2 && NQ == 2)));
-        constexpr int kMx = -kSx;  // the other side's direction (NM = 2)
+        static_assert(NQ == 1 || NQ == 2);
         const int nx = dem.nx;
         const float* __restrict iu = invU;
         const float fcx = float(cx), fccd = float(ccd), fzo = float(zo);
         const float dyf = float(t * cy), dy2 = dyf * dyf;
         const float invT = invU[t], ft = float(t);
-        alignas(64) float Dv[kLinesBlock], invDv[kLinesBlock], d2v[kLinesBlock], best[NQ + NM][kLinesBlock];
-        // Quadrant k's row t: Zq[k][b down[k] + kSx x] is z at (x, t - b) (kMx for k >= NQ).
-        const float* Zq[NQ + NM];
-        std::ptrdiff_t rowOffQ[NQ + NM], downQ[NQ + NM];
-        for (int k = 0; k < NQ + NM; ++k) {
+        alignas(64) float Dv[kLinesBlock], invDv[kLinesBlock], d2v[kLinesBlock], best[NQ][kLinesBlock];
+        // Quadrant k's row t: Zq[k][b down[k] + kSx x] is z at (x, t - b).
+        const float* Zq[NQ];
+        std::ptrdiff_t rowOffQ[NQ], downQ[NQ];
+        for (int k = 0; k < NQ; ++k) {
             rowOffQ[k] = std::ptrdiff_t(orow + rs[k]->sy * t) * nx + oc;
             downQ[k] = -std::ptrdiff_t(rs[k]->sy) * nx;  // row t -> row t - 1 in the raster
             Zq[k] = dem.z.data() + rowOffQ[k];
@@ -437,9 +433,8 @@ struct SlopeSweep {
             Dv[u - ub] = D;
             invDv[u - ub] = 1.0f / D;
         }
-        for (int k = 0; k < NQ + NM; ++k)
+        for (int k = 0; k < NQ; ++k)
             for (int u = ub; u < ue; ++u) best[k][u - ub] = kNoCrossing;
-        constexpr int kM0 = NM ? NQ : 0, kM1 = NM ? NQ + 1 : 0;  // the other side's quadrants
         // Columns u - a, a = 1 .. K: kept when a < u and a m <= K u, i.e. u >= max(a + 1, ceil(a t / K)).
         for (int a = 1; a <= K; ++a) {
             const int lo = std::max({ub, a + 1, (a * t + K - 1) / K});
@@ -451,12 +446,6 @@ struct SlopeSweep {
                 const float* __restrict z1q = Zq[NQ - 1] + (qq - 1) * downQ[NQ - 1] - kSx * a;
                 float* __restrict bp = best[0];
                 float* __restrict bq = best[NQ - 1];
-                const float* __restrict z0m = Zq[kM0] + qq * downQ[kM0] - kMx * a;
-                const float* __restrict z1m = Zq[kM0] + (qq - 1) * downQ[kM0] - kMx * a;
-                const float* __restrict z0n = Zq[kM1] + qq * downQ[kM1] - kMx * a;
-                const float* __restrict z1n = Zq[kM1] + (qq - 1) * downQ[kM1] - kMx * a;
-                float* __restrict bm = best[kM0];
-                float* __restrict bn = best[kM1];
                 // zx - fccd d d as the one fused multiply-add GCC makes of it for one quadrant:
                 // written out, as with two quadrants GCC would share the product fccd d d
                 // between them and fuse neither in the scalar remainder loops.
@@ -477,20 +466,6 @@ struct SlopeSweep {
                         const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
                         bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
                     }
-                    if constexpr (NM == 2) {
-                        {
-                            const float z0 = z0m[kMx * u], z1 = z1m[kMx * u];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
-                            const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
-                        }
-                        {
-                            const float z0 = z0n[kMx * u], z1 = z1n[kMx * u];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
-                            const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
-                        }
-                    }
                 }
             });
         }
@@ -501,12 +476,8 @@ struct SlopeSweep {
             rowPieces(b, t, ub, hi, [&](int s, int e, int p) {
                 const float* __restrict zr = Zq[0] + b * downQ[0];
                 const float* __restrict zs = Zq[NQ - 1] + b * downQ[NQ - 1];
-                const float* __restrict zm = Zq[kM0] + b * downQ[kM0];
-                const float* __restrict zn = Zq[kM1] + b * downQ[kM1];
                 float* __restrict bp = best[0];
                 float* __restrict bq = best[NQ - 1];
-                float* __restrict bm = best[kM0];
-                float* __restrict bn = best[kM1];
                 for (int u = s; u < e; ++u) {
                     const int r = p * t - u * b;  // x = u (t - b)/t = u - p + r/t exactly
                     const float w = float(r) * invT;
@@ -525,30 +496,10 @@ struct SlopeSweep {
                         bq[u - ub] = slope > bq[u - ub] ? slope : bq[u - ub];
                     }
                 }
-                if constexpr (NM == 2)  // the other side: a loop of its own (GCC vectorises no loop of all four)
-                    for (int u = s; u < e; ++u) {
-                        const int r = p * t - u * b;
-                        const float w = float(r) * invT;
-                        const float d = Dv[u - ub] * fr;
-                        const float invd = invDv[u - ub] * rInv;
-                        {
-                            const float z0 = zm[kMx * (u - p)], z1 = zm[kMx * (u - p + 1)];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
-                            const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bm[u - ub] = slope > bm[u - ub] ? slope : bm[u - ub];
-                        }
-                        {
-                            const float z0 = zn[kMx * (u - p)], z1 = zn[kMx * (u - p + 1)];
-                            const float zx = (1.0f - w) * z0 + w * (r == 0 ? z0 : z1);
-                            const float slope = (std::fma(-(fccd * d), d, zx) - fzo) * invd;
-                            bn[u - ub] = slope > bn[u - ub] ? slope : bn[u - ub];
-                        }
-                    }
             });
         }
         // Then each quadrant's own S at the K-th line and its classification.
         for (int k = 0; k < NQ; ++k) linesTail<kSx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
-        for (int k = NQ; k < NQ + NM; ++k) linesTail<kMx, kAlt, kShadow>(*rs[k], t, ub, ue, K, best[k], Dv, invDv, d2v, tally);
     }
 
     // S(u, t) = max(bk, (1 - w) S(u - K, t - 1) + w S(u - K, t)), w = (u - K t)/u, for u from u0
