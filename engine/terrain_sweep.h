@@ -597,7 +597,7 @@ struct SlopeSweep {
                     const int r = u - K * t;
                     const float w = float(r) * iu[u];
                     const float s0 = sp[u - K], s1 = Sc[u - K];
-                    const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                    const float sI = std::fma(w, r == 0 ? s0 : s1, (1.0f - w) * s0);  // as lineChains (written out: the -O1 sanitizer build fuses nothing)
                     Sc[u] = bk[u - ub] > sI ? bk[u - ub] : sI;
                 }
             }

@@ -12,6 +12,12 @@
 // cells then differs by an ulp. So a translation unit that includes this header is compiled with
 // -fno-math-errno, as the engine is (tests/CMakeLists.txt; a #pragma GCC optimize is not enough:
 // GCC does not inline the library's inline functions across differing options).
+//
+// One change since it was frozen (session 12): the sequential chains of S at the K-th line
+// (u > K t) write out their fused multiply-add, std::fma(w, S(u - K, t), (1 - w) S(u - K, t - 1)),
+// the form GCC gives this scalar loop at -O2 and above. The engine's lineChains writes it out
+// (its K chains in registers); at -O1 (the sanitizer build), where GCC fuses nothing, the
+// reference would otherwise compute it unfused and the altitudes would differ by an ulp.
 #pragma once
 
 #include "engine/heightfield.h"
@@ -379,7 +385,7 @@ struct SlopeSweep {
                 const int r = u - K * t;
                 const float w = float(r) * iu[u];
                 const float s0 = sp[u - K], s1 = Sc[u - K];
-                const float sI = (1.0f - w) * s0 + w * (r == 0 ? s0 : s1);
+                const float sI = std::fma(w, r == 0 ? s0 : s1, (1.0f - w) * s0);  // as lineChains (written out: the -O1 sanitizer build fuses nothing)
                 Sc[u] = best[u - ub] > sI ? best[u - ub] : sI;
             }
         }
