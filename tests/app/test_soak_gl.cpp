@@ -123,7 +123,12 @@ TEST_CASE("gui --bench-switch: a short soak over scenes and a raster, the same r
         CAPTURE(t);
         const nlohmann::json& second = j["segments"][3];
         const nlohmann::json& last = j["segments"][6];
-        CHECK(double(last["heap_mb_end"]) <= 1.05 * double(second["heap_mb_end"]) + 1.5);
+        // Under AddressSanitizer 10 %: its slower threads leave the frame pool's size to timing
+        // (seen once in a fresh-clone CI run, session 12: 32.9 MB against 29.5 at 2 threads, 1.3 %
+        // over the 5 % bound; the next local runs passed); a model or a raster kept per visit
+        // still shows (a few MB each, twice between the two visits compared).
+        const double slack = j["asan"].get<bool>() ? 1.10 : 1.05;
+        CHECK(double(last["heap_mb_end"]) <= slack * double(second["heap_mb_end"]) + 1.5);
         if (!j["asan"].get<bool>())  // (AddressSanitizer's quarantine holds freed memory resident)
             CHECK(double(last["rss_trimmed_mb_end"]) <= 1.10 * double(second["rss_trimmed_mb_end"]) + 8.0);
     }
