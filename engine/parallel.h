@@ -104,8 +104,8 @@ struct EpochWake {
 // that chain has work ready for it: a row finished, it claims the next row at once (ready, as
 // the row it depends on is the one it just finished), and it moves to the next chain only when
 // blocked or the chain is exhausted. Thread tid starts on the (tid n / threads)-th of the n
-// chains that have rows, so threads spread over them and, the chains being about equal, each sweeps its own without
-// waiting on another thread or reading rows another core just wrote. (Before, a thread left a
+// chains that have rows, so threads spread over them and, the chains being about equal, each
+// sweeps its own without waiting on another thread or reading rows another core just wrote. (Before, a thread left a
 // chain after every row, so two threads ended up interleaving their rows in every chain, each
 // waiting chunk by chunk on the other's previous row: the 1-line terrain sweep on N48W125
 // ran 5.1 ms on 2 threads against 5.7-5.9 on one; now 2.9-3.5 ms; issue 12.) The chains are

@@ -389,7 +389,7 @@ struct SlopeSweep {
     // same positions u, direction and uMax; sy differs; axisY[k]: rs[k]'s y half-line). A
     // crossing's geometry (its weight, its distance and 1/distance) is a function of (u, t) and
     // the crossed line alone, not of the heights nor of the quadrant: linesBlock computes it once
-    // for the quadrants given (engine/terrain.cpp runs the four as one chain), about half the
+    // for the quadrants given (engine/terrain.cpp runs a side's two as one chain), about half the
     // instructions of a crossing.
     template <int kSx, bool kAlt, bool kShadow, int NQ>
     void rowSegmentLinesN(QuadrantRing* const* rs, int t, int u0, int u1, int K, const float* const* axisY,
