@@ -40,16 +40,21 @@ if(VANTAGE_SANITIZE)
   # (data_.push_back(T()), VectorT's default constructor deliberately leaves its components
   # uninitialised): a middle-end warning located in libstdc++'s construct_at, so no pragma around
   # the include reaches it. Off for the sanitizer build only; the Release build keeps it.
-  target_compile_options(vantage_warnings INTERFACE -Wno-maybe-uninitialized)
+  target_compile_options(vantage_warnings INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 
 if(VANTAGE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "VANTAGE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang (scripts/fuzz does)")
   endif()
-  # Everything in the fuzz targets' processes is instrumented for coverage and checked alike.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Everything is checked alike (ASan + UBSan, as VANTAGE_SANITIZE); libFuzzer's coverage
+  # instrumentation (VANTAGE_FUZZ_COVERAGE) goes only where the fuzzer should steer by it: the
+  # loaders (engine/io, engine/trajectory.cpp), the command line's readers (vantage_app_lib) and
+  # the fuzz targets. So one build can run the tests and the fuzz targets (scripts/test builds
+  # build-asan so): instrumenting everything for coverage made the sanitizer tests 1.8x slower.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  set(VANTAGE_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)
 endif()
 
 include(GNUInstallDirs)   # bin/, lib/, include/ for `cmake --install` and the .deb (see the end)

@@ -40,6 +40,9 @@ if(VANTAGE_UNITY_APP)
 endif()
 target_include_directories(vantage_app_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vantage_app_lib PUBLIC vantage_engine CLI11::CLI11 PRIVATE vantage_warnings)
+# libFuzzer's coverage: the command line's readers are fuzzed (see VANTAGE_FUZZ_COVERAGE in the top
+# CMakeLists.txt; empty without VANTAGE_FUZZ).
+target_compile_options(vantage_app_lib PRIVATE ${VANTAGE_FUZZ_COVERAGE})
 if(VANTAGE_MPI)
   # cli/mpi_ranks.cpp calls MPI (its one-rank fallback otherwise); MPI's headers come as SYSTEM
   # includes of the imported target, so our warnings do not apply to them.

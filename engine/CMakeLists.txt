@@ -42,6 +42,15 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/raster_io.cpp PROPERT
 # The static library, its public headers under include/vantage/engine/ (so consumers include
 # "engine/grid.h" as the project does), and the GDAL module in lib/vantage/. The package files
 # (vantage-config.cmake, the exported targets) are written by the top-level CMakeLists.txt.
+if(VANTAGE_FUZZ)
+  # libFuzzer's coverage in the loaders only (see VANTAGE_FUZZ_COVERAGE in the top CMakeLists.txt).
+  file(GLOB_RECURSE _vantage_loader_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+  # scene.cpp: a scene file's occluders are built as they are read.
+  set_property(SOURCE ${_vantage_loader_sources} ${CMAKE_CURRENT_SOURCE_DIR}/trajectory.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/scene.cpp
+               APPEND PROPERTY COMPILE_OPTIONS ${VANTAGE_FUZZ_COVERAGE})
+endif()
+
 set_target_properties(vantage_engine PROPERTIES EXPORT_NAME engine)
 if(VANTAGE_SANITIZE)
   # The installed library is instrumented: whatever links it needs the sanitizer runtime (and is

@@ -71,6 +71,17 @@ if(VANTAGE_BUILD_TESTS)
     add_executable(${name} ${src})
     _vantage_test_defaults(${name})
     target_link_libraries(${name} PRIVATE vantage_doctest_main)
+    # Release: a test file's own code (checks, fixtures, brute-force references) at -O1; the engine
+    # and the app it tests stay at -O3. The test files then compile in 0.67x the time (349 instead
+    # of 521 CPU-s in all; test_viewshed_cli 8.5 -> 6.0 s). Not the files that compare, bit for bit,
+    # the engine's result with the same arithmetic compiled in the test file (-O3 fuses
+    # multiply-adds, -O1 does not): test_terrain_reference (the frozen kernels), test_level_set and
+    # test_trajectory (the primitives' distances).
+    # -Wno-maybe-uninitialized: at -O1, GCC 12 misfires inside OpenMesh as it does under ASan (see
+    # VANTAGE_SANITIZE in the top CMakeLists.txt); the engine and the app keep the warning.
+    if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT name MATCHES "^test_(terrain_reference|level_set|trajectory)$")
+      set_property(SOURCE ${src} APPEND PROPERTY COMPILE_OPTIONS -O1 $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+    endif()
     doctest_discover_tests(${name} TEST_PREFIX "${name}/")
     set(_vantage_labels "${_vantage_labels}if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${label}\")\nendif()\n" PARENT_SCOPE)
   endfunction()

@@ -70,7 +70,9 @@ TEST_CASE("gui --bench-switch: a short soak over scenes and a raster, the same r
     std::map<int, nlohmann::json> runs;
     for (int t : {1, 2, 7}) runs[t] = runSoak(box, t);
 
-    for (const auto& [t, j] : runs) {
+    for (const auto& run : runs) {
+        const int t = run.first;   // not a structured binding: clang 14 cannot CAPTURE one
+        const nlohmann::json& j = run.second;
         CAPTURE(t);
         CHECK(j["mode"] == "soak");
         CHECK(j["threads"] == t);
@@ -119,7 +121,9 @@ TEST_CASE("gui --bench-switch: a short soak over scenes and a raster, the same r
     // use counts live allocations only (glibc's mallinfo2, or AddressSanitizer's live bytes: its
     // quarantine is excluded), so a mode, a model or a frame kept alive per switch or per frame
     // shows here.
-    for (const auto& [t, j] : runs) {
+    for (const auto& run : runs) {
+        const int t = run.first;   // not a structured binding: clang 14 cannot CAPTURE one
+        const nlohmann::json& j = run.second;
         CAPTURE(t);
         const nlohmann::json& second = j["segments"][3];
         const nlohmann::json& last = j["segments"][6];

@@ -66,8 +66,9 @@ void checkFrameShape(const Json& f, int dim) {
                             "terminator_velocities", "reseeded", "drift_cells", "counts"})
         REQUIRE_MESSAGE(f.contains(key), key);
     REQUIRE(f["observer"].size() == std::size_t(dim));
-    for (const auto& [pk, vk] : {std::pair{"visible_horizons", "horizon_velocities"},
-                                 std::pair{"visible_terminators", "terminator_velocities"}}) {
+    for (const auto& keys : {std::pair{"visible_horizons", "horizon_velocities"},
+                             std::pair{"visible_terminators", "terminator_velocities"}}) {
+        const char *pk = keys.first, *vk = keys.second;   // not a binding: clang 14 cannot CAPTURE one
         CAPTURE(pk);
         const Json &P = f[pk], &V = f[vk];
         REQUIRE(P.is_array());

@@ -155,9 +155,12 @@ TEST_CASE("decimateDem: coarse corner (C, R) is the fine raster's corner (kC, kR
 }
 
 TEST_CASE("lodFactorFor: the smallest power of two within the budget") {
-    for (auto [nx, ny] : {std::pair{10048, 7612}, {3601, 3601}, {1000, 1}, {5, 5}, {1, 1}, {4097, 4095}})
+    // Plain variables, not a structured binding: clang 14 (the sanitizer build's compiler) cannot
+    // capture a binding in a lambda or CAPTURE() it.
+    for (const auto& size : {std::pair{10048, 7612}, {3601, 3601}, {1000, 1}, {5, 5}, {1, 1}, {4097, 4095}})
         for (std::size_t budget : {std::size_t(0), std::size_t(1), std::size_t(100), std::size_t(1) << 20,
                                    std::size_t(2) << 20, std::size_t(100000000)}) {
+            const int nx = size.first, ny = size.second;
             const int k = lodFactorFor(nx, ny, budget);
             CAPTURE(nx);
             CAPTURE(ny);

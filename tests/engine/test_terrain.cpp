@@ -206,7 +206,9 @@ TEST_CASE("ViewshedSolver: repeated solves equal the one-off call, buffers reuse
         {&small, {20, 35}}, {&small, {39, 0}}, {&h, {3, 135}}};
     for (auto m : {ViewshedMethod::Sweep, ViewshedMethod::Exact})
         for (int threads : {1, 2, 7})
-            for (const auto& [dem, obs] : runs) {
+            for (const auto& run : runs) {
+                const Heightfield* dem = run.first;   // not a structured binding: clang 14 cannot
+                const glm::ivec2 obs = run.second;    // CAPTURE one
                 CAPTURE(obs.x);
                 CAPTURE(obs.y);
                 CAPTURE(threads);

@@ -131,6 +131,7 @@ void checkSame(const Heightfield& f, glm::ivec2 obs, const ViewshedOptions& o, c
     CHECK(wrongAlt == 0);
     CHECK(wrongShadow == 0);
     CHECK(g.res.observerAltitude == ref.observerAltitude);
+    CHECK(g.res.visibleCount == visible);   // over the emitted cells: the selected quadrants'
     if (so.quadrants == kAllQuadrants) {
         CHECK(g.res.visibleCount == ref.visibleCount);
         // Every emitted cell was emitted once and nothing else was.

@@ -6,6 +6,7 @@ foreach(src IN LISTS VANTAGE_FUZZ_TARGETS)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE vantage_engine vantage_warnings)
+  target_compile_options(${name} PRIVATE ${VANTAGE_FUZZ_COVERAGE})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
 # The command line's readers (points / observers files) are in vantage_app_lib.
