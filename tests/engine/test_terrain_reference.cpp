@@ -11,6 +11,7 @@
 #include "engine/terrain.h"
 
 #include "tests/bench/terrain_sweep_reference.h"
+#include "tests/sanitizer.h"
 
 #include <doctest/doctest.h>
 
@@ -135,6 +136,12 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: real DEMs
         const Dem dem = readDem(path);
         const Heightfield& h = dem.field;
         const bool big = h.count() > 2000000;
+        if (big && vantage::test::kSanitized) {
+            // Under the sanitizers this raster took most of the pass's ~2 minutes: the Release
+            // pass compares it; the others here take the same code paths.
+            MESSAGE("skipped under the sanitizers (the Release pass compares it): " << path);
+            continue;
+        }
         const glm::ivec2 obs[] = {nearestValid(h, h.nx / 2, h.ny / 2), nearestValid(h, h.nx / 5, 4 * h.ny / 5),
                                   nearestValid(h, 0, h.ny / 3)};
         for (glm::ivec2 o : obs) {
@@ -142,6 +149,9 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: real DEMs
                 for (int threads : {1, 2, 3, 5}) {
                     if (big && threads > 2) continue;  // (the 4.8 M-cell raster: fewer runs)
                     if (lines != 1 && lines != 4 && (threads == 2 || threads == 5)) continue;  // (likewise)
+                    // Under the sanitizers one thread count, 3 (shares of unequal size): the
+                    // pass took 82 s on the six rasters with all four.
+                    if (vantage::test::kSanitized && threads != 3) continue;
                     ViewshedOptions opt;
                     opt.observerHeight = 2.0 + 10.0 * (n % 3);
                     opt.curvatureCoefficient = 0.85714;
