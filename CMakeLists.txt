@@ -49,9 +49,10 @@ if(VANTAGE_FUZZ)
   endif()
   # Everything is checked alike (ASan + UBSan, as VANTAGE_SANITIZE); libFuzzer's coverage
   # instrumentation (VANTAGE_FUZZ_COVERAGE) goes only where the fuzzer should steer by it: the
-  # loaders (engine/io, engine/trajectory.cpp), the command line's readers (vantage_app_lib) and
-  # the fuzz targets. So one build can run the tests and the fuzz targets (scripts/test builds
-  # build-asan so): instrumenting everything for coverage made the sanitizer tests 1.8x slower.
+  # loaders (engine/io, engine/trajectory.cpp, engine/scene.cpp), the command line's readers
+  # (vantage_app_lib) and the fuzz targets. So one build can run the tests and the fuzz targets
+  # (scripts/test builds build-asan so): instrumenting everything for coverage made the sanitizer
+  # tests 1.6x slower (463 s against 291 s for ctest -LE gl).
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   set(VANTAGE_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)

@@ -65,21 +65,23 @@ if(VANTAGE_BUILD_TESTS)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     set(_vantage_use_pch ON)
     file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/pch_host.cpp "// the host of tests/pch.h\n")
-    add_library(vantage_test_pch_host STATIC ${CMAKE_CURRENT_BINARY_DIR}/pch_host.cpp)
-    _vantage_test_defaults(vantage_test_pch_host)
-    target_link_libraries(vantage_test_pch_host PRIVATE vantage_doctest_main)
-    target_precompile_headers(vantage_test_pch_host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pch.h)
+    # _vantage_pch_host(HOST LIBS...): a library compiled as a test linking LIBS is, that builds
+    # tests/pch.h for them.
+    function(_vantage_pch_host host)
+      add_library(${host} STATIC ${CMAKE_CURRENT_BINARY_DIR}/pch_host.cpp)
+      _vantage_test_defaults(${host})
+      target_link_libraries(${host} PRIVATE vantage_doctest_main ${ARGN})
+      target_precompile_headers(${host} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pch.h)
+    endfunction()
+    _vantage_pch_host(vantage_test_pch_host)
     if(TARGET vantage_gui)
-      add_library(vantage_test_pch_host_gl STATIC ${CMAKE_CURRENT_BINARY_DIR}/pch_host.cpp)
-      _vantage_test_defaults(vantage_test_pch_host_gl)
-      target_link_libraries(vantage_test_pch_host_gl PRIVATE vantage_doctest_main vantage_gui)
-      if(TARGET vantage_gui_deps)
-        target_link_libraries(vantage_test_pch_host_gl PRIVATE vantage_gui_deps)
-      endif()
-      if(TARGET vantage_app_lib)
-        target_link_libraries(vantage_test_pch_host_gl PRIVATE vantage_app_lib)
-      endif()
-      target_precompile_headers(vantage_test_pch_host_gl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pch.h)
+      set(_gl_libs vantage_gui)
+      foreach(lib vantage_gui_deps vantage_app_lib)
+        if(TARGET ${lib})
+          list(APPEND _gl_libs ${lib})
+        endif()
+      endforeach()
+      _vantage_pch_host(vantage_test_pch_host_gl ${_gl_libs})
     endif()
   endif()
 
@@ -98,8 +100,8 @@ if(VANTAGE_BUILD_TESTS)
     _vantage_test_defaults(${name})
     target_link_libraries(${name} PRIVATE vantage_doctest_main)
     # Release: a test file's own code (checks, fixtures, brute-force references) at -O1; the engine
-    # and the app it tests stay at -O3. The test files then compile in 0.67x the time (349 instead
-    # of 521 CPU-s in all; test_viewshed_cli 8.5 -> 6.0 s). Not the files that compare, bit for bit,
+    # and the app it tests stay at -O3. The test files then compile in 0.64x the time (334 instead
+    # of 521 CPU-s in all, fresh clones; test_viewshed_cli 8.5 -> 6.0 s). Not the files that compare, bit for bit,
     # the engine's result with the same arithmetic compiled in the test file (-O3 fuses
     # multiply-adds, -O1 does not): test_terrain_reference (the frozen kernels), test_level_set and
     # test_trajectory (the primitives' distances).

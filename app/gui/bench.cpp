@@ -4,6 +4,7 @@
 #include "app/gui/gl_window.h"
 #include "app/gui/viewer.h"
 #include "engine/io/atomic_file.h"
+#include "engine/sanitizer.h"
 #include "engine/visibility.h"
 #include "engine/terrain_mesh.h"
 
@@ -26,17 +27,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#if defined(__SANITIZE_ADDRESS__)
-#define VANTAGE_BENCH_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define VANTAGE_BENCH_ASAN 1
-#endif
-#endif
-#ifndef VANTAGE_BENCH_ASAN
-#define VANTAGE_BENCH_ASAN 0
-#endif
-#if VANTAGE_BENCH_ASAN
+#if VANTAGE_ASAN
 // The allocator's live bytes (compiler-rt's sanitizer/allocator_interface.h; GCC 12 ships no
 // such header, libasan exports the function).
 extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
@@ -109,7 +100,7 @@ double residentMb() {
 }
 
 double heapInUseMb() {
-#if VANTAGE_BENCH_ASAN
+#if VANTAGE_ASAN
     return double(__sanitizer_get_current_allocated_bytes()) / (1024.0 * 1024.0);
 #elif defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
     const struct mallinfo2 mi = mallinfo2();
@@ -120,7 +111,7 @@ double heapInUseMb() {
 }
 
 double trimmedResidentMb() {
-#if defined(__GLIBC__) && !VANTAGE_BENCH_ASAN
+#if defined(__GLIBC__) && !VANTAGE_ASAN
     malloc_trim(0);
 #endif
     return residentMb();
@@ -469,7 +460,7 @@ DragRun soakDrag(Viewer& viewer, int n, std::string& kind, const std::function<v
     return r;
 }
 
-bool underAddressSanitizer() { return VANTAGE_BENCH_ASAN != 0; }
+bool underAddressSanitizer() { return VANTAGE_ASAN != 0; }
 
 // The soak: options.frames frames of the drag in segments of options.switchEvery, segment s on
 // switchTo[s % size] opened anew (the drag script restarts with each segment, so every visit

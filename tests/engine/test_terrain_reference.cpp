@@ -8,10 +8,10 @@
 // (skipped, with a message, when they are absent) and on synthetic rasters (walls, nodata,
 // quadrants with fewer rows than the kernel interleaves).
 #include "engine/io/raster_io.h"
+#include "engine/sanitizer.h"
 #include "engine/terrain.h"
 
 #include "tests/bench/terrain_sweep_reference.h"
-#include "tests/sanitizer.h"
 
 #include <doctest/doctest.h>
 
@@ -136,7 +136,7 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: real DEMs
         const Dem dem = readDem(path);
         const Heightfield& h = dem.field;
         const bool big = h.count() > 2000000;
-        if (big && vantage::test::kSanitized) {
+        if (big && kAddressSanitizer) {
             // Under the sanitizers this raster took most of the pass's ~2 minutes: the Release
             // pass compares it; the others here take the same code paths.
             MESSAGE("skipped under the sanitizers (the Release pass compares it): " << path);
@@ -151,7 +151,7 @@ TEST_CASE("terrain sweep = the frozen reference kernel, byte for byte: real DEMs
                     if (lines != 1 && lines != 4 && (threads == 2 || threads == 5)) continue;  // (likewise)
                     // Under the sanitizers one thread count, 3 (shares of unequal size): the
                     // pass took 82 s on the six rasters with all four.
-                    if (vantage::test::kSanitized && threads != 3) continue;
+                    if (kAddressSanitizer && threads != 3) continue;
                     ViewshedOptions opt;
                     opt.observerHeight = 2.0 + 10.0 * (n % 3);
                     opt.curvatureCoefficient = 0.85714;
